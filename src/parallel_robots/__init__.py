@@ -1,0 +1,103 @@
+"""parallel-robots: mechanics and control of parallel robots.
+
+Implements H. D. Taghirad, *Parallel Robots: Mechanics and Control* (CRC Press, 2013),
+with the corrections and conventions of the project's errata sheet (see
+``docs/conventions.md``): twist V = [v; ω], wrench F = [f; n], q̇ = J V, bᵢ in {A}.
+
+Chapters map to subpackages: `spatial` (Ch. 2, motion representation), `model` (the
+robot description), `kinematics` (Ch. 3), `differential` (Ch. 4.2-4.6, Jacobians and
+singularities), `statics` (§4.7) and `stiffness` (§4.8).  The most used functions are
+re-exported here.
+"""
+
+from . import conventions, exceptions
+from .differential import (
+    SingularityMeasures,
+    classify_singularity,
+    jacobian,
+    jacobian_derivative,
+    jacobian_split,
+    leg_accelerations,
+    leg_rates,
+    limb_angular_velocities,
+    singularity_measures,
+    twist_from_leg_rates,
+)
+from .kinematics import (
+    FeasibilityReport,
+    FKResult,
+    FKTrack,
+    LegKinematics,
+    SolveStatus,
+    feasibility,
+    forward_kinematics,
+    inverse_kinematics,
+    leg_lengths,
+    track_forward_kinematics,
+)
+from .model import (
+    Actuators,
+    Limits,
+    ParallelRobot,
+    default_hexapod,
+    from_points,
+    load_robot,
+    save_robot,
+    symmetric_6_6,
+    three_six,
+)
+from .statics import check_force_limits, force_distribution, max_wrench, wrench_from_forces
+from .stiffness import (
+    compliance_matrix,
+    dexterity,
+    force_ellipsoid,
+    stiffness_analysis,
+    stiffness_matrix,
+    velocity_ellipsoid,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "conventions",
+    "exceptions",
+    "ParallelRobot",
+    "Limits",
+    "Actuators",
+    "default_hexapod",
+    "from_points",
+    "symmetric_6_6",
+    "three_six",
+    "load_robot",
+    "save_robot",
+    "leg_lengths",
+    "inverse_kinematics",
+    "LegKinematics",
+    "feasibility",
+    "FeasibilityReport",
+    "forward_kinematics",
+    "track_forward_kinematics",
+    "FKResult",
+    "FKTrack",
+    "SolveStatus",
+    "jacobian",
+    "jacobian_split",
+    "jacobian_derivative",
+    "leg_rates",
+    "leg_accelerations",
+    "twist_from_leg_rates",
+    "limb_angular_velocities",
+    "singularity_measures",
+    "SingularityMeasures",
+    "classify_singularity",
+    "wrench_from_forces",
+    "force_distribution",
+    "check_force_limits",
+    "max_wrench",
+    "stiffness_matrix",
+    "compliance_matrix",
+    "stiffness_analysis",
+    "velocity_ellipsoid",
+    "force_ellipsoid",
+    "dexterity",
+]

@@ -1,0 +1,405 @@
+"""Command-line interface: ``parallel-robots info | ik | fk | analyze``.
+
+Every command takes an optional robot file (TOML, see `parallel_robots.model.io`);
+without one it uses the embedded default hexapod.  Tables by default, ``--json`` for
+scripts.  Bad input gives one line on stderr and exit status 2; no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import warnings
+
+import numpy as np
+
+from . import __version__
+from .exceptions import ParallelRobotsError
+
+__all__ = ["main", "build_parser"]
+
+EXIT_USAGE = 2
+EXIT_FAILURE = 1
+
+
+class CLIError(Exception):
+    """A user error reported as one line."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, no usage dump
+        raise CLIError(f"{message} (see '{self.prog} --help')")
+
+
+def _floats(text: str, name: str, n: int | None = None) -> np.ndarray:
+    parts = [t for t in text.replace(";", ",").split(",") if t.strip() != ""]
+    try:
+        vals = np.array([float(t) for t in parts])
+    except ValueError:
+        raise CLIError(f"{name}: expected comma-separated numbers, got {text!r}") from None
+    if n is not None and vals.size != n:
+        raise CLIError(f"{name}: expected {n} comma-separated numbers, got {vals.size} in {text!r}")
+    if not np.all(np.isfinite(vals)):
+        raise CLIError(f"{name}: numbers must be finite, got {text!r}")
+    return vals
+
+
+def _add_robot(p: argparse.ArgumentParser) -> None:
+    p.add_argument("robot", nargs="?", metavar="ROBOT.toml", help="robot file (default: the embedded hexapod)")
+    p.add_argument("--json", action="store_true", help="machine-readable JSON output")
+
+
+def _add_pose(p: argparse.ArgumentParser, what: str) -> None:
+    g = p.add_argument_group(f"{what} (default: the robot's home pose)")
+    g.add_argument("--position", metavar="X,Y,Z", help="position of O_B in {A}, m")
+    o = g.add_mutually_exclusive_group()
+    o.add_argument("--rotvec", metavar="RX,RY,RZ", help="orientation as a rotation vector (axis × angle), rad")
+    o.add_argument("--euler", metavar="A,B,C", help="orientation as Euler angles in the sequence --seq, rad")
+    o.add_argument("--quat", metavar="W,X,Y,Z", help="orientation as a unit quaternion, scalar first")
+    o.add_argument("--matrix", metavar="R11,...,R33", help="orientation as a rotation matrix, 9 numbers row-major")
+    g.add_argument("--seq", default="xyz",
+                   help="Euler sequence for --euler: scipy style (XYZ intrinsic, xyz extrinsic, any of the 12) "
+                        "or a book name: pitch-roll-yaw, u-v-w, w-v-w, w-u-w (default xyz = pitch-roll-yaw)")
+    g.add_argument("--degrees", action="store_true", help="angles of --rotvec/--euler in degrees")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (exposed for documentation and tests)."""
+    ap = _Parser(prog="parallel-robots", description="Analyse parallel robots (Stewart-Gough hexapods).")
+    ap.add_argument("--version", action="version", version=f"parallel-robots {__version__}")
+    sub = ap.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    p = sub.add_parser("info", help="describe the robot (geometry, limits, actuators)")
+    _add_robot(p)
+    p = sub.add_parser("ik", help="inverse kinematics: leg lengths at a pose, with a feasibility report")
+    _add_robot(p)
+    _add_pose(p, "pose")
+    p = sub.add_parser("fk", help="forward kinematics: the pose from leg lengths (one assembly mode)")
+    _add_robot(p)
+    p.add_argument("--legs", required=True, metavar="L1,...,L6", help="leg lengths, m")
+    _add_pose(p, "initial guess")
+    p.add_argument("--tol", type=float, default=1e-12, help="relative leg-length tolerance (default 1e-12)")
+    p.add_argument("--max-iter", type=int, default=50, help="Newton iterations at most (default 50)")
+    p = sub.add_parser("analyze", help="analysis at a pose: legs, feasibility, Jacobian, singularity, stiffness")
+    _add_robot(p)
+    _add_pose(p, "pose")
+    return ap
+
+
+def _robot(path):
+    from .model import default_hexapod, load_robot
+
+    return default_hexapod() if path is None else load_robot(path)
+
+
+def _pose(args, robot):
+    from .spatial import euler, quaternion, so3
+
+    p = robot.home_position.copy() if args.position is None else _floats(args.position, "--position", 3)
+    if args.rotvec is not None:
+        w = _floats(args.rotvec, "--rotvec", 3)
+        R = so3.exp(np.radians(w) if args.degrees else w)
+    elif args.euler is not None:
+        R = euler.euler_to_matrix(_floats(args.euler, "--euler", 3), args.seq, degrees=args.degrees)
+    elif args.quat is not None:
+        R = quaternion.matrix_from_quat(_floats(args.quat, "--quat", 4), scalar_first=True)
+    elif args.matrix is not None:
+        from ._validation import as_rotations
+
+        R = as_rotations(_floats(args.matrix, "--matrix", 9).reshape(3, 3), "--matrix")
+    else:
+        R = robot.home_rotation.copy()
+    return np.asarray(p, float), np.asarray(R, float)
+
+
+def _pose_json(p, R):
+    return {"position": [float(x) for x in p], "rotation": [[float(x) for x in row] for row in R]}
+
+
+def _num(x):
+    x = float(x)
+    return x if math.isfinite(x) else (None if math.isnan(x) else ("inf" if x > 0 else "-inf"))
+
+
+def _table(rows, headers) -> str:
+    cells = [[str(h) for h in headers]] + [[str(c) for c in r] for r in rows]
+    w = [max(len(r[i]) for r in cells) for i in range(len(headers))]
+    out = ["  ".join(c.rjust(w[i]) for i, c in enumerate(cells[0])), "  ".join("-" * x for x in w)]
+    out += ["  ".join(c.rjust(w[i]) for i, c in enumerate(r)) for r in cells[1:]]
+    return "\n".join(out)
+
+
+def _fmt_pose(p, R) -> str:
+    from .spatial import euler, so3
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ang = np.degrees(euler.matrix_to_euler(R, "xyz")) + 0.0
+    w = so3.log(R) + 0.0
+    return (f"position [m]        : {np.array2string(np.asarray(p), precision=6, suppress_small=True)}\n"
+            f"rotation vector [°] : {np.array2string(np.degrees(w), precision=4, suppress_small=True)}\n"
+            f"pitch-roll-yaw [°]  : {np.array2string(ang, precision=4, suppress_small=True)}  (fixed x-y-z)")
+
+
+# ---------------------------------------------------------------------------- commands
+def cmd_info(args) -> dict | str:
+    robot = _robot(args.robot)
+    d = {
+        "name": robot.name,
+        "limb_type": robot.limb_type,
+        "limb": robot.limb.description,
+        "n_legs": robot.n_legs,
+        "base_points": robot.a_A.tolist(),
+        "platform_points": robot.b_B.tolist(),
+        "home": _pose_json(robot.home_position, robot.home_rotation),
+        "home_leg_lengths": robot.home_leg_lengths.tolist(),
+        "leg_length_min": robot.l_min.tolist(),
+        "leg_length_max": robot.l_max.tolist(),
+        "base_joint_max_angle_deg": [_num(np.degrees(x)) for x in robot.base_joint_max_angle],
+        "platform_joint_max_angle_deg": [_num(np.degrees(x)) for x in robot.platform_joint_max_angle],
+        "leg_diameter": robot.leg_diameter,
+        "stiffness": robot.stiffness.tolist(),
+        "force_min": [_num(x) for x in robot.force_min],
+        "force_max": [_num(x) for x in robot.force_max],
+        "max_speed": [_num(x) for x in robot.max_speed],
+        "characteristic_length": robot.characteristic_length,
+    }
+    if args.json:
+        return d
+    rows = [
+        [i + 1, *np.round(robot.a_A[i], 4), *np.round(robot.b_B[i], 4), f"{robot.home_leg_lengths[i]:.4f}",
+         f"[{robot.l_min[i]:.3f}, {robot.l_max[i]:.3f}]"]
+        for i in range(robot.n_legs)
+    ]
+    txt = [
+        f"robot: {robot.name}  ({robot.limb_type}: {robot.limb.description})",
+        "",
+        _table(rows, ["leg", "a_x", "a_y", "a_z", "b_x", "b_y", "b_z", "l_home", "stroke [m]"]),
+        "",
+        "home pose:",
+        _fmt_pose(robot.home_position, robot.home_rotation),
+        "",
+        f"joint cones [°]     : base {_rng(np.degrees(robot.base_joint_max_angle))}, "
+        f"platform {_rng(np.degrees(robot.platform_joint_max_angle))}",
+        f"leg diameter [m]    : {robot.leg_diameter:g}",
+        f"stiffness [N/m]     : {_rng(robot.stiffness)}",
+        f"force range [N]     : [{_rng(robot.force_min)}, {_rng(robot.force_max)}]",
+        f"max speed [m/s]     : {_rng(robot.max_speed)}",
+        f"length scale [m]    : {robot.characteristic_length:g}  (for the scaled condition number)",
+    ]
+    return "\n".join(txt)
+
+
+def _rng(x) -> str:
+    x = np.asarray(x, float)
+    return f"{x[0]:g}" if np.all(x == x[0]) else f"{x.min():g}..{x.max():g}"
+
+
+def cmd_ik(args):
+    from .kinematics import feasibility, inverse_kinematics
+
+    robot = _robot(args.robot)
+    p, R = _pose(args, robot)
+    ik = inverse_kinematics(robot, p, R)
+    rep = feasibility(robot, p, R)
+    d = {
+        "pose": _pose_json(p, R),
+        "leg_lengths": ik.l.tolist(),
+        "leg_directions": ik.s_hat.tolist(),
+        "feasible": bool(rep.feasible),
+        "violations": rep.violations(),
+        "stroke_excess": rep.stroke_excess.tolist(),
+        "base_joint_angle_deg": np.degrees(rep.base_joint_angle).tolist(),
+        "platform_joint_angle_deg": np.degrees(rep.platform_joint_angle).tolist(),
+        "min_leg_clearance": _num(np.min(rep.leg_clearance)) if rep.leg_clearance.size else None,
+    }
+    code = 0 if rep.feasible else EXIT_FAILURE
+    if args.json:
+        return d, code
+    rows = [[i + 1, f"{ik.l[i]:.6f}", f"{-rep.stroke_excess[i] * 1e3:.2f}",
+             f"{np.degrees(rep.base_joint_angle[i]):.2f}", f"{np.degrees(rep.platform_joint_angle[i]):.2f}"]
+            for i in range(robot.n_legs)]
+    txt = [_fmt_pose(p, R), "", _table(rows, ["leg", "length [m]", "stroke margin [mm]", "base joint [°]",
+                                             "platform joint [°]"]), ""]
+    txt.append("feasible: yes" if rep.feasible else "feasible: NO\n  " + "\n  ".join(rep.violations()))
+    return "\n".join(txt), code
+
+
+def cmd_fk(args):
+    from .kinematics import SolveStatus, feasibility, forward_kinematics
+
+    robot = _robot(args.robot)
+    legs = _floats(args.legs, "--legs", robot.n_legs)
+    if np.any(legs <= 0):
+        raise CLIError(f"--legs: leg lengths must be positive (m), got {args.legs!r}")
+    p0, R0 = _pose(args, robot)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = forward_kinematics(robot, legs, p0=p0, R0=R0, tol=args.tol, max_iter=args.max_iter)
+    ok = res.status == SolveStatus.CONVERGED
+    rep = feasibility(robot, res.position, res.rotation)
+    d = {
+        **_pose_json(res.position, res.rotation),
+        "converged": bool(ok),
+        "status": res.status.name,
+        "iterations": int(res.iterations),
+        "residual": float(res.residual),
+        "feasible": bool(rep.feasible),
+        "violations": rep.violations(),
+    }
+    if args.json:
+        return d, (0 if ok else EXIT_FAILURE)
+    txt = [f"status: {res.status.name} after {res.iterations} iteration(s), relative residual {res.residual:.2e}"]
+    if ok:
+        txt += [_fmt_pose(res.position, res.rotation), "",
+                "feasible: yes" if rep.feasible else "feasible: NO\n  " + "\n  ".join(rep.violations())]
+    else:
+        txt.append("no solution found from this guess (try --position/--rotvec closer to the expected pose)")
+    return "\n".join(txt), (0 if ok else EXIT_FAILURE)
+
+
+def cmd_analyze(args):
+    from .differential import jacobian, singularity_measures
+    from .kinematics import feasibility, inverse_kinematics
+    from .statics import max_wrench
+    from .stiffness import stiffness_analysis, velocity_ellipsoid
+
+    robot = _robot(args.robot)
+    p, R = _pose(args, robot)
+    ik = inverse_kinematics(robot, p, R)
+    rep = feasibility(robot, p, R)
+    J = jacobian(robot, p, R)
+    sm = singularity_measures(robot, p, R)
+    st = stiffness_analysis(robot, p, R)
+    ve = velocity_ellipsoid(robot, p, R)
+    dirs = {"+x": [1, 0, 0, 0, 0, 0], "+y": [0, 1, 0, 0, 0, 0], "+z": [0, 0, 1, 0, 0, 0],
+            "-z": [0, 0, -1, 0, 0, 0], "+mx": [0, 0, 0, 1, 0, 0], "+mz": [0, 0, 0, 0, 0, 1]}
+    singular = bool(sm.near_singular)
+    caps = {}
+    if not singular and np.all(np.isfinite(robot.force_max)):
+        for k, v in dirs.items():
+            mw = max_wrench(robot, p, R, v)
+            caps[k] = {"max": _num(mw.scale), "limiting_leg": int(mw.limiting_leg) + 1}
+    d = {
+        "pose": _pose_json(p, R),
+        "leg_lengths": ik.l.tolist(),
+        "feasible": bool(rep.feasible),
+        "violations": rep.violations(),
+        "jacobian": J.tolist(),
+        "det_J": float(sm.det_J),
+        "sigma_min_scaled": float(sm.sigma_min),
+        "condition_number_scaled": _num(sm.condition_number),
+        "dexterity": float(sm.dexterity),
+        "length_scale": sm.length_scale,
+        "singularity": str(sm.kind),
+        "stiffness_matrix": st.K.tolist(),
+        "stiffness_eigenvalues": st.eigenvalues.tolist(),
+        "translational_stiffness": st.translational.tolist(),
+        "rotational_stiffness": st.rotational.tolist(),
+        "min_translational_stiffness": float(st.min_translational),
+        "velocity_ellipsoid_semi_axes": [_num(x) for x in ve.semi_axes],
+        "wrench_capacity": caps,
+    }
+    code = 0 if rep.feasible else EXIT_FAILURE
+    if args.json:
+        return d, code
+    rows = [[i + 1, f"{ik.l[i]:.6f}", f"{-rep.stroke_excess[i] * 1e3:.2f}", *[f"{x:+.4f}" for x in J[i]]]
+            for i in range(robot.n_legs)]
+    txt = [f"robot: {robot.name}", _fmt_pose(p, R), "",
+           _table(rows, ["leg", "length [m]", "margin [mm]", "J:s_x", "s_y", "s_z", "(b×s)_x", "(b×s)_y",
+                         "(b×s)_z"]), "",
+           "feasible: yes" if rep.feasible else "feasible: NO\n  " + "\n  ".join(rep.violations()), "",
+           f"singularity (Jacobian scaled by L_c = {sm.length_scale:.3g} m):",
+           f"  det J               : {float(sm.det_J):.6g} m³",
+           f"  σ_min (scaled)      : {float(sm.sigma_min):.6g}",
+           f"  condition number    : {float(sm.condition_number):.6g}",
+           f"  dexterity 1/κ       : {float(sm.dexterity):.6g}",
+           f"  classification      : {sm.kind}", "",
+           "stiffness (unloaded, K = Jᵀ𝒦J):",
+           f"  translational [N/µm]: {np.array2string(st.translational / 1e6, precision=3)}",
+           f"  rotational [N·m/µrad]: {np.array2string(st.rotational / 1e6, precision=3)}",
+           f"  min. translational, rotation free [N/µm]: {float(st.min_translational) / 1e6:.4g}", ""]
+    if caps:
+        txt.append("wrench capacity within actuator force limits:")
+        for k, v in caps.items():
+            unit = "N·m" if "m" in k[1:] else "N"
+            txt.append(f"  {k:>4}: {v['max']:.4g} {unit}  (limited by leg {v['limiting_leg']})")
+    elif singular:
+        txt.append("wrench capacity: not computed (near-singular pose)")
+    return "\n".join(txt), code
+
+
+def _violations_of(args) -> list[str]:
+    from .kinematics import feasibility
+
+    robot = _robot(args.robot)
+    p, R = _pose(args, robot)
+    return feasibility(robot, p, R).violations()[:3]
+
+
+COMMANDS = {"info": cmd_info, "ik": cmd_ik, "fk": cmd_fk, "analyze": cmd_analyze}
+
+
+_VALUE_OPTIONS = {"--position", "--rotvec", "--euler", "--quat", "--matrix", "--legs"}
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """Let ``--position -0.1,0,1`` work: argparse would take ``-0.1,0,1`` for an option."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a in _VALUE_OPTIONS and i + 1 < len(argv) and argv[i + 1].startswith("-"):
+            try:
+                [float(t) for t in argv[i + 1].split(",") if t]
+            except ValueError:
+                out.append(a)
+            else:
+                out.append(f"{a}={argv[i + 1]}")
+                i += 1
+        else:
+            out.append(a)
+        i += 1
+    return out
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``parallel-robots`` console script."""
+    parser = build_parser()
+    argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
+    try:
+        args = parser.parse_args(argv)
+        out = COMMANDS[args.command](args)
+        code = 0
+        if isinstance(out, tuple):
+            out, code = out
+        if args.json:
+            print(json.dumps(out, indent=2, allow_nan=False))
+        else:
+            print(out)
+        if code and args.command in ("ik", "analyze"):
+            print("parallel-robots: error: the pose is unreachable: " + "; ".join(out["violations"][:3] if
+                  isinstance(out, dict) else _violations_of(args)), file=sys.stderr)
+        elif code and args.command == "fk":
+            print("parallel-robots: error: forward kinematics did not converge from this guess", file=sys.stderr)
+        return code
+    except CLIError as exc:
+        print(f"parallel-robots: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except (ParallelRobotsError, ValueError, OSError) as exc:
+        if isinstance(exc, BrokenPipeError):
+            return 0
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        print(f"parallel-robots: error: {msg}", file=sys.stderr)
+        return EXIT_USAGE
+    except BrokenPipeError:  # output piped into `head` etc.
+        return 0
+    except KeyboardInterrupt:
+        print("parallel-robots: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,36 @@
+"""Shared boundary helpers of the kinematics and analysis functions."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validation import as_rotations, as_vectors, broadcast_batch
+from ..exceptions import InvalidInputError
+from ..model.robot import ParallelRobot
+
+__all__ = ["check_robot", "flat_poses", "unflatten"]
+
+
+def check_robot(robot) -> ParallelRobot:
+    if not isinstance(robot, ParallelRobot):
+        raise InvalidInputError(f"robot must be a ParallelRobot; got {type(robot).__name__}")
+    return robot
+
+
+def flat_poses(robot, p, R, *extra):
+    """Validate poses (and extra ``(array, core_ndim, name)`` items); flatten the batch.
+
+    Returns ``(batch_shape, p (N,3), R (N,3,3), [extras (N, ...)])`` as C-contiguous
+    float64 arrays.
+    """
+    check_robot(robot)
+    p = as_vectors(p, "p")
+    R = as_rotations(R, "R")
+    batch, arrs = broadcast_batch((p, 1, "p"), (R, 2, "R"), *extra)
+    N = int(np.prod(batch)) if batch else 1
+    out = [np.ascontiguousarray(x.reshape((N,) + x.shape[len(batch):])) for x in arrs]
+    return batch, out[0], out[1], out[2:]
+
+
+def unflatten(x: np.ndarray, batch: tuple[int, ...]) -> np.ndarray:
+    return x.reshape(batch + x.shape[1:])

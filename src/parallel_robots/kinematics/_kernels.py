@@ -1,0 +1,460 @@
+"""Numba kernels of the prismatic-leg (UPS/SPS) kinematics (Taghirad §3.3, §4.6).
+
+One implementation each; the public functions in `inverse`, `forward` and
+`parallel_robots.differential` validate inputs, broadcast batches and call these.
+All kernels take the robot's constant arrays ``a`` (n, 3) = ᴬaᵢ and ``b`` (n, 3) = ᴮbᵢ
+and flattened batches of poses ``p`` (N, 3), ``R`` (N, 3, 3).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# Status codes of the Newton solver (mirrored by `forward.SolveStatus`).
+ST_CONVERGED = 0
+ST_MAX_ITER = 1
+ST_SINGULAR = 2
+ST_STALLED = 3
+ST_BAD_LEGS = 4
+ST_BAD_GUESS = 5
+
+
+@njit(cache=True, fastmath=False)
+def leg_lengths_batch(a, b, p, R, out):
+    """l[k, i] = ‖p_k + R_k bᵢ − aᵢ‖ (eq. 14 in the norm form of errata 3.5)."""
+    N = p.shape[0]
+    n = a.shape[0]
+    for k in range(N):
+        px = p[k, 0]
+        py = p[k, 1]
+        pz = p[k, 2]
+        r00 = R[k, 0, 0]
+        r01 = R[k, 0, 1]
+        r02 = R[k, 0, 2]
+        r10 = R[k, 1, 0]
+        r11 = R[k, 1, 1]
+        r12 = R[k, 1, 2]
+        r20 = R[k, 2, 0]
+        r21 = R[k, 2, 1]
+        r22 = R[k, 2, 2]
+        for i in range(n):
+            bx = b[i, 0]
+            by = b[i, 1]
+            bz = b[i, 2]
+            dx = px + r00 * bx + r01 * by + r02 * bz - a[i, 0]
+            dy = py + r10 * bx + r11 * by + r12 * bz - a[i, 1]
+            dz = pz + r20 * bx + r21 * by + r22 * bz - a[i, 2]
+            out[k, i] = np.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+@njit(cache=True)
+def leg_kinematics_batch(a, b, p, R, d_out, l_out, s_out, bA_out):
+    """Leg vectors dᵢ, lengths lᵢ, unit vectors ŝᵢ and bᵢ = R ᴮbᵢ in {A} (eqs. 13-14)."""
+    N = p.shape[0]
+    n = a.shape[0]
+    for k in range(N):
+        for i in range(n):
+            for r in range(3):
+                bA_out[k, i, r] = R[k, r, 0] * b[i, 0] + R[k, r, 1] * b[i, 1] + R[k, r, 2] * b[i, 2]
+            dx = p[k, 0] + bA_out[k, i, 0] - a[i, 0]
+            dy = p[k, 1] + bA_out[k, i, 1] - a[i, 1]
+            dz = p[k, 2] + bA_out[k, i, 2] - a[i, 2]
+            ll = np.sqrt(dx * dx + dy * dy + dz * dz)
+            d_out[k, i, 0] = dx
+            d_out[k, i, 1] = dy
+            d_out[k, i, 2] = dz
+            l_out[k, i] = ll
+            inv = 1.0 / ll if ll > 0.0 else 0.0
+            s_out[k, i, 0] = dx * inv
+            s_out[k, i, 1] = dy * inv
+            s_out[k, i, 2] = dz * inv
+
+
+@njit(cache=True, inline="always")
+def _jacobian_rows(a, b, p, R, J, l):
+    """Fill J (n, 6) rows [ŝᵢᵀ, (bᵢ × ŝᵢ)ᵀ] (eq. 33) and l (n,) for one pose."""
+    n = a.shape[0]
+    for i in range(n):
+        bx = R[0, 0] * b[i, 0] + R[0, 1] * b[i, 1] + R[0, 2] * b[i, 2]
+        by = R[1, 0] * b[i, 0] + R[1, 1] * b[i, 1] + R[1, 2] * b[i, 2]
+        bz = R[2, 0] * b[i, 0] + R[2, 1] * b[i, 1] + R[2, 2] * b[i, 2]
+        dx = p[0] + bx - a[i, 0]
+        dy = p[1] + by - a[i, 1]
+        dz = p[2] + bz - a[i, 2]
+        ll = np.sqrt(dx * dx + dy * dy + dz * dz)
+        l[i] = ll
+        inv = 1.0 / ll if ll > 0.0 else 0.0
+        sx = dx * inv
+        sy = dy * inv
+        sz = dz * inv
+        J[i, 0] = sx
+        J[i, 1] = sy
+        J[i, 2] = sz
+        J[i, 3] = by * sz - bz * sy
+        J[i, 4] = bz * sx - bx * sz
+        J[i, 5] = bx * sy - by * sx
+
+
+@njit(cache=True)
+def jacobian_batch(a, b, p, R, J_out):
+    """J[k] (n, 6) at each pose k (eq. 33, b in {A} per errata C-3)."""
+    N = p.shape[0]
+    l = np.empty(a.shape[0])
+    for k in range(N):
+        _jacobian_rows(a, b, p[k], R[k], J_out[k], l)
+
+
+@njit(cache=True)
+def jacobian_dot_batch(a, b, p, R, V, Jd_out):
+    """J̇[k]: rows [ṡᵢᵀ, (ḃᵢ × ŝᵢ + bᵢ × ṡᵢ)ᵀ] with ḃᵢ = ω × bᵢ, ṡᵢ = Pᵢ (v + ω × bᵢ)/lᵢ (errata 4.6)."""
+    N = p.shape[0]
+    n = a.shape[0]
+    for k in range(N):
+        vx, vy, vz = V[k, 0], V[k, 1], V[k, 2]
+        wx, wy, wz = V[k, 3], V[k, 4], V[k, 5]
+        for i in range(n):
+            bx = R[k, 0, 0] * b[i, 0] + R[k, 0, 1] * b[i, 1] + R[k, 0, 2] * b[i, 2]
+            by = R[k, 1, 0] * b[i, 0] + R[k, 1, 1] * b[i, 1] + R[k, 1, 2] * b[i, 2]
+            bz = R[k, 2, 0] * b[i, 0] + R[k, 2, 1] * b[i, 1] + R[k, 2, 2] * b[i, 2]
+            dx = p[k, 0] + bx - a[i, 0]
+            dy = p[k, 1] + by - a[i, 1]
+            dz = p[k, 2] + bz - a[i, 2]
+            ll = np.sqrt(dx * dx + dy * dy + dz * dz)
+            sx, sy, sz = dx / ll, dy / ll, dz / ll
+            # ḃ = ω × b
+            bdx = wy * bz - wz * by
+            bdy = wz * bx - wx * bz
+            bdz = wx * by - wy * bx
+            # velocity of B_i: v_b = v + ω × b
+            ux, uy, uz = vx + bdx, vy + bdy, vz + bdz
+            us = ux * sx + uy * sy + uz * sz
+            # ṡ = (I − ŝŝᵀ) v_b / l
+            sdx = (ux - us * sx) / ll
+            sdy = (uy - us * sy) / ll
+            sdz = (uz - us * sz) / ll
+            Jd_out[k, i, 0] = sdx
+            Jd_out[k, i, 1] = sdy
+            Jd_out[k, i, 2] = sdz
+            Jd_out[k, i, 3] = (bdy * sz - bdz * sy) + (by * sdz - bz * sdy)
+            Jd_out[k, i, 4] = (bdz * sx - bdx * sz) + (bz * sdx - bx * sdz)
+            Jd_out[k, i, 5] = (bdx * sy - bdy * sx) + (bx * sdy - by * sdx)
+
+
+@njit(cache=True, inline="always")
+def _so3_exp_left_multiply(w0, w1, w2, R, Rout):
+    """Rout = exp([w]×) R (Rodrigues, errata 2.3), Taylor series for tiny angles."""
+    th2 = w0 * w0 + w1 * w1 + w2 * w2
+    if th2 < 1e-12:
+        # sin θ/θ ≈ 1 − θ²/6, (1 − cos θ)/θ² ≈ 1/2 − θ²/24 (error < 1e-25)
+        A = 1.0 - th2 / 6.0
+        B = 0.5 - th2 / 24.0
+    else:
+        th = np.sqrt(th2)
+        A = np.sin(th) / th
+        B = (1.0 - np.cos(th)) / th2
+    E00 = 1.0 - B * (w1 * w1 + w2 * w2)
+    E11 = 1.0 - B * (w0 * w0 + w2 * w2)
+    E22 = 1.0 - B * (w0 * w0 + w1 * w1)
+    E01 = B * w0 * w1 - A * w2
+    E10 = B * w0 * w1 + A * w2
+    E02 = B * w0 * w2 + A * w1
+    E20 = B * w0 * w2 - A * w1
+    E12 = B * w1 * w2 - A * w0
+    E21 = B * w1 * w2 + A * w0
+    for c in range(3):
+        x0 = R[0, c]
+        x1 = R[1, c]
+        x2 = R[2, c]
+        Rout[0, c] = E00 * x0 + E01 * x1 + E02 * x2
+        Rout[1, c] = E10 * x0 + E11 * x1 + E12 * x2
+        Rout[2, c] = E20 * x0 + E21 * x1 + E22 * x2
+
+
+@njit(cache=True, inline="always")
+def _solve_inplace(A, x, n):
+    """Solve A y = x for y in place (Gaussian elimination, partial pivoting).
+
+    A (n, n) is overwritten.  Returns the smallest |pivot| relative to the largest
+    |entry| of A (0.0 means exactly singular), a cheap conditioning indicator.
+    """
+    amax = 0.0
+    for i in range(n):
+        for j in range(n):
+            v = abs(A[i, j])
+            if v > amax:
+                amax = v
+    if amax == 0.0:
+        return 0.0
+    minpiv = np.inf
+    for c in range(n):
+        piv = c
+        pv = abs(A[c, c])
+        for r in range(c + 1, n):
+            v = abs(A[r, c])
+            if v > pv:
+                pv = v
+                piv = r
+        if pv < minpiv:
+            minpiv = pv
+        if pv == 0.0:
+            return 0.0
+        if piv != c:
+            for j in range(n):
+                t = A[c, j]
+                A[c, j] = A[piv, j]
+                A[piv, j] = t
+            t = x[c]
+            x[c] = x[piv]
+            x[piv] = t
+        inv = 1.0 / A[c, c]
+        for r in range(c + 1, n):
+            f = A[r, c] * inv
+            if f != 0.0:
+                for j in range(c + 1, n):
+                    A[r, j] -= f * A[c, j]
+                x[r] -= f * x[c]
+    for c in range(n - 1, -1, -1):
+        s = x[c]
+        for j in range(c + 1, n):
+            s -= A[c, j] * x[j]
+        x[c] = s / A[c, c]
+    return minpiv / amax
+
+
+@njit(cache=True, inline="always")
+def _rel_residual(l_meas, l, n):
+    m = 0.0
+    for i in range(n):
+        v = abs(l_meas[i] - l[i]) / l_meas[i]
+        if v > m:
+            m = v
+    return m
+
+
+@njit(cache=True, inline="always")
+def _check_inputs(l_meas, p0, R0, n):
+    for i in range(n):
+        if not (np.isfinite(l_meas[i]) and l_meas[i] > 0.0):
+            return ST_BAD_LEGS
+    for i in range(3):
+        if not np.isfinite(p0[i]):
+            return ST_BAD_GUESS
+    # orthonormality of the guess (1e-9, as `_validation.ROTATION_TOL`)
+    for i in range(3):
+        for j in range(3):
+            s = R0[0, i] * R0[0, j] + R0[1, i] * R0[1, j] + R0[2, i] * R0[2, j]
+            t = 1.0 if i == j else 0.0
+            if not (abs(s - t) <= 1e-9):
+                return ST_BAD_GUESS
+    det = (
+        R0[0, 0] * (R0[1, 1] * R0[2, 2] - R0[1, 2] * R0[2, 1])
+        - R0[0, 1] * (R0[1, 0] * R0[2, 2] - R0[1, 2] * R0[2, 0])
+        + R0[0, 2] * (R0[1, 0] * R0[2, 1] - R0[1, 1] * R0[2, 0])
+    )
+    if not (abs(det - 1.0) <= 1e-9):
+        return ST_BAD_GUESS
+    return ST_CONVERGED
+
+
+@njit(cache=True)
+def fk_newton(a, b, l_meas, p0, R0, tol, max_iter, p_out, R_out, J, l, dx, Rtmp, ptmp, ltmp):
+    """Newton-Raphson forward kinematics on SE(3) (errata 3.7), one pose.
+
+    r = L_meas − L(p, R); solve J δX = r; p ← p + δp; R ← exp([δθ]×) R.
+    A backtracking step (halving up to 8 times) keeps the residual from growing, so a
+    poor guess does not throw the iterate far away.  Work arrays are passed in so a
+    caller in a loop allocates nothing.
+
+    Returns (status, iterations, relative residual max|rᵢ|/lᵢ, pivot ratio of the
+    last factorisation).
+    """
+    n = a.shape[0]
+    st = _check_inputs(l_meas, p0, R0, n)
+    if st != ST_CONVERGED:
+        return st, 0, np.inf, 0.0
+    for i in range(3):
+        p_out[i] = p0[i]
+        for j in range(3):
+            R_out[i, j] = R0[i, j]
+    _jacobian_rows(a, b, p_out, R_out, J, l)
+    res = _rel_residual(l_meas, l, n)
+    piv = 1.0
+    it = 0
+    while res > tol:
+        if it >= max_iter:
+            return ST_MAX_ITER, it, res, piv
+        it += 1
+        for i in range(n):
+            dx[i] = l_meas[i] - l[i]
+        piv = _solve_inplace(J, dx, n)
+        if piv < 1e-14:
+            return ST_SINGULAR, it, res, piv
+        step = 1.0
+        accepted = False
+        for _ in range(9):
+            for i in range(3):
+                ptmp[i] = p_out[i] + step * dx[i]
+            _so3_exp_left_multiply(step * dx[3], step * dx[4], step * dx[5], R_out, Rtmp)
+            _jacobian_rows(a, b, ptmp, Rtmp, J, ltmp)
+            new_res = _rel_residual(l_meas, ltmp, n)
+            if new_res < res or new_res <= tol:
+                accepted = True
+                break
+            step *= 0.5
+        if not accepted:
+            # Newton direction gives no decrease: at the floating-point floor or stuck.
+            _jacobian_rows(a, b, p_out, R_out, J, l)
+            return ST_STALLED, it, res, piv
+        for i in range(3):
+            p_out[i] = ptmp[i]
+            for j in range(3):
+                R_out[i, j] = Rtmp[i, j]
+        for i in range(n):
+            l[i] = ltmp[i]
+        res = new_res
+    return ST_CONVERGED, it, res, piv
+
+
+@njit(cache=True)
+def fk_newton_batch(a, b, L, P0, R0, tol, max_iter, P_out, R_out, status, iters, resid, pivots):
+    """`fk_newton` for N independent (legs, guess) pairs."""
+    N = L.shape[0]
+    n = a.shape[0]
+    J = np.empty((n, 6))
+    l = np.empty(n)
+    dx = np.empty(n)
+    Rtmp = np.empty((3, 3))
+    ptmp = np.empty(3)
+    ltmp = np.empty(n)
+    for k in range(N):
+        st, it, r, pv = fk_newton(a, b, L[k], P0[k], R0[k], tol, max_iter, P_out[k], R_out[k], J, l, dx, Rtmp,
+                                  ptmp, ltmp)
+        status[k] = st
+        iters[k] = it
+        resid[k] = r
+        pivots[k] = pv
+
+
+@njit(cache=True)
+def fk_track(a, b, L, p0, R0, tol, max_iter, P_out, R_out, status, iters, resid, dets):
+    """Tracking FK: sample k starts from the solution of sample k − 1 (errata 3.7).
+
+    After a failed sample the next one restarts from the last good solution.  ``dets``
+    receives det J at each solution (sign changes flag a crossing between assembly modes).
+    """
+    N = L.shape[0]
+    n = a.shape[0]
+    J = np.empty((n, 6))
+    l = np.empty(n)
+    dx = np.empty(n)
+    Rtmp = np.empty((3, 3))
+    ptmp = np.empty(3)
+    ltmp = np.empty(n)
+    pg = p0.copy()
+    Rg = R0.copy()
+    for k in range(N):
+        st, it, r, pv = fk_newton(a, b, L[k], pg, Rg, tol, max_iter, P_out[k], R_out[k], J, l, dx, Rtmp,
+                                  ptmp, ltmp)
+        status[k] = st
+        iters[k] = it
+        resid[k] = r
+        _jacobian_rows(a, b, P_out[k], R_out[k], J, l)
+        dets[k] = np.linalg.det(J) if n == 6 else np.nan
+        if st == ST_CONVERGED:
+            for i in range(3):
+                pg[i] = P_out[k, i]
+                for j in range(3):
+                    Rg[i, j] = R_out[k, i, j]
+
+
+@njit(cache=True)
+def feasibility_batch(a, b, p, R, ax_base, ax_plat, pairs, diameter, l_out, base_angle, plat_angle, clearance):
+    """Leg lengths, passive-joint cone angles and leg-leg clearances (errata 3.6).
+
+    base_angle[k, i]: angle between ŝᵢ and the base cone axis (in {A});
+    plat_angle[k, i]: angle between ŝᵢ and R · (platform cone axis in {B});
+    clearance[k, m]: distance between the leg segments of pair m minus the leg diameter.
+    """
+    N = p.shape[0]
+    n = a.shape[0]
+    npairs = pairs.shape[0]
+    Bw = np.empty((n, 3))
+    S = np.empty((n, 3))
+    for k in range(N):
+        for i in range(n):
+            for r in range(3):
+                Bw[i, r] = p[k, r] + R[k, r, 0] * b[i, 0] + R[k, r, 1] * b[i, 1] + R[k, r, 2] * b[i, 2]
+            dx = Bw[i, 0] - a[i, 0]
+            dy = Bw[i, 1] - a[i, 1]
+            dz = Bw[i, 2] - a[i, 2]
+            ll = np.sqrt(dx * dx + dy * dy + dz * dz)
+            l_out[k, i] = ll
+            inv = 1.0 / ll if ll > 0.0 else 0.0
+            S[i, 0] = dx * inv
+            S[i, 1] = dy * inv
+            S[i, 2] = dz * inv
+            cb = S[i, 0] * ax_base[i, 0] + S[i, 1] * ax_base[i, 1] + S[i, 2] * ax_base[i, 2]
+            # platform axis rotated into {A}
+            ux = R[k, 0, 0] * ax_plat[i, 0] + R[k, 0, 1] * ax_plat[i, 1] + R[k, 0, 2] * ax_plat[i, 2]
+            uy = R[k, 1, 0] * ax_plat[i, 0] + R[k, 1, 1] * ax_plat[i, 1] + R[k, 1, 2] * ax_plat[i, 2]
+            uz = R[k, 2, 0] * ax_plat[i, 0] + R[k, 2, 1] * ax_plat[i, 1] + R[k, 2, 2] * ax_plat[i, 2]
+            cp = S[i, 0] * ux + S[i, 1] * uy + S[i, 2] * uz
+            base_angle[k, i] = np.arccos(min(1.0, max(-1.0, cb)))
+            plat_angle[k, i] = np.arccos(min(1.0, max(-1.0, cp)))
+        for m in range(npairs):
+            i = pairs[m, 0]
+            j = pairs[m, 1]
+            clearance[k, m] = _segment_distance(a[i], Bw[i], a[j], Bw[j]) - diameter
+
+
+@njit(cache=True, inline="always")
+def _segment_distance(P0, P1, Q0, Q1):
+    """Minimum distance between segments P0P1 and Q0Q1 (clamped closest points)."""
+    ux = P1[0] - P0[0]
+    uy = P1[1] - P0[1]
+    uz = P1[2] - P0[2]
+    vx = Q1[0] - Q0[0]
+    vy = Q1[1] - Q0[1]
+    vz = Q1[2] - Q0[2]
+    wx = P0[0] - Q0[0]
+    wy = P0[1] - Q0[1]
+    wz = P0[2] - Q0[2]
+    A = ux * ux + uy * uy + uz * uz
+    B = ux * vx + uy * vy + uz * vz
+    C = vx * vx + vy * vy + vz * vz
+    D = ux * wx + uy * wy + uz * wz
+    E = vx * wx + vy * wy + vz * wz
+    den = A * C - B * B
+    if den > 1e-14 * A * C:
+        s = (B * E - C * D) / den
+        s = min(1.0, max(0.0, s))
+    else:
+        s = 0.0
+    t = (B * s + E) / C
+    if t < 0.0:
+        t = 0.0
+        s = min(1.0, max(0.0, -D / A))
+    elif t > 1.0:
+        t = 1.0
+        s = min(1.0, max(0.0, (B - D) / A))
+    dx = wx + s * ux - t * vx
+    dy = wy + s * uy - t * vy
+    dz = wz + s * uz - t * vz
+    return np.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+@njit(cache=True)
+def fk_single(a, b, l_meas, p0, R0, tol, max_iter):
+    """`fk_newton` for one pose, allocating its outputs (the low-overhead Python path)."""
+    n = a.shape[0]
+    p_out = np.empty(3)
+    R_out = np.empty((3, 3))
+    J = np.empty((n, 6))
+    l = np.empty(n)
+    dx = np.empty(n)
+    Rtmp = np.empty((3, 3))
+    ptmp = np.empty(3)
+    ltmp = np.empty(n)
+    st, it, r, pv = fk_newton(a, b, l_meas, p0, R0, tol, max_iter, p_out, R_out, J, l, dx, Rtmp, ptmp, ltmp)
+    return p_out, R_out, st, it, r, pv

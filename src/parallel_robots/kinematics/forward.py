@@ -1,0 +1,331 @@
+"""Forward kinematics by Newton-Raphson on SE(3) (Taghirad §3.3d; errata 3.7).
+
+Functions: `forward_kinematics` (one solution from a guess, batched) and
+`track_forward_kinematics` (a sequence of leg-length vectors with warm starts and
+assembly-mode jump detection).  Both return result records with a `SolveStatus`.
+"""
+
+from __future__ import annotations
+
+import enum
+import warnings
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from .._validation import as_positive_scalar, as_rotations, as_vectors, broadcast_batch
+from ..exceptions import AssemblyModeWarning, ConvergenceError, ConvergenceWarning, InvalidInputError
+from . import _kernels as K
+from ._common import check_robot
+
+__all__ = ["SolveStatus", "FKResult", "FKTrack", "forward_kinematics", "track_forward_kinematics"]
+
+
+class SolveStatus(enum.IntEnum):
+    """Outcome of an iterative solve.  Only ``CONVERGED`` means the tolerance was met."""
+
+    CONVERGED = K.ST_CONVERGED
+    MAX_ITERATIONS = K.ST_MAX_ITER
+    SINGULAR_JACOBIAN = K.ST_SINGULAR
+    STALLED = K.ST_STALLED
+    INVALID_LEGS = K.ST_BAD_LEGS
+    INVALID_GUESS = K.ST_BAD_GUESS
+
+
+_STATUS = tuple(SolveStatus(i) for i in range(len(SolveStatus)))
+
+
+class FKResult(NamedTuple):
+    """Result of `forward_kinematics` (arrays carry the batch shape of the input).
+
+    Attributes
+    ----------
+    position : ndarray (..., 3)
+        O_B in {A}, m.
+    rotation : ndarray (..., 3, 3)
+        ᴬR_B.
+    status : SolveStatus or ndarray of int (...)
+        `SolveStatus` for a single pose; an int array of its values for a batch.
+    iterations : int or ndarray (...)
+        Newton iterations used.
+    residual : float or ndarray (...)
+        max |l_meas,i − lᵢ(pose)| / l_meas,i at the returned pose.
+    pivot_ratio : float or ndarray (...)
+        Smallest |pivot| / largest |entry| of the LU factorisation of J at the last
+        Newton step: a cheap conditioning indicator (0 = singular; see
+        `differential.singularity_measures` for the real condition number).
+    """
+
+    position: np.ndarray
+    rotation: np.ndarray
+    status: SolveStatus | np.ndarray
+    iterations: int | np.ndarray
+    residual: float | np.ndarray
+    pivot_ratio: float | np.ndarray
+
+    @property
+    def converged(self):
+        """True where ``status == CONVERGED`` (residual ≤ tol)."""
+        return self.status == SolveStatus.CONVERGED
+
+
+def _guess(robot, p0, R0):
+    p = robot.home_position if p0 is None else as_vectors(p0, "p0")
+    R = robot.home_rotation if R0 is None else as_rotations(R0, "R0")
+    return p, R
+
+
+def _tol_iter(tol, max_iter):
+    tol = as_positive_scalar(tol, "tol")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, int | np.integer) or max_iter < 1:
+        raise InvalidInputError(f"max_iter must be a positive integer; got {max_iter!r}")
+    return tol, int(max_iter)
+
+
+def _raise_bad(st, l, p0, R0):
+    if st == K.ST_BAD_LEGS:
+        bad = [float(x) for x in np.ravel(l) if not (np.isfinite(x) and x > 0)]
+        raise InvalidInputError(f"l must hold finite, positive leg lengths (m); got {bad[0]!r}")
+    raise InvalidInputError("the initial guess (p0, R0) must be finite with R0 a rotation matrix")
+
+
+def forward_kinematics(robot, l, *, p0=None, R0=None, tol=1e-12, max_iter=50, raise_on_failure=False) -> FKResult:
+    """Pose of the platform from its leg lengths, one assembly mode (Taghirad §3.3d).
+
+    Newton-Raphson on SE(3) from a guess (errata 3.7): r = L − L(p, R), solve
+    J δX = r with δX = [δp; δθ], update p ← p + δp, R ← exp([δθ]×) R (never through
+    Euler angles), with step halving when the residual would grow.
+
+    Parameters
+    ----------
+    robot : ParallelRobot
+    l : array_like, shape (..., n)
+        Measured leg lengths, m.
+    p0 : array_like (..., 3), optional, keyword-only
+        Initial guess of O_B in {A}; default the robot's home position.
+    R0 : array_like (..., 3, 3), optional, keyword-only
+        Initial guess of ᴬR_B; default the home rotation.
+    tol : float
+        Convergence when max |rᵢ| / lᵢ ≤ tol (relative leg-length residual).
+    max_iter : int
+        Newton iterations at most.
+    raise_on_failure : bool
+        Raise `ConvergenceError` instead of warning when a solve fails.
+
+    Returns
+    -------
+    FKResult
+        ``position``, ``rotation``, ``status``, ``iterations``, ``residual``, ``pivot_ratio``.
+
+    Warns
+    -----
+    ConvergenceWarning
+        Some solve did not converge (and ``raise_on_failure`` is false).
+
+    Notes
+    -----
+    The solution found is the assembly mode the iteration is attracted to from the
+    guess; ``status`` is ``CONVERGED`` only if the residual meets ``tol``.  The single
+    pose path is one compiled call: ~1-3 µs with a warm start (see ``benchmarks/``).
+
+    References
+    ----------
+    Taghirad §3.3d; errata 3.7 (Newton-Raphson on the twist).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from parallel_robots import default_hexapod, leg_lengths, forward_kinematics
+    >>> r = default_hexapod()
+    >>> l = leg_lengths(r, [0.05, 0.0, 1.02], np.eye(3))
+    >>> res = forward_kinematics(r, l)
+    >>> bool(res.converged), res.position.round(6)
+    (True, array([0.05, 0.  , 1.02]))
+    """
+    check_robot(robot)
+    n = robot.n_legs
+    if not (isinstance(tol, float) and 0.0 < tol < np.inf and type(max_iter) is int and max_iter >= 1):
+        tol, max_iter = _tol_iter(tol, max_iter)
+    # Fast path: one pose, float64 arrays; the kernel checks finiteness and R0 itself.
+    if type(l) is np.ndarray and l.shape == (n,) and l.dtype == np.float64:
+        lf = l
+    else:
+        lf = as_vectors(l, "l", n, finite=False)
+    if lf.ndim == 1:
+        pg = robot.home_position if p0 is None else as_vectors(p0, "p0", finite=False)
+        Rg = robot.home_rotation if R0 is None else as_rotations(R0, "R0") if not (
+            type(R0) is np.ndarray and R0.shape == (3, 3) and R0.dtype == np.float64) else R0
+        if pg.shape == (3,) and Rg.shape == (3, 3):
+            p, R, st, it, res, pv = K.fk_single(robot.a_A, robot.b_B, lf, pg, Rg, tol, max_iter)
+            if st >= K.ST_BAD_LEGS:
+                _raise_bad(st, lf, pg, Rg)
+            out = FKResult(p, R, _STATUS[st], it, res, pv)
+            if st != K.ST_CONVERGED:
+                _fail(out, raise_on_failure, tol)
+            return out
+    # Batched path
+    lf = as_vectors(lf, "l", n)
+    pg, Rg = _guess(robot, p0, R0)
+    batch, (lb, pb, Rb) = broadcast_batch((lf, 1, "l"), (np.asarray(pg, float), 1, "p0"),
+                                          (np.asarray(Rg, float), 2, "R0"))
+    N = int(np.prod(batch)) if batch else 1
+    Lf = np.ascontiguousarray(lb.reshape(N, n))
+    P0 = np.ascontiguousarray(pb.reshape(N, 3))
+    RR0 = np.ascontiguousarray(Rb.reshape(N, 3, 3))
+    P = np.empty((N, 3))
+    RR = np.empty((N, 3, 3))
+    st = np.empty(N, dtype=np.int64)
+    it = np.empty(N, dtype=np.int64)
+    res = np.empty(N)
+    pv = np.empty(N)
+    K.fk_newton_batch(robot.a_A, robot.b_B, Lf, P0, RR0, tol, max_iter, P, RR, st, it, res, pv)
+    if np.any(st >= K.ST_BAD_LEGS):
+        k = int(np.argmax(st >= K.ST_BAD_LEGS))
+        _raise_bad(int(st[k]), Lf[k], P0[k], RR0[k])
+    out = FKResult(P.reshape(batch + (3,)), RR.reshape(batch + (3, 3)), st.reshape(batch), it.reshape(batch),
+                   res.reshape(batch), pv.reshape(batch))
+    if np.any(st != K.ST_CONVERGED):
+        _fail(out, raise_on_failure, tol)
+    return out
+
+
+def _fail(res: FKResult, raise_on_failure: bool, tol: float) -> None:
+    st = np.asarray(res.status)
+    bad = int(np.count_nonzero(st != K.ST_CONVERGED))
+    first = _STATUS[int(np.ravel(st)[np.argmax(np.ravel(st) != K.ST_CONVERGED)])]
+    r = float(np.max(np.ravel(res.residual)[np.ravel(st) != K.ST_CONVERGED]))
+    msg = (f"forward kinematics did not converge for {bad} of {st.size} pose(s) "
+           f"(first status {first.name}, residual {r:.3g} > tol {tol:g}); "
+           "try a guess closer to the solution (e.g. the previous sample) or check the leg lengths")
+    if raise_on_failure:
+        raise ConvergenceError(msg)
+    warnings.warn(msg, ConvergenceWarning, stacklevel=3)
+
+
+@dataclass(frozen=True)
+class FKTrack:
+    """Result of `track_forward_kinematics` for T samples.
+
+    Attributes
+    ----------
+    position : ndarray (T, 3)
+    rotation : ndarray (T, 3, 3)
+    status : ndarray of int (T,)
+        `SolveStatus` values.
+    iterations : ndarray (T,)
+    residual : ndarray (T,)
+    det_J : ndarray (T,)
+        det J at each solution (m³); a sign change means the path crossed between
+        assembly modes (through or across a forward singularity, §4.5b).
+    mode_jump : ndarray of bool (T,)
+        Sample k is suspected to be on another assembly mode than sample k − 1: det J
+        changed sign, or the pose step differs from the first-order prediction
+        J⁻¹ ΔL by more than ``jump_ratio`` times the predicted step.
+    """
+
+    position: np.ndarray
+    rotation: np.ndarray
+    status: np.ndarray
+    iterations: np.ndarray
+    residual: np.ndarray
+    det_J: np.ndarray
+    mode_jump: np.ndarray
+
+    @property
+    def converged(self) -> np.ndarray:
+        return self.status == SolveStatus.CONVERGED
+
+
+def track_forward_kinematics(robot, L, *, p0=None, R0=None, tol=1e-12, max_iter=50, jump_ratio=0.5,
+                             raise_on_failure=False) -> FKTrack:
+    """Forward kinematics along a sequence of leg lengths, warm-started (errata 3.7).
+
+    Sample k starts Newton's method from the solution of sample k − 1 (the first from
+    ``p0, R0``, default home), so the solver follows one assembly mode along a smooth
+    motion.
+
+    Parameters
+    ----------
+    robot : ParallelRobot
+    L : array_like, shape (T, n)
+        Leg lengths at successive samples, m.
+    p0, R0 : array_like (3,), (3, 3), optional, keyword-only
+        Guess for the first sample; default the home pose.
+    tol, max_iter, raise_on_failure
+        As in `forward_kinematics`.
+    jump_ratio : float
+        Threshold of the jump test (see `FKTrack.mode_jump`); steps are compared in the
+        scaled norm ‖[δp; L_c δθ]‖ with L_c the robot's characteristic length.
+
+    Returns
+    -------
+    FKTrack
+
+    Warns
+    -----
+    AssemblyModeWarning
+        Some sample was flagged in ``mode_jump``.
+    ConvergenceWarning
+        Some sample did not converge.
+
+    References
+    ----------
+    Taghirad §3.3d, §4.5b; errata 3.7.
+    """
+    check_robot(robot)
+    n = robot.n_legs
+    tol, max_iter = _tol_iter(tol, max_iter)
+    jump_ratio = as_positive_scalar(jump_ratio, "jump_ratio")
+    Lf = as_vectors(L, "L", n)
+    if Lf.ndim != 2:
+        raise InvalidInputError(f"L must have shape (T, {n}); got shape {Lf.shape}")
+    if np.any(Lf <= 0):
+        raise InvalidInputError("L must hold positive leg lengths (m)")
+    pg, Rg = _guess(robot, p0, R0)
+    if pg.shape != (3,) or Rg.shape != (3, 3):
+        raise InvalidInputError("p0 and R0 must be a single pose, shapes (3,) and (3, 3)")
+    T = Lf.shape[0]
+    Lc = np.ascontiguousarray(Lf)
+    P = np.empty((T, 3))
+    RR = np.empty((T, 3, 3))
+    st = np.empty(T, dtype=np.int64)
+    it = np.empty(T, dtype=np.int64)
+    res = np.empty(T)
+    det = np.empty(T)
+    K.fk_track(robot.a_A, robot.b_B, Lc, np.ascontiguousarray(pg, dtype=float),
+               np.ascontiguousarray(Rg, dtype=float), tol, max_iter, P, RR, st, it, res, det)
+    jump = np.zeros(T, dtype=bool)
+    if T > 1:
+        from ..spatial import so3
+
+        J = np.empty((T, n, 6))
+        K.jacobian_batch(robot.a_A, robot.b_B, P, RR, J)
+        ok = st == K.ST_CONVERGED
+        dL = Lc[1:] - Lc[:-1]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                pred = np.linalg.solve(J[:-1], dL[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                pred = np.full((T - 1, 6), np.nan)
+        actual = np.concatenate([P[1:] - P[:-1], so3.log(RR[1:] @ np.swapaxes(RR[:-1], -1, -2))], axis=1)
+        scale = np.array([1.0, 1.0, 1.0, robot.characteristic_length, robot.characteristic_length,
+                          robot.characteristic_length])
+        err = np.linalg.norm((actual - pred) * scale, axis=1)
+        size = np.linalg.norm(pred * scale, axis=1)
+        flip = np.sign(det[1:]) != np.sign(det[:-1])
+        jump[1:] = (ok[1:] & ok[:-1]) & (flip | ~(err <= jump_ratio * size + 1e-9 * robot.characteristic_length))
+    out = FKTrack(P, RR, st, it, res, det, jump)
+    if np.any(st != K.ST_CONVERGED):
+        k = int(np.argmax(st != K.ST_CONVERGED))
+        msg = (f"tracking forward kinematics failed at {int(np.sum(st != 0))} of {T} samples "
+               f"(first at sample {k}: {_STATUS[int(st[k])].name}, residual {res[k]:.3g})")
+        if raise_on_failure:
+            raise ConvergenceError(msg)
+        warnings.warn(msg, ConvergenceWarning, stacklevel=2)
+    if np.any(jump):
+        ks = np.nonzero(jump)[0]
+        warnings.warn(f"forward kinematics may have jumped to another assembly mode at sample(s) {ks[:10].tolist()}"
+                      " (det J sign change or unexpectedly large step)", AssemblyModeWarning, stacklevel=2)
+    return out

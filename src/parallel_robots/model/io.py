@@ -1,0 +1,411 @@
+"""Robot files in TOML: load, save, dict round trip.
+
+Schema (version 1; lengths in m, forces in N, stiffness in N/m, angles in rad or, with
+a ``_deg`` suffix, in degrees; every key not listed here is an error)::
+
+    schema = 1                      # optional
+    name = "my-hexapod"             # optional
+    limb_type = "UPS"               # optional: "UPS" (default) or "SPS"
+
+    [geometry]                      # either explicit points ...
+    base_points = [[x, y, z], ...]          # 6 points, {A}
+    platform_points = [[x, y, z], ...]      # 6 points, {B}
+    # ... or exactly one generator table:
+    [geometry.symmetric]            # symmetric 6-6 (see presets.symmetric_points)
+    base_radius = 1.0
+    platform_radius = 0.6
+    base_half_angle_deg = 15.0      # or base_half_angle (rad)
+    platform_half_angle_deg = 15.0  # or platform_half_angle (rad)
+    home_height = 1.0
+    [geometry.three_six]            # 3-6 (see presets.three_six)
+    base_radius = 1.0
+    platform_radius = 0.5
+    base_half_angle_deg = 15.0
+    home_height = 1.0
+
+    [home]                          # optional (required height comes from the generator)
+    position = [0.0, 0.0, 1.0]
+    rotation = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
+
+    [limits]
+    leg_length = [0.90, 1.45]       # required: [min, max] or 6 pairs
+    base_joint_max_angle_deg = 40.0 # or ..._max_angle (rad); number or 6 numbers; inf = none
+    platform_joint_max_angle_deg = 40.0
+    base_joint_axis = [[...], ...]  # optional, {A}; default: home leg directions
+    platform_joint_axis = [[...], ...]  # optional, {B}
+    leg_diameter = 0.08
+
+    [actuators]                     # optional
+    stiffness = 2.0e7               # number or 6 numbers
+    force = [-6000.0, 6000.0]       # [min, max] or 6 pairs
+    max_speed = 0.5
+
+    [analysis]                      # optional
+    characteristic_length = 0.6     # m, for the scaled condition number
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+import tempfile
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from ..exceptions import GeometryError, RobotFileError
+from .presets import symmetric_points
+from .robot import Actuators, Limits, ParallelRobot
+
+__all__ = ["load_robot", "save_robot", "robot_from_dict", "robot_to_dict", "robot_to_toml", "SCHEMA_VERSION"]
+
+SCHEMA_VERSION = 1
+
+_TOP = {"schema", "name", "limb_type", "geometry", "home", "limits", "actuators", "analysis"}
+_GEOM = {"base_points", "platform_points", "symmetric", "three_six"}
+_SYM = {"base_radius", "platform_radius", "base_half_angle", "base_half_angle_deg", "platform_half_angle",
+        "platform_half_angle_deg", "home_height"}
+_THREE_SIX = {"base_radius", "platform_radius", "base_half_angle", "base_half_angle_deg", "home_height"}
+_HOME = {"position", "rotation"}
+_LIMITS = {"leg_length", "base_joint_max_angle", "base_joint_max_angle_deg", "platform_joint_max_angle",
+           "platform_joint_max_angle_deg", "base_joint_axis", "platform_joint_axis", "leg_diameter"}
+_ACT = {"stiffness", "force", "max_speed"}
+_ANALYSIS = {"characteristic_length"}
+
+
+class _Ctx:
+    def __init__(self, source: str):
+        self.source = source
+
+    def err(self, key: str, msg: str) -> RobotFileError:
+        return RobotFileError(f"{self.source}: {key}: {msg}")
+
+    def table(self, d, key: str, allowed: set[str], required: bool = False) -> dict:
+        if not isinstance(d, dict):
+            raise self.err(key, f"must be a table; got {type(d).__name__}")
+        unknown = sorted(set(d) - allowed)
+        if unknown:
+            k = unknown[0]
+            hint = difflib.get_close_matches(k, allowed, n=1)
+            sug = f" (did you mean {hint[0]!r}?)" if hint else ""
+            where = f"[{key}]" if key else "the top level"
+            raise self.err(f"{key}.{k}" if key else k,
+                           f"unknown key in {where}{sug}; allowed: {', '.join(sorted(allowed))}")
+        return d
+
+    def number(self, v, key: str) -> float:
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise self.err(key, f"must be a number; got {v!r}")
+        return float(v)
+
+    def array(self, v, key: str, shapes: list[tuple[int, ...]], what: str) -> np.ndarray:
+        try:
+            arr = np.array(v, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise self.err(key, f"must be {what}; got {v!r}") from None
+        if arr.dtype == object or arr.shape not in shapes or _has_bool(v):
+            raise self.err(key, f"must be {what}; got {v!r}")
+        return arr
+
+    def angle(self, t: dict, base: str, key_prefix: str, shapes, what, default=None):
+        rad, deg = base, base + "_deg"
+        if rad in t and deg in t:
+            raise self.err(f"{key_prefix}.{deg}", f"give either {rad} (rad) or {deg} (degrees), not both")
+        if deg in t:
+            return np.radians(self.array(t[deg], f"{key_prefix}.{deg}", shapes, what))
+        if rad in t:
+            return self.array(t[rad], f"{key_prefix}.{rad}", shapes, what)
+        if default is None:
+            raise self.err(f"{key_prefix}.{deg}", f"is required ({what})")
+        return default
+
+
+def _has_bool(v) -> bool:
+    if isinstance(v, bool):
+        return True
+    if isinstance(v, list):
+        return any(_has_bool(x) for x in v)
+    return False
+
+
+def robot_from_dict(d: dict, *, source: str = "<dict>") -> ParallelRobot:
+    """Build a `ParallelRobot` from a dict with the robot-file schema (module docstring).
+
+    Parameters
+    ----------
+    d : dict
+        Parsed TOML (or an equivalent dict).
+    source : str
+        Name used in error messages (the file name).
+
+    Returns
+    -------
+    ParallelRobot
+
+    Raises
+    ------
+    RobotFileError
+        Unknown key, missing key, wrong type or shape; the message names ``source``, the
+        key and what is allowed.  Geometry errors are re-raised as `RobotFileError` with
+        the file name.
+    """
+    c = _Ctx(source)
+    c.table(d, "", _TOP)
+    if "schema" in d and d["schema"] != SCHEMA_VERSION:
+        raise c.err("schema", f"unsupported schema version {d['schema']!r}; this version reads {SCHEMA_VERSION}")
+    name = d.get("name", Path(source).stem if source != "<dict>" else "robot")
+    if not isinstance(name, str):
+        raise c.err("name", f"must be a string; got {name!r}")
+    limb_type = d.get("limb_type", "UPS")
+    if not isinstance(limb_type, str):
+        raise c.err("limb_type", f"must be a string; got {limb_type!r}")
+
+    if "geometry" not in d:
+        raise c.err("geometry", "the [geometry] table is required (base_points + platform_points, "
+                                "or a [geometry.symmetric] / [geometry.three_six] table)")
+    g = c.table(d["geometry"], "geometry", _GEOM)
+    gens = [k for k in ("symmetric", "three_six") if k in g]
+    has_pts = "base_points" in g or "platform_points" in g
+    if len(gens) + int(has_pts) != 1:
+        raise c.err("geometry", "give exactly one of: base_points + platform_points, [geometry.symmetric], "
+                                "[geometry.three_six]")
+    home_pos = None
+    pts_shape = [(6, 3)]
+    if has_pts:
+        for k in ("base_points", "platform_points"):
+            if k not in g:
+                raise c.err(f"geometry.{k}", "is required together with the other point list")
+        a = c.array(g["base_points"], "geometry.base_points", pts_shape, "6 points [[x, y, z], ...] in m")
+        b = c.array(g["platform_points"], "geometry.platform_points", pts_shape, "6 points [[x, y, z], ...] in m")
+    else:
+        gen = gens[0]
+        key = f"geometry.{gen}"
+        t = c.table(g[gen], key, _SYM if gen == "symmetric" else _THREE_SIX)
+        for k in ("base_radius", "platform_radius", "home_height"):
+            if k not in t:
+                raise c.err(f"{key}.{k}", "is required (m)")
+        rb = c.number(t["base_radius"], f"{key}.base_radius")
+        rp = c.number(t["platform_radius"], f"{key}.platform_radius")
+        h = c.number(t["home_height"], f"{key}.home_height")
+        ab = float(c.angle(t, "base_half_angle", key, [()], "a number"))
+        try:
+            if gen == "symmetric":
+                ap = float(c.angle(t, "platform_half_angle", key, [()], "a number"))
+                a, b = symmetric_points(rb, rp, ab, ap)
+            else:
+                if ab <= 0:
+                    raise GeometryError("base_half_angle must be > 0 for a 3-6 platform")
+                a, _ = symmetric_points(rb, rp, ab, 0.0)
+                b = np.array([[rp * math.cos(2 * math.pi * k / 3 + s * math.pi / 3),
+                               rp * math.sin(2 * math.pi * k / 3 + s * math.pi / 3), 0.0]
+                              for k in range(3) for s in (-1.0, 1.0)])
+        except GeometryError as exc:
+            raise c.err(key, str(exc)) from None
+        if not (math.isfinite(h) and h > 0):
+            raise c.err(f"{key}.home_height", f"must be finite and > 0 (m); got {h!r}")
+        home_pos = np.array([0.0, 0.0, h])
+
+    home_rot = None
+    if "home" in d:
+        hm = c.table(d["home"], "home", _HOME)
+        if "position" in hm:
+            home_pos = c.array(hm["position"], "home.position", [(3,)], "3 numbers [x, y, z] in m")
+        if "rotation" in hm:
+            home_rot = c.array(hm["rotation"], "home.rotation", [(3, 3)], "a 3×3 rotation matrix (row-major)")
+
+    if "limits" not in d:
+        raise c.err("limits", "the [limits] table is required (at least leg_length = [min, max])")
+    lt = c.table(d["limits"], "limits", _LIMITS)
+    if "leg_length" not in lt:
+        raise c.err("limits.leg_length", "is required: [min, max] in m, or 6 pairs")
+    ll = c.array(lt["leg_length"], "limits.leg_length", [(2,), (6, 2)], "[min, max] in m or 6 pairs")
+    per = [(), (6,)]
+    bj = c.angle(lt, "base_joint_max_angle", "limits", per, "a number or 6 numbers", default=math.inf)
+    pj = c.angle(lt, "platform_joint_max_angle", "limits", per, "a number or 6 numbers", default=math.inf)
+    bax = pax = None
+    if "base_joint_axis" in lt:
+        bax = c.array(lt["base_joint_axis"], "limits.base_joint_axis", [(3,), (6, 3)], "a vector or 6 vectors")
+    if "platform_joint_axis" in lt:
+        pax = c.array(lt["platform_joint_axis"], "limits.platform_joint_axis", [(3,), (6, 3)],
+                      "a vector or 6 vectors")
+    diam = c.number(lt.get("leg_diameter", 0.0), "limits.leg_diameter")
+
+    act = Actuators()
+    if "actuators" in d:
+        at = c.table(d["actuators"], "actuators", _ACT)
+        act = Actuators(
+            stiffness=c.array(at.get("stiffness", 1.0e7), "actuators.stiffness", per, "a number or 6 numbers (N/m)"),
+            force=c.array(at.get("force", [-math.inf, math.inf]), "actuators.force", [(2,), (6, 2)],
+                          "[min, max] in N or 6 pairs"),
+            max_speed=c.array(at.get("max_speed", math.inf), "actuators.max_speed", per,
+                              "a number or 6 numbers (m/s)"),
+        )
+    char_len = None
+    if "analysis" in d:
+        an = c.table(d["analysis"], "analysis", _ANALYSIS)
+        if "characteristic_length" in an:
+            char_len = c.number(an["characteristic_length"], "analysis.characteristic_length")
+    try:
+        return ParallelRobot(
+            base_points=a,
+            platform_points=b,
+            limits=Limits(ll, bj, pj, bax, pax, diam),
+            actuators=act,
+            limb_type=limb_type,
+            home_position=home_pos,
+            home_rotation=home_rot,
+            name=name,
+            characteristic_length=char_len,
+        )
+    except GeometryError as exc:
+        raise RobotFileError(f"{source}: {exc}") from None
+
+
+def load_robot(path) -> ParallelRobot:
+    """Load a robot file (TOML, schema in the module docstring).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    ParallelRobot
+
+    Raises
+    ------
+    RobotFileError
+        Missing or unreadable file, TOML syntax error, or schema violation.
+    """
+    p = Path(path)
+    try:
+        text = p.read_bytes()
+    except FileNotFoundError:
+        raise RobotFileError(f"{p}: robot file not found") from None
+    except OSError as exc:
+        raise RobotFileError(f"{p}: cannot read robot file: {exc.strerror}") from None
+    try:
+        data = tomllib.loads(text.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise RobotFileError(f"{p}: not a UTF-8 text file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise RobotFileError(f"{p}: TOML syntax error: {exc}") from None
+    return robot_from_dict(data, source=str(p))
+
+
+def robot_to_dict(robot: ParallelRobot) -> dict:
+    """Explicit-points dict of ``robot`` (angles in rad, so the round trip is exact)."""
+    d = {
+        "schema": SCHEMA_VERSION,
+        "name": robot.name,
+        "limb_type": robot.limb_type,
+        "geometry": {"base_points": robot.a_A.tolist(), "platform_points": robot.b_B.tolist()},
+        "home": {"position": robot.home_position.tolist(), "rotation": robot.home_rotation.tolist()},
+        "limits": {
+            "leg_length": _compact(np.stack([robot.l_min, robot.l_max], axis=1)),
+            "base_joint_max_angle": _compact(robot.base_joint_max_angle),
+            "platform_joint_max_angle": _compact(robot.platform_joint_max_angle),
+            "base_joint_axis": robot.base_joint_axis_A.tolist(),
+            "platform_joint_axis": robot.platform_joint_axis_B.tolist(),
+            "leg_diameter": robot.leg_diameter,
+        },
+        "actuators": {
+            "stiffness": _compact(robot.stiffness),
+            "force": _compact(np.stack([robot.force_min, robot.force_max], axis=1)),
+            "max_speed": _compact(robot.max_speed),
+        },
+        "analysis": {"characteristic_length": robot.characteristic_length},
+    }
+    return d
+
+
+def _compact(arr: np.ndarray):
+    """One entry when all legs agree, else the per-leg list."""
+    if np.all(arr == arr[0]):
+        return arr[0].tolist() if arr.ndim > 1 else float(arr[0])
+    return arr.tolist()
+
+
+def _fmt(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+
+
+_COMMENTS = {
+    "geometry": "# attachment points: base in {A}, platform in {B}, metres",
+    "home": "# home pose: O_B in {A} (m) and rotation ᴬR_B (row-major)",
+    "limits": "# stroke (m), passive-joint cone half-angles (rad), cone axes, leg diameter (m)",
+    "actuators": "# axial stiffness (N/m), force range (N, > 0 pushes), speed limit (m/s)",
+    "analysis": "# length (m) that scales rotations in the condition number",
+}
+
+
+def robot_to_toml(robot: ParallelRobot) -> str:
+    """TOML text of ``robot`` (explicit points; loads back to an equal robot)."""
+    d = robot_to_dict(robot)
+    lines = [f"# parallel-robots robot file (schema {SCHEMA_VERSION})"]
+    for k, v in d.items():
+        if not isinstance(v, dict):
+            lines.append(f"{k} = {_fmt(v)}")
+    for k, v in d.items():
+        if isinstance(v, dict):
+            lines.append("")
+            if k in _COMMENTS:
+                lines.append(_COMMENTS[k])
+            lines.append(f"[{k}]")
+            for kk, vv in v.items():
+                lines.append(f"{kk} = {_fmt(vv)}")
+    return "\n".join(lines) + "\n"
+
+
+def save_robot(robot: ParallelRobot, path, *, overwrite: bool = False) -> Path:
+    """Write ``robot`` to a TOML file atomically (temporary file + rename).
+
+    Parameters
+    ----------
+    robot : ParallelRobot
+    path : str or os.PathLike
+    overwrite : bool
+        Replace an existing file; by default an existing file is never touched.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    FileExistsError
+        ``path`` exists and ``overwrite`` is false.
+    """
+    p = Path(path)
+    if p.exists() and not overwrite:
+        raise FileExistsError(f"{p} exists; pass overwrite=True to replace it")
+    text = robot_to_toml(robot)
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent if str(p.parent) else ".")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, p)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return p

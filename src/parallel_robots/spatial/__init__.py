@@ -1,0 +1,118 @@
+"""Motion representation: rotations, Euler angles, quaternions, poses, twists and wrenches (Taghirad Ch. 2).
+
+Pure functions on arrays; every argument may carry leading batch dimensions (``(..., 3)``, ``(..., 3, 3)``,
+``(..., 4, 4)``, ``(..., 6)``).  Conventions (`parallel_robots.conventions`): ``R`` = ${}^A R_B$ maps {B} to
+{A}; twists are ``[v; ω]``, wrenches ``[f; n]``; Euler sequences follow scipy's ``seq`` semantics; every
+quaternion function that depends on the component order takes a required ``scalar_first``; radians.
+
+Modules
+-------
+so3
+    hat, vee, rot_x/y/z, exp, log, axis_angle, from_axis_angle, rodrigues_rotate, left_jacobian(_inverse),
+    is_rotation, project_to_so3, angle_between (§2.1b; errata 2.2, 2.3, C-8).
+euler
+    euler_to_matrix, matrix_to_euler for the 12 sequences, intrinsic/extrinsic, book names (§2.1c-g; errata
+    2.4-2.8).
+quaternion
+    quat_from_matrix, matrix_from_quat, quat_multiply, quat_conjugate, slerp.
+se3
+    transform, split, compose, inverse, transform_points/vectors, to_homogeneous, se3_exp/log, screws,
+    adjoint, adjoint_wrench, change_twist/wrench_point, swap_twist_order (§2.2-2.3; errata 2.9, 2.10).
+interop
+    to_scipy / from_scipy (Rotation), to_scipy_transform / from_scipy_transform (RigidTransform).
+_kernels
+    numba scalar kernels ``so3_exp_into``, ``so3_log_into``, ... for use inside other numba code.
+"""
+
+from __future__ import annotations
+
+from .euler import euler_to_matrix, matrix_to_euler
+from .interop import from_scipy, from_scipy_transform, to_scipy, to_scipy_transform
+from .quaternion import matrix_from_quat, quat_conjugate, quat_from_matrix, quat_multiply, slerp
+from .se3 import (
+    ScrewDisplacement,
+    adjoint,
+    adjoint_wrench,
+    change_twist_point,
+    change_wrench_point,
+    compose,
+    inverse,
+    screw_to_transform,
+    se3_exp,
+    se3_log,
+    split,
+    swap_twist_order,
+    to_homogeneous,
+    transform,
+    transform_points,
+    transform_to_screw,
+    transform_vectors,
+)
+from .so3 import (
+    angle_between,
+    axis_angle,
+    exp,
+    from_axis_angle,
+    hat,
+    is_rotation,
+    left_jacobian,
+    left_jacobian_inverse,
+    log,
+    project_to_so3,
+    rodrigues_rotate,
+    rot_x,
+    rot_y,
+    rot_z,
+    vee,
+)
+
+__all__ = [
+    # so3
+    "hat",
+    "vee",
+    "rot_x",
+    "rot_y",
+    "rot_z",
+    "exp",
+    "log",
+    "axis_angle",
+    "from_axis_angle",
+    "rodrigues_rotate",
+    "left_jacobian",
+    "left_jacobian_inverse",
+    "is_rotation",
+    "project_to_so3",
+    "angle_between",
+    # euler
+    "euler_to_matrix",
+    "matrix_to_euler",
+    # quaternion
+    "quat_from_matrix",
+    "matrix_from_quat",
+    "quat_multiply",
+    "quat_conjugate",
+    "slerp",
+    # se3
+    "ScrewDisplacement",
+    "transform",
+    "split",
+    "compose",
+    "inverse",
+    "transform_points",
+    "transform_vectors",
+    "to_homogeneous",
+    "se3_exp",
+    "se3_log",
+    "screw_to_transform",
+    "transform_to_screw",
+    "adjoint",
+    "adjoint_wrench",
+    "change_twist_point",
+    "change_wrench_point",
+    "swap_twist_order",
+    # interop
+    "to_scipy",
+    "from_scipy",
+    "to_scipy_transform",
+    "from_scipy_transform",
+]

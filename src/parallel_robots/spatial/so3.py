@@ -1,0 +1,716 @@
+"""Rotations SO(3): skew maps, exponential/logarithm, screw-axis form (Taghirad §2.1b; errata 2.2, 2.3).
+
+All functions broadcast over leading batch dimensions: vectors are ``(..., 3)``, rotation matrices
+``(..., 3, 3)``, angles ``(...)``.  Angles are in radians.  A rotation matrix ``R`` = ${}^A R_B$ maps
+{B}-coordinates to {A}-coordinates (book eq. (2)); rotation vectors ``w = θ ŝ`` are the book's "screw axis"
+representation with the angle folded into the axis (errata C-8).
+
+Functions
+---------
+hat, vee, rot_x, rot_y, rot_z, exp, log, axis_angle, from_axis_angle, rodrigues_rotate, left_jacobian,
+left_jacobian_inverse, is_rotation, project_to_so3, angle_between.
+
+``exp`` / ``log`` / ``left_jacobian`` call the numba kernels of `parallel_robots.spatial._kernels`, the single
+implementation of these maps in the package.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validation import (
+    ROTATION_TOL,
+    as_matrices,
+    as_positive_scalar,
+    as_rotations,
+    as_vectors,
+    broadcast_batch,
+)
+from ..exceptions import InvalidInputError
+from . import _kernels
+from ._common import as_angles as _as_angles
+from ._common import elementary as _elementary
+from ._common import unit as _unit
+
+__all__ = [
+    "hat",
+    "vee",
+    "rot_x",
+    "rot_y",
+    "rot_z",
+    "exp",
+    "log",
+    "axis_angle",
+    "from_axis_angle",
+    "rodrigues_rotate",
+    "left_jacobian",
+    "left_jacobian_inverse",
+    "is_rotation",
+    "project_to_so3",
+    "angle_between",
+    "AXIS_AT_ZERO",
+]
+
+#: Axis returned by `axis_angle` for the identity rotation (θ = 0), where the axis is undefined.
+AXIS_AT_ZERO = (0.0, 0.0, 1.0)
+
+#: Relative tolerance on ‖W + Wᵀ‖_max for `vee` (W must be skew-symmetric).
+_SKEW_TOL = 1e-9
+
+
+def hat(w):
+    """Skew-symmetric cross-product matrix of a vector.
+
+    Maps ``w`` to ``[w]×`` such that ``[w]× p = w × p``.
+
+    Parameters
+    ----------
+    w : array_like, shape (..., 3)
+        Vector (any frame, any units).
+
+    Returns
+    -------
+    W : ndarray, shape (..., 3, 3)
+        ``[[0, −w_z, w_y], [w_z, 0, −w_x], [−w_y, w_x, 0]]``.
+
+    Raises
+    ------
+    DimensionError
+        If ``w`` does not have shape (..., 3).
+    InvalidInputError
+        If ``w`` holds NaN or inf.
+
+    Notes
+    -----
+    Skew matrix of Taghirad eq. (21) (errata C-13).
+
+    References
+    ----------
+    Taghirad §2.1b and eq. (21); errata C-13.
+
+    Examples
+    --------
+    >>> hat([1.0, 2.0, 3.0])
+    array([[ 0., -3.,  2.],
+           [ 3.,  0., -1.],
+           [-2.,  1.,  0.]])
+    """
+    w = as_vectors(w, "w")
+    W = np.zeros(w.shape + (3,))
+    W[..., 0, 1] = -w[..., 2]
+    W[..., 0, 2] = w[..., 1]
+    W[..., 1, 0] = w[..., 2]
+    W[..., 1, 2] = -w[..., 0]
+    W[..., 2, 0] = -w[..., 1]
+    W[..., 2, 1] = w[..., 0]
+    return W
+
+
+def vee(W):
+    """Vector of a skew-symmetric matrix (inverse of `hat`).
+
+    Parameters
+    ----------
+    W : array_like, shape (..., 3, 3)
+        Skew-symmetric matrix, ``W = −Wᵀ`` to a relative tolerance of 1e-9.
+
+    Returns
+    -------
+    w : ndarray, shape (..., 3)
+        ``[W[2, 1], W[0, 2], W[1, 0]]``.
+
+    Raises
+    ------
+    DimensionError
+        If ``W`` does not have shape (..., 3, 3).
+    InvalidInputError
+        If ``W`` holds NaN/inf or is not skew-symmetric (use ``vee((M − Mᵀ)/2)`` for the skew part).
+
+    References
+    ----------
+    Taghirad §2.1b and eq. (21); errata C-13.
+
+    Examples
+    --------
+    >>> vee(hat([1.0, 2.0, 3.0]))
+    array([1., 2., 3.])
+    """
+    W = as_matrices(W, "W", (3, 3))
+    asym = np.max(np.abs(W + np.swapaxes(W, -1, -2)), axis=(-2, -1))
+    scale = np.maximum(1.0, np.max(np.abs(W), axis=(-2, -1)))
+    if np.any(asym > _SKEW_TOL * scale):
+        raise InvalidInputError(
+            f"W must be skew-symmetric (W = −Wᵀ); max|W + Wᵀ| = {np.max(asym):.3g}; "
+            "pass (M − Mᵀ)/2 to take the skew part explicitly"
+        )
+    return np.stack([W[..., 2, 1], W[..., 0, 2], W[..., 1, 0]], axis=-1)
+
+
+def _rot_public(axis: int, angle, degrees: bool) -> np.ndarray:
+    a = _as_angles(angle, "angle")
+    if degrees:
+        a = np.deg2rad(a)
+    return _elementary(axis, a)
+
+
+def rot_x(angle, *, degrees=False):
+    """Elementary rotation about the x axis.
+
+    Parameters
+    ----------
+    angle : array_like, shape (...)
+        Rotation angle, rad (deg if ``degrees``), right-hand rule about +x.
+    degrees : bool, optional
+        Interpret ``angle`` in degrees.
+
+    Returns
+    -------
+    R : ndarray, shape (..., 3, 3)
+        ``[[1, 0, 0], [0, c, −s], [0, s, c]]``.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``angle`` is NaN/inf or not numeric.
+
+    References
+    ----------
+    Taghirad §2.1c, the basic rotation matrices R_x used in R_PRY = R_z R_y R_x.
+
+    Examples
+    --------
+    >>> np.round(rot_x(np.pi / 2) @ [0.0, 1.0, 0.0], 12)
+    array([0., 0., 1.])
+    """
+    return _rot_public(0, angle, degrees)
+
+
+def rot_y(angle, *, degrees=False):
+    """Elementary rotation about the y axis.
+
+    Parameters
+    ----------
+    angle : array_like, shape (...)
+        Rotation angle, rad (deg if ``degrees``), right-hand rule about +y.
+    degrees : bool, optional
+        Interpret ``angle`` in degrees.
+
+    Returns
+    -------
+    R : ndarray, shape (..., 3, 3)
+        ``[[c, 0, s], [0, 1, 0], [−s, 0, c]]``.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``angle`` is NaN/inf or not numeric.
+
+    References
+    ----------
+    Taghirad §2.1c, the basic rotation matrices R_y used in R_PRY = R_z R_y R_x.
+
+    Examples
+    --------
+    >>> np.round(rot_y(np.pi / 2) @ [0.0, 0.0, 1.0], 12)
+    array([1., 0., 0.])
+    """
+    return _rot_public(1, angle, degrees)
+
+
+def rot_z(angle, *, degrees=False):
+    """Elementary rotation about the z axis.
+
+    Parameters
+    ----------
+    angle : array_like, shape (...)
+        Rotation angle, rad (deg if ``degrees``), right-hand rule about +z.
+    degrees : bool, optional
+        Interpret ``angle`` in degrees.
+
+    Returns
+    -------
+    R : ndarray, shape (..., 3, 3)
+        ``[[c, −s, 0], [s, c, 0], [0, 0, 1]]``.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``angle`` is NaN/inf or not numeric.
+
+    References
+    ----------
+    Taghirad §2.1c, the basic rotation matrices R_z used in R_PRY = R_z R_y R_x.
+
+    Examples
+    --------
+    >>> np.round(rot_z(np.pi / 2) @ [1.0, 0.0, 0.0], 12)
+    array([0., 1., 0.])
+    """
+    return _rot_public(2, angle, degrees)
+
+
+def exp(w):
+    """Rotation matrix of a rotation vector (exponential map, Rodrigues).
+
+    Maps the rotation vector ``w = θ ŝ`` (axis ŝ, angle θ = ‖w‖) to ``R = exp([w]×)``.
+
+    Parameters
+    ----------
+    w : array_like, shape (..., 3)
+        Rotation vector, rad (expressed in the frame the rotation acts in, usually {A}).
+
+    Returns
+    -------
+    R : ndarray, shape (..., 3, 3)
+        Rotation matrix.
+
+    Raises
+    ------
+    DimensionError
+        If ``w`` does not have shape (..., 3).
+    InvalidInputError
+        If ``w`` holds NaN or inf.
+
+    Notes
+    -----
+    Corrected Rodrigues formula (errata 2.3):
+
+    .. math:: R = I + \\frac{\\sin θ}{θ}[w]_× + \\frac{1 - \\cos θ}{θ^2}[w]_×^2 .
+
+    Below θ = 1e-2 rad (`_kernels.TAYLOR_THRESHOLD`) the coefficients use Taylor series to θ⁶, so
+    ``w = 0`` gives exactly the identity and tiny angles lose no precision.  Any ‖w‖ is accepted.
+
+    References
+    ----------
+    Taghirad §2.1b, eq. (3); errata 2.3 (the missing (1 − cos θ) factor) and C-8.
+
+    Examples
+    --------
+    >>> np.round(exp([0.0, 0.0, np.pi / 2]) @ [1.0, 0.0, 0.0], 12)
+    array([0., 1., 0.])
+
+    See Also
+    --------
+    log, from_axis_angle, rodrigues_rotate
+    """
+    w = as_vectors(w, "w")
+    flat = np.ascontiguousarray(w.reshape(-1, 3))
+    return _kernels.so3_exp_batch(flat).reshape(w.shape[:-1] + (3, 3))
+
+
+def log(R):
+    """Rotation vector of a rotation matrix (logarithm map).
+
+    Maps ``R`` to ``w = θ ŝ`` with ``exp([w]×) = R`` and θ = ‖w‖ ∈ [0, π].
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Rotation matrix (checked: orthonormal with det = +1 to 1e-9).
+
+    Returns
+    -------
+    w : ndarray, shape (..., 3)
+        Rotation vector, rad, ‖w‖ ≤ π.
+
+    Raises
+    ------
+    DimensionError
+        If ``R`` does not have shape (..., 3, 3).
+    InvalidInputError
+        If ``R`` holds NaN/inf or is not a rotation.
+
+    Notes
+    -----
+    Robust algorithm of errata 2.2: ``a = ½ vee(R − Rᵀ)`` (‖a‖ = sin θ), ``c = (tr R − 1)/2``,
+    ``θ = atan2(‖a‖, c)``.  If ‖a‖ > 1e-6, ``w = θ a/‖a‖``; else if c > 0, ``w ≈ a``; else (θ ≈ π) the axis is
+    the largest-diagonal column of ``((R + Rᵀ)/2 − c I)/(1 − c)``, normalised and sign-flipped so that
+    ``ŝ·a ≥ 0``.  At exactly θ = π both ±π ŝ are logarithms; the sign is then the one of that column.
+
+    References
+    ----------
+    Taghirad §2.1b (eigenvalues and invariant angle θ = cos⁻¹((tr R − 1)/2)); errata 2.2.
+
+    Examples
+    --------
+    >>> np.round(log(rot_z(0.5)), 12)
+    array([0. , 0. , 0.5])
+
+    See Also
+    --------
+    exp, axis_angle
+    """
+    R = as_rotations(R, "R")
+    flat = np.ascontiguousarray(R.reshape(-1, 3, 3))
+    return _kernels.so3_log_batch(flat).reshape(R.shape[:-2] + (3,))
+
+
+def axis_angle(R):
+    """Screw-axis (axis, angle) representation of a rotation matrix.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Rotation matrix.
+
+    Returns
+    -------
+    axis : ndarray, shape (..., 3)
+        Unit screw axis ŝ, in the frame ``R`` maps into.  For θ = 0 the axis is undefined and
+        `AXIS_AT_ZERO` = [0, 0, 1] is returned.  For θ = π, ±ŝ describe the same rotation (see `log`).
+    angle : ndarray, shape (...)
+        Rotation angle θ ∈ [0, π], rad.
+
+    Raises
+    ------
+    DimensionError
+        If ``R`` does not have shape (..., 3, 3).
+    InvalidInputError
+        If ``R`` holds NaN/inf or is not a rotation.
+
+    Notes
+    -----
+    ``θ ŝ = log(R)`` (errata 2.2).  For small θ the axis is ill-conditioned: its error is ~eps/θ.
+
+    References
+    ----------
+    Taghirad §2.1b, "Screw Axis Representation" (four parameters θ, ŝ); errata 2.2.
+
+    Examples
+    --------
+    >>> axis, angle = axis_angle(rot_y(0.25))
+    >>> np.round(axis, 12), np.round(angle, 12)
+    (array([0., 1., 0.]), np.float64(0.25))
+
+    See Also
+    --------
+    from_axis_angle, log
+    """
+    w = log(R)
+    angle = np.linalg.norm(w, axis=-1)
+    zero = angle == 0.0
+    safe = np.where(zero, 1.0, angle)[..., None]
+    axis = np.where(zero[..., None], np.asarray(AXIS_AT_ZERO), w / safe)
+    return axis, angle
+
+
+def from_axis_angle(axis, angle):
+    """Rotation matrix from the screw-axis (axis, angle) representation.
+
+    Parameters
+    ----------
+    axis : array_like, shape (..., 3)
+        Screw axis ŝ; normalised internally (must be non-zero).
+    angle : array_like, shape (...)
+        Rotation angle θ, rad, right-hand rule about ``axis``.
+
+    Returns
+    -------
+    R : ndarray, shape (..., 3, 3)
+        ``R(ŝ, θ) = cos θ I + sin θ [ŝ]× + (1 − cos θ) ŝŝᵀ``; batch = broadcast of the two batches.
+
+    Raises
+    ------
+    DimensionError
+        If ``axis`` is not (..., 3) or the batch shapes do not broadcast.
+    InvalidInputError
+        If an input holds NaN/inf or ``axis`` is zero.
+
+    References
+    ----------
+    Taghirad §2.1b, eq. (3); errata 2.3 (corrected matrix Rodrigues formula).
+
+    Examples
+    --------
+    >>> np.round(from_axis_angle([0.0, 0.0, 2.0], np.pi / 2) @ [1.0, 0.0, 0.0], 12)
+    array([0., 1., 0.])
+
+    See Also
+    --------
+    axis_angle, exp
+    """
+    axis = _unit(as_vectors(axis, "axis"), "axis")
+    angle = _as_angles(angle, "angle")
+    _, (axis, angle) = broadcast_batch((axis, 1, "axis"), (angle, 0, "angle"))
+    return exp(axis * angle[..., None])
+
+
+def rodrigues_rotate(p, axis, angle):
+    """Rotate points or vectors about an axis through the origin (Rodrigues).
+
+    Parameters
+    ----------
+    p : array_like, shape (..., 3)
+        Point P₁ (or free vector), any length unit.
+    axis : array_like, shape (..., 3)
+        Screw axis ŝ through the origin; normalised internally (non-zero).
+    angle : array_like, shape (...)
+        Rotation angle θ, rad.
+
+    Returns
+    -------
+    p2 : ndarray, shape (..., 3)
+        Rotated point P₂; batch = broadcast of the three batches.
+
+    Raises
+    ------
+    DimensionError
+        On wrong shapes or non-broadcasting batches.
+    InvalidInputError
+        On NaN/inf or a zero ``axis``.
+
+    Notes
+    -----
+    Corrected eq. (3) (errata 2.3):
+    ``P₂ = P₁ cos θ + (ŝ × P₁) sin θ + (1 − cos θ)(P₁·ŝ) ŝ``.
+    The book's printed version lacks the factor (1 − cos θ).
+
+    References
+    ----------
+    Taghirad §2.1b, eq. (3); errata 2.3.
+
+    Examples
+    --------
+    >>> np.round(rodrigues_rotate([1.0, 0.0, 1.0], [0.0, 0.0, 1.0], np.pi / 2), 12)
+    array([0., 1., 1.])
+    """
+    p = as_vectors(p, "p")
+    s = _unit(as_vectors(axis, "axis"), "axis")
+    angle = _as_angles(angle, "angle")
+    _, (p, s, angle) = broadcast_batch((p, 1, "p"), (s, 1, "axis"), (angle, 0, "angle"))
+    c = np.cos(angle)[..., None]
+    sn = np.sin(angle)[..., None]
+    return p * c + np.cross(s, p) * sn + (1.0 - c) * np.sum(p * s, axis=-1, keepdims=True) * s
+
+
+def left_jacobian(w):
+    """Left Jacobian of SO(3): maps rotation-vector rates to angular velocity.
+
+    With ``R(t) = exp([θ(t)]×)`` the spatial angular velocity (Ṙ Rᵀ = [ω]×, {A} frame) is
+    ``ω = J_l(θ) θ̇``.
+
+    Parameters
+    ----------
+    w : array_like, shape (..., 3)
+        Rotation vector θ, rad.
+
+    Returns
+    -------
+    J_l : ndarray, shape (..., 3, 3)
+        ``I + ((1 − cos θ)/θ²)[θ]× + ((θ − sin θ)/θ³)[θ]×²``.
+
+    Raises
+    ------
+    DimensionError
+        If ``w`` does not have shape (..., 3).
+    InvalidInputError
+        If ``w`` holds NaN or inf.
+
+    Notes
+    -----
+    The body-frame rate is ``ω_b = J_l(−θ) θ̇``.  Taylor series below θ = 1e-2 rad.  This is also the
+    matrix V with ``p = V v`` in the SE(3) exponential (`se3.se3_exp`).
+
+    References
+    ----------
+    Errata C-8, item 5.25 (eq. (94) correction) and §C9 (E(θ) = blkdiag(I, J_l(θ))).
+
+    Examples
+    --------
+    >>> left_jacobian([0.0, 0.0, 0.0])
+    array([[1., 0., 0.],
+           [0., 1., 0.],
+           [0., 0., 1.]])
+
+    See Also
+    --------
+    left_jacobian_inverse, exp
+    """
+    w = as_vectors(w, "w")
+    flat = np.ascontiguousarray(w.reshape(-1, 3))
+    return _kernels.so3_left_jacobian_batch(flat).reshape(w.shape[:-1] + (3, 3))
+
+
+def left_jacobian_inverse(w):
+    """Inverse of the SO(3) left Jacobian: maps angular velocity to rotation-vector rates.
+
+    ``θ̇ = J_l(θ)⁻¹ ω``.
+
+    Parameters
+    ----------
+    w : array_like, shape (..., 3)
+        Rotation vector θ, rad, with ‖θ‖ < 2π (J_l is singular at ‖θ‖ = 2π).
+
+    Returns
+    -------
+    J_l_inv : ndarray, shape (..., 3, 3)
+        ``I − ½[θ]× + (1/θ² − (1 + cos θ)/(2θ sin θ))[θ]×²``.
+
+    Raises
+    ------
+    DimensionError
+        If ``w`` does not have shape (..., 3).
+    InvalidInputError
+        If ``w`` holds NaN/inf or ‖w‖ ≥ 2π − 1e-6.
+
+    Notes
+    -----
+    The coefficient is evaluated as ``(1 − (θ/2)cot(θ/2))/θ²``, which is regular at θ = π (where the printed
+    form is 0/0).
+
+    References
+    ----------
+    Errata item 5.25 (J_l⁻¹ formula), C-8 and §C9.
+
+    Examples
+    --------
+    >>> w = np.array([0.1, -0.4, 0.7])
+    >>> np.allclose(left_jacobian_inverse(w) @ left_jacobian(w), np.eye(3))
+    True
+
+    See Also
+    --------
+    left_jacobian
+    """
+    w = as_vectors(w, "w")
+    theta = np.linalg.norm(w, axis=-1)
+    if np.any(theta >= 2.0 * np.pi - 1e-6):
+        raise InvalidInputError(
+            "w must have norm < 2π for left_jacobian_inverse (J_l is singular at 2π); "
+            f"got ‖w‖ = {np.max(theta):.6g}"
+        )
+    flat = np.ascontiguousarray(w.reshape(-1, 3))
+    return _kernels.so3_left_jacobian_inv_batch(flat).reshape(w.shape[:-1] + (3, 3))
+
+
+def is_rotation(R, tol=ROTATION_TOL):
+    """Test whether matrices are proper rotations.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Candidate matrices.
+    tol : float, optional
+        Tolerance on ``max|RᵀR − I|`` and ``|det R − 1|`` (default 1e-9, `_validation.ROTATION_TOL`).
+
+    Returns
+    -------
+    ok : ndarray of bool, shape (...)
+        True where ``R`` is orthonormal with det = +1 within ``tol`` (False for reflections).
+
+    Raises
+    ------
+    DimensionError
+        If ``R`` does not have shape (..., 3, 3).
+    InvalidInputError
+        If ``R`` holds NaN/inf, or ``tol`` is not a positive number.
+
+    References
+    ----------
+    Taghirad §2.1b, rotation matrix properties (orthonormality, det = 1), eq. (2); errata 2.1.
+
+    Examples
+    --------
+    >>> bool(is_rotation(rot_x(0.3))), bool(is_rotation(np.diag([1.0, 1.0, -1.0])))
+    (True, False)
+    """
+    tol = as_positive_scalar(tol, "tol")
+    R = as_matrices(R, "R", (3, 3))
+    RtR = np.swapaxes(R, -1, -2) @ R
+    ortho = np.max(np.abs(RtR - np.eye(3)), axis=(-2, -1))
+    det = np.linalg.det(R)
+    return (ortho <= tol) & (np.abs(det - 1.0) <= tol)
+
+
+def project_to_so3(M):
+    """Nearest rotation matrix (Frobenius norm) to a 3x3 matrix.
+
+    Parameters
+    ----------
+    M : array_like, shape (..., 3, 3)
+        Nearly-orthonormal matrix (e.g. accumulated numerical drift, or data read with few digits).
+
+    Returns
+    -------
+    R : ndarray, shape (..., 3, 3)
+        ``U diag(1, 1, det(U Vᵀ)) Vᵀ`` with ``M = U Σ Vᵀ``; det R = +1.
+
+    Raises
+    ------
+    DimensionError
+        If ``M`` does not have shape (..., 3, 3).
+    InvalidInputError
+        If ``M`` holds NaN/inf or has rank < 2 (then the nearest rotation is not unique).
+
+    Notes
+    -----
+    Orthogonal Procrustes / polar decomposition with the determinant fixed to +1, so a reflection is
+    mapped to the nearest *proper* rotation.
+
+    References
+    ----------
+    Taghirad §2.1b (orthonormality and det = 1 of eq. (2)); errata 2.1.
+
+    Examples
+    --------
+    >>> np.allclose(project_to_so3(rot_z(0.3) * 1.01), rot_z(0.3))
+    True
+    """
+    M = as_matrices(M, "M", (3, 3))
+    U, S, Vt = np.linalg.svd(M)
+    if np.any(S[..., 1] <= 1e-12 * np.maximum(S[..., 0], np.finfo(float).tiny)):
+        raise InvalidInputError(
+            "M must have rank ≥ 2 for a unique nearest rotation; got a (near) rank ≤ 1 matrix"
+        )
+    d = np.sign(np.linalg.det(U @ Vt))
+    d = np.where(d == 0.0, 1.0, d)
+    U = U.copy()
+    U[..., :, 2] *= d[..., None]
+    return U @ Vt
+
+
+def angle_between(R1, R2):
+    """Geodesic angle between two rotations.
+
+    Parameters
+    ----------
+    R1 : array_like, shape (..., 3, 3)
+        First rotation.
+    R2 : array_like, shape (..., 3, 3)
+        Second rotation (batch broadcast against ``R1``).
+
+    Returns
+    -------
+    angle : ndarray, shape (...)
+        ``‖log(R1ᵀ R2)‖`` ∈ [0, π], rad.
+
+    Raises
+    ------
+    DimensionError
+        On wrong shapes or non-broadcasting batches.
+    InvalidInputError
+        If an input holds NaN/inf or is not a rotation.
+
+    Notes
+    -----
+    Computed as ``atan2(‖a‖, c)`` of errata 2.2 for ``R1ᵀR2``, accurate at both 0 and π (unlike
+    ``arccos((tr − 1)/2)``).
+
+    References
+    ----------
+    Taghirad §2.1b (invariant angle θ); errata 2.2.
+
+    Examples
+    --------
+    >>> round(float(angle_between(rot_x(0.1), rot_x(0.4))), 12)
+    0.3
+    """
+    R1 = as_rotations(R1, "R1")
+    R2 = as_rotations(R2, "R2")
+    _, (R1, R2) = broadcast_batch((R1, 2, "R1"), (R2, 2, "R2"))
+    D = np.swapaxes(R1, -1, -2) @ R2
+    a = 0.5 * np.stack(
+        [D[..., 2, 1] - D[..., 1, 2], D[..., 0, 2] - D[..., 2, 0], D[..., 1, 0] - D[..., 0, 1]], -1
+    )
+    c = 0.5 * (np.trace(D, axis1=-2, axis2=-1) - 1.0)
+    return np.arctan2(np.linalg.norm(a, axis=-1), c)
