@@ -34,6 +34,6 @@ def unit_vectors(rng, n):
 
 
 #: Hypothesis strategy: a unit axis (as a 3-tuple of floats, normalised by the test) and an angle.
-axis_components = st.tuples(
-    *[st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False)] * 3
-).filter(lambda v: sum(c * c for c in v) > 1e-4)
+axis_components = st.tuples(*[st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False)] * 3).filter(
+    lambda v: sum(c * c for c in v) > 1e-4
+)

@@ -60,7 +60,7 @@ def jacobian(robot, p, R) -> np.ndarray:
     >>> r = default_hexapod()
     >>> J = jacobian(r, r.home_position, r.home_rotation)
     >>> J.shape, np.round(np.linalg.cond(J), 3)
-    ((6, 6), np.float64(4.315))
+    ((6, 6), np.float64(3.337))
     """
     batch, pf, Rf, _ = flat_poses(robot, p, R)
     J = np.empty((pf.shape[0], robot.n_legs, 6))

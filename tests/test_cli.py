@@ -1,0 +1,134 @@
+"""CLI: `parallel-robots info | ik | fk | analyze` (issue 2 §6)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import parallel_robots as pr
+from parallel_robots.cli import main
+
+
+def run(argv, capsys):
+    code = main(argv)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_analyze_default_text(capsys):
+    code, out, err = run(["analyze"], capsys)
+    assert code == 0 and err == ""
+    assert "default-hexapod" in out and "dexterity" in out and "feasible: yes" in out
+
+
+def test_info_json_matches_model(capsys):
+    code, out, _ = run(["info", "--json"], capsys)
+    d = json.loads(out)
+    r = pr.default_hexapod()
+    assert code == 0
+    np.testing.assert_array_equal(d["base_points"], r.a_A)
+    np.testing.assert_array_equal(d["home"]["rotation"], r.home_rotation)
+
+
+@pytest.mark.parametrize("orient", [
+    ["--rotvec", "0.05,-0.02,0.1"],
+    ["--rotvec", "2.8,-1.1,5.7", "--degrees"],
+    ["--euler", "3,-2,5", "--seq", "pitch-roll-yaw", "--degrees"],
+    ["--euler", "0.05,-0.03,0.08", "--seq", "ZYZ"],
+    ["--quat", "0.999,0.02,-0.03,0.01"],
+])
+def test_ik_json_agrees_with_library(capsys, orient):
+    code, out, _ = run(["ik", "--position", "0.02,-0.03,1.05", *orient, "--json"], capsys)
+    d = json.loads(out)
+    R = np.array(d["pose"]["rotation"])
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
+    l = pr.leg_lengths(pr.default_hexapod(), d["pose"]["position"], R)
+    np.testing.assert_allclose(d["leg_lengths"], l, rtol=0, atol=1e-15)
+    assert code == 0 and d["feasible"]
+
+
+def test_ik_then_fk_round_trip(capsys):
+    code, out, _ = run(["ik", "--position", "-0.04,0.03,1.1", "--rotvec", "4,-3,6", "--degrees", "--json"], capsys)
+    d = json.loads(out)
+    legs = ",".join(repr(x) for x in d["leg_lengths"])
+    code, out, _ = run(["fk", "--legs", legs, "--json"], capsys)
+    f = json.loads(out)
+    assert code == 0 and f["converged"] and f["residual"] <= 1e-12
+    np.testing.assert_allclose(f["position"], d["pose"]["position"], atol=1e-11)
+    np.testing.assert_allclose(f["rotation"], d["pose"]["rotation"], atol=1e-11)
+
+
+def test_euler_options_mean_the_book_convention(capsys):
+    # pitch-roll-yaw (α, β, γ) = Rz(γ) Ry(β) Rx(α) (§2.1c); compare with an independent product
+    a, b, g = np.radians([10.0, -20.0, 30.0])
+    Rx = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+    Ry = np.array([[np.cos(b), 0, np.sin(b)], [0, 1, 0], [-np.sin(b), 0, np.cos(b)]])
+    Rz = np.array([[np.cos(g), -np.sin(g), 0], [np.sin(g), np.cos(g), 0], [0, 0, 1]])
+    _, out, _ = run(["ik", "--euler", "10,-20,30", "--seq", "pitch-roll-yaw", "--degrees", "--json"], capsys)
+    np.testing.assert_allclose(json.loads(out)["pose"]["rotation"], Rz @ Ry @ Rx, atol=1e-14)
+
+
+def test_robot_file_argument(tmp_path, capsys):
+    r = pr.three_six(1.0, 0.5, 15, 1.0, degrees=True)
+    path = tmp_path / "r.toml"
+    pr.save_robot(r, path)
+    code, out, _ = run(["info", str(path), "--json"], capsys)
+    assert code == 0 and json.loads(out)["name"] == "3-6"
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["ik", "--position", "0,0"], "--position: expected 3"),
+    (["ik", "--position", "a,b,c"], "comma-separated numbers"),
+    (["ik", "--position", "nan,0,1"], "finite"),
+    (["ik", "--rotvec", "0,0,0", "--euler", "0,0,0"], "not allowed with"),
+    (["ik", "--euler", "0,0,0", "--seq", "XyZ"], "seq"),
+    (["ik", "--matrix", "1,0,0,0,1,0,0,0,2"], "rotation matrix"),
+    (["ik", "--quat", "0,0,0,0"], "quaternion"),
+    (["ik", "missing.toml"], "not found"),
+    (["fk", "--legs", "1,1,1"], "expected 6"),
+    (["fk", "--legs", "1,1,1,1,1,-1"], "positive"),
+    (["fk"], "--legs"),
+    (["frobnicate"], "invalid choice"),
+    (["analyze", "--bogus"], "unrecognized arguments"),
+])
+def test_bad_input_one_line_exit_2(capsys, argv, fragment):
+    code, out, err = run(argv, capsys)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("parallel-robots: error:")
+    assert fragment.lower() in lines[0].lower()
+    assert "Traceback" not in err
+
+
+def test_unreachable_pose_nonzero_exit(capsys):
+    code, out, err = run(["ik", "--position", "0,0,1.6"], capsys)
+    assert code == 1 and "too long" in err and len(err.strip().splitlines()) == 1
+    code, out, err = run(["analyze", "--position", "0,0,1.6", "--json"], capsys)
+    assert code == 1 and json.loads(out)["feasible"] is False
+
+
+def test_bad_robot_file_names_file_and_key(tmp_path, capsys):
+    path = tmp_path / "typo.toml"
+    path.write_text('[geometry.symmetric]\nbase_radius = 1.0\nplatform_radius = 0.6\nbase_half_angle_deg = 15\n'
+                    'platform_half_angle_deg = 15\nhome_height = 1.0\n[limits]\nleg_lenght = [0.9, 1.4]\n')
+    code, _, err = run(["info", str(path)], capsys)
+    assert code == 2 and "typo.toml" in err and "leg_lenght" in err and "leg_length" in err
+
+
+def test_fk_failure_exit_1(capsys):
+    # legs of a far pose, one Newton iteration allowed: cannot converge
+    l = pr.leg_lengths(pr.default_hexapod(), [0.15, -0.1, 1.2], np.eye(3))
+    code, out, err = run(["fk", "--legs", ",".join(str(float(x)) for x in l), "--max-iter", "1", "--json"], capsys)
+    assert code == 1 and json.loads(out)["converged"] is False and "did not converge" in err
+
+
+def test_console_script_entry_point():
+    # the installed script runs in a fresh interpreter
+    res = subprocess.run([sys.executable, "-m", "parallel_robots.cli", "info", "--json"], capture_output=True,
+                         text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["n_legs"] == 6
