@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..spatial._kernels import so3_exp_left_update_into
+
 # Status codes of the Newton solver (mirrored by `forward.SolveStatus`).
 ST_CONVERGED = 0
 ST_MAX_ITER = 1
@@ -142,36 +144,6 @@ def jacobian_dot_batch(a, b, p, R, V, Jd_out):
 
 
 @njit(cache=True, inline="always")
-def _so3_exp_left_multiply(w0, w1, w2, R, Rout):
-    """Rout = exp([w]×) R (Rodrigues, errata 2.3), Taylor series for tiny angles."""
-    th2 = w0 * w0 + w1 * w1 + w2 * w2
-    if th2 < 1e-12:
-        # sin θ/θ ≈ 1 − θ²/6, (1 − cos θ)/θ² ≈ 1/2 − θ²/24 (error < 1e-25)
-        A = 1.0 - th2 / 6.0
-        B = 0.5 - th2 / 24.0
-    else:
-        th = np.sqrt(th2)
-        A = np.sin(th) / th
-        B = (1.0 - np.cos(th)) / th2
-    E00 = 1.0 - B * (w1 * w1 + w2 * w2)
-    E11 = 1.0 - B * (w0 * w0 + w2 * w2)
-    E22 = 1.0 - B * (w0 * w0 + w1 * w1)
-    E01 = B * w0 * w1 - A * w2
-    E10 = B * w0 * w1 + A * w2
-    E02 = B * w0 * w2 + A * w1
-    E20 = B * w0 * w2 - A * w1
-    E12 = B * w1 * w2 - A * w0
-    E21 = B * w1 * w2 + A * w0
-    for c in range(3):
-        x0 = R[0, c]
-        x1 = R[1, c]
-        x2 = R[2, c]
-        Rout[0, c] = E00 * x0 + E01 * x1 + E02 * x2
-        Rout[1, c] = E10 * x0 + E11 * x1 + E12 * x2
-        Rout[2, c] = E20 * x0 + E21 * x1 + E22 * x2
-
-
-@njit(cache=True, inline="always")
 def _solve_inplace(A, x, n):
     """Solve A y = x for y in place (Gaussian elimination, partial pivoting).
 
@@ -295,7 +267,7 @@ def fk_newton(a, b, l_meas, p0, R0, tol, max_iter, p_out, R_out, J, l, dx, Rtmp,
         for _ in range(9):
             for i in range(3):
                 ptmp[i] = p_out[i] + step * dx[i]
-            _so3_exp_left_multiply(step * dx[3], step * dx[4], step * dx[5], R_out, Rtmp)
+            so3_exp_left_update_into(step * dx[3], step * dx[4], step * dx[5], R_out, Rtmp)
             _jacobian_rows(a, b, ptmp, Rtmp, J, ltmp)
             new_res = _rel_residual(l_meas, ltmp, n)
             if new_res < res or new_res <= tol:

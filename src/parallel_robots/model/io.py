@@ -47,6 +47,7 @@ a ``_deg`` suffix, in degrees; every key not listed here is an error)::
 from __future__ import annotations
 
 import difflib
+import json
 import math
 import os
 import tempfile
@@ -105,7 +106,7 @@ class _Ctx:
             arr = np.array(v, dtype=np.float64)
         except (TypeError, ValueError):
             raise self.err(key, f"must be {what}; got {v!r}") from None
-        if arr.dtype == object or arr.shape not in shapes or _has_bool(v):
+        if arr.dtype == object or arr.shape not in shapes or not _all_numbers(v):
             raise self.err(key, f"must be {what}; got {v!r}")
         return arr
 
@@ -122,12 +123,13 @@ class _Ctx:
         return default
 
 
-def _has_bool(v) -> bool:
-    if isinstance(v, bool):
-        return True
-    if isinstance(v, list):
-        return any(_has_bool(x) for x in v)
-    return False
+def _all_numbers(v) -> bool:
+    """True if every leaf of a (nested) list is an int or float (not a bool, not a string)."""
+    if isinstance(v, list | tuple):
+        return all(_all_numbers(x) for x in v)
+    if isinstance(v, np.ndarray):
+        return v.dtype.kind in "fiu"
+    return isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool)
 
 
 def robot_from_dict(d: dict, *, source: str = "<dict>") -> ParallelRobot:
@@ -153,7 +155,7 @@ def robot_from_dict(d: dict, *, source: str = "<dict>") -> ParallelRobot:
     """
     c = _Ctx(source)
     c.table(d, "", _TOP)
-    if "schema" in d and d["schema"] != SCHEMA_VERSION:
+    if "schema" in d and (isinstance(d["schema"], bool) or d["schema"] != SCHEMA_VERSION):
         raise c.err("schema", f"unsupported schema version {d['schema']!r}; this version reads {SCHEMA_VERSION}")
     name = d.get("name", Path(source).stem if source != "<dict>" else "robot")
     if not isinstance(name, str):
@@ -340,7 +342,8 @@ def _fmt(v) -> str:
             return "inf" if v > 0 else "-inf"
         return repr(v)
     if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        # a JSON string is a TOML basic string, except that TOML also wants DEL escaped
+        return json.dumps(v, ensure_ascii=False).replace("\x7f", "\\u007f")
     if isinstance(v, list):
         return "[" + ", ".join(_fmt(x) for x in v) + "]"
     raise TypeError(f"cannot write {type(v).__name__} to TOML")

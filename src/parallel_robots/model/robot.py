@@ -270,7 +270,9 @@ class ParallelRobot:
             nrm = np.linalg.norm(ax, axis=1)
             if np.any(~np.isfinite(nrm)) or np.any(nrm < 1e-12):
                 raise GeometryError(f"limits.{nm} must be non-zero finite vectors, shape (3,) or ({n}, 3)")
-            ax = ax / nrm[:, None]
+            # vectors that are unit to rounding are kept bit-exact (robot files round-trip exactly)
+            unit = np.abs(nrm - 1.0) <= 4 * np.finfo(float).eps
+            ax = np.where(unit[:, None], ax, ax / nrm[:, None])
             ax.setflags(write=False)
             return ax
 

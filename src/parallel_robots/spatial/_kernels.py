@@ -20,7 +20,8 @@ Scalar kernels (callable from other ``@njit`` code; inputs are trusted, no valid
 ``so3_left_jacobian_inv_into(w0, w1, w2, out)`` / ``so3_left_jacobian_inv(w) -> J_inv``
     Its inverse, valid for ``‖w‖ < 2π``.
 ``so3_exp_left_update_into(w0, w1, w2, R, out)``
-    ``out = exp([w]×) @ R`` (``out`` must not alias ``R``).
+    ``out = exp([w]×) @ R`` without allocation; ``out`` may be ``R`` itself (in-place update, as in the
+    forward-kinematics step ``R ← exp([δθ]×) R``).
 
 Batch loops: ``so3_exp_batch(W) (N, 3) -> (N, 3, 3)``, ``so3_log_batch(Rs) (N, 3, 3) -> (N, 3)``,
 ``so3_left_jacobian_batch(W)``, ``so3_left_jacobian_inv_batch(W)``.
@@ -131,12 +132,28 @@ def so3_exp(w):
 
 @njit(cache=True)
 def so3_exp_left_update_into(w0, w1, w2, R, out):
-    """Write ``exp([w]×) @ R`` into ``out`` (both (3, 3); ``out`` must not alias ``R``)."""
-    E = np.empty((3, 3))
-    so3_exp_into(w0, w1, w2, E)
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = E[i, 0] * R[0, j] + E[i, 1] * R[1, j] + E[i, 2] * R[2, j]
+    """Write ``exp([w]×) @ R`` into ``out`` (both (3, 3)); no allocation, ``out`` may be ``R`` itself."""
+    theta = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    a, b = _coeffs_exp(theta)
+    t2 = w0 * w0 + w1 * w1 + w2 * w2
+    d = 1.0 - b * t2
+    e00 = d + b * w0 * w0
+    e11 = d + b * w1 * w1
+    e22 = d + b * w2 * w2
+    e01 = b * w0 * w1 - a * w2
+    e10 = b * w0 * w1 + a * w2
+    e02 = b * w0 * w2 + a * w1
+    e20 = b * w0 * w2 - a * w1
+    e12 = b * w1 * w2 - a * w0
+    e21 = b * w1 * w2 + a * w0
+    for j in range(3):
+        # column j of the product depends on column j of R only: read it fully before writing (aliasing-safe)
+        x0 = R[0, j]
+        x1 = R[1, j]
+        x2 = R[2, j]
+        out[0, j] = e00 * x0 + e01 * x1 + e02 * x2
+        out[1, j] = e10 * x0 + e11 * x1 + e12 * x2
+        out[2, j] = e20 * x0 + e21 * x1 + e22 * x2
 
 
 @njit(cache=True)

@@ -256,9 +256,7 @@ def _solve(R, axes, fix_first, branch, prev, tol):
     return out, degenerate
 
 
-def matrix_to_euler(
-    R, seq, *, intrinsic=None, degrees=False, branch=None, previous=None, gimbal_tol=GIMBAL_TOL
-):
+def matrix_to_euler(R, seq, *, intrinsic=None, degrees=False, branch=None, previous=None, gimbal_tol=GIMBAL_TOL):
     """Euler / Tait-Bryan angles of a rotation matrix (inverse of `euler_to_matrix`).
 
     Parameters
@@ -335,9 +333,7 @@ def matrix_to_euler(
     R = as_rotations(R, "R")
     tol = as_positive_scalar(gimbal_tol, "gimbal_tol")
     if previous is not None and branch is not None:
-        raise InvalidInputError(
-            "give either branch or previous, not both (previous selects the branch per sample)"
-        )
+        raise InvalidInputError("give either branch or previous, not both (previous selects the branch per sample)")
     if branch is None:
         branch = 0
     if isinstance(branch, bool) or branch not in (0, 1):

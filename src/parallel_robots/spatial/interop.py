@@ -149,7 +149,5 @@ def from_scipy_transform(tf):
     (4, 4)
     """
     if not isinstance(tf, RigidTransform):
-        raise InvalidInputError(
-            f"tf must be a scipy.spatial.transform.RigidTransform; got {type(tf).__name__}"
-        )
+        raise InvalidInputError(f"tf must be a scipy.spatial.transform.RigidTransform; got {type(tf).__name__}")
     return np.asarray(tf.as_matrix(), dtype=np.float64)

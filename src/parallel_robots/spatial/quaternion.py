@@ -26,9 +26,7 @@ __all__ = ["quat_from_matrix", "matrix_from_quat", "quat_multiply", "quat_conjug
 
 def _check_order(scalar_first) -> bool:
     if not isinstance(scalar_first, bool | np.bool_):
-        raise ConventionError(
-            f"scalar_first must be True ([w, x, y, z]) or False ([x, y, z, w]); got {scalar_first!r}"
-        )
+        raise ConventionError(f"scalar_first must be True ([w, x, y, z]) or False ([x, y, z, w]); got {scalar_first!r}")
     return bool(scalar_first)
 
 
@@ -43,9 +41,7 @@ def _from_wxyz(q: np.ndarray, scalar_first: bool) -> np.ndarray:
 def _normalised(q: np.ndarray, name: str) -> np.ndarray:
     scale = np.max(np.abs(q), axis=-1, keepdims=True)
     if np.any(scale == 0.0):
-        raise InvalidInputError(
-            f"{name} must be a non-zero quaternion (it is normalised); got a zero quaternion"
-        )
+        raise InvalidInputError(f"{name} must be a non-zero quaternion (it is normalised); got a zero quaternion")
     q = q / scale  # avoid under/overflow in the norm
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
 

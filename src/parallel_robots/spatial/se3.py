@@ -526,9 +526,7 @@ def screw_to_transform(axis, point, angle, translation):
     q = as_vectors(point, "point")
     th = as_angles(angle, "angle")
     d = as_angles(translation, "translation")
-    _, (s, q, th, d) = broadcast_batch(
-        (s, 1, "axis"), (q, 1, "point"), (th, 0, "angle"), (d, 0, "translation")
-    )
+    _, (s, q, th, d) = broadcast_batch((s, 1, "axis"), (q, 1, "point"), (th, 0, "angle"), (d, 0, "translation"))
     flat_w = np.ascontiguousarray((s * th[..., None]).reshape(-1, 3))
     R = _kernels.so3_exp_batch(flat_w).reshape(s.shape + (3,))
     sxq = np.cross(s, q)
@@ -636,7 +634,8 @@ def adjoint(T):
     -----
     ``ω_A = R ω_B`` and ``v_A = R v_B + p × (R ω_B)`` (velocity of the body point at O_A).  With the [ω; v]
     order of Modern Robotics the blocks are permuted to ``[[R, 0], [[p]× R, R]]``.
-    ``Ad(T1 T2) = Ad(T1) Ad(T2)``.
+    ``Ad(T1 T2) = Ad(T1) Ad(T2)``.  The platform twist of errata C-5 (v of O_B, in {A}) is referenced at
+    O_B, not O_A: it equals ``blkdiag(R, R) V_B = change_twist_point(Ad(T) V_B, p)``.
 
     References
     ----------

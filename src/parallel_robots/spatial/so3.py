@@ -576,8 +576,7 @@ def left_jacobian_inverse(w):
     theta = np.linalg.norm(w, axis=-1)
     if np.any(theta >= 2.0 * np.pi - 1e-6):
         raise InvalidInputError(
-            "w must have norm < 2π for left_jacobian_inverse (J_l is singular at 2π); "
-            f"got ‖w‖ = {np.max(theta):.6g}"
+            f"w must have norm < 2π for left_jacobian_inverse (J_l is singular at 2π); got ‖w‖ = {np.max(theta):.6g}"
         )
     flat = np.ascontiguousarray(w.reshape(-1, 3))
     return _kernels.so3_left_jacobian_inv_batch(flat).reshape(w.shape[:-1] + (3, 3))
@@ -659,9 +658,7 @@ def project_to_so3(M):
     M = as_matrices(M, "M", (3, 3))
     U, S, Vt = np.linalg.svd(M)
     if np.any(S[..., 1] <= 1e-12 * np.maximum(S[..., 0], np.finfo(float).tiny)):
-        raise InvalidInputError(
-            "M must have rank ≥ 2 for a unique nearest rotation; got a (near) rank ≤ 1 matrix"
-        )
+        raise InvalidInputError("M must have rank ≥ 2 for a unique nearest rotation; got a (near) rank ≤ 1 matrix")
     d = np.sign(np.linalg.det(U @ Vt))
     d = np.where(d == 0.0, 1.0, d)
     U = U.copy()
@@ -709,8 +706,6 @@ def angle_between(R1, R2):
     R2 = as_rotations(R2, "R2")
     _, (R1, R2) = broadcast_batch((R1, 2, "R1"), (R2, 2, "R2"))
     D = np.swapaxes(R1, -1, -2) @ R2
-    a = 0.5 * np.stack(
-        [D[..., 2, 1] - D[..., 1, 2], D[..., 0, 2] - D[..., 2, 0], D[..., 1, 0] - D[..., 0, 1]], -1
-    )
+    a = 0.5 * np.stack([D[..., 2, 1] - D[..., 1, 2], D[..., 0, 2] - D[..., 2, 0], D[..., 1, 0] - D[..., 0, 1]], -1)
     c = 0.5 * (np.trace(D, axis1=-2, axis2=-1) - 1.0)
     return np.arctan2(np.linalg.norm(a, axis=-1), c)

@@ -1,0 +1,138 @@
+"""Shared fixtures and independent helpers for the model / kinematics / differential /
+statics / stiffness tests (STYLE B9.1).
+
+The helpers use numpy and scipy only (``scipy.linalg.expm`` for rotations), never
+``parallel_robots.spatial``, so that they are an independent reference.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+from scipy.spatial.transform import Rotation
+
+import parallel_robots as pr
+from parallel_robots.exceptions import GeometryError
+
+
+@pytest.fixture
+def rng():
+    """Seeded generator: every random test is reproducible."""
+    return np.random.default_rng(0)
+
+
+@pytest.fixture(scope="session")
+def robot():
+    """The embedded default hexapod (radii 1.0 / 0.6 m, ±15°, home height 1.0 m)."""
+    return pr.default_hexapod()
+
+
+@pytest.fixture(scope="session")
+def home(robot):
+    """Home pose ``(p, R)`` of the default hexapod (writable copies)."""
+    return np.array(robot.home_position), np.array(robot.home_rotation)
+
+
+# --------------------------------------------------------------------------- helpers
+def skew(w):
+    """[w]× for a single 3-vector."""
+    x, y, z = w
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def perturb(p, R, xi, h):
+    """Pose moved by the twist ``h·xi`` on the manifold: p + h v, exp(h [ω]×) R (ω spatial)."""
+    xi = np.asarray(xi, dtype=float)
+    return np.asarray(p) + h * xi[:3], expm(h * skew(xi[3:])) @ np.asarray(R)
+
+
+def legs_ref(robot, p, R):
+    """Leg vectors and lengths written independently: d = p + R b − a, l = ‖d‖ (batched)."""
+    p = np.asarray(p, dtype=float)
+    R = np.asarray(R, dtype=float)
+    d = p[..., None, :] + np.einsum("...ij,nj->...ni", R, robot.b_B) - robot.a_A
+    return d, np.linalg.norm(d, axis=-1)
+
+
+def jacobian_ref(robot, p, R):
+    """Rows [ŝᵀ, (R b × ŝ)ᵀ] (errata C-7), written independently, single pose."""
+    d, l = legs_ref(robot, p, R)
+    s = d / l[:, None]
+    bA = np.asarray(R) @ robot.b_B.T
+    return np.hstack([s, np.cross(bA.T, s)])
+
+
+def poses_near(robot, rng, n, max_trans=0.15, max_angle_deg=15.0):
+    """``n`` random poses around home: translations ±max_trans, rotation vectors up to max_angle."""
+    p = robot.home_position + rng.uniform(-max_trans, max_trans, (n, 3))
+    axis = rng.normal(size=(n, 3))
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    ang = rng.uniform(0.0, np.radians(max_angle_deg), (n, 1))
+    R = Rotation.from_rotvec(axis * ang).as_matrix() @ robot.home_rotation
+    return p, R
+
+
+def reachable_poses(robot, rng, n, **kw):
+    """``n`` random poses near home that pass `feasibility` (stroke, cones, collisions)."""
+    p, R = poses_near(robot, rng, 4 * n + 20, **kw)
+    ok = pr.feasibility(robot, p, R).feasible
+    assert ok.sum() >= n, "too few feasible poses drawn; widen the sample"
+    return p[ok][:n], R[ok][:n]
+
+
+def general_robot(seed, *, min_dexterity=0.05):
+    """A random general 6-6 geometry, or None when it is invalid or badly conditioned.
+
+    Base points on a circle of radius 0.8-1.2 m at random angles, platform points on a
+    circle of radius 0.3-0.7 m at random angles, home height 0.8-1.2 m (O_B on the base
+    axis, identity rotation), stroke ±40 % around the home legs, per-leg random stiffness
+    and force limits.  Geometries whose length-scaled home Jacobian has
+    σ_min/σ_max < ``min_dexterity`` (checked with numpy) are discarded: the finite
+    difference and Newton tolerances of the tests assume a well-conditioned J.
+    """
+    g = np.random.default_rng(seed)
+    rb, rp, h = g.uniform(0.8, 1.2), g.uniform(0.3, 0.7), g.uniform(0.8, 1.2)
+    ta, tb = g.uniform(0.0, 2 * np.pi, 6), g.uniform(0.0, 2 * np.pi, 6)
+    a = np.c_[rb * np.cos(ta), rb * np.sin(ta), np.zeros(6)]
+    b = np.c_[rp * np.cos(tb), rp * np.sin(tb), np.zeros(6)]
+    p0 = np.array([0.0, 0.0, h])
+    lh = np.linalg.norm(p0 + b - a, axis=1)
+    try:
+        r = pr.from_points(
+            a, b, leg_length=(0.6 * lh.min(), 1.4 * lh.max()), home_position=p0,
+            stiffness=g.uniform(1e6, 1e7, 6), force=np.c_[-g.uniform(1e3, 5e3, 6), g.uniform(1e3, 5e3, 6)],
+            name=f"general-{seed}",
+        )
+    except GeometryError:
+        return None
+    J = jacobian_ref(r, r.home_position, r.home_rotation)
+    J[:, 3:] /= r.characteristic_length
+    sv = np.linalg.svd(J, compute_uv=False)
+    return r if sv[-1] / sv[0] >= min_dexterity else None
+
+
+def general_robots(count, start=0):
+    """The first ``count`` valid `general_robot` geometries from seed ``start`` on."""
+    out, seed = [], start
+    while len(out) < count:
+        r = general_robot(seed)
+        if r is not None:
+            out.append(r)
+        seed += 1
+    return out
+
+
+def robot_differences(r1, r2):
+    """Names (and max |Δ|) of the fields in which two robots differ, for assertion messages."""
+    out = []
+    for f in ("a_A", "b_B", "l_min", "l_max", "base_joint_max_angle", "platform_joint_max_angle",
+              "base_joint_axis_A", "platform_joint_axis_B", "stiffness", "force_min", "force_max", "max_speed",
+              "home_position", "home_rotation"):
+        x, y = getattr(r1, f), getattr(r2, f)
+        if not np.array_equal(x, y):
+            out.append(f"{f} (max |Δ| = {np.max(np.abs(x - y)):.3g})")
+    for f in ("name", "limb_type", "leg_diameter", "characteristic_length"):
+        if getattr(r1, f) != getattr(r2, f):
+            out.append(f"{f} ({getattr(r1, f)!r} != {getattr(r2, f)!r})")
+    return out
