@@ -216,8 +216,8 @@ def render_table(rows: list[Row]) -> str:
     cells = []
     for r in rows:
         if r.stats is None:
-            cells.append([r.name, str(r.n), "NOT TIMED", r.error[:40], "", "", "", "", "", r.target_str(),
-                          "CHECK FAILED" if r.error else "-"])
+            cells.append([r.name, f"{r.n:,}" if r.n else "-", "NOT TIMED", "", "", "", "", "", "", r.target_str(),
+                          "CHECK FAILED (see below)" if r.error else "-"])
             continue
         s = r.stats
         cells.append([

@@ -27,6 +27,7 @@ import argparse  # noqa: E402
 import platform  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
+import traceback  # noqa: E402
 import warnings  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -36,6 +37,7 @@ import numpy as np  # noqa: E402
 import scipy  # noqa: E402
 
 import _baseline as NB  # noqa: E402
+import parallel_robots as pr  # noqa: E402
 from _harness import (  # noqa: E402
     CheckError,
     Row,
@@ -47,8 +49,6 @@ from _harness import (  # noqa: E402
     write_json_atomic,
 )
 from _workload import TRAJ_DT, multisine_trajectory, random_poses  # noqa: E402
-
-import parallel_robots as pr  # noqa: E402
 from parallel_robots.kinematics import _kernels as K  # noqa: E402
 
 # Targets of the project issue.
@@ -109,10 +109,15 @@ class Runner:
         diag_keys = set(self.diag)
         try:
             with warnings.catch_warnings():
-                warnings.simplefilter("error")  # a ConvergenceWarning etc. is a failed check
+                # the library's warnings (ConvergenceWarning, AssemblyModeWarning, SingularityWarning...
+                # all UserWarning) and numpy's RuntimeWarning (NaN, overflow) are failed checks
+                warnings.simplefilter("error", UserWarning)
+                warnings.simplefilter("error", RuntimeWarning)
                 fn()
-        except (CheckError, Warning) as exc:
+        except Exception as exc:  # CheckError, a warning turned error (ConvergenceWarning...), or a crash
             msg = f"{type(exc).__name__}: {exc}"
+            if not isinstance(exc, CheckError | Warning):  # a crash, not a failed check: show where
+                traceback.print_exc()
             del self.rows[n_rows:]
             for k in set(self.diag) - diag_keys:
                 del self.diag[k]
@@ -164,7 +169,7 @@ class Runner:
         _check(np.array_equal(out, pr.leg_lengths(robot, p, R)), "timed kernel output changed")
 
         # where the public path spends its time
-        sec = "IK leg_lengths, N=%s" % f"{N:,}"
+        sec = f"IK leg_lengths, N={N:,}"
         self._diag(sec, "raw kernel leg_lengths_batch", N, st_raw,
                    f"{st_raw.median / N * 1e9:.1f} ns/pose, {N / st_raw.median / 1e6:.1f} M/s")
         self._diag(sec, "public leg_lengths", N, st_pub,
@@ -186,7 +191,6 @@ class Runner:
         except ImportError as exc:  # internal names moved: skip the breakdown, keep the rows
             self._diag(sec, f"validation breakdown skipped ({exc})", N, None)
         import _probes
-
         from parallel_robots._validation import ROTATION_TOL
 
         _check(_probes.rotation_check_batch(R, ROTATION_TOL) == 0, "probe rejected a valid rotation")
@@ -201,7 +205,8 @@ class Runner:
             _check(e_fm <= IK_ATOL, f"fastmath probe differs from numpy by {e_fm:.3g}")
             s = self._time(lambda: fm(a, b, p, R, out_fm))
             self._diag(sec, "probe: the library kernel recompiled with fastmath=True", N, s,
-                       f"{s.median / N * 1e9:.1f} ns/pose, {N / s.median / 1e6:.1f} M/s; max diff vs numpy {e_fm:.1g} m")
+                       f"{s.median / N * 1e9:.1f} ns/pose, {N / s.median / 1e6:.1f} M/s; "
+                       f"max diff vs numpy {e_fm:.1g} m")
         s = self._time(lambda: _probes.stream_floor(p, R, out))
         self._diag(sec, "probe: memory floor (read p, R, write out)", N, s,
                    f"{s.median / N * 1e9:.1f} ns/pose = {N * (12 + robot.n_legs) * 8 / s.median / 1e9:.1f} GB/s "
@@ -453,23 +458,27 @@ class Runner:
             self._diag(sec, "  part of it: as_rotations(R0) on (N,3,3)", N, s, f"{s.median / N * 1e9:.0f} ns/pose")
         except ImportError as exc:
             self._diag(sec, f"validation breakdown skipped ({exc})", N, None)
-        self._diag(sec, "raw fk_track (solve + det J per sample)", N, st_tr, f"{st_tr.median / N * 1e9:.0f} ns/pose")
-        self._diag(sec, "public track_forward_kinematics", N, st_tp,
-                   f"overhead {fmt_time(st_tp.median - st_tr.median)} = "
-                   f"{(st_tp.median - st_tr.median) / N * 1e9:.0f} ns/pose (validation + mode-jump test)")
         Jt = np.empty((N, robot.n_legs, 6))
-        s = self._time(lambda: K.jacobian_batch(a, b, Pto, Rto, Jt))
-        self._diag(sec, "  part of it: jacobian_batch at the solutions", N, s, f"{s.median / N * 1e9:.0f} ns/pose")
+        s_jac = self._time(lambda: K.jacobian_batch(a, b, Pto, Rto, Jt))
         dets = np.empty(N)
-        s = self._time(lambda: _probes.det_batch(Jt, dets))
-        self._diag(sec, "  inside fk_track: np.linalg.det(J) per sample (numba)", N, s,
-                   f"{s.median / N * 1e9:.0f} ns/pose (+ one more J build) = most of fk_track - fk_newton_batch")
+        s_det = self._time(lambda: _probes.det_batch(Jt, dets))
+        _check(np.allclose(dets, dett, rtol=1e-10, atol=0.0), "det probe disagrees with fk_track's det J")
         dets2 = np.empty(N)
         _probes.det_elim_batch(Jt, dets2)
         _check(np.allclose(dets2, dets, rtol=1e-10, atol=0.0), "elimination det probe disagrees with np.linalg.det")
-        s = self._time(lambda: _probes.det_elim_batch(Jt, dets2))
-        self._diag(sec, "  probe: det by in-kernel elimination instead", N, s,
-                   f"{s.median / N * 1e9:.0f} ns/pose (no LAPACK call, no allocation)")
+        s_det2 = self._time(lambda: _probes.det_elim_batch(Jt, dets2))
+        self._diag(sec, "raw fk_track (solve + det J per sample)", N, st_tr,
+                   f"{st_tr.median / N * 1e9:.0f} ns/pose, {(st_tr.median - st_raw.median) / N * 1e9:.0f} ns/pose "
+                   "more than fk_newton_batch")
+        self._diag(sec, "  inside fk_track: np.linalg.det(J) per sample (numba)", N, s_det,
+                   f"{s_det.median / N * 1e9:.0f} ns/pose (+ one more J build, ~{s_jac.median / N * 1e9:.0f} ns)")
+        self._diag(sec, "  probe: det by in-kernel elimination instead", N, s_det2,
+                   f"{s_det2.median / N * 1e9:.0f} ns/pose (no LAPACK call, no allocation)")
+        self._diag(sec, "public track_forward_kinematics", N, st_tp,
+                   f"overhead {fmt_time(st_tp.median - st_tr.median)} = "
+                   f"{(st_tp.median - st_tr.median) / N * 1e9:.0f} ns/pose (validation + mode-jump test)")
+        self._diag(sec, "  part of it: jacobian_batch at the solutions", N, s_jac,
+                   f"{s_jac.median / N * 1e9:.0f} ns/pose")
         dL = (Lt[1:] - Lt[:-1])[..., None]
         s = self._time(lambda: np.linalg.solve(Jt[:-1], dL))
         self._diag(sec, "  part of it: np.linalg.solve(J, ΔL) batched", N, s, f"{s.median / N * 1e9:.0f} ns/pose")

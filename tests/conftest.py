@@ -7,6 +7,8 @@ The helpers use numpy and scipy only (``scipy.linalg.expm`` for rotations), neve
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy.linalg import expm
@@ -14,6 +16,17 @@ from scipy.spatial.transform import Rotation
 
 import parallel_robots as pr
 from parallel_robots.exceptions import GeometryError
+
+# When a property test fails, Hypothesis' pytest plugin imports libcst (to suggest an
+# @example patch), and the installed libcst emits a DeprecationWarning on import; with
+# ``filterwarnings = error`` that turns the failure into an INTERNALERROR that hides it.
+# Import it once here, quietly, so a failing property test is reported normally.
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore", DeprecationWarning)
+    try:
+        import hypothesis.extra._patching  # noqa: F401
+    except ImportError:
+        pass
 
 
 @pytest.fixture

@@ -7,6 +7,7 @@ these helpers first.  Messages name the argument, what was expected and what was
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from .exceptions import DimensionError, InvalidInputError
 
@@ -39,9 +40,41 @@ def as_float_array(x, name: str) -> np.ndarray:
     return arr
 
 
+@njit(cache=True)
+def _first_nonfinite(flat):
+    """Index of the first NaN/inf of a 1-D array, or -1 (compiled: no temporary arrays)."""
+    for i in range(flat.shape[0]):
+        if not np.isfinite(flat[i]):
+            return i
+    return -1
+
+
+@njit(cache=True, fastmath={"contract"})
+def _first_bad_rotation(Rs, tol):
+    """First k with R_k non-finite, not orthonormal or det ≠ 1 (beyond tol), or -1.
+
+    Returns (k, max|RᵀR − I|, det) of that matrix.  Any NaN/inf entry makes det NaN or
+    inf, so the det test also rejects non-finite matrices (no separate pass needed).
+    """
+    for k in range(Rs.shape[0]):
+        a0, a1, a2 = Rs[k, 0, 0], Rs[k, 1, 0], Rs[k, 2, 0]
+        b0, b1, b2 = Rs[k, 0, 1], Rs[k, 1, 1], Rs[k, 2, 1]
+        c0, c1, c2 = Rs[k, 0, 2], Rs[k, 1, 2], Rs[k, 2, 2]
+        e = max(abs(a0 * a0 + a1 * a1 + a2 * a2 - 1.0), abs(b0 * b0 + b1 * b1 + b2 * b2 - 1.0),
+                abs(c0 * c0 + c1 * c1 + c2 * c2 - 1.0), abs(a0 * b0 + a1 * b1 + a2 * b2),
+                abs(a0 * c0 + a1 * c1 + a2 * c2), abs(b0 * c0 + b1 * c1 + b2 * c2))
+        det = a0 * (b1 * c2 - b2 * c1) - b0 * (a1 * c2 - a2 * c1) + c0 * (a1 * b2 - a2 * b1)
+        if not (abs(det - 1.0) <= tol and e <= tol):
+            return k, e, det
+    return -1, 0.0, 1.0
+
+
 def check_finite(arr: np.ndarray, name: str) -> np.ndarray:
     """Raise `InvalidInputError` if ``arr`` holds NaN or inf."""
-    if not np.all(np.isfinite(arr)):
+    if arr.size == 0:
+        return arr
+    flat = arr.reshape(-1) if arr.flags.c_contiguous else np.ravel(arr)
+    if _first_nonfinite(flat) >= 0:
         bad = np.argwhere(~np.isfinite(arr))
         where = tuple(int(i) for i in bad[0]) if arr.ndim else ()
         raise InvalidInputError(f"{name} must be finite; found {arr[where] if arr.ndim else arr} at index {where}")
@@ -78,19 +111,19 @@ def as_rotations(x, name: str = "R", *, tol: float = ROTATION_TOL) -> np.ndarray
     InvalidInputError
         NaN/inf, not orthonormal, or det = -1 (a reflection), beyond ``tol``.
     """
-    arr = as_matrices(x, name, (3, 3))
-    RtR = np.swapaxes(arr, -1, -2) @ arr
-    ortho = np.max(np.abs(RtR - np.eye(3)), axis=(-2, -1))
-    det = np.linalg.det(arr)
-    bad = (ortho > tol) | (np.abs(det - 1.0) > tol)
-    if np.any(bad):
-        idx = tuple(int(i) for i in np.argwhere(np.atleast_1d(bad))[0]) if arr.ndim > 2 else ()
-        o = np.atleast_1d(ortho)[idx] if idx else float(ortho)
-        d = np.atleast_1d(det)[idx] if idx else float(det)
+    arr = as_matrices(x, name, (3, 3), finite=False)
+    if arr.size == 0:
+        return arr
+    flat = arr.reshape(-1, 3, 3)
+    k, ortho, det = _first_bad_rotation(flat, float(tol))
+    if k >= 0:
+        idx = tuple(int(i) for i in np.unravel_index(k, arr.shape[:-2])) if arr.ndim > 2 else ()
         where = f" at batch index {idx}" if idx else ""
+        if not np.all(np.isfinite(flat[k])):
+            raise InvalidInputError(f"{name} must be finite; found NaN/inf{where}")
         raise InvalidInputError(
             f"{name} must be a rotation matrix (orthonormal, det = +1){where}: "
-            f"max|RᵀR − I| = {o:.3g}, det = {d:.6g} (tolerance {tol:g}); "
+            f"max|RᵀR − I| = {ortho:.3g}, det = {det:.6g} (tolerance {tol:g}); "
             "use spatial.project_to_so3 to clean up a nearly-orthonormal matrix"
         )
     return arr

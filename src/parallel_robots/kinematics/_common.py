@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import as_rotations, as_vectors, broadcast_batch
+from .._validation import as_matrices, as_rotations, as_vectors, broadcast_batch
 from ..exceptions import InvalidInputError
 from ..model.robot import ParallelRobot
 
@@ -17,15 +17,19 @@ def check_robot(robot) -> ParallelRobot:
     return robot
 
 
-def flat_poses(robot, p, R, *extra):
+def flat_poses(robot, p, R, *extra, check: bool = True):
     """Validate poses (and extra ``(array, core_ndim, name)`` items); flatten the batch.
 
     Returns ``(batch_shape, p (N,3), R (N,3,3), [extras (N, ...)])`` as C-contiguous
     float64 arrays.
     """
     check_robot(robot)
-    p = as_vectors(p, "p")
-    R = as_rotations(R, "R")
+    if check:
+        p = as_vectors(p, "p")
+        R = as_rotations(R, "R")
+    else:
+        p = as_matrices(p, "p", (3,), finite=False)
+        R = as_matrices(R, "R", (3, 3), finite=False)
     batch, arrs = broadcast_batch((p, 1, "p"), (R, 2, "R"), *extra)
     N = int(np.prod(batch)) if batch else 1
     out = [np.ascontiguousarray(x.reshape((N,) + x.shape[len(batch):])) for x in arrs]

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..spatial._kernels import so3_exp_left_update_into
+from ..spatial._kernels import so3_exp_left_update_into, so3_log_into
 
 # Status codes of the Newton solver (mirrored by `forward.SolveStatus`).
 ST_CONVERGED = 0
@@ -22,7 +22,9 @@ ST_BAD_LEGS = 4
 ST_BAD_GUESS = 5
 
 
-@njit(cache=True, fastmath=False)
+# FMA contraction only ("contract"): no NaN/inf assumptions, results within 1 ulp-level
+# of the plain kernel (measured 4e-16 m vs numpy), and ~1.5x the throughput.
+@njit(cache=True, fastmath={"contract"})
 def leg_lengths_batch(a, b, p, R, out):
     """l[k, i] = ‖p_k + R_k bᵢ − aᵢ‖ (eq. 14 in the norm form of errata 3.5)."""
     N = p.shape[0]
@@ -308,36 +310,107 @@ def fk_newton_batch(a, b, L, P0, R0, tol, max_iter, P_out, R_out, status, iters,
         pivots[k] = pv
 
 
+@njit(cache=True, inline="always")
+def _det_lu(A, W, n):
+    """det A by Gaussian elimination with partial pivoting on the work copy W (n, n)."""
+    for i in range(n):
+        for j in range(n):
+            W[i, j] = A[i, j]
+    det = 1.0
+    for c in range(n):
+        piv = c
+        pv = abs(W[c, c])
+        for r in range(c + 1, n):
+            if abs(W[r, c]) > pv:
+                pv = abs(W[r, c])
+                piv = r
+        if pv == 0.0:
+            return 0.0
+        if piv != c:
+            det = -det
+            for j in range(n):
+                t = W[c, j]
+                W[c, j] = W[piv, j]
+                W[piv, j] = t
+        det *= W[c, c]
+        inv = 1.0 / W[c, c]
+        for r in range(c + 1, n):
+            f = W[r, c] * inv
+            for j in range(c + 1, n):
+                W[r, j] -= f * W[c, j]
+    return det
+
+
 @njit(cache=True)
-def fk_track(a, b, L, p0, R0, tol, max_iter, P_out, R_out, status, iters, resid, dets):
+def fk_track(a, b, L, p0, R0, tol, max_iter, length_scale, jump_ratio, P_out, R_out, status, iters, resid, dets,
+             jumps):
     """Tracking FK: sample k starts from the solution of sample k − 1 (errata 3.7).
 
     After a failed sample the next one restarts from the last good solution.  ``dets``
-    receives det J at each solution (sign changes flag a crossing between assembly modes).
+    receives det J at each solution; ``jumps[k]`` flags a suspected change of assembly
+    mode between samples k − 1 and k (both converged): det J changed sign, or the pose
+    step [Δp; log(R_k R_{k−1}ᵀ)] differs from the first-order prediction J_{k−1}⁻¹ ΔL by
+    more than ``jump_ratio`` times the predicted step (norms with rotations scaled by
+    ``length_scale``).
     """
     N = L.shape[0]
     n = a.shape[0]
     J = np.empty((n, 6))
+    Jprev = np.empty((n, 6))
+    W = np.empty((n, n))
     l = np.empty(n)
     dx = np.empty(n)
     Rtmp = np.empty((3, 3))
     ptmp = np.empty(3)
     ltmp = np.empty(n)
+    Rrel = np.empty((3, 3))
+    dth = np.empty(3)
     pg = p0.copy()
     Rg = R0.copy()
+    prev_ok = False
     for k in range(N):
         st, it, r, pv = fk_newton(a, b, L[k], pg, Rg, tol, max_iter, P_out[k], R_out[k], J, l, dx, Rtmp,
                                   ptmp, ltmp)
         status[k] = st
         iters[k] = it
         resid[k] = r
+        jumps[k] = False
         _jacobian_rows(a, b, P_out[k], R_out[k], J, l)
-        dets[k] = np.linalg.det(J) if n == 6 else np.nan
-        if st == ST_CONVERGED:
+        dets[k] = _det_lu(J, W, n) if n == 6 else np.nan
+        ok = st == ST_CONVERGED
+        if ok and prev_ok and n == 6:
+            # predicted step J_{k-1}^{-1} ΔL
+            for i in range(n):
+                dx[i] = L[k, i] - L[k - 1, i]
+                for j in range(n):
+                    W[i, j] = Jprev[i, j]
+            _solve_inplace(W, dx, n)
+            for i in range(3):
+                for j in range(3):
+                    Rrel[i, j] = (R_out[k, i, 0] * R_out[k - 1, j, 0] + R_out[k, i, 1] * R_out[k - 1, j, 1]
+                                  + R_out[k, i, 2] * R_out[k - 1, j, 2])
+            so3_log_into(Rrel, dth)
+            err = 0.0
+            size = 0.0
+            for i in range(3):
+                e = P_out[k, i] - P_out[k - 1, i] - dx[i]
+                err += e * e
+                size += dx[i] * dx[i]
+                e = (dth[i] - dx[3 + i]) * length_scale
+                err += e * e
+                size += (dx[3 + i] * length_scale) ** 2
+            flip = (dets[k] > 0.0) != (dets[k - 1] > 0.0)
+            if flip or not (np.sqrt(err) <= jump_ratio * np.sqrt(size) + 1e-9 * length_scale):
+                jumps[k] = True
+        if ok:
             for i in range(3):
                 pg[i] = P_out[k, i]
                 for j in range(3):
                     Rg[i, j] = R_out[k, i, j]
+            for i in range(n):
+                for j in range(6):
+                    Jprev[i, j] = J[i, j]
+        prev_ok = ok
 
 
 @njit(cache=True)
@@ -418,15 +491,18 @@ def _segment_distance(P0, P1, Q0, Q1):
 
 @njit(cache=True)
 def fk_single(a, b, l_meas, p0, R0, tol, max_iter):
-    """`fk_newton` for one pose, allocating its outputs (the low-overhead Python path)."""
+    """`fk_newton` for one pose, allocating its output (the low-overhead Python path).
+
+    Returns (X, status, iterations, residual, pivot ratio) with X (4, 3): row 0 the
+    position, rows 1-3 the rotation matrix (one array to box instead of two).
+    """
     n = a.shape[0]
-    p_out = np.empty(3)
-    R_out = np.empty((3, 3))
+    X = np.empty((4, 3))
     J = np.empty((n, 6))
     l = np.empty(n)
     dx = np.empty(n)
     Rtmp = np.empty((3, 3))
     ptmp = np.empty(3)
     ltmp = np.empty(n)
-    st, it, r, pv = fk_newton(a, b, l_meas, p0, R0, tol, max_iter, p_out, R_out, J, l, dx, Rtmp, ptmp, ltmp)
-    return p_out, R_out, st, it, r, pv
+    st, it, r, pv = fk_newton(a, b, l_meas, p0, R0, tol, max_iter, X[0], X[1:], J, l, dx, Rtmp, ptmp, ltmp)
+    return X, st, it, r, pv

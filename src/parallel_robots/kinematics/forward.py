@@ -14,10 +14,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validation import as_positive_scalar, as_rotations, as_vectors, broadcast_batch
+from .._validation import as_matrices, as_positive_scalar, as_rotations, as_vectors, broadcast_batch
 from ..exceptions import AssemblyModeWarning, ConvergenceError, ConvergenceWarning, InvalidInputError
+from ..model.robot import ParallelRobot
 from . import _kernels as K
 from ._common import check_robot
+
+_F64 = np.dtype(np.float64)
 
 __all__ = ["SolveStatus", "FKResult", "FKTrack", "forward_kinematics", "track_forward_kinematics"]
 
@@ -143,30 +146,41 @@ def forward_kinematics(robot, l, *, p0=None, R0=None, tol=1e-12, max_iter=50, ra
     >>> bool(res.converged), res.position.round(6)
     (True, array([0.05, 0.  , 1.02]))
     """
+    # Fast path (one pose, float64 arrays, default tolerances): a single compiled call.
+    # The kernel itself checks that l is finite and positive and that R0 is a rotation.
+    if (type(l) is np.ndarray and type(robot) is ParallelRobot and l.shape == (robot.n_legs,)
+            and l.dtype == _F64 and type(tol) is float and type(max_iter) is int
+            and (p0 is None or (type(p0) is np.ndarray and p0.shape == (3,) and p0.dtype == _F64))
+            and (R0 is None or (type(R0) is np.ndarray and R0.shape == (3, 3) and R0.dtype == _F64))
+            and 0.0 < tol < np.inf and max_iter >= 1):
+        pg = robot.home_position if p0 is None else p0
+        Rg = robot.home_rotation if R0 is None else R0
+        X, st, it, res, pv = K.fk_single(robot.a_A, robot.b_B, l, pg, Rg, tol, max_iter)
+        if st >= K.ST_BAD_LEGS:
+            _raise_bad(st, l, pg, Rg)
+        out = FKResult(X[0], X[1:], _STATUS[st], it, res, pv)
+        if st != K.ST_CONVERGED:
+            _fail(out, raise_on_failure, tol)
+        return out
     check_robot(robot)
     n = robot.n_legs
-    if not (isinstance(tol, float) and 0.0 < tol < np.inf and type(max_iter) is int and max_iter >= 1):
-        tol, max_iter = _tol_iter(tol, max_iter)
-    # Fast path: one pose, float64 arrays; the kernel checks finiteness and R0 itself.
-    if type(l) is np.ndarray and l.shape == (n,) and l.dtype == np.float64:
-        lf = l
-    else:
-        lf = as_vectors(l, "l", n, finite=False)
+    tol, max_iter = _tol_iter(tol, max_iter)
+    lf = as_vectors(l, "l", n, finite=False)
     if lf.ndim == 1:
         pg = robot.home_position if p0 is None else as_vectors(p0, "p0", finite=False)
-        Rg = robot.home_rotation if R0 is None else as_rotations(R0, "R0") if not (
-            type(R0) is np.ndarray and R0.shape == (3, 3) and R0.dtype == np.float64) else R0
+        Rg = robot.home_rotation if R0 is None else as_matrices(R0, "R0", (3, 3), finite=False)
         if pg.shape == (3,) and Rg.shape == (3, 3):
-            p, R, st, it, res, pv = K.fk_single(robot.a_A, robot.b_B, lf, pg, Rg, tol, max_iter)
+            X, st, it, res, pv = K.fk_single(robot.a_A, robot.b_B, np.ascontiguousarray(lf),
+                                             np.ascontiguousarray(pg), np.ascontiguousarray(Rg), tol, max_iter)
             if st >= K.ST_BAD_LEGS:
                 _raise_bad(st, lf, pg, Rg)
-            out = FKResult(p, R, _STATUS[st], it, res, pv)
+            out = FKResult(X[0], X[1:], _STATUS[st], it, res, pv)
             if st != K.ST_CONVERGED:
                 _fail(out, raise_on_failure, tol)
             return out
     # Batched path
-    lf = as_vectors(lf, "l", n)
-    pg, Rg = _guess(robot, p0, R0)
+    pg = robot.home_position if p0 is None else as_vectors(p0, "p0", finite=False)
+    Rg = robot.home_rotation if R0 is None else as_matrices(R0, "R0", (3, 3), finite=False)
     batch, (lb, pb, Rb) = broadcast_batch((lf, 1, "l"), (np.asarray(pg, float), 1, "p0"),
                                           (np.asarray(Rg, float), 2, "R0"))
     N = int(np.prod(batch)) if batch else 1
@@ -293,29 +307,10 @@ def track_forward_kinematics(robot, L, *, p0=None, R0=None, tol=1e-12, max_iter=
     it = np.empty(T, dtype=np.int64)
     res = np.empty(T)
     det = np.empty(T)
+    jump = np.zeros(T, dtype=np.bool_)
     K.fk_track(robot.a_A, robot.b_B, Lc, np.ascontiguousarray(pg, dtype=float),
-               np.ascontiguousarray(Rg, dtype=float), tol, max_iter, P, RR, st, it, res, det)
-    jump = np.zeros(T, dtype=bool)
-    if T > 1:
-        from ..spatial import so3
-
-        J = np.empty((T, n, 6))
-        K.jacobian_batch(robot.a_A, robot.b_B, P, RR, J)
-        ok = st == K.ST_CONVERGED
-        dL = Lc[1:] - Lc[:-1]
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            try:
-                pred = np.linalg.solve(J[:-1], dL[..., None])[..., 0]
-            except np.linalg.LinAlgError:
-                pred = np.full((T - 1, 6), np.nan)
-        actual = np.concatenate([P[1:] - P[:-1], so3.log(RR[1:] @ np.swapaxes(RR[:-1], -1, -2))], axis=1)
-        scale = np.array([1.0, 1.0, 1.0, robot.characteristic_length, robot.characteristic_length,
-                          robot.characteristic_length])
-        err = np.linalg.norm((actual - pred) * scale, axis=1)
-        size = np.linalg.norm(pred * scale, axis=1)
-        flip = np.sign(det[1:]) != np.sign(det[:-1])
-        jump[1:] = (ok[1:] & ok[:-1]) & (flip | ~(err <= jump_ratio * size + 1e-9 * robot.characteristic_length))
+               np.ascontiguousarray(Rg, dtype=float), tol, max_iter, float(robot.characteristic_length), jump_ratio,
+               P, RR, st, it, res, det, jump)
     out = FKTrack(P, RR, st, it, res, det, jump)
     if np.any(st != K.ST_CONVERGED):
         k = int(np.argmax(st != K.ST_CONVERGED))

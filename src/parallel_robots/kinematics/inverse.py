@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..exceptions import UnreachablePoseError
+from ..exceptions import DimensionError, UnreachablePoseError
 from . import _kernels as K
 from ._common import flat_poses, unflatten
 
@@ -39,7 +39,7 @@ class LegKinematics:
     b_A: np.ndarray
 
 
-def leg_lengths(robot, p, R) -> np.ndarray:
+def leg_lengths(robot, p, R, *, out=None, check=True) -> np.ndarray:
     """Leg lengths at platform poses (Taghirad §3.3c, eq. 14).
 
     Maps the pose (p, R) of {B} in {A} to the actuated joint variables L.
@@ -51,6 +51,13 @@ def leg_lengths(robot, p, R) -> np.ndarray:
         Position of O_B in {A}, m.
     R : array_like, shape (..., 3, 3)
         Rotation ᴬR_B.
+    out : ndarray, shape (N, n), optional, keyword-only
+        Preallocated C-contiguous float64 output with N = prod(batch); written in place
+        and returned reshaped (saves the allocation in loops over big batches).
+    check : bool, keyword-only
+        Validate that ``R`` holds rotations and that ``p`` is finite (default).  With
+        ``check=False`` only shapes are checked: for trusted inputs in hot loops (e.g.
+        rotations produced by this library); a non-rotation then gives meaningless lengths.
 
     Returns
     -------
@@ -73,8 +80,14 @@ def leg_lengths(robot, p, R) -> np.ndarray:
     >>> leg_lengths(r, r.home_position, r.home_rotation).round(4)
     array([1.1492, 1.1492, 1.1492, 1.1492, 1.1492, 1.1492])
     """
-    batch, pf, Rf, _ = flat_poses(robot, p, R)
-    out = np.empty((pf.shape[0], robot.n_legs))
+    batch, pf, Rf, _ = flat_poses(robot, p, R, check=check)
+    shape = (pf.shape[0], robot.n_legs)
+    if out is None:
+        out = np.empty(shape)
+    elif not (isinstance(out, np.ndarray) and out.shape == shape and out.dtype == np.float64
+              and out.flags.c_contiguous and out.flags.writeable):
+        got = f"{out.dtype} array of shape {out.shape}" if isinstance(out, np.ndarray) else type(out).__name__
+        raise DimensionError(f"out must be a writeable C-contiguous float64 array of shape {shape}; got {got}")
     K.leg_lengths_batch(robot.a_A, robot.b_B, pf, Rf, out)
     return unflatten(out, batch)
 
