@@ -7,6 +7,7 @@ and every output has shape ``B + core``.
 from __future__ import annotations
 
 import dataclasses
+import zlib
 
 import numpy as np
 import pytest
@@ -57,7 +58,7 @@ CASES = {
                               "kind": ()}),
     "wrench_from_forces": (lambda p, R, t: pr.wrench_from_forces(ROBOT, p, R, 1e3 * t), [(N,)], {"": (6,)}),
     "force_distribution": (lambda p, R, F: pr.force_distribution(ROBOT, p, R, 1e3 * F), [(6,)], {"": (N,)}),
-    "check_force_limits": (lambda p, R, t: pr.check_force_limits(ROBOT, 5e3 * t), [(N,)],
+    "check_force_limits": (lambda p, R, t: pr.check_force_limits(ROBOT, 7e3 * t), [(N,)],
                            {"within": (), "excess": (N,), "utilisation": (N,)}),
     "max_wrench": (lambda p, R, d: pr.max_wrench(ROBOT, p, R, d), [(6,)],
                    {"scale": (), "wrench": (6,), "tau": (N,), "limiting_leg": ()}),
@@ -81,7 +82,7 @@ CASES = {
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_batch_consistency(name, batch):
     f, extra_cores, out_cores = CASES[name]
-    rng = np.random.default_rng(abs(hash((name, batch))) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(f"{name}{batch}".encode()))
     n = int(np.prod(batch))
     p, R = poses_near(ROBOT, rng, n, max_trans=0.1, max_angle_deg=10)
     args = [p.reshape(batch + (3,)), R.reshape(batch + (3, 3))]

@@ -5,6 +5,7 @@
 actuator data.  Factories in `presets`, robot files in `io`.
 """
 
+from .inertia import LegInertia, PlatformInertia
 from .io import load_robot, robot_from_dict, robot_to_dict, robot_to_toml, save_robot
 from .limbs import LIMB_TYPES, LimbType
 from .presets import default_hexapod, from_points, symmetric_6_6, three_six
@@ -14,6 +15,8 @@ __all__ = [
     "ParallelRobot",
     "Limits",
     "Actuators",
+    "PlatformInertia",
+    "LegInertia",
     "LimbType",
     "LIMB_TYPES",
     "default_hexapod",

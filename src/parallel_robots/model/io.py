@@ -42,6 +42,21 @@ a ``_deg`` suffix, in degrees; every key not listed here is an error)::
 
     [analysis]                      # optional
     characteristic_length = 0.6     # m, for the scaled condition number
+
+    [inertia]                       # optional (needed by the dynamics)
+    gravity = [0.0, 0.0, -9.81]     # m/s², in {A}
+    [inertia.platform]
+    mass = 120.0                    # kg (platform + payload)
+    com = [0.0, 0.0, 0.1]           # m, in {B}, from O_B
+    inertia = [[12, 0, 0], [0, 12, 0], [0, 0, 20]]  # kg·m² about the CoM, in {B}
+    [inertia.legs]                  # each: a number or 6 numbers
+    cylinder_mass = 9.0             # kg
+    cylinder_com = 0.30             # m from A_i along the leg (c_i1)
+    piston_mass = 4.0               # kg
+    piston_com = 0.30               # m from B_i back along the leg (c_i2)
+    cylinder_inertia = 0.35         # kg·m², centroidal, transverse
+    piston_inertia = 0.10           # kg·m²
+    viscous_friction = 0.0          # N·s/m
 """
 
 from __future__ import annotations
@@ -57,6 +72,7 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import GeometryError, RobotFileError
+from .inertia import LegInertia, PlatformInertia
 from .presets import symmetric_points
 from .robot import Actuators, Limits, ParallelRobot
 
@@ -64,7 +80,11 @@ __all__ = ["load_robot", "save_robot", "robot_from_dict", "robot_to_dict", "robo
 
 SCHEMA_VERSION = 1
 
-_TOP = {"schema", "name", "limb_type", "geometry", "home", "limits", "actuators", "analysis"}
+_TOP = {"schema", "name", "limb_type", "geometry", "home", "limits", "actuators", "analysis", "inertia"}
+_INERTIA = {"platform", "legs", "gravity"}
+_PLATFORM = {"mass", "com", "inertia"}
+_LEGS = {"cylinder_mass", "cylinder_com", "piston_mass", "piston_com", "cylinder_inertia", "piston_inertia",
+         "viscous_friction"}
 _GEOM = {"base_points", "platform_points", "symmetric", "three_six"}
 _SYM = {"base_radius", "platform_radius", "base_half_angle", "base_half_angle_deg", "platform_half_angle",
         "platform_half_angle_deg", "home_height"}
@@ -244,6 +264,27 @@ def robot_from_dict(d: dict, *, source: str = "<dict>") -> ParallelRobot:
             max_speed=c.array(at.get("max_speed", math.inf), "actuators.max_speed", per,
                               "a number or 6 numbers (m/s)"),
         )
+    platform_inertia = None
+    leg_inertia = None
+    gravity = (0.0, 0.0, -9.81)
+    if "inertia" in d:
+        it = c.table(d["inertia"], "inertia", _INERTIA)
+        if "gravity" in it:
+            gravity = c.array(it["gravity"], "inertia.gravity", [(3,)], "3 numbers (m/s², in {A})")
+        if "platform" in it:
+            pt = c.table(it["platform"], "inertia.platform", _PLATFORM)
+            if "mass" not in pt:
+                raise c.err("inertia.platform.mass", "is required (kg)")
+            platform_inertia = PlatformInertia(
+                mass=c.number(pt["mass"], "inertia.platform.mass"),
+                com=c.array(pt.get("com", [0.0, 0.0, 0.0]), "inertia.platform.com", [(3,)], "3 numbers (m, in {B})"),
+                inertia=c.array(pt.get("inertia", np.eye(3).tolist()), "inertia.platform.inertia", [(3, 3)],
+                                "a 3×3 matrix (kg·m², about the CoM, in {B})"),
+            )
+        if "legs" in it:
+            lt2 = c.table(it["legs"], "inertia.legs", _LEGS)
+            leg_inertia = LegInertia(**{k: c.array(v, f"inertia.legs.{k}", per, "a number or 6 numbers")
+                                        for k, v in lt2.items()})
     char_len = None
     if "analysis" in d:
         an = c.table(d["analysis"], "analysis", _ANALYSIS)
@@ -260,6 +301,9 @@ def robot_from_dict(d: dict, *, source: str = "<dict>") -> ParallelRobot:
             home_rotation=home_rot,
             name=name,
             characteristic_length=char_len,
+            platform_inertia=platform_inertia,
+            leg_inertia=leg_inertia,
+            gravity=gravity,
         )
     except GeometryError as exc:
         raise RobotFileError(f"{source}: {exc}") from None
@@ -320,6 +364,13 @@ def robot_to_dict(robot: ParallelRobot) -> dict:
         },
         "analysis": {"characteristic_length": robot.characteristic_length},
     }
+    inertia: dict = {"gravity": robot.gravity.tolist()}
+    if robot.platform_inertia is not None:
+        pi = robot.platform_inertia
+        inertia["platform"] = {"mass": float(pi.mass), "com": pi.com.tolist(), "inertia": pi.inertia.tolist()}
+    li = robot.leg_inertia
+    inertia["legs"] = {f: _compact(getattr(li, f)) for f in li.__dataclass_fields__}
+    d["inertia"] = inertia
     return d
 
 
@@ -355,6 +406,9 @@ _COMMENTS = {
     "limits": "# stroke (m), passive-joint cone half-angles (rad), cone axes, leg diameter (m)",
     "actuators": "# axial stiffness (N/m), force range (N, > 0 pushes), speed limit (m/s)",
     "analysis": "# length (m) that scales rotations in the condition number",
+    "inertia": "# gravity in {A} (m/s²)",
+    "inertia.platform": "# platform + payload: mass (kg), CoM in {B} from O_B (m), inertia about the CoM, {B} (kg·m²)",
+    "inertia.legs": "# cylinder CoM from A_i, piston CoM from B_i (m); centroidal transverse inertias (kg·m²); N·s/m",
 }
 
 
@@ -365,14 +419,23 @@ def robot_to_toml(robot: ParallelRobot) -> str:
     for k, v in d.items():
         if not isinstance(v, dict):
             lines.append(f"{k} = {_fmt(v)}")
+    def table(prefix, t):
+        lines.append("")
+        if prefix in _COMMENTS:
+            lines.append(_COMMENTS[prefix])
+        lines.append(f"[{prefix}]")
+        subs = []
+        for kk, vv in t.items():
+            if isinstance(vv, dict):
+                subs.append((kk, vv))
+            else:
+                lines.append(f"{kk} = {_fmt(vv)}")
+        for kk, vv in subs:
+            table(f"{prefix}.{kk}", vv)
+
     for k, v in d.items():
         if isinstance(v, dict):
-            lines.append("")
-            if k in _COMMENTS:
-                lines.append(_COMMENTS[k])
-            lines.append(f"[{k}]")
-            for kk, vv in v.items():
-                lines.append(f"{kk} = {_fmt(vv)}")
+            table(k, v)
     return "\n".join(lines) + "\n"
 
 

@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from ..exceptions import GeometryError
+from .inertia import LegInertia, PlatformInertia
 from .robot import Actuators, Limits, ParallelRobot
 
 __all__ = ["from_points", "symmetric_6_6", "three_six", "default_hexapod", "symmetric_points"]
@@ -229,6 +230,15 @@ DEFAULT_HEXAPOD = dict(
     stiffness=2.0e7,  # N/m (20 N/µm)
     force=(-6000.0, 6000.0),  # N
     max_speed=0.5,  # m/s
+    platform_mass=120.0,  # kg, platform + payload
+    platform_com=(0.0, 0.0, 0.10),  # m in {B}
+    platform_inertia=((12.0, 0.0, 0.0), (0.0, 12.0, 0.0), (0.0, 0.0, 20.0)),  # kg·m² about the CoM
+    cylinder_mass=9.0,  # kg
+    cylinder_com=0.30,  # m from A_i
+    piston_mass=4.0,  # kg
+    piston_com=0.30,  # m from B_i
+    cylinder_inertia=0.35,  # kg·m² (≈ 9 kg over a 0.68 m tube: m L²/12)
+    piston_inertia=0.10,  # kg·m² (≈ 4 kg over a 0.55 m rod)
 )
 
 
@@ -247,13 +257,17 @@ def default_hexapod() -> ParallelRobot:
     home; 1/κ of the length-scaled Jacobian at home is ≈0.3, far from singularity;
     40° cones suit standard universal joints, and 20 N/µm with ±6 kN are ordinary for
     ball-screw actuators of this size (a 500 kg payload needs ≈0.9 kN per leg).
+    Mass properties: a 120 kg platform with payload, CoM 0.10 m above O_B, inertia
+    diag(12, 12, 20) kg·m² (a 0.6 m-radius disc-like structure); legs of a 9 kg cylinder
+    (CoM 0.30 m from the base joint) and a 4 kg piston (CoM 0.30 m from the platform
+    joint), transverse inertias 0.35 and 0.10 kg·m²; no joint friction.
 
     Returns
     -------
     ParallelRobot
     """
     d = DEFAULT_HEXAPOD
-    return symmetric_6_6(
+    r = symmetric_6_6(
         d["base_radius"],
         d["platform_radius"],
         d["base_half_angle"],
@@ -268,4 +282,11 @@ def default_hexapod() -> ParallelRobot:
         force=d["force"],
         max_speed=d["max_speed"],
         name="default-hexapod",
+    )
+    return r.replace(
+        platform_inertia=PlatformInertia(d["platform_mass"], d["platform_com"], d["platform_inertia"]),
+        leg_inertia=LegInertia(
+            cylinder_mass=d["cylinder_mass"], cylinder_com=d["cylinder_com"], piston_mass=d["piston_mass"],
+            piston_com=d["piston_com"], cylinder_inertia=d["cylinder_inertia"], piston_inertia=d["piston_inertia"],
+        ),
     )

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..exceptions import GeometryError
+from .inertia import LegInertia, PlatformInertia, validate_leg_inertia, validate_platform_inertia
 from .limbs import LimbType, get_limb_type
 
 __all__ = ["ParallelRobot", "Limits", "Actuators"]
@@ -130,6 +131,12 @@ class ParallelRobot:
         Length L (m) that makes angular and linear quantities commensurate in the
         condition number (errata 4.10): ω is measured as L·ω.  Default: the mean
         distance of the platform points from O_B.
+    platform_inertia : PlatformInertia, optional
+        Platform mass properties (needed by the dynamics; see `model.inertia`).
+    leg_inertia : LegInertia, optional
+        Cylinder/piston mass properties and joint friction; ``None`` = massless legs.
+    gravity : array_like (3,)
+        Gravity in {A}, m/s² (errata C-9).
 
     Attributes
     ----------
@@ -160,6 +167,9 @@ class ParallelRobot:
     home_rotation: np.ndarray | None = None
     name: str = "robot"
     characteristic_length: float | None = None
+    platform_inertia: PlatformInertia | None = None
+    leg_inertia: LegInertia | None = None
+    gravity: np.ndarray | tuple[float, float, float] = (0.0, 0.0, -9.81)
 
     # ------------------------------------------------------------------ validation
     def __post_init__(self) -> None:
@@ -320,6 +330,15 @@ class ParallelRobot:
                 )
         s(self, "characteristic_length", L)
 
+        # ---- inertia (optional: kinematic analyses do not need it)
+        if self.platform_inertia is not None:
+            s(self, "platform_inertia", validate_platform_inertia(self.platform_inertia))
+        s(self, "leg_inertia", validate_leg_inertia(LegInertia() if self.leg_inertia is None else self.leg_inertia, n))
+        g = _frozen(self.gravity, "gravity", (3,))
+        if not np.all(np.isfinite(g)):
+            raise GeometryError("gravity must be finite")
+        s(self, "gravity", g)
+
         # ---- the Jacobian must be regular at home (otherwise the model is unusable)
         J = _home_jacobian(a, b, p0, R0)
         Js = J.copy()
@@ -351,6 +370,11 @@ class ParallelRobot:
         return get_limb_type(self.limb_type)
 
     @property
+    def has_inertia(self) -> bool:
+        """True when platform mass properties are given (the dynamics need them)."""
+        return self.platform_inertia is not None
+
+    @property
     def stroke(self) -> np.ndarray:
         """``l_max − l_min`` per leg (m)."""
         return self.l_max - self.l_min
@@ -367,6 +391,9 @@ class ParallelRobot:
             home_rotation=self.home_rotation,
             name=self.name,
             characteristic_length=self.characteristic_length,
+            platform_inertia=self.platform_inertia,
+            leg_inertia=self.leg_inertia,
+            gravity=self.gravity,
         )
         unknown = set(changes) - set(kw)
         if unknown:
@@ -388,6 +415,14 @@ class ParallelRobot:
             (self.force_max, other.force_max), (self.max_speed, other.max_speed),
             (self.home_position, other.home_position), (self.home_rotation, other.home_rotation),
         ]
+        li, lo = self.leg_inertia, other.leg_inertia
+        pairs += [(getattr(li, f), getattr(lo, f)) for f in li.__dataclass_fields__]
+        pairs.append((self.gravity, other.gravity))
+        pa, pb = self.platform_inertia, other.platform_inertia
+        if (pa is None) != (pb is None):
+            return False
+        if pa is not None:
+            pairs += [(np.asarray(pa.mass), np.asarray(pb.mass)), (pa.com, pb.com), (pa.inertia, pb.inertia)]
         return (
             self.limb_type == other.limb_type
             and self.name == other.name
