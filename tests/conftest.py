@@ -7,6 +7,7 @@ The helpers use numpy and scipy only (``scipy.linalg.expm`` for rotations), neve
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -136,16 +137,22 @@ def general_robots(count, start=0):
     return out
 
 
+def _same(x, y):
+    if dataclasses.is_dataclass(x) and dataclasses.is_dataclass(y):
+        return type(x) is type(y) and all(_same(getattr(x, f.name), getattr(y, f.name)) for f in dataclasses.fields(x))
+    if isinstance(x, np.ndarray | list | tuple | float | int) and not isinstance(x, bool):
+        return np.shape(x) == np.shape(y) and np.array_equal(x, y)
+    return x == y
+
+
 def robot_differences(r1, r2):
-    """Names (and max |Δ|) of the fields in which two robots differ, for assertion messages."""
+    """Names of the attributes in which two robots differ (for assertion messages)."""
     out = []
-    for f in ("a_A", "b_B", "l_min", "l_max", "base_joint_max_angle", "platform_joint_max_angle",
-              "base_joint_axis_A", "platform_joint_axis_B", "stiffness", "force_min", "force_max", "max_speed",
-              "home_position", "home_rotation"):
-        x, y = getattr(r1, f), getattr(r2, f)
-        if not np.array_equal(x, y):
-            out.append(f"{f} (max |Δ| = {np.max(np.abs(x - y)):.3g})")
-    for f in ("name", "limb_type", "leg_diameter", "characteristic_length"):
-        if getattr(r1, f) != getattr(r2, f):
-            out.append(f"{f} ({getattr(r1, f)!r} != {getattr(r2, f)!r})")
+    for k in sorted(set(vars(r1)) | set(vars(r2))):
+        x, y = getattr(r1, k, None), getattr(r2, k, None)
+        if not _same(x, y):
+            extra = ""
+            if isinstance(x, np.ndarray) and isinstance(y, np.ndarray) and x.shape == y.shape:
+                extra = f" (max |Δ| = {np.max(np.abs(x - y)):.3g})"
+            out.append(k + extra)
     return out

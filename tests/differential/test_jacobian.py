@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.linalg import expm
 
@@ -59,8 +59,7 @@ def test_jacobian_against_manifold_fd(robot, rng):
 @given(seed=st.integers(0, 10_000), pose_seed=st.integers(0, 2**32 - 1))
 def test_jacobian_fd_on_general_geometries(seed, pose_seed):
     r = general_robot(seed)
-    if r is None:
-        return
+    assume(r is not None)  # invalid or badly conditioned random geometry
     p, R = poses_near(r, np.random.default_rng(pose_seed), 1, max_trans=0.2, max_angle_deg=30)
     assert_fd_close(fd_jacobian(r, p[0], R[0]), pr.jacobian(r, p[0], R[0]), rtol=1e-8)
 

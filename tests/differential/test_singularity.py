@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
@@ -46,8 +46,7 @@ def test_measures_match_independent_svd(robot, rng):
 @given(seed=st.integers(0, 10_000), L=st.floats(0.05, 5.0))
 def test_dexterity_in_unit_interval_and_matches_definition(seed, L):
     r = general_robot(seed)
-    if r is None:
-        return
+    assume(r is not None)  # invalid or badly conditioned random geometry
     d = pr.dexterity(r, r.home_position, r.home_rotation, length_scale=L)
     sv = np.linalg.svd(scaled_ref(r, r.home_position, r.home_rotation, L), compute_uv=False)
     assert 0 < d <= 1

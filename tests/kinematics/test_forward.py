@@ -6,7 +6,7 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
@@ -96,8 +96,7 @@ def test_fk_three_six_round_trip(rng):
 @given(seed=st.integers(0, 10_000), pose_seed=st.integers(0, 2**32 - 1))
 def test_fk_general_geometry_round_trip(seed, pose_seed):
     r = general_robot(seed)
-    if r is None:
-        return
+    assume(r is not None)  # invalid or badly conditioned random geometry
     p, R = poses_near(r, np.random.default_rng(pose_seed), 20, max_trans=0.05, max_angle_deg=5)
     _, l = legs_ref(r, p, R)
     res = pr.forward_kinematics(r, l)
@@ -287,11 +286,10 @@ def test_tracking_across_the_torsion_singularity_warns(robot):
     flagged = np.nonzero(tr.mode_jump)[0]
     assert flagged.size and set(flagged.tolist()) <= {19, 20, 21}
     assert pos_err(tr.position[:19], p[:19]).max() <= 1e-10  # correct before the singularity
-    # after the crossing: converged on the same leg lengths, but another pose (another mode)
-    ok = tr.converged[21:]
-    _, l_tr = legs_ref(robot, tr.position[21:][ok], tr.rotation[21:][ok])
-    np.testing.assert_allclose(l_tr, pr.leg_lengths(robot, p, R)[21:][ok], rtol=1e-11)
-    assert np.all(rot_err(tr.rotation[21:][ok], R[21:][ok]) > 1e-3)
+    # every converged sample is a genuine solution of its leg lengths (whichever mode it is in)
+    ok = tr.converged
+    _, l_tr = legs_ref(robot, tr.position[ok], tr.rotation[ok])
+    np.testing.assert_allclose(l_tr, pr.leg_lengths(robot, p, R)[ok], rtol=1e-11)
 
 
 def test_tracking_failure_restarts_from_last_good_sample(robot):

@@ -35,6 +35,19 @@ leg_diameter = 0.08
 stiffness = 2.0e7
 force = [-6000.0, 6000.0]
 max_speed = 0.5
+
+[inertia.platform]
+mass = 120.0
+com = [0.0, 0.0, 0.10]
+inertia = [[12.0, 0.0, 0.0], [0.0, 12.0, 0.0], [0.0, 0.0, 20.0]]
+
+[inertia.legs]
+cylinder_mass = 9.0
+cylinder_com = 0.30
+piston_mass = 4.0
+piston_com = 0.30
+cylinder_inertia = 0.35
+piston_inertia = 0.10
 """
 
 
@@ -77,14 +90,21 @@ def test_round_trip_of_free_text_names(robot, name):
     assert loaded.name == name
 
 
-def test_symmetric_table_equals_factory(tmp_path, robot):
+def test_symmetric_table_equals_factory(tmp_path):
     loaded = load_robot(write(tmp_path, DEFAULT_TOML))
-    assert loaded == robot, robot_differences(loaded, robot)
+    fac = pr.symmetric_6_6(1.0, 0.6, 15.0, 15.0, 1.0, degrees=True, leg_length=(0.90, 1.45),
+                           base_joint_max_angle=40.0, platform_joint_max_angle=40.0, leg_diameter=0.08,
+                           stiffness=2.0e7, force=(-6000.0, 6000.0), max_speed=0.5, name="default-hexapod")
+    ref = pr.default_hexapod()  # the [inertia] tables of DEFAULT_TOML are the default robot's numbers
+    fac = fac.replace(platform_inertia=ref.platform_inertia, leg_inertia=ref.leg_inertia)
+    assert loaded == fac, robot_differences(loaded, fac)
+    assert loaded == ref, robot_differences(loaded, ref)
     d = tomllib.loads(DEFAULT_TOML)
     d["geometry"]["symmetric"] = {"base_radius": 1.2, "platform_radius": 0.5, "base_half_angle": 0.2,
                                   "platform_half_angle": 0.3, "home_height": 0.9}
     d["limits"] = {"leg_length": [0.8, 1.4]}
     del d["actuators"]
+    del d["inertia"]
     fac = pr.symmetric_6_6(1.2, 0.5, 0.2, 0.3, 0.9, leg_length=(0.8, 1.4), name="default-hexapod")
     loaded = robot_from_dict(d)
     assert loaded == fac, robot_differences(loaded, fac)

@@ -143,6 +143,17 @@ def test_max_wrench_batch_offset_broadcasts(robot, rng):
         assert mb.scale[k] == pytest.approx(float(mk.scale), rel=1e-14)
 
 
+def test_max_wrench_offset_batch_broadcasts_against_a_single_pose(robot, home, rng):
+    # tau_offset is documented as (..., n): its batch broadcasts with the pose and direction
+    # batches like every other batched argument of the library.
+    d = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    offs = rng.uniform(-500, 500, (4, 6))
+    m = pr.max_wrench(robot, *home, d, tau_offset=offs)
+    assert m.scale.shape == (4,) and m.tau.shape == (4, 6)
+    for k in range(4):
+        assert m.scale[k] == pytest.approx(float(pr.max_wrench(robot, *home, d, tau_offset=offs[k]).scale), rel=1e-14)
+
+
 def test_max_wrench_errors(robot, home):
     with pytest.raises(InvalidInputError, match="direction must be a non-zero wrench"):
         pr.max_wrench(robot, *home, np.zeros(6))

@@ -11,7 +11,7 @@ import numpy as np
 
 from .._validation import as_vectors
 from ..kinematics import _kernels as K
-from ..kinematics._common import flat_poses, unflatten
+from ..kinematics._common import check_robot, flat_poses, unflatten
 from .singularity import DEFAULT_SINGULARITY_THRESHOLD, check_conditioning
 
 __all__ = [
@@ -232,6 +232,7 @@ def twist_from_leg_rates(robot, p, R, l_dot, *, on_singular="warn",
     ----------
     Taghirad §3.2 (forward kinematics at the velocity level), §4.6a eq. (32).
     """
+    check_robot(robot)
     l_dot = as_vectors(l_dot, "l_dot", robot.n_legs)
     batch, pf, Rf, (ldf,) = flat_poses(robot, p, R, (l_dot, 1, "l_dot"))
     J = np.empty((pf.shape[0], robot.n_legs, 6))

@@ -143,7 +143,7 @@ def forward_kinematics(robot, l, *, p0=None, R0=None, tol=1e-12, max_iter=50, ra
     >>> r = default_hexapod()
     >>> l = leg_lengths(r, [0.05, 0.0, 1.02], np.eye(3))
     >>> res = forward_kinematics(r, l)
-    >>> bool(res.converged), res.position.round(6)
+    >>> bool(res.converged), res.position.round(6) + 0.0  # + 0.0 turns -0.0 into 0.0
     (True, array([0.05, 0.  , 1.02]))
     """
     # Fast path (one pose, float64 arrays, default tolerances): a single compiled call.

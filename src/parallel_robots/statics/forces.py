@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import as_vectors, broadcast_batch
+from .._validation import as_vectors
 from ..differential.singularity import DEFAULT_SINGULARITY_THRESHOLD, check_conditioning
 from ..exceptions import InvalidInputError
 from ..kinematics import _kernels as K
@@ -23,7 +23,8 @@ __all__ = ["wrench_from_forces", "force_distribution", "check_force_limits", "Fo
 
 
 def _J(robot, p, R, x, name, core):
-    x = as_vectors(x, name, core)
+    check_robot(robot)
+    x = as_vectors(x, name, robot.n_legs if core is None else core)
     batch, pf, Rf, (xf,) = flat_poses(robot, p, R, (x, 1, name))
     J = np.empty((pf.shape[0], robot.n_legs, 6))
     K.jacobian_batch(robot.a_A, robot.b_B, pf, Rf, J)
@@ -56,7 +57,7 @@ def wrench_from_forces(robot, p, R, tau) -> np.ndarray:
     ----------
     Taghirad §4.7a-b, eqs. (34)-(39); errata 4.7.
     """
-    batch, J, tf = _J(robot, p, R, tau, "tau", robot.n_legs)
+    batch, J, tf = _J(robot, p, R, tau, "tau", None)
     return unflatten(np.einsum("kij,ki->kj", J, tf), batch)
 
 
@@ -201,26 +202,31 @@ def max_wrench(robot, p, R, direction, *, mode="exert", tau_offset=None) -> MaxW
     """
     if mode not in ("exert", "resist"):
         raise InvalidInputError(f"mode must be 'exert' or 'resist'; got {mode!r}")
-    batch, J, df = _J(robot, p, R, direction, "direction", 6)
+    check_robot(robot)
+    d = as_vectors(direction, "direction", 6)
+    extra = [(d, 1, "direction")]
+    if tau_offset is not None:
+        extra.append((as_vectors(tau_offset, "tau_offset", robot.n_legs), 1, "tau_offset"))
+    batch, pf, Rf, arrs = flat_poses(robot, p, R, *extra)
+    df = arrs[0]
+    t0 = arrs[1] if tau_offset is not None else np.zeros((pf.shape[0], robot.n_legs))
     if np.any(np.all(df == 0, axis=-1)):
         raise InvalidInputError("direction must be a non-zero wrench [f; n]")
+    J = np.empty((pf.shape[0], robot.n_legs, 6))
+    K.jacobian_batch(robot.a_A, robot.b_B, pf, Rf, J)
     check_conditioning(J, robot.characteristic_length, "warn", DEFAULT_SINGULARITY_THRESHOLD, "max_wrench")
     u = np.linalg.solve(np.swapaxes(J, -1, -2), df[..., None])[..., 0]
     if mode == "resist":
         u = -u
-    if tau_offset is None:
-        t0 = np.zeros_like(u)
-    else:
-        t0v = as_vectors(tau_offset, "tau_offset", robot.n_legs)
-        _, (t0,) = broadcast_batch((t0v, 1, "tau_offset"))
-        t0 = np.broadcast_to(t0v, batch + (robot.n_legs,)).reshape(u.shape)
     with np.errstate(divide="ignore", invalid="ignore"):
         bound = np.where(u > 0, (robot.force_max - t0) / u, np.where(u < 0, (robot.force_min - t0) / u, np.inf))
     bound = np.where(np.isnan(bound), np.inf, bound)
     leg = np.argmin(bound, axis=-1)
     alpha = np.take_along_axis(bound, leg[..., None], axis=-1)[..., 0]
-    leg = np.where(np.isinf(alpha), -1, leg)
-    a_fin = np.where(np.isinf(alpha), 0.0, alpha)
+    unlimited = np.isinf(alpha)
+    leg = np.where(unlimited, -1, leg)
+    a_fin = np.where(unlimited, 0.0, alpha)
     tau = t0 + a_fin[..., None] * u
-    return MaxWrench(unflatten(alpha, batch), unflatten(alpha[..., None] * df, batch), unflatten(tau, batch),
-                     unflatten(leg, batch))
+    # unlimited capacity: the wrench is inf along the non-zero components of d (never inf·0 = NaN)
+    wrench = np.where(unlimited[..., None], np.where(df == 0, 0.0, np.copysign(np.inf, df)), a_fin[..., None] * df)
+    return MaxWrench(unflatten(alpha, batch), unflatten(wrench, batch), unflatten(tau, batch), unflatten(leg, batch))

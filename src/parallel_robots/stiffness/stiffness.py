@@ -16,7 +16,7 @@ import numpy as np
 from .._validation import as_positive_scalar, as_vectors
 from ..differential.singularity import DEFAULT_SINGULARITY_THRESHOLD, check_conditioning
 from ..kinematics import _kernels as K
-from ..kinematics._common import flat_poses, unflatten
+from ..kinematics._common import check_robot, flat_poses, unflatten
 
 __all__ = ["stiffness_matrix", "compliance_matrix", "stiffness_analysis", "StiffnessAnalysis", "velocity_ellipsoid",
            "force_ellipsoid", "Ellipsoid", "dexterity"]
@@ -79,6 +79,7 @@ def stiffness_matrix(robot, p, R, *, tau=None) -> np.ndarray:
     >>> bool(np.allclose(Kx, Kx.T)), bool(np.all(np.linalg.eigvalsh(Kx) > 0))
     (True, True)
     """
+    check_robot(robot)
     if tau is None:
         batch, pf, Rf, _ = flat_poses(robot, p, R)
     else:

@@ -1,0 +1,215 @@
+"""Closed-form dynamics of the Stewart-Gough platform in task space (Taghirad §5.3b).
+
+``M(X) V̇ + C(X, V) V + G(X) = Jᵀ (τ − c ⊙ l̇) + F_d``  (eq. 100 with errata 5.26, C-10)
+
+with the corrected limb terms (errata C6: m_ce, μ, m_co, m_ge of 5.16-5.23 and the
+skew-consistent C_i^sk of 5.21), the platform with a centre-of-mass offset (§C5), and
+viscous friction c in the prismatic joints.  V = [v; ω] is the twist of O_B (errata
+C-5), V̇ = [a_p; ω̇] its derivative, F_d a wrench applied on the platform (n_d about O_B).
+M is symmetric positive definite and Ṁ − 2C is skew-symmetric (errata 5.29).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validation import as_vectors
+from ..exceptions import InvalidInputError, SingularityError
+from ..kinematics._common import flat_poses, unflatten
+from . import _kernels as K
+
+__all__ = ["DynamicsTerms", "dynamics_terms", "inverse_dynamics", "forward_dynamics", "pack_parameters"]
+
+
+def pack_parameters(robot) -> np.ndarray:
+    """The robot's inertial parameters as the packed array the kernels read.
+
+    Layout: [m, com_B (3), I_c,B (9, row-major), g (3), then per leg m_i1, c_i1, m_i2,
+    c_i2, I_xx,i = I_cyl + I_pist, c_friction].
+
+    Parameters
+    ----------
+    robot : ParallelRobot
+        Must have ``platform_inertia``.
+
+    Returns
+    -------
+    ndarray (16 + 6 n,)
+
+    References
+    ----------
+    Taghirad §5.3a (limb and platform parameters); errata C-14, §C5.
+    """
+    if robot.platform_inertia is None:
+        raise InvalidInputError(
+            f"robot {robot.name!r} has no platform_inertia: the dynamics need mass properties "
+            "(set [inertia.platform] in the robot file or ParallelRobot(platform_inertia=...))"
+        )
+    pi, li = robot.platform_inertia, robot.leg_inertia
+    legs = np.stack([li.cylinder_mass, li.cylinder_com, li.piston_mass, li.piston_com,
+                     li.cylinder_inertia + li.piston_inertia, li.viscous_friction], axis=1)
+    return np.concatenate([[pi.mass], pi.com, pi.inertia.ravel(), robot.gravity, legs.ravel()])
+
+
+@dataclass(frozen=True)
+class DynamicsTerms:
+    """Task-space dynamics terms at states (eq. 100).
+
+    Attributes
+    ----------
+    M : ndarray (..., 6, 6)
+        Mass matrix (kg, kg·m, kg·m²), symmetric positive definite.
+    C : ndarray (..., 6, 6)
+        Coriolis/centrifugal matrix (skew-consistent factorisation: Ṁ − 2C skew).
+    G : ndarray (..., 6)
+        Gravity wrench on the left-hand side (N, N·m).
+    """
+
+    M: np.ndarray
+    C: np.ndarray
+    G: np.ndarray
+
+
+def _state(robot, p, R, V, *extra):
+    V = as_vectors(V, "V", 6)
+    return flat_poses(robot, p, R, (V, 1, "V"), *extra)
+
+
+def dynamics_terms(robot, p, R, V) -> DynamicsTerms:
+    """Closed-form M(X), C(X, V), G(X) of the whole robot (Taghirad §5.3b, eqs. 84-100).
+
+    Parameters
+    ----------
+    robot : ParallelRobot
+        With ``platform_inertia`` (and optionally ``leg_inertia``).
+    p : array_like (..., 3)
+        O_B in {A}, m.
+    R : array_like (..., 3, 3)
+        ᴬR_B.
+    V : array_like (..., 6)
+        Twist [v; ω] of O_B in {A} (m/s, rad/s).
+
+    Returns
+    -------
+    DynamicsTerms
+
+    Notes
+    -----
+    Limb i (errata C6): M_i = m_i2 ŝŝᵀ + μᵢ Pᵢ, C_i^sk (5.21), G_i = (m_ge ŝ×² − m_i2 ŝŝᵀ) g,
+    mapped by J_i = [I, −[bᵢ]×] (eq. 97): M += J_iᵀ M_i J_i, C += J_iᵀ (M_i J̇_i + C_i J_i),
+    G += J_iᵀ G_i.  Platform (§C5): M_p = [[mI, −m[r_c]×], [m[r_c]×, I_O]],
+    C_p = [[0, −m[ω × r_c]×], [0, [ω]× I_O]], G_p = −[m g; m r_c × g].
+
+    References
+    ----------
+    Taghirad §5.3b, eqs. (84)-(100); errata 5.16-5.26, 5.29, §C5, §C6.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from parallel_robots import default_hexapod
+    >>> from parallel_robots.dynamics import dynamics_terms
+    >>> r = default_hexapod()
+    >>> t = dynamics_terms(r, r.home_position, r.home_rotation, np.zeros(6))
+    >>> bool(np.allclose(t.M, t.M.T)), bool(np.all(np.linalg.eigvalsh(t.M) > 0))
+    (True, True)
+    """
+    par = pack_parameters(robot)
+    batch, pf, Rf, (Vf,) = _state(robot, p, R, V)
+    N = pf.shape[0]
+    M = np.empty((N, 6, 6))
+    C = np.empty((N, 6, 6))
+    G = np.empty((N, 6))
+    K.terms_batch(robot.a_A, robot.b_B, par, pf, Rf, Vf, M, C, G)
+    return DynamicsTerms(unflatten(M, batch), unflatten(C, batch), unflatten(G, batch))
+
+
+def _wrench(F_d, name="F_d"):
+    return np.zeros(6) if F_d is None else as_vectors(F_d, name, 6)
+
+
+def inverse_dynamics(robot, p, R, V, V_dot, F_d=None) -> np.ndarray:
+    """Actuator forces for a motion, τ = J⁻ᵀ(M V̇ + C V + G − F_d) + c ⊙ l̇ (eq. 101).
+
+    Parameters
+    ----------
+    robot : ParallelRobot
+    p : array_like (..., 3)
+        O_B in {A}, m.
+    R : array_like (..., 3, 3)
+        ᴬR_B.
+    V : array_like (..., 6)
+        Twist [v; ω] (m/s, rad/s).
+    V_dot : array_like (..., 6)
+        Twist derivative [a_p; ω̇] (m/s², rad/s²).
+    F_d : array_like (..., 6), optional
+        Disturbance wrench acting on the platform, [f; n about O_B], N and N·m.
+
+    Returns
+    -------
+    tau : ndarray (..., n)
+        Actuator forces, N (> 0 pushes).
+
+    Raises
+    ------
+    SingularityError
+        J is singular at a state.
+
+    References
+    ----------
+    Taghirad §5.3b, eq. (101); errata 5.27, C-10.
+    """
+    par = pack_parameters(robot)
+    Vd = as_vectors(V_dot, "V_dot", 6)
+    Fd = _wrench(F_d)
+    batch, pf, Rf, (Vf, Vdf, Fdf) = _state(robot, p, R, V, (Vd, 1, "V_dot"), (Fd, 1, "F_d"))
+    N = pf.shape[0]
+    tau = np.empty((N, robot.n_legs))
+    st = np.empty(N, dtype=np.int64)
+    K.inverse_dynamics_batch(robot.a_A, robot.b_B, par, pf, Rf, Vf, np.ascontiguousarray(Vdf),
+                             np.ascontiguousarray(Fdf), tau, st)
+    if np.any(st != 0):
+        raise SingularityError("inverse_dynamics: J is singular at a state; the leg forces are not unique")
+    return unflatten(tau, batch)
+
+
+def forward_dynamics(robot, p, R, V, tau, F_d=None) -> np.ndarray:
+    """Twist derivative under actuator forces, V̇ = M⁻¹(Jᵀ(τ − c l̇) + F_d − C V − G) (errata 5.28).
+
+    Parameters
+    ----------
+    robot : ParallelRobot
+    p : array_like (..., 3)
+        O_B in {A}, m.
+    R : array_like (..., 3, 3)
+        ᴬR_B.
+    V : array_like (..., 6)
+        Twist [v; ω].
+    tau : array_like (..., n)
+        Actuator forces, N.
+    F_d : array_like (..., 6), optional
+        Disturbance wrench on the platform.
+
+    Returns
+    -------
+    V_dot : ndarray (..., 6)
+        [a_p; ω̇].
+
+    References
+    ----------
+    Taghirad §5.3b (forward dynamics, eq. 100); errata 5.28 (C7: Cholesky, never M⁻¹).
+    """
+    par = pack_parameters(robot)
+    t = as_vectors(tau, "tau", robot.n_legs)
+    Fd = _wrench(F_d)
+    batch, pf, Rf, (Vf, tf, Fdf) = _state(robot, p, R, V, (t, 1, "tau"), (Fd, 1, "F_d"))
+    N = pf.shape[0]
+    out = np.empty((N, 6))
+    st = np.empty(N, dtype=np.int64)
+    K.forward_dynamics_batch(robot.a_A, robot.b_B, par, pf, Rf, Vf, np.ascontiguousarray(tf),
+                             np.ascontiguousarray(Fdf), out, st)
+    if np.any(st != 0):
+        raise InvalidInputError("forward_dynamics: the mass matrix is not positive definite at a state")
+    return unflatten(out, batch)
