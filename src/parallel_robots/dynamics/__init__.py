@@ -1,8 +1,22 @@
 """Dynamics of the Stewart-Gough platform (Taghirad Ch. 5, with errata §5).
 
-`closed_form` (task-space M, C, G; inverse and forward dynamics).
+`closed_form` (task-space M, C, G; inverse and forward dynamics; energy),
+`joint_space` (M_q, C_q, G_q), `simulate` (forward-dynamics integration).
 """
 
-from .closed_form import DynamicsTerms, dynamics_terms, forward_dynamics, inverse_dynamics
+from .closed_form import DynamicsTerms, dynamics_terms, forward_dynamics, inverse_dynamics, mechanical_energy
+from .joint_space import JointSpaceTerms, joint_space_terms
+from .simulate import SimulationResult, SimulationStatus, simulate
 
-__all__ = ["DynamicsTerms", "dynamics_terms", "inverse_dynamics", "forward_dynamics"]
+__all__ = [
+    "DynamicsTerms",
+    "dynamics_terms",
+    "inverse_dynamics",
+    "forward_dynamics",
+    "mechanical_energy",
+    "JointSpaceTerms",
+    "joint_space_terms",
+    "SimulationResult",
+    "SimulationStatus",
+    "simulate",
+]

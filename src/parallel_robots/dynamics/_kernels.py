@@ -27,7 +27,7 @@ P_LEGS = 16  # then 6 entries per leg: m1, c1, m2, c2, Ixx, friction
 LEG_STRIDE = 6
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _terms(a, b, par, p, R, V, M, Cv, C, G, want_C, want_M, tau_fric, J, l, ldot):
     """Fill M (6,6), C V (6,) [and C (6,6)], G (6,), J (n,6), l, l̇ and the friction forces c l̇.
 
@@ -299,7 +299,7 @@ def inverse_dynamics_batch(a, b, par, P, R, V, Vd, Fd, tau_out, status):
             tau_out[k, i] = rhs[i] + tf[i]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _accel(a, b, par, p, R, V, tau, Fd, out, M, Cv, G, J, l, ld, tf):
     """V̇ = M⁻¹ (Jᵀ(τ − c l̇) + F_d − C V − G) (errata 5.28), Cholesky; False if M not SPD."""
     C = M  # unused placeholder (want_C False)
@@ -414,8 +414,9 @@ def simulate_rk4(a, b, par, p0, R0, V0, tau_seq, Fd_seq, dt, n_steps, l_min, l_m
         p = P_out[k]
         R = R_out[k]
         V = V_out[k]
-        tau = tau_seq[k]
-        Fd = Fd_seq[k]
+        # sampled forces (k-th row), or the last row held when fewer samples were given
+        tau = tau_seq[min(k, tau_seq.shape[0] - 1)]
+        Fd = Fd_seq[min(k, Fd_seq.shape[0] - 1)]
         for st in range(4):
             c = ca[st]
             # stage state: p + c h kp[st-1], Θ = c h kth[st-1], V + c h kv[st-1]

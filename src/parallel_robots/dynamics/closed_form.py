@@ -20,7 +20,7 @@ from ..exceptions import InvalidInputError, SingularityError
 from ..kinematics._common import flat_poses, unflatten
 from . import _kernels as K
 
-__all__ = ["DynamicsTerms", "dynamics_terms", "inverse_dynamics", "forward_dynamics", "pack_parameters"]
+__all__ = ["DynamicsTerms", "dynamics_terms", "inverse_dynamics", "forward_dynamics", "pack_parameters", "mechanical_energy"]
 
 
 def pack_parameters(robot) -> np.ndarray:
@@ -213,3 +213,44 @@ def forward_dynamics(robot, p, R, V, tau, F_d=None) -> np.ndarray:
     if np.any(st != 0):
         raise InvalidInputError("forward_dynamics: the mass matrix is not positive definite at a state")
     return unflatten(out, batch)
+
+
+def mechanical_energy(robot, p, R, V) -> tuple[np.ndarray, np.ndarray]:
+    """Kinetic and gravitational potential energy of the whole robot (§5.2c; errata 5.8, 5.31).
+
+    Parameters
+    ----------
+    robot : ParallelRobot
+    p : array_like (..., 3)
+        O_B in {A}, m.
+    R : array_like (..., 3, 3)
+        ᴬR_B.
+    V : array_like (..., 6)
+        Twist [v; ω].
+
+    Returns
+    -------
+    T : ndarray (...)
+        Kinetic energy ½ Vᵀ M V, J.
+    U : ndarray (...)
+        Potential −Σₖ mₖ g·r_k of the platform, cylinder and piston centres of mass, J
+        (zero at O_A).
+
+    References
+    ----------
+    Taghirad §5.2c, eq. (65) (corrected, errata 5.8); errata 5.31 (K = ½ ẋᵀ M ẋ).
+    """
+    t = dynamics_terms(robot, p, R, V)
+    Vf = np.asarray(V, dtype=float)
+    T = 0.5 * np.einsum("...i,...ij,...j->...", np.broadcast_to(Vf, t.G.shape), t.M, np.broadcast_to(Vf, t.G.shape))
+    from ..kinematics.inverse import inverse_kinematics
+
+    ik = inverse_kinematics(robot, p, R)
+    pi, li = robot.platform_inertia, robot.leg_inertia
+    g = robot.gravity
+    pc = np.asarray(p, float) + np.einsum("...ij,j->...i", np.asarray(R, float), pi.com)
+    r1 = robot.a_A + li.cylinder_com[:, None] * ik.s_hat
+    r2 = robot.a_A + (ik.l - li.piston_com)[..., None] * ik.s_hat
+    U = -(pi.mass * (pc @ g) + np.einsum("i,...i->...", li.cylinder_mass, r1 @ g)
+          + np.einsum("i,...i->...", li.piston_mass, r2 @ g))
+    return T, U

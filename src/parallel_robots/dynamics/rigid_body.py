@@ -89,7 +89,7 @@ def _as_mass(x, name: str) -> np.ndarray:
     bad = ~(arr > 0)
     if np.any(bad):
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
-        raise InvalidInputError(f"{name} must be finite and > 0; got {arr[idx]!r} at index {idx}")
+        raise InvalidInputError(f"{name} must be finite and > 0; got {float(arr[idx])!r} at index {idx}")
     return arr
 
 
@@ -104,7 +104,7 @@ def _as_point_masses(masses, points) -> tuple[np.ndarray, np.ndarray]:
     neg = m < 0
     if np.any(neg):
         idx = tuple(int(i) for i in np.argwhere(neg)[0])
-        raise InvalidInputError(f"masses must be ≥ 0; got {m[idx]!r} at index {idx}")
+        raise InvalidInputError(f"masses must be ≥ 0; got {float(m[idx])!r} at index {idx}")
     total = m.sum(axis=-1)
     if np.any(total <= 0):
         raise InvalidInputError("masses must have a positive total (at least one mass > 0 per batch entry)")

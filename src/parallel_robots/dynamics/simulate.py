@@ -1,0 +1,365 @@
+"""Forward-dynamics simulation of the Stewart-Gough platform (Taghirad §5.3b; errata 5.28).
+
+Integrates ``M V̇ + C V + G = Jᵀ(τ − c l̇) + F_d`` with the orientation kept on SO(3):
+
+* ``method="rkmk4"`` (default): fixed-step Runge-Kutta-Munthe-Kaas of order 4 in a
+  compiled loop: R ← exp([Θ]×) R with the stage increments mapped by J_l(Θ)⁻¹ (never
+  θ ← θ + ω dt, errata C-8).  Forces are sampled at the start of each step and held for
+  the step (zero-order hold, the way a digital controller applies them).
+* ``method="scipy"``: an adaptive `scipy.integrate.solve_ivp` integrator (``RK45``,
+  ``DOP853``, ...) on the state [p, q, V] with q a unit quaternion (scalar first),
+  renormalised whenever it is read; forces are evaluated continuously.
+
+Events stop a run with a status and keep the trajectory so far: a leg leaves its stroke
+or a passive joint its cone (``check_limits``), det J changes sign (the platform crossed
+a forward singularity), the state becomes non-finite, M stops being positive definite.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validation import as_positive_scalar, as_rotations, as_vectors
+from ..exceptions import InvalidInputError
+from ..kinematics._common import check_robot
+from . import _kernels as K
+from .closed_form import pack_parameters
+
+__all__ = ["SimulationStatus", "SimulationResult", "simulate"]
+
+
+class SimulationStatus(enum.IntEnum):
+    """Why a simulation ended (only ``COMPLETED`` means it reached ``duration``)."""
+
+    COMPLETED = K.SIM_OK
+    STROKE_LIMIT = K.SIM_STROKE
+    SINGULARITY = K.SIM_SINGULAR
+    NON_FINITE = K.SIM_NONFINITE
+    MASS_MATRIX = K.SIM_MASS_MATRIX
+    JOINT_ANGLE_LIMIT = K.SIM_JOINT_ANGLE
+    INTEGRATOR_FAILED = 10
+
+
+_MESSAGES = {
+    SimulationStatus.COMPLETED: "completed",
+    SimulationStatus.STROKE_LIMIT: "a leg reached its stroke limit",
+    SimulationStatus.SINGULARITY: "det J changed sign: the platform crossed a forward singularity",
+    SimulationStatus.NON_FINITE: "the state became non-finite",
+    SimulationStatus.MASS_MATRIX: "the mass matrix is not positive definite",
+    SimulationStatus.JOINT_ANGLE_LIMIT: "a passive joint reached its cone limit",
+    SimulationStatus.INTEGRATOR_FAILED: "the adaptive integrator failed",
+}
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Trajectory of a forward-dynamics run (K samples, up to the stopping event).
+
+    Attributes
+    ----------
+    t : ndarray (K,)
+        s.
+    p : ndarray (K, 3)
+        O_B in {A}, m.
+    R : ndarray (K, 3, 3)
+        ᴬR_B.
+    V : ndarray (K, 6)
+        Twist [v; ω].
+    V_dot : ndarray (K, 6)
+        Twist derivative at each sample.
+    tau : ndarray (K, n)
+        Actuator forces applied from each sample on, N.
+    status : SimulationStatus
+    message : str
+    """
+
+    t: np.ndarray
+    p: np.ndarray
+    R: np.ndarray
+    V: np.ndarray
+    V_dot: np.ndarray
+    tau: np.ndarray
+    status: SimulationStatus
+    message: str
+
+    @property
+    def completed(self) -> bool:
+        return self.status == SimulationStatus.COMPLETED
+
+
+def _forces(x, n_steps, dt, width, name):
+    """Return (array (n_steps+1, width), callable or None)."""
+    if x is None:
+        return np.zeros((1, width)), None
+    if callable(x):
+        return None, x
+    arr = as_vectors(x, name, width)
+    if arr.ndim == 1:
+        return np.ascontiguousarray(arr[None, :]), None
+    if arr.ndim == 2 and arr.shape[0] >= n_steps:
+        return np.ascontiguousarray(arr), None
+    raise InvalidInputError(
+        f"{name} must be None, a callable f(t, p, R, V), a constant ({width},) or samples "
+        f"(≥ {n_steps}, {width}) at the step dt = {dt:g} s; got shape {arr.shape}"
+    )
+
+
+def simulate(robot, duration, *, dt=1e-3, p0=None, R0=None, V0=None, tau=None, F_d=None, method="rkmk4",
+             integrator="RK45", rtol=1e-9, atol=1e-12, check_limits=True, progress: Callable | None = None):
+    """Simulate the platform under actuator forces and a disturbance (errata 5.28, C7).
+
+    Parameters
+    ----------
+    robot : ParallelRobot
+        With inertial parameters.
+    duration : float
+        s.
+    dt : float, keyword-only
+        Step (``rkmk4``) or output interval (``scipy``), s.
+    p0, R0 : array_like (3,), (3, 3), optional
+        Initial pose; default home.
+    V0 : array_like (6,), optional
+        Initial twist; default zero.
+    tau : None, array_like (n,) or (K, n), or callable
+        Actuator forces (N): constant, sampled per step (``tau[k]`` on [k dt, (k+1) dt)),
+        or ``tau(t, p, R, V) -> (n,)``.
+    F_d : None, array_like (6,) or (K, 6), or callable
+        Disturbance wrench on the platform, likewise.
+    method : {"rkmk4", "scipy"}
+    integrator : str
+        `solve_ivp` method for ``method="scipy"``.
+    rtol, atol : float
+        Tolerances for ``method="scipy"``.
+    check_limits : bool
+        Stop at stroke or joint-cone limits.
+    progress : callable, optional
+        ``progress(fraction_done)`` called now and then (the CLI draws a bar with it).
+
+    Returns
+    -------
+    SimulationResult
+
+    References
+    ----------
+    Taghirad §5.3b (forward dynamics, eq. 100); errata 5.28 (RKMK4, Cholesky), C-8.
+    """
+    check_robot(robot)
+    par = pack_parameters(robot)
+    duration = as_positive_scalar(duration, "duration")
+    dt = as_positive_scalar(dt, "dt")
+    n_steps = int(math.ceil(duration / dt - 1e-9))
+    p0 = np.array(robot.home_position if p0 is None else as_vectors(p0, "p0"), dtype=float)
+    R0 = np.array(robot.home_rotation if R0 is None else as_rotations(R0, "R0"), dtype=float)
+    V0 = np.zeros(6) if V0 is None else np.array(as_vectors(V0, "V0", 6), dtype=float)
+    if p0.shape != (3,) or R0.shape != (3, 3) or V0.shape != (6,):
+        raise InvalidInputError("p0, R0 and V0 must describe one state: shapes (3,), (3, 3), (6,)")
+    n = robot.n_legs
+    tau_arr, tau_fn = _forces(tau, n_steps, dt, n, "tau")
+    Fd_arr, Fd_fn = _forces(F_d, n_steps, dt, 6, "F_d")
+    if method == "rkmk4":
+        return _run_rkmk4(robot, par, p0, R0, V0, tau_arr, tau_fn, Fd_arr, Fd_fn, dt, n_steps, check_limits,
+                          progress)
+    if method == "scipy":
+        return _run_scipy(robot, par, p0, R0, V0, tau_arr, tau_fn, Fd_arr, Fd_fn, dt, duration, integrator, rtol,
+                          atol, check_limits, progress)
+    raise InvalidInputError(f"method must be 'rkmk4' or 'scipy'; got {method!r}")
+
+
+def _limits(robot):
+    cb = np.where(np.isinf(robot.base_joint_max_angle), -2.0, np.cos(np.minimum(robot.base_joint_max_angle, np.pi)))
+    cp = np.where(np.isinf(robot.platform_joint_max_angle), -2.0,
+                  np.cos(np.minimum(robot.platform_joint_max_angle, np.pi)))
+    return cb, cp
+
+
+def _result(t, P, RR, V, Vd, tau, st):
+    st = SimulationStatus(int(st))
+    return SimulationResult(t, P, RR, V, Vd, tau, st, _MESSAGES[st])
+
+
+def _expand(arr, n_steps):
+    return np.broadcast_to(arr, (n_steps + 1, arr.shape[1])) if arr.shape[0] == 1 else arr[: n_steps + 1]
+
+
+def _run_rkmk4(robot, par, p0, R0, V0, tau_arr, tau_fn, Fd_arr, Fd_fn, dt, n_steps, check_limits, progress):
+    cb, cp = _limits(robot)
+    N1 = n_steps + 1
+    P = np.empty((N1, 3))
+    RR = np.empty((N1, 3, 3))
+    V = np.empty((N1, 6))
+    Vd = np.empty((N1, 6))
+    args = (robot.l_min, robot.l_max, robot.base_joint_axis_A, robot.platform_joint_axis_B, cb, cp,
+            bool(check_limits))
+    if tau_fn is None and Fd_fn is None:
+        tau_s = np.ascontiguousarray(tau_arr if tau_arr.shape[0] > 1 else np.repeat(tau_arr, 1, axis=0))
+        Fd_s = np.ascontiguousarray(Fd_arr)
+        st, k = K.simulate_rk4(robot.a_A, robot.b_B, par, p0, R0, V0, tau_s, Fd_s, dt, n_steps, *args, P, RR, V, Vd)
+        if progress is not None:
+            progress(1.0)
+        tau_out = np.ascontiguousarray(_expand(tau_s, n_steps))
+        return _result(np.arange(k + 1) * dt, P[: k + 1], RR[: k + 1], V[: k + 1], Vd[: k + 1],
+                       tau_out[: k + 1].copy(), st)
+    # callable forces: one compiled step at a time, forces sampled at the step start (ZOH)
+    n = robot.n_legs
+    tau_out = np.empty((N1, n))
+    P[0], RR[0], V[0] = p0, R0, V0
+    st, k_done = K.SIM_OK, 0
+    every = max(1, n_steps // 100)
+    for k in range(n_steps):
+        t = k * dt
+        tk = _eval(tau_fn, tau_arr, k, t, P[k], RR[k], V[k], n, "tau")
+        fk = _eval(Fd_fn, Fd_arr, k, t, P[k], RR[k], V[k], 6, "F_d")
+        tau_out[k] = tk
+        st, done = K.simulate_rk4(robot.a_A, robot.b_B, par, P[k], RR[k], V[k], tk[None, :], fk[None, :], dt, 1,
+                                  *args, P[k:k + 2], RR[k:k + 2], V[k:k + 2], Vd[k:k + 2])
+        k_done = k + done
+        if st != K.SIM_OK:
+            break
+        if progress is not None and k % every == 0:
+            progress(k / n_steps)
+    tau_out[k_done] = tau_out[k_done - 1] if k_done > 0 else 0.0
+    if progress is not None:
+        progress(1.0)
+    return _result(np.arange(k_done + 1) * dt, P[: k_done + 1], RR[: k_done + 1], V[: k_done + 1],
+                   Vd[: k_done + 1], tau_out[: k_done + 1], st)
+
+
+def _eval(fn, arr, k, t, p, R, V, width, name):
+    if fn is None:
+        return np.ascontiguousarray(arr[min(k, arr.shape[0] - 1)], dtype=float)
+    out = np.asarray(fn(t, p.copy(), R.copy(), V.copy()), dtype=float)
+    if out.shape != (width,) or not np.all(np.isfinite(out)):
+        raise InvalidInputError(f"{name}(t, p, R, V) must return {width} finite numbers; got {out!r} at t = {t:g} s")
+    return out
+
+
+def _run_scipy(robot, par, p0, R0, V0, tau_arr, tau_fn, Fd_arr, Fd_fn, dt, duration, integrator, rtol, atol,
+               check_limits, progress):
+    from scipy.integrate import solve_ivp
+
+    from ..kinematics.inverse import feasibility
+    from ..spatial.quaternion import matrix_from_quat, quat_from_matrix
+
+    n = robot.n_legs
+    a, b = robot.a_A, robot.b_B
+    M = np.empty((6, 6))
+    Cv = np.empty(6)
+    G = np.empty(6)
+    J = np.empty((n, 6))
+    l = np.empty(n)
+    ld = np.empty(n)
+    tf = np.empty(n)
+    acc = np.empty(6)
+    det0 = np.linalg.det(_jac(robot, p0, R0))
+
+    def unpack(y):
+        q = y[3:7] / np.linalg.norm(y[3:7])
+        return y[:3], _quat_to_R(q), y[7:13], q
+
+    def forces(t, p, R, V):
+        k = int(t / dt)
+        return (_eval(tau_fn, tau_arr, k, t, p, R, V, n, "tau"), _eval(Fd_fn, Fd_arr, k, t, p, R, V, 6, "F_d"))
+
+    def rhs(t, y):
+        p, R, V, q = unpack(y)
+        tk, fk = forces(t, p, R, V)
+        ok = K._accel(a, b, par, np.ascontiguousarray(p), np.ascontiguousarray(R), np.ascontiguousarray(V), tk, fk,
+                      acc, M, Cv, G, J, l, ld, tf)
+        if not ok:
+            raise _Stop(SimulationStatus.MASS_MATRIX)
+        w = V[3:]
+        # spatial angular velocity: q̇ = ½ [0; ω] ⊗ q (scalar first)
+        qd = 0.5 * np.array([
+            -w @ q[1:],
+            q[0] * w[0] + w[1] * q[3] - w[2] * q[2],
+            q[0] * w[1] + w[2] * q[1] - w[0] * q[3],
+            q[0] * w[2] + w[0] * q[2] - w[1] * q[1],
+        ])
+        return np.concatenate([V[:3], qd, acc])
+
+    events = []
+
+    def ev_singular(t, y):
+        p, R, _, _ = unpack(y)
+        return np.linalg.det(_jac(robot, p, R)) * np.sign(det0)
+    ev_singular.terminal = True
+    events.append(ev_singular)
+    if check_limits:
+        def ev_stroke(t, y):
+            p, R, _, _ = unpack(y)
+            rep = feasibility(robot, p, R)
+            return -float(np.max(rep.stroke_excess))
+        ev_stroke.terminal = True
+        events.append(ev_stroke)
+
+        def ev_joint(t, y):
+            p, R, _, _ = unpack(y)
+            rep = feasibility(robot, p, R)
+            return -float(max(np.max(rep.base_joint_excess), np.max(rep.platform_joint_excess)))
+        ev_joint.terminal = True
+        events.append(ev_joint)
+
+    y0 = np.concatenate([p0, quat_from_matrix(R0, scalar_first=True), V0])
+    t_eval = np.arange(0.0, duration + 0.5 * dt, dt)
+    t_eval = t_eval[t_eval <= duration + 1e-12]
+    status = SimulationStatus.COMPLETED
+    try:
+        sol = solve_ivp(rhs, (0.0, float(t_eval[-1])), y0, method=integrator, t_eval=t_eval, rtol=rtol, atol=atol,
+                        events=events)
+    except _Stop as stop:
+        return _result(np.zeros(1), p0[None], R0[None], V0[None], np.zeros((1, 6)), np.zeros((1, n)), stop.status)
+    if not sol.success:
+        status = SimulationStatus.INTEGRATOR_FAILED
+    if sol.status == 1:
+        for i, te in enumerate(sol.t_events):
+            if len(te):
+                status = [SimulationStatus.SINGULARITY, SimulationStatus.STROKE_LIMIT,
+                          SimulationStatus.JOINT_ANGLE_LIMIT][i]
+                break
+    Y = sol.y.T
+    K_ = Y.shape[0]
+    P = Y[:, :3].copy()
+    Q = Y[:, 3:7] / np.linalg.norm(Y[:, 3:7], axis=1, keepdims=True)
+    RR = matrix_from_quat(Q, scalar_first=True)
+    Vs = Y[:, 7:13].copy()
+    Vd = np.empty((K_, 6))
+    taus = np.empty((K_, n))
+    for k in range(K_):
+        tk, fk = forces(sol.t[k], P[k], RR[k], Vs[k])
+        taus[k] = tk
+        K._accel(a, b, par, np.ascontiguousarray(P[k]), np.ascontiguousarray(RR[k]), np.ascontiguousarray(Vs[k]), tk,
+                 fk, acc, M, Cv, G, J, l, ld, tf)
+        Vd[k] = acc
+    if not np.all(np.isfinite(Y)):
+        status = SimulationStatus.NON_FINITE
+    if progress is not None:
+        progress(1.0)
+    return _result(sol.t.copy(), P, RR, Vs, Vd, taus, status)
+
+
+class _Stop(Exception):
+    def __init__(self, status):
+        self.status = status
+
+
+def _quat_to_R(q):
+    w, x, y, z = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def _jac(robot, p, R):
+    from ..kinematics import _kernels as KK
+
+    J = np.empty((1, robot.n_legs, 6))
+    KK.jacobian_batch(robot.a_A, robot.b_B, np.ascontiguousarray(p, dtype=float)[None],
+                      np.ascontiguousarray(R, dtype=float)[None], J)
+    return J[0]
