@@ -20,7 +20,8 @@ from ..exceptions import InvalidInputError, SingularityError
 from ..kinematics._common import flat_poses, unflatten
 from . import _kernels as K
 
-__all__ = ["DynamicsTerms", "dynamics_terms", "inverse_dynamics", "forward_dynamics", "pack_parameters", "mechanical_energy"]
+__all__ = ["DynamicsTerms", "dynamics_terms", "inverse_dynamics", "forward_dynamics", "pack_parameters",
+           "mechanical_energy"]
 
 
 def pack_parameters(robot) -> np.ndarray:
