@@ -85,6 +85,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("analyze", help="analysis at a pose: legs, feasibility, Jacobian, singularity, stiffness")
     _add_robot(p)
     _add_pose(p, "pose")
+    p = sub.add_parser("forces", help="inverse dynamics along a trajectory: actuator forces, speeds, powers")
+    p.add_argument("files", nargs="+", metavar="[ROBOT.toml] TRAJECTORY.csv",
+                   help="optional robot file, then the trajectory CSV (columns t,x,y,z,rx,ry,rz[,vx..wz[,ax..dwz]])")
+    p.add_argument("-o", "--output", metavar="OUT.csv", help="write t, τ, l, l̇ and power per leg to this CSV")
+    p.add_argument("--overwrite", action="store_true", help="replace OUT.csv if it exists")
+    p.add_argument("--json", action="store_true", help="machine-readable JSON summary")
     return ap
 
 
@@ -331,6 +337,48 @@ def cmd_analyze(args):
     return "\n".join(txt), code
 
 
+def cmd_forces(args):
+    from .dynamics.trajectory import actuator_forces, load_trajectory_csv, write_actuator_csv
+
+    if len(args.files) > 2:
+        raise CLIError("forces takes at most two files: [ROBOT.toml] TRAJECTORY.csv")
+    robot = _robot(args.files[0] if len(args.files) == 2 else None)
+    traj = load_trajectory_csv(args.files[-1])
+    rep = actuator_forces(robot, traj)
+    if args.output:
+        write_actuator_csv(rep, args.output, overwrite=args.overwrite)
+    code = 0 if rep.within_limits else EXIT_FAILURE
+    d = {
+        "robot": robot.name,
+        "trajectory": str(args.files[-1]),
+        "samples": int(rep.t.size),
+        "duration": float(rep.t[-1] - rep.t[0]),
+        "peak_force": rep.peak_force.tolist(),
+        "rms_force": rep.rms_force.tolist(),
+        "peak_speed": rep.peak_speed.tolist(),
+        "peak_power": rep.peak_power.tolist(),
+        "force_utilisation": rep.force_utilisation.tolist(),
+        "speed_utilisation": rep.speed_utilisation.tolist(),
+        "within_limits": rep.within_limits,
+        "violations": rep.violations,
+        "output": args.output,
+    }
+    if args.json:
+        return d, code
+    rows = [[i + 1, f"{rep.peak_force[i]:.1f}", f"{rep.rms_force[i]:.1f}", f"{robot.force_max[i]:g}",
+             f"{100 * rep.force_utilisation[i]:.1f}", f"{rep.peak_speed[i]:.4f}",
+             f"{100 * rep.speed_utilisation[i]:.1f}", f"{rep.peak_power[i]:.1f}"] for i in range(robot.n_legs)]
+    txt = [f"robot: {robot.name}; trajectory: {args.files[-1]} ({rep.t.size} samples, "
+           f"{rep.t[-1] - rep.t[0]:g} s)", "",
+           _table(rows, ["leg", "peak |τ| [N]", "RMS τ [N]", "limit [N]", "force use [%]", "peak |l̇| [m/s]",
+                         "speed use [%]", "peak power [W]"]), ""]
+    txt.append("within actuator limits: yes" if rep.within_limits else
+               "within actuator limits: NO\n  " + "\n  ".join(rep.violations))
+    if args.output:
+        txt.append(f"time series written to {args.output}")
+    return "\n".join(txt), code
+
+
 def _violations_of(args) -> list[str]:
     from .kinematics import feasibility
 
@@ -339,7 +387,7 @@ def _violations_of(args) -> list[str]:
     return feasibility(robot, p, R).violations()[:3]
 
 
-COMMANDS = {"info": cmd_info, "ik": cmd_ik, "fk": cmd_fk, "analyze": cmd_analyze}
+COMMANDS = {"info": cmd_info, "ik": cmd_ik, "fk": cmd_fk, "analyze": cmd_analyze, "forces": cmd_forces}
 
 
 _VALUE_OPTIONS = {"--position", "--rotvec", "--euler", "--quat", "--matrix", "--legs"}
@@ -382,6 +430,9 @@ def main(argv=None) -> int:
         if code and args.command in ("ik", "analyze"):
             print("parallel-robots: error: the pose is unreachable: " + "; ".join(out["violations"][:3] if
                   isinstance(out, dict) else _violations_of(args)), file=sys.stderr)
+        elif code and args.command == "forces":
+            v = out["violations"] if isinstance(out, dict) else ["see the table above"]
+            print("parallel-robots: error: actuator limits exceeded: " + "; ".join(v[:3]), file=sys.stderr)
         elif code and args.command == "fk":
             print("parallel-robots: error: forward kinematics did not converge from this guess", file=sys.stderr)
         return code

@@ -60,8 +60,8 @@ __all__ = [
     "DEFAULT_SOLIMP",
 ]
 
-#: Default impedance of the loop constraints (dmin, dmax, width, midpoint, power): nearly hard.
-DEFAULT_SOLIMP = (0.99, 0.9999, 0.001, 0.5, 2.0)
+#: Default impedance of the loop constraints (dmin, dmax, width, midpoint, power): 0.9999, the largest MuJoCo allows.
+DEFAULT_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 
 _INTEGRATORS = {"euler": "Euler", "rk4": "RK4", "implicit": "implicit", "implicitfast": "implicitfast"}
 

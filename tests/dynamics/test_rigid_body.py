@@ -144,12 +144,23 @@ class RotvecMotion:
         return left_jacobian(self.theta(t)) @ self.theta(t, 1)
 
 
-def fd1(f, t, h):
-    return (f(t + h) - f(t - h)) / (2 * h)
+#: Step of the 5-point central stencils below.  For the smooth test motions (|f| ≲ 3, each time
+#: derivative ≲ 3× the previous one, so |f⁽⁵⁾|, |f⁽⁶⁾| ≲ 10³):
+#: fd1: truncation h⁴|f⁽⁵⁾|/30 ≲ 3e-11, round-off ~1.5 ε|f|/h ≲ 1e-12;
+#: fd2: truncation h⁴|f⁽⁶⁾|/90 ≲ 1e-11, round-off ~5 ε|f|/h² ≲ 4e-9.
+#: Hence atol 1e-9 for first derivatives and 1e-7 for second derivatives (a 25× margin),
+#: while any missing term of the formulas under test is ≳ 1e-2.
+H = 1e-3
 
 
-def fd2(f, t, h):
-    return (f(t + h) - 2 * f(t) + f(t - h)) / h**2
+def fd1(f, t, h=H):
+    """First derivative, 5-point central stencil, error O(h⁴)."""
+    return (f(t - 2 * h) - 8 * f(t - h) + 8 * f(t + h) - f(t + 2 * h)) / (12 * h)
+
+
+def fd2(f, t, h=H):
+    """Second derivative, 5-point central stencil, error O(h⁴)."""
+    return (-f(t - 2 * h) + 16 * f(t - h) - 30 * f(t) + 16 * f(t + h) - f(t + 2 * h)) / (12 * h**2)
 
 
 TIMES = (0.0, 0.37, 1.9)
@@ -317,12 +328,11 @@ def test_point_velocity_by_fd(rng, t):
     b_fix = mo.b0
     P_fix = lambda s: mo.p(s) + mo.R(s) @ b_fix
     P_mov = lambda s: mo.p(s) + mo.R(s) @ mo.b(s)
-    # central FD, h = 1e-6: truncation h²/6 |P'''| ~ 1e-11, round-off ε|P|/h ~ 4e-10 → atol 1e-8
-    h = 1e-6
     R, w = mo.R(t), mo.omega(t)
-    np.testing.assert_allclose(rb.point_velocity(mo.p(t, 1), w, R @ b_fix), fd1(P_fix, t, h), atol=1e-8)
+    # first-derivative FD: atol 1e-9 (see H)
+    np.testing.assert_allclose(rb.point_velocity(mo.p(t, 1), w, R @ b_fix), fd1(P_fix, t), atol=1e-9)
     v_rel = R @ mo.b(t, 1)
-    np.testing.assert_allclose(rb.point_velocity(mo.p(t, 1), w, R @ mo.b(t), v_rel), fd1(P_mov, t, h), atol=1e-8)
+    np.testing.assert_allclose(rb.point_velocity(mo.p(t, 1), w, R @ mo.b(t), v_rel), fd1(P_mov, t), atol=1e-9)
     # the relative velocity matters (so the comparison can fail)
     assert np.linalg.norm(v_rel) > 1e-2
 
@@ -332,18 +342,17 @@ def test_point_acceleration_by_fd(rng, t):
     mo = ProductMotion(rng)
     P_fix = lambda s: mo.p(s) + mo.R(s) @ mo.b0
     P_mov = lambda s: mo.p(s) + mo.R(s) @ mo.b(s)
-    # second central FD, h = 2e-4: round-off 4ε|P|/h² ~ 4e-8, truncation h²/12 |P''''| ~ 1e-8 → atol 1e-6
-    h = 2e-4
+    # second-derivative FD: atol 1e-7 (see H)
     R, w, wd = mo.R(t), mo.omega(t), mo.omega_dot(t)
     a_fix = rb.point_acceleration(mo.p(t, 2), w, wd, R @ mo.b0)  # eq. (54)
-    np.testing.assert_allclose(a_fix, fd2(P_fix, t, h), atol=1e-6)
+    np.testing.assert_allclose(a_fix, fd2(P_fix, t), atol=1e-7)
     r, v_rel, a_rel = R @ mo.b(t), R @ mo.b(t, 1), R @ mo.b(t, 2)
-    a_ref = fd2(P_mov, t, h)
-    np.testing.assert_allclose(rb.point_acceleration(mo.p(t, 2), w, wd, r, v_rel, a_rel), a_ref, atol=1e-6)  # eq. 53
+    a_ref = fd2(P_mov, t)
+    np.testing.assert_allclose(rb.point_acceleration(mo.p(t, 2), w, wd, r, v_rel, a_rel), a_ref, atol=1e-7)  # eq. 53
     # each term is needed: without Coriolis (2ω × v_rel) or with ω̇ ∥ screw axis the result is off
     no_coriolis = rb.point_acceleration(mo.p(t, 2), w, wd, r, None, a_rel)
     assert np.linalg.norm(no_coriolis - a_ref) > 1e-3
-    np.testing.assert_allclose(no_coriolis + 2 * np.cross(w, v_rel), a_ref, atol=1e-6)
+    np.testing.assert_allclose(no_coriolis + 2 * np.cross(w, v_rel), a_ref, atol=1e-7)
 
 
 # --------------------------------------------------------------------------- ω and ω̇ from R(t)
@@ -355,20 +364,17 @@ def test_product_motion_reference_is_right(rng):
         # rotvec(R(t+h) R(t−h)ᵀ)/2h = ω + O(h²): error ~1e-10, round-off ~ε/h ~ 2e-11
         w_log = Rotation.from_matrix(mo.R(t + h) @ mo.R(t - h).T).as_rotvec() / (2 * h)
         np.testing.assert_allclose(mo.omega(t), w_log, atol=1e-8)
-        np.testing.assert_allclose(mo.omega_dot(t), fd1(mo.omega, t, h), atol=1e-8)
+        np.testing.assert_allclose(mo.omega_dot(t), fd1(mo.omega, t), atol=1e-9)
 
 
 @pytest.mark.parametrize("t", TIMES)
 def test_angular_velocity_and_acceleration_from_fd_of_R(rng, t):
     mo = ProductMotion(rng)
-    # Ṙ by central FD, h = 1e-6: error ~ h²|R'''|/6 + ε/h ~ 3e-10 → atol 1e-8
-    R_dot = fd1(mo.R, t, 1e-6)
-    np.testing.assert_allclose(rb.angular_velocity_from_rotation_derivative(mo.R(t), R_dot), mo.omega(t), atol=1e-8)
-    # R̈ by second central FD, h = 2e-4: error ~ 4ε/h² + h²|R''''|/12 ~ 5e-8 → atol 1e-6
-    h = 2e-4
-    R_dot, R_ddot = fd1(mo.R, t, h), fd2(mo.R, t, h)
+    # Ṙ, R̈ by FD of R(t) (|R| = 1): atol 1e-9 for ω, 1e-7 for ω̇ (see H)
+    R_dot, R_ddot = fd1(mo.R, t), fd2(mo.R, t)
+    np.testing.assert_allclose(rb.angular_velocity_from_rotation_derivative(mo.R(t), R_dot), mo.omega(t), atol=1e-9)
     w_dot = rb.angular_acceleration_from_rotation_derivatives(mo.R(t), R_dot, R_ddot)
-    np.testing.assert_allclose(w_dot, mo.omega_dot(t), atol=1e-6)
+    np.testing.assert_allclose(w_dot, mo.omega_dot(t), atol=1e-7)
     # vee(R̈Rᵀ) without the ṘṘᵀ term is not ω̇ (the correction term matters)
     M = R_ddot @ mo.R(t).T
     assert np.linalg.norm(np.array([M[2, 1], M[0, 2], M[1, 0]]) - mo.omega_dot(t)) > 1e-2
@@ -378,20 +384,18 @@ def test_angular_velocity_and_acceleration_from_fd_of_R(rng, t):
 def test_rotvec_motion_expm(rng, t):
     """R(t) = expm([θ(t)]×): ω = J_l(θ)θ̇ (independent closed form), ω̇ by FD of that ω."""
     mo = RotvecMotion(rng)
-    h = 2e-4
-    R_dot, R_ddot = fd1(mo.R, t, h), fd2(mo.R, t, h)
-    # first derivative with h = 2e-4: truncation h²|R'''|/6 ~ 1e-7 → atol 1e-6
-    np.testing.assert_allclose(rb.angular_velocity_from_rotation_derivative(mo.R(t), R_dot), mo.omega(t), atol=1e-6)
-    # FD of the exact ω with h = 1e-5: error ~1e-10; ω̇ from FD R̈ (h = 2e-4): ~5e-8 → atol 1e-6
+    R_dot, R_ddot = fd1(mo.R, t), fd2(mo.R, t)
+    # ω against the closed form: atol 1e-9; ω̇ (FD R̈) against FD of the closed-form ω: atol 1e-7 (see H)
+    np.testing.assert_allclose(rb.angular_velocity_from_rotation_derivative(mo.R(t), R_dot), mo.omega(t), atol=1e-9)
     np.testing.assert_allclose(rb.angular_acceleration_from_rotation_derivatives(mo.R(t), R_dot, R_ddot),
-                               fd1(mo.omega, t, 1e-5), atol=1e-6)
+                               fd1(mo.omega, t), atol=1e-7)
 
 
 def test_errata_5_2_angular_acceleration_not_along_screw_axis(rng):
     """Errata 5.2: eq. (50) (ω̇ = θ̈ŝ) is wrong for a moving axis; right for a fixed one."""
     mo = RotvecMotion(rng)
-    t, h = 0.37, 2e-4
-    R, R_dot, R_ddot = mo.R(t), fd1(mo.R, t, h), fd2(mo.R, t, h)
+    t = 0.37
+    R, R_dot, R_ddot = mo.R(t), fd1(mo.R, t), fd2(mo.R, t)
     w = rb.angular_velocity_from_rotation_derivative(R, R_dot)
     w_dot = rb.angular_acceleration_from_rotation_derivatives(R, R_dot, R_ddot)
     th, th_d, th_dd = mo.theta(t), mo.theta(t, 1), mo.theta(t, 2)
@@ -406,8 +410,8 @@ def test_errata_5_2_angular_acceleration_not_along_screw_axis(rng):
     s0 = np.array([1.0, 2.0, -2.0]) / 3.0
     R0 = lambda tt: expm((np.sin(1.3 * tt) + 0.4 * tt**2) * hat(s0))
     phi_dd = -1.69 * np.sin(1.3 * t) + 0.8
-    w_dot0 = rb.angular_acceleration_from_rotation_derivatives(R0(t), fd1(R0, t, h), fd2(R0, t, h))
-    np.testing.assert_allclose(w_dot0, phi_dd * s0, atol=1e-6)  # FD floor as in the tests above
+    w_dot0 = rb.angular_acceleration_from_rotation_derivatives(R0(t), fd1(R0, t), fd2(R0, t))
+    np.testing.assert_allclose(w_dot0, phi_dd * s0, atol=1e-7)  # second-derivative FD floor (see H)
 
 
 # --------------------------------------------------------------------------- Newton-Euler
@@ -416,14 +420,14 @@ def test_euler_law_by_fd(rng, t):
     """d/dt(ᴬI(t) ω) = ᴬI ω̇ + ω × ᴬI ω with ᴬI = R ᴮI Rᵀ time varying (errata 5.9)."""
     mo = ProductMotion(rng)
     I_B = random_inertia(rng)
-    H = lambda s: rb.rotate_inertia(I_B, mo.R(s)) @ mo.omega(s)
-    # central FD, h = 1e-5, of a smooth function of size ~10: error ~1e-9 → atol 1e-7
-    H_dot = fd1(H, t, 1e-5)
+    H_c = lambda s: rb.rotate_inertia(I_B, mo.R(s)) @ mo.omega(s)
+    # first-derivative FD of a function of size ≲ 10 (|I| ≲ 1 kg·m², |ω| ≲ 5): atol 1e-8 (10× the H bound)
+    H_dot = fd1(H_c, t)
     I_A = rb.rotate_inertia(I_B, mo.R(t))
     w, wd = mo.omega(t), mo.omega_dot(t)
     F = rb.newton_euler_wrench(3.0, I_A, np.zeros(3), w, wd)
-    np.testing.assert_allclose(F[3:], H_dot, atol=1e-7)
-    np.testing.assert_allclose(H_dot, I_A @ wd + np.cross(w, I_A @ w), atol=1e-7)
+    np.testing.assert_allclose(F[3:], H_dot, atol=1e-8)
+    np.testing.assert_allclose(H_dot, I_A @ wd + np.cross(w, I_A @ w), atol=1e-8)
     # dropping the gyroscopic term ω × Iω would fail
     assert np.linalg.norm(I_A @ wd - H_dot) > 1e-2
 
@@ -434,18 +438,18 @@ def test_newton_euler_wrench_of_moving_cloud(rng):
     m, b_B = cloud(rng, 20)
     M, c_B = m.sum(), m @ b_B / m.sum()
     I_c_B = inertia_direct(m, b_B, c_B)
-    t, h = 0.37, 2e-4
+    t = 0.37
     pts = lambda s: mo.p(s) + b_B @ mo.R(s).T
-    a_k = fd2(pts, t, h)  # FD floor ~5e-8 per element (see test_point_acceleration_by_fd)
+    a_k = fd2(pts, t)  # FD floor ≲ 4e-9 per element (see H)
     R, w, wd = mo.R(t), mo.omega(t), mo.omega_dot(t)
     p_c = mo.p(t) + R @ c_B
     f_ref = m @ a_k
     n_ref = np.sum(np.cross(pts(t) - p_c, m[:, None] * a_k), axis=0)
     a_c = rb.point_acceleration(mo.p(t, 2), w, wd, R @ c_B)
     F = rb.newton_euler_wrench(M, rb.rotate_inertia(I_c_B, R), a_c, w, wd)
-    # 20 elements of ≤ 2 kg and lever arms ≲ 2 m times the per-element FD floor: ≲ 4e-6 → atol 2e-5
-    np.testing.assert_allclose(F[:3], f_ref, atol=2e-5)
-    np.testing.assert_allclose(F[3:], n_ref, atol=2e-5)
+    # 20 elements of ≤ 2 kg, lever arms ≲ 2 m, times the per-element FD floor: ≲ 3e-7 → atol 1e-6
+    np.testing.assert_allclose(F[:3], f_ref, atol=1e-6)
+    np.testing.assert_allclose(F[3:], n_ref, atol=1e-6)
 
 
 # --------------------------------------------------------------------------- batch consistency

@@ -1,12 +1,14 @@
 """Dynamics of the Stewart-Gough platform (Taghirad Ch. 5, with errata §5).
 
 `closed_form` (task-space M, C, G; inverse and forward dynamics; energy),
-`joint_space` (M_q, C_q, G_q), `simulate` (forward-dynamics integration).
+`joint_space` (M_q, C_q, G_q), `simulate` (forward-dynamics integration), `trajectory`
+(inverse dynamics along a trajectory, actuator sizing, trajectory CSV files).
 """
 
 from .closed_form import DynamicsTerms, dynamics_terms, forward_dynamics, inverse_dynamics, mechanical_energy
 from .joint_space import JointSpaceTerms, joint_space_terms
 from .simulate import SimulationResult, SimulationStatus, simulate
+from .trajectory import ActuatorReport, Trajectory, actuator_forces, load_trajectory_csv, trajectory_from_samples
 
 __all__ = [
     "DynamicsTerms",
@@ -19,4 +21,9 @@ __all__ = [
     "SimulationResult",
     "SimulationStatus",
     "simulate",
+    "Trajectory",
+    "trajectory_from_samples",
+    "load_trajectory_csv",
+    "ActuatorReport",
+    "actuator_forces",
 ]
