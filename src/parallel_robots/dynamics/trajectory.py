@@ -201,8 +201,8 @@ def load_trajectory_csv(path) -> Trajectory:
     allowed = set(POSE_COLUMNS) | set(TWIST_COLUMNS) | set(ACCEL_COLUMNS)
     unknown = [h for h in header if h not in allowed]
     if unknown:
-        raise TrajectoryError(f"{path}: line {linenos[0]}: unknown column {unknown[0]!r}; allowed: {', '.join(POSE_COLUMNS)} "
-                              f"[, {', '.join(TWIST_COLUMNS)}] [, {', '.join(ACCEL_COLUMNS)}]")
+        allowed_txt = f"{', '.join(POSE_COLUMNS)} [, {', '.join(TWIST_COLUMNS)}] [, {', '.join(ACCEL_COLUMNS)}]"
+        raise TrajectoryError(f"{path}: line {linenos[0]}: unknown column {unknown[0]!r}; allowed: {allowed_txt}")
     dup = [h for h in set(header) if header.count(h) > 1]
     if dup:
         raise TrajectoryError(f"{path}: line {linenos[0]}: column {dup[0]!r} appears twice")
