@@ -2,15 +2,18 @@
 
 `closed_form` (task-space M, C, G; inverse and forward dynamics; energy),
 `joint_space` (M_q, C_q, G_q), `simulate` (forward-dynamics integration), `trajectory`
-(inverse dynamics along a trajectory, actuator sizing, trajectory CSV files).
+(inverse dynamics along a trajectory, actuator sizing, trajectory CSV files), `rigid_body`
+(§5.2: mass properties, momentum, energy, point velocity and acceleration).
 """
 
 from .closed_form import DynamicsTerms, dynamics_terms, forward_dynamics, inverse_dynamics, mechanical_energy
 from .joint_space import JointSpaceTerms, joint_space_terms
 from .simulate import SimulationResult, SimulationStatus, simulate
+from . import rigid_body
 from .trajectory import ActuatorReport, Trajectory, actuator_forces, load_trajectory_csv, trajectory_from_samples
 
 __all__ = [
+    "rigid_body",
     "DynamicsTerms",
     "dynamics_terms",
     "inverse_dynamics",
