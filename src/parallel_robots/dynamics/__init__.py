@@ -6,10 +6,10 @@
 (§5.2: mass properties, momentum, energy, point velocity and acceleration).
 """
 
+from . import rigid_body
 from .closed_form import DynamicsTerms, dynamics_terms, forward_dynamics, inverse_dynamics, mechanical_energy
 from .joint_space import JointSpaceTerms, joint_space_terms
 from .simulate import SimulationResult, SimulationStatus, simulate
-from . import rigid_body
 from .trajectory import ActuatorReport, Trajectory, actuator_forces, load_trajectory_csv, trajectory_from_samples
 
 __all__ = [

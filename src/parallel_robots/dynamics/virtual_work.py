@@ -175,9 +175,9 @@ def virtual_work_inverse_dynamics(robot, p, R, V, V_dot, F_d=None, *, on_singula
     # ---- limbs: body Jacobians (N, n, 3, 6) and their time derivatives
     Ji = np.concatenate([np.broadcast_to(eye3, (N, n, 3, 3)), -_skew(b)], axis=-1)
     Ji_dot = np.concatenate([np.zeros((N, n, 3, 3)), -_skew(np.cross(w[:, None, :], b))], axis=-1)
-    li_ = robot.leg_inertia
-    m1, c1, I1 = li_.cylinder_mass, li_.cylinder_com, li_.cylinder_inertia
-    m2, c2, I2 = li_.piston_mass, li_.piston_com, li_.piston_inertia
+    legs = robot.leg_inertia
+    m1, c1, I1 = legs.cylinder_mass, legs.cylinder_com, legs.cylinder_inertia
+    m2, c2, I2 = legs.piston_mass, legs.piston_com, legs.piston_inertia
     ss = np.einsum("...i,...j->...ij", s, s)
     P = eye3 - ss
     v_b = _mv(Ji, Vf[:, None, :])
@@ -217,5 +217,5 @@ def virtual_work_inverse_dynamics(robot, p, R, V, V_dot, F_d=None, *, on_singula
         tau = np.linalg.solve(np.swapaxes(J, -1, -2), -Q[..., None])[..., 0]
     except np.linalg.LinAlgError:
         raise SingularityError("virtual_work_inverse_dynamics: J is exactly singular at a state") from None
-    tau = tau + li_.viscous_friction * l_dot
+    tau = tau + legs.viscous_friction * l_dot
     return unflatten(tau, batch)
