@@ -2,8 +2,8 @@
 
 ``noop_dispatch`` takes the same argument types as ``fk_single`` and does nothing:
 its call time is numba's dispatch (type resolution of 5 arrays + 2 scalars, unboxing).
-``noop_alloc_return`` also allocates and returns what ``fk_single`` returns (two small
-arrays and four scalars), adding the NRT allocation and the boxing of the result tuple.
+``noop_alloc_return`` also allocates and returns what ``fk_single`` returns (one (4, 3)
+array and four scalars), adding the NRT allocation and the boxing of the result tuple.
 Not cached, so they compile on first use (a fraction of a second).
 """
 
@@ -20,7 +20,7 @@ def noop_dispatch(a, b, l, p0, R0, tol, max_iter):
 
 @njit(cache=False)
 def noop_alloc_return(a, b, l, p0, R0, tol, max_iter):
-    return np.empty(3), np.empty((3, 3)), 0, 0, 0.0, 0.0
+    return np.empty((4, 3)), 0, 0, 0.0, 0.0
 
 
 @njit(cache=False)

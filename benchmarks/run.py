@@ -161,7 +161,12 @@ class Runner:
         common = dict(n=N, poses_per_call=N, baseline=base, baseline_name="numpy tensordot+einsum+sqrt",
                       baseline_n=N, baseline_poses_per_call=N, target=("min_rate", IK_TARGET_RATE))
         st_pub = self._time(lambda: pr.leg_lengths(robot, p, R))
-        self._row(name="IK  leg_lengths (public)", key="ik_public", stats=st_pub,
+        self._row(name="IK  leg_lengths (public, checked)", key="ik_public", stats=st_pub,
+                  checks={"max_abs_diff_vs_numpy_m": err_p}, **common)
+        out_pub = np.empty((N, robot.n_legs))
+        st_pub_out = self._time(lambda: pr.leg_lengths(robot, p, R, out=out_pub))
+        _check(np.array_equal(out_pub, pr.leg_lengths(robot, p, R)), "leg_lengths(out=) differs")
+        self._row(name="IK  leg_lengths (public, checked, out=)", key="ik_public_out", stats=st_pub_out,
                   checks={"max_abs_diff_vs_numpy_m": err_p}, **common)
         st_raw = self._time(lambda: K.leg_lengths_batch(a, b, p, R, out))
         self._row(name="IK  leg_lengths_batch (raw kernel, prealloc out)", key="ik_kernel", stats=st_raw,
@@ -249,8 +254,9 @@ class Runner:
         chk["max_iterations"] = int(np.max([r.iterations for r in res]))
         chk["max_residual"] = float(np.max([r.residual for r in res]))
         raw = [fks(a, b, l, p, Rg, tol, mi) for l, p, Rg in items]
-        chk_raw = self._fk_errors([x[0] for x in raw], [x[1] for x in raw], P[1:M + 1], R[1:M + 1],
-                                  status=[x[2] for x in raw])
+        # fk_single returns (X (4, 3): row 0 = p, rows 1-3 = R, status, iterations, residual, pivot ratio)
+        chk_raw = self._fk_errors([x[0][0] for x in raw], [x[0][1:] for x in raw], P[1:M + 1], R[1:M + 1],
+                                  status=[x[1] for x in raw])
         Mb = cfg["fk_base_calls"]
         bres = [NB.fk_newton_single(a, b, l, p, Rg, tol, mi) for l, p, Rg in items[:Mb]]
         chk_b = self._fk_errors([x[0] for x in bres], [x[1] for x in bres], P[1:Mb + 1], R[1:Mb + 1],
@@ -359,7 +365,7 @@ class Runner:
 
             def v_result():
                 for _ in range(D):
-                    FKResult(x0[0], x0[1], conv, x0[3], x0[4], x0[5])
+                    FKResult(x0[0][0], x0[0][1:], conv, x0[2], x0[3], x0[4])
 
             parts = [("  part of F-E: as_vectors(p0, finite=False)", self._time(v_p0, calls=D)),
                      ("  part of F-E: check_robot(robot)", self._time(v_robot, calls=D)),
@@ -407,7 +413,9 @@ class Runner:
         stt, itt = np.empty(N, dtype=np.int64), np.empty(N, dtype=np.int64)
         rest, dett = np.empty(N), np.empty(N)
         p0c, R0c = np.ascontiguousarray(P[0]), np.ascontiguousarray(R[0])
-        K.fk_track(a, b, Lt, p0c, R0c, tol, mi, Pto, Rto, stt, itt, rest, dett)
+        jmp = np.zeros(N, dtype=np.bool_)
+        K.fk_track(a, b, Lt, p0c, R0c, tol, mi, float(robot.characteristic_length), 0.5, Pto, Rto, stt, itt, rest,
+                   dett, jmp)
         chk_kt = self._fk_errors(Pto, Rto, Pt, Rt, status=stt)
 
         bP, bR, bok, bit, _ = NB.fk_newton_batch(a, b, Lt, Pg, Rg, tol, mi)
@@ -442,7 +450,9 @@ class Runner:
         st_tp = self._time(lambda: pr.track_forward_kinematics(robot, Lt, p0=P[0], R0=R[0]))
         self._row(name="FK  track track_forward_kinematics (public)", key="fk_track_public", stats=st_tp,
                   checks=chk_t, **tcommon)
-        st_tr = self._time(lambda: K.fk_track(a, b, Lt, p0c, R0c, tol, mi, Pto, Rto, stt, itt, rest, dett))
+        Lc = float(robot.characteristic_length)
+        st_tr = self._time(lambda: K.fk_track(a, b, Lt, p0c, R0c, tol, mi, Lc, 0.5, Pto, Rto, stt, itt, rest, dett,
+                                              jmp))
         self._row(name="FK  track fk_track (raw kernel)", key="fk_track_kernel", stats=st_tr, checks=chk_kt,
                   **tcommon)
 

@@ -28,10 +28,12 @@ cylinder's spin is fixed by the universal joint, so neither model has a free spi
 the cylinder does turn about ŝᵢ at the rate θ̇₁ sin θ₂ imposed by the universal-joint kinematics, and
 an axial moment of inertia would add ½ I_axial (θ̇₁ sin θ₂)² to the kinetic energy.  The axial moments
 are therefore made tiny (``axial_inertia``, default 1e-6 kg·m²): with them, the kinetic and potential
-energies of the two models agree up to that term, i.e. the same mechanics.  What remains different:
-MuJoCo's loop constraints are soft (solref/solimp; they yield by ~1e-7 m under load, and the default
-parameters keep the loop error below 1e-5 m) and its integrators are not Lie-group integrators.
-``mujoco_inverse_leg_forces`` removes the softness from inverse dynamics.
+energies of the two models agree up to that term, i.e. the same mechanics (the leg-force difference is
+linear in ``axial_inertia``: ~1e-7 N at 1e-6 kg·m² on fast motions of the default hexapod).  What
+remains different: MuJoCo's loop constraints are soft (solref/solimp; with the defaults, time constant
+2·timestep and impedance 0.9999, a loop yields by ~2e-8 m under the default hexapod's weight at a 1 ms
+step, scaling with timestep², and stays below 1e-6 m through end-stop impacts) and its integrators are
+not Lie-group integrators.  ``mujoco_inverse_leg_forces`` removes the softness from inverse dynamics.
 
 ``mujoco`` is imported lazily: `export_mjcf` needs only numpy.
 """
@@ -161,7 +163,9 @@ def export_mjcf(
         that MuJoCo's universal-joint spin adds no kinetic energy (see the module notes).  Must be > 0.
     min_mass : float
         Floor (kg) on the cylinder and piston masses and on their transverse inertias (kg·m²): MuJoCo
-        rejects moving bodies without mass.  Massless legs therefore get ``min_mass``.
+        rejects moving bodies without mass.  Massless legs therefore get ``min_mass``.  The transverse
+        inertias are also raised to at least ``axial_inertia / 2`` (MuJoCo requires physical principal
+        moments, 2 I_transverse ≥ I_axial).
     stroke_limits : bool
         Give the slide joints the range ``[l_min, l_max]`` (MuJoCo joint limits).
     visual : bool
@@ -256,8 +260,8 @@ def export_mjcf(
     w("  <worldbody>")
     if visual:
         rb = float(np.max(np.linalg.norm(a - a.mean(axis=0), axis=1)))
-        w(f'    <geom name="base" type="cylinder" pos="{_v(a.mean(axis=0) - [0, 0, 0.01])}" '
-          f'size="{_f(rb + 2 * rad)} 0.01" rgba="0.4 0.4 0.45 1"/>')
+        w(f'    <geom name="base" type="cylinder" pos="{_v(np.round(a.mean(axis=0) - [0, 0, 0.01], 9))}" '
+          f'size="{_f(round(rb + 2 * rad, 9))} 0.01" rgba="0.4 0.4 0.45 1"/>')
     for i in range(n):
         k = i + 1
         Q0 = _leg_frame(s_hat[i])
@@ -265,8 +269,8 @@ def export_mjcf(
         l0 = float(lengths[i])
         m1 = max(float(li.cylinder_mass[i]), mfloor)
         m2 = max(float(li.piston_mass[i]), mfloor)
-        I1 = max(float(li.cylinder_inertia[i]), mfloor)
-        I2 = max(float(li.piston_inertia[i]), mfloor)
+        I1 = max(float(li.cylinder_inertia[i]), mfloor, 0.5 * eps_ax)  # MuJoCo: 2 I_transverse ≥ I_axial
+        I2 = max(float(li.piston_inertia[i]), mfloor, 0.5 * eps_ax)
         c1 = float(li.cylinder_com[i])
         c2 = float(li.piston_com[i])
         w(f'    <body name="leg{k}_cylinder" pos="{_v(a[i])}" quat="{_v(q0)}">')
@@ -295,7 +299,7 @@ def export_mjcf(
     w(f'      <inertial pos="{_v(pi.com)}" mass="{_f(pi.mass)}" fullinertia="{_v(full)}"/>')
     if visual:
         rp = float(np.max(np.linalg.norm(robot.b_B, axis=1)))
-        w(f'      <geom name="platform_geom" type="cylinder" size="{_f(rp + 2 * rad)} 0.01" '
+        w(f'      <geom name="platform_geom" type="cylinder" size="{_f(round(rp + 2 * rad, 9))} 0.01" '
           'rgba="0.85 0.5 0.2 1"/>')
     for i in range(n):
         w(f'      <site name="platform_b{i + 1}" pos="{_v(robot.b_B[i])}" size="{_f(rad)}"/>')
@@ -666,7 +670,10 @@ def mujoco_inverse_leg_forces(model, data, *, qacc=None):
     Notes
     -----
     The free-joint qvel/qacc angular parts are in the platform frame (MuJoCo's convention); `mujoco_state`
-    and `mujoco_acceleration` take care of it.  Joint damping is included (as in ``qfrc_passive``).
+    and `mujoco_acceleration` take care of it.  Joint damping is included (as in ``qfrc_passive``), so for
+    an exported model τ includes the viscous-friction compensation c l̇, like ``dynamics.inverse_dynamics``.
+    ``model.opt.disableflags`` is changed during the call and restored: do not share ``model`` with
+    another thread meanwhile.
 
     References
     ----------

@@ -52,6 +52,48 @@ def leg_lengths_batch(a, b, p, R, out):
             out[k, i] = np.sqrt(dx * dx + dy * dy + dz * dz)
 
 
+@njit(cache=True, fastmath={"contract"})
+def leg_lengths_checked_batch(a, b, p, R, out, tol):
+    """`leg_lengths_batch` fused with the input check of the public API.
+
+    Returns the index of the first pose whose p is not finite or whose R is not a
+    rotation (max|RᵀR − I| or |det R − 1| above ``tol``; NaN/inf fail both), or −1.
+    Checking here, with R already in registers, costs ~5-7 ns per pose instead of the
+    ~15 ns of a separate pass over the input (measured in ``benchmarks/``).
+    """
+    N = p.shape[0]
+    n = a.shape[0]
+    for k in range(N):
+        px = p[k, 0]
+        py = p[k, 1]
+        pz = p[k, 2]
+        r00 = R[k, 0, 0]
+        r01 = R[k, 0, 1]
+        r02 = R[k, 0, 2]
+        r10 = R[k, 1, 0]
+        r11 = R[k, 1, 1]
+        r12 = R[k, 1, 2]
+        r20 = R[k, 2, 0]
+        r21 = R[k, 2, 1]
+        r22 = R[k, 2, 2]
+        e = max(abs(r00 * r00 + r10 * r10 + r20 * r20 - 1.0), abs(r01 * r01 + r11 * r11 + r21 * r21 - 1.0),
+                abs(r02 * r02 + r12 * r12 + r22 * r22 - 1.0), abs(r00 * r01 + r10 * r11 + r20 * r21),
+                abs(r00 * r02 + r10 * r12 + r20 * r22), abs(r01 * r02 + r11 * r12 + r21 * r22))
+        det = r00 * (r11 * r22 - r12 * r21) - r01 * (r10 * r22 - r12 * r20) + r02 * (r10 * r21 - r11 * r20)
+        # NaN/inf in R makes det NaN/inf; in p, the sum below is not finite
+        if not (e <= tol and abs(det - 1.0) <= tol and abs(px) + abs(py) + abs(pz) < np.inf):
+            return k
+        for i in range(n):
+            bx = b[i, 0]
+            by = b[i, 1]
+            bz = b[i, 2]
+            dx = px + r00 * bx + r01 * by + r02 * bz - a[i, 0]
+            dy = py + r10 * bx + r11 * by + r12 * bz - a[i, 1]
+            dz = pz + r20 * bx + r21 * by + r22 * bz - a[i, 2]
+            out[k, i] = np.sqrt(dx * dx + dy * dy + dz * dz)
+    return -1
+
+
 @njit(cache=True)
 def leg_kinematics_batch(a, b, p, R, d_out, l_out, s_out, bA_out):
     """Leg vectors dᵢ, lengths lᵢ, unit vectors ŝᵢ and bᵢ = R ᴮbᵢ in {A} (eqs. 13-14)."""

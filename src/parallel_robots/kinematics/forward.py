@@ -10,7 +10,6 @@ from __future__ import annotations
 import enum
 import warnings
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
@@ -39,8 +38,11 @@ class SolveStatus(enum.IntEnum):
 _STATUS = tuple(SolveStatus(i) for i in range(len(SolveStatus)))
 
 
-class FKResult(NamedTuple):
+class FKResult:
     """Result of `forward_kinematics` (arrays carry the batch shape of the input).
+
+    Read-only record (a slotted class rather than a NamedTuple: it is built on every
+    single-pose call, and this keeps the call within a few microseconds).
 
     Attributes
     ----------
@@ -58,19 +60,80 @@ class FKResult(NamedTuple):
         Smallest |pivot| / largest |entry| of the LU factorisation of J at the last
         Newton step: a cheap conditioning indicator (0 = singular; see
         `differential.singularity_measures` for the real condition number).
+    converged : bool or ndarray of bool (...)
+        ``status == CONVERGED`` (residual ≤ tol).
     """
 
-    position: np.ndarray
-    rotation: np.ndarray
-    status: SolveStatus | np.ndarray
-    iterations: int | np.ndarray
-    residual: float | np.ndarray
-    pivot_ratio: float | np.ndarray
+    __slots__ = ("_X", "_p", "_R", "_st", "_it", "_res", "_pv")
+
+
+    def __init__(self, position, rotation, status, iterations, residual, pivot_ratio):
+        self._X = None
+        self._p = position
+        self._R = rotation
+        self._st = status
+        self._it = iterations
+        self._res = residual
+        self._pv = pivot_ratio
+
+    @classmethod
+    def _packed(cls, X, status, iterations, residual, pivot_ratio):
+        """Single-pose result from the kernel's packed (4, 3) array [p; R] (sliced on access)."""
+        self = object.__new__(cls)
+        self._X = X
+        self._p = None
+        self._R = None
+        self._st = status
+        self._it = iterations
+        self._res = residual
+        self._pv = pivot_ratio
+        return self
+
+    @property
+    def position(self) -> np.ndarray:
+        if self._p is None:
+            self._p = self._X[0]
+        return self._p
+
+    @property
+    def rotation(self) -> np.ndarray:
+        if self._R is None:
+            self._R = self._X[1:]
+        return self._R
+
+    @property
+    def status(self):
+        return self._st
+
+    @property
+    def iterations(self):
+        return self._it
+
+    @property
+    def residual(self):
+        return self._res
+
+    @property
+    def pivot_ratio(self):
+        return self._pv
 
     @property
     def converged(self):
         """True where ``status == CONVERGED`` (residual ≤ tol)."""
-        return self.status == SolveStatus.CONVERGED
+        return self._st == SolveStatus.CONVERGED
+
+    _fields = ("position", "rotation", "status", "iterations", "residual", "pivot_ratio")
+
+    def _asdict(self) -> dict:
+        """The fields as a dict (NamedTuple-compatible)."""
+        return dict(zip(self._fields, self, strict=True))
+
+    def __iter__(self):  # unpacking: p, R, status, iterations, residual, pivot_ratio = res
+        return iter((self.position, self.rotation, self._st, self._it, self._res, self._pv))
+
+    def __repr__(self) -> str:
+        return (f"FKResult(position={self.position!r}, rotation={self.rotation!r}, status={self._st!r}, "
+                f"iterations={self._it!r}, residual={self._res!r}, pivot_ratio={self._pv!r})")
 
 
 def _guess(robot, p0, R0):
@@ -158,7 +221,7 @@ def forward_kinematics(robot, l, *, p0=None, R0=None, tol=1e-12, max_iter=50, ra
         X, st, it, res, pv = K.fk_single(robot.a_A, robot.b_B, l, pg, Rg, tol, max_iter)
         if st >= K.ST_BAD_LEGS:
             _raise_bad(st, l, pg, Rg)
-        out = FKResult(X[0], X[1:], _STATUS[st], it, res, pv)
+        out = FKResult._packed(X, _STATUS[st], it, res, pv)
         if st != K.ST_CONVERGED:
             _fail(out, raise_on_failure, tol)
         return out
@@ -174,7 +237,7 @@ def forward_kinematics(robot, l, *, p0=None, R0=None, tol=1e-12, max_iter=50, ra
                                              np.ascontiguousarray(pg), np.ascontiguousarray(Rg), tol, max_iter)
             if st >= K.ST_BAD_LEGS:
                 _raise_bad(st, lf, pg, Rg)
-            out = FKResult(X[0], X[1:], _STATUS[st], it, res, pv)
+            out = FKResult._packed(X, _STATUS[st], it, res, pv)
             if st != K.ST_CONVERGED:
                 _fail(out, raise_on_failure, tol)
             return out

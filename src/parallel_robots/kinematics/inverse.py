@@ -10,7 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..exceptions import DimensionError, UnreachablePoseError
+from .._validation import ROTATION_TOL, as_rotations, as_vectors
+from ..exceptions import DimensionError, InvalidInputError, UnreachablePoseError
 from . import _kernels as K
 from ._common import flat_poses, unflatten
 
@@ -80,7 +81,8 @@ def leg_lengths(robot, p, R, *, out=None, check=True) -> np.ndarray:
     >>> leg_lengths(r, r.home_position, r.home_rotation).round(4)
     array([1.1492, 1.1492, 1.1492, 1.1492, 1.1492, 1.1492])
     """
-    batch, pf, Rf, _ = flat_poses(robot, p, R, check=check)
+    # shapes here; values (finite p, R a rotation) are checked inside the compiled kernel
+    batch, pf, Rf, _ = flat_poses(robot, p, R, check=False)
     shape = (pf.shape[0], robot.n_legs)
     if out is None:
         out = np.empty(shape)
@@ -88,7 +90,14 @@ def leg_lengths(robot, p, R, *, out=None, check=True) -> np.ndarray:
               and out.flags.c_contiguous and out.flags.writeable):
         got = f"{out.dtype} array of shape {out.shape}" if isinstance(out, np.ndarray) else type(out).__name__
         raise DimensionError(f"out must be a writeable C-contiguous float64 array of shape {shape}; got {got}")
-    K.leg_lengths_batch(robot.a_A, robot.b_B, pf, Rf, out)
+    if check:
+        bad = K.leg_lengths_checked_batch(robot.a_A, robot.b_B, pf, Rf, out, ROTATION_TOL)
+        if bad >= 0:  # error path: the full validators produce the standard messages
+            as_vectors(p, "p")
+            as_rotations(R, "R")
+            raise InvalidInputError(f"invalid pose at flat batch index {bad}")  # pragma: no cover
+    else:
+        K.leg_lengths_batch(robot.a_A, robot.b_B, pf, Rf, out)
     return unflatten(out, batch)
 
 
