@@ -132,3 +132,24 @@ def test_console_script_entry_point():
                          text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     assert json.loads(res.stdout)["n_legs"] == 6
+
+
+def test_export_mjcf(tmp_path, capsys):
+    mujoco = pytest.importorskip("mujoco")
+    out = tmp_path / "robot.xml"
+    assert main(["export", "mjcf", "-o", str(out)]) == 0
+    model = mujoco.MjModel.from_xml_path(str(out))
+    assert model.nu == 6 and model.neq == 6
+    before = out.read_text()
+    capsys.readouterr()
+    assert main(["export", "mjcf", "-o", str(out)]) == 2  # never overwrites silently
+    assert "--overwrite" in capsys.readouterr().err and out.read_text() == before
+    assert main(["export", "mjcf", "examples/three_six.toml"]) == 0
+    assert capsys.readouterr().out.startswith("<mujoco")
+
+
+def test_export_needs_inertia(tmp_path, capsys):
+    path = tmp_path / "kin.toml"
+    pr.save_robot(pr.symmetric_6_6(1.0, 0.6, 15, 15, 1.0, degrees=True), path)
+    assert main(["export", "mjcf", str(path)]) == 2
+    assert "inertia" in capsys.readouterr().err

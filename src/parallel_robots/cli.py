@@ -91,6 +91,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="OUT.csv", help="write t, τ, l, l̇ and power per leg to this CSV")
     p.add_argument("--overwrite", action="store_true", help="replace OUT.csv if it exists")
     p.add_argument("--json", action="store_true", help="machine-readable JSON summary")
+    p = sub.add_parser("export", help="export the robot to another tool's format (mjcf: MuJoCo)")
+    p.add_argument("format", choices=["mjcf"], help="output format")
+    p.add_argument("robot", nargs="?", metavar="ROBOT.toml", help="robot file (default: the embedded hexapod)")
+    p.add_argument("-o", "--output", metavar="robot.xml", help="write to this file (default: print to stdout)")
+    p.add_argument("--timestep", type=float, default=0.001, help="MuJoCo timestep, s (default 0.001)")
+    p.add_argument("--integrator", default="RK4", choices=["RK4", "Euler", "implicit", "implicitfast"],
+                   help="MuJoCo integrator (default RK4)")
+    p.add_argument("--no-stroke-limits", action="store_true", help="do not limit the prismatic joints")
+    p.add_argument("--overwrite", action="store_true", help="replace the output file if it exists")
+    p.set_defaults(json=False)
     return ap
 
 
@@ -379,6 +389,22 @@ def cmd_forces(args):
     return "\n".join(txt), code
 
 
+def cmd_export(args):
+    from .mujoco_io import export_mjcf
+
+    robot = _robot(args.robot)
+    if not (args.timestep > 0 and math.isfinite(args.timestep)):
+        raise CLIError(f"--timestep must be a positive number of seconds; got {args.timestep!r}")
+    try:
+        xml = export_mjcf(robot, args.output, timestep=args.timestep, integrator=args.integrator,
+                          stroke_limits=not args.no_stroke_limits, overwrite=args.overwrite)
+    except FileExistsError:
+        raise CLIError(f"{args.output} exists; pass --overwrite to replace it") from None
+    if args.output:
+        return f"MJCF of {robot.name!r} written to {args.output}"
+    return xml.rstrip("\n")
+
+
 def _violations_of(args) -> list[str]:
     from .kinematics import feasibility
 
@@ -387,7 +413,8 @@ def _violations_of(args) -> list[str]:
     return feasibility(robot, p, R).violations()[:3]
 
 
-COMMANDS = {"info": cmd_info, "ik": cmd_ik, "fk": cmd_fk, "analyze": cmd_analyze, "forces": cmd_forces}
+COMMANDS = {"info": cmd_info, "ik": cmd_ik, "fk": cmd_fk, "analyze": cmd_analyze, "forces": cmd_forces,
+            "export": cmd_export}
 
 
 _VALUE_OPTIONS = {"--position", "--rotvec", "--euler", "--quat", "--matrix", "--legs"}

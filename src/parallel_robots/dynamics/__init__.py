@@ -1,6 +1,8 @@
 """Dynamics of the Stewart-Gough platform (Taghirad Ch. 5, with errata §5).
 
-`closed_form` (task-space M, C, G; inverse and forward dynamics; energy),
+`closed_form` (task-space M, C, G; inverse and forward dynamics; energy), two independent
+formulations for cross-checks and internal forces: `newton_euler` (13 bodies, joint forces) and
+`virtual_work` (d'Alembert, errata 5.30),
 `joint_space` (M_q, C_q, G_q), `simulate` (forward-dynamics integration), `trajectory`
 (inverse dynamics along a trajectory, actuator sizing, trajectory CSV files), `rigid_body`
 (§5.2: mass properties, momentum, energy, point velocity and acceleration).
@@ -9,8 +11,10 @@
 from . import rigid_body
 from .closed_form import DynamicsTerms, dynamics_terms, forward_dynamics, inverse_dynamics, mechanical_energy
 from .joint_space import JointSpaceTerms, joint_space_terms
+from .newton_euler import NewtonEulerResult, newton_euler_inverse_dynamics
 from .simulate import SimulationResult, SimulationStatus, simulate
 from .trajectory import ActuatorReport, Trajectory, actuator_forces, load_trajectory_csv, trajectory_from_samples
+from .virtual_work import virtual_work_inverse_dynamics
 
 __all__ = [
     "rigid_body",
@@ -19,6 +23,9 @@ __all__ = [
     "inverse_dynamics",
     "forward_dynamics",
     "mechanical_energy",
+    "NewtonEulerResult",
+    "newton_euler_inverse_dynamics",
+    "virtual_work_inverse_dynamics",
     "JointSpaceTerms",
     "joint_space_terms",
     "SimulationResult",
