@@ -11,6 +11,7 @@ formulations for cross-checks and internal forces: `newton_euler` (13 bodies, jo
 from . import rigid_body
 from .closed_form import DynamicsTerms, dynamics_terms, forward_dynamics, inverse_dynamics, mechanical_energy
 from .joint_space import JointSpaceTerms, joint_space_terms
+from .limb_kinematics import LimbMotion, limb_motion
 from .newton_euler import NewtonEulerResult, newton_euler_inverse_dynamics
 from .simulate import SimulationResult, SimulationStatus, simulate
 from .trajectory import ActuatorReport, Trajectory, actuator_forces, load_trajectory_csv, trajectory_from_samples
@@ -26,6 +27,8 @@ __all__ = [
     "NewtonEulerResult",
     "newton_euler_inverse_dynamics",
     "virtual_work_inverse_dynamics",
+    "LimbMotion",
+    "limb_motion",
     "JointSpaceTerms",
     "joint_space_terms",
     "SimulationResult",
