@@ -98,10 +98,12 @@ class Row:
     baseline_name: str = ""
     baseline_n: int = 0
     baseline_poses_per_call: int = 1
-    target: tuple[str, float] | None = None  # ("min_rate", poses/s) | ("max_per_pose", s)
+    target: tuple[str, float] | None = None  # ("min_rate", poses/s) | ("max_per_pose", s) | ("max_per_call", s)
+    min_ratio: float | None = None  # also require base/ours >= min_ratio (e.g. "2x faster than MuJoCo")
     checks: dict = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
     error: str = ""
+    table: str = "kinematics"  # which results table the row is printed in
 
     @property
     def per_pose(self) -> float:
@@ -122,32 +124,42 @@ class Row:
         b = self.baseline_per_pose
         return None if b is None or self.stats is None else b / self.per_pose
 
-    def _meets(self, per_pose: float) -> bool:
+    def _meets(self, per_call: float) -> bool | None:
         kind, value = self.target
+        per_pose = per_call / self.poses_per_call
         if kind == "min_rate":
-            return 1.0 / per_pose >= value
-        if kind == "max_per_pose":
-            return per_pose <= value
-        raise ValueError(kind)
+            ok = 1.0 / per_pose >= value
+        elif kind == "max_per_pose":
+            ok = per_pose <= value
+        elif kind == "max_per_call":
+            ok = per_call <= value
+        else:
+            raise ValueError(kind)
+        if self.min_ratio is not None:
+            b = self.baseline_per_pose
+            if b is None:  # the ratio part cannot be judged (baseline not measured)
+                return None if ok else False
+            ok = ok and b / per_pose >= self.min_ratio
+        return ok
 
     @property
     def target_met(self) -> bool | None:
-        """Judged on the median."""
+        """Judged on the median (None: no target, or its ratio part has no baseline)."""
         if self.target is None or self.stats is None:
             return None
-        return self._meets(self.per_pose)
+        return self._meets(self.stats.median)
 
     @property
     def target_met_best(self) -> bool | None:
         """Judged on the fastest repeat (shows whether a miss is within the noise)."""
         if self.target is None or self.stats is None:
             return None
-        return self._meets(self.stats.min / self.poses_per_call)
+        return self._meets(self.stats.min)
 
     def met_str(self) -> str:
         m = self.target_met
         if m is None:
-            return "-"
+            return "n/a (no baseline for the ratio)" if self.target is not None and self.stats is not None else "-"
         if m:
             return "MET"
         return "MISSED (min meets)" if self.target_met_best else "MISSED"
@@ -156,11 +168,17 @@ class Row:
         if self.target is None:
             return "-"
         kind, value = self.target
-        return f">= {value / 1e6:g} M/s" if kind == "min_rate" else f"<= {fmt_time(value)}"
+        if kind == "min_rate":
+            s = f">= {value / 1e6:g} M/s"
+        elif kind == "max_per_call":
+            s = f"<= {fmt_time(value)}/call"
+        else:
+            s = f"<= {fmt_time(value)}"
+        return s + (f", >= {self.min_ratio:g}x" if self.min_ratio is not None else "")
 
     def as_dict(self) -> dict:
         d = {
-            "name": self.name, "key": self.key, "n": self.n, "poses_per_call": self.poses_per_call,
+            "name": self.name, "key": self.key, "table": self.table, "n": self.n, "poses_per_call": self.poses_per_call,
             "error": self.error or None, "checks": self.checks, "extra": self.extra,
         }
         if self.stats is not None:
@@ -172,8 +190,8 @@ class Row:
                                "time_per_pose": self.baseline_per_pose},
                      ratio_baseline_over_ours=self.ratio)
         if self.target is not None:
-            d.update(target={"kind": self.target[0], "value": self.target[1]}, target_met=self.target_met,
-                     target_met_by_fastest_repeat=self.target_met_best)
+            d.update(target={"kind": self.target[0], "value": self.target[1], "min_ratio": self.min_ratio},
+                     target_met=self.target_met, target_met_by_fastest_repeat=self.target_met_best)
         return d
 
 
@@ -209,24 +227,35 @@ def _table(headers, rows, align):
     return "\n".join(out)
 
 
-def render_table(rows: list[Row]) -> str:
-    headers = ["benchmark", "N", "median/call", "IQR (q1-q3)", "min-max", "per pose", "throughput",
+def render_table(rows: list[Row], baseline_column: bool = False, per: str = "pose") -> str:
+    """The results table.  ``baseline_column``: name each row's baseline (rows with different baselines)."""
+    headers = ["benchmark", "N", "median/call", "IQR (q1-q3)", "min-max", f"per {per}", "throughput",
                "numpy base/pose", "base/ours", "target", "met"]
     align = ["<", ">", ">", ">", ">", ">", ">", ">", ">", ">", "<"]
+    if baseline_column:
+        headers[7] = f"base/{per}"
+        headers.insert(7, "baseline")
+        align.insert(7, "<")
     cells = []
     for r in rows:
         if r.stats is None:
-            cells.append([r.name, f"{r.n:,}" if r.n else "-", "NOT TIMED", "", "", "", "", "", "", r.target_str(),
-                          "CHECK FAILED (see below)" if r.error else "-"])
+            c = [r.name, f"{r.n:,}" if r.n else "-", "NOT TIMED", "", "", "", "", "", "", r.target_str(),
+                 "CHECK FAILED (see below)" if r.error else "-"]
+            if baseline_column:
+                c.insert(7, "")
+            cells.append(c)
             continue
         s = r.stats
-        cells.append([
+        c = [
             r.name, f"{r.n:,}", fmt_time(s.median), f"{fmt_time(s.q1)}-{fmt_time(s.q3)}",
             f"{fmt_time(s.min)}-{fmt_time(s.max)}", fmt_time(r.per_pose), fmt_rate(r.rate),
             fmt_time(r.baseline_per_pose) + ("*" if r.baseline is not None and r.baseline_n != r.n else ""),
             "-" if r.ratio is None else f"{r.ratio:.3g}x",
             r.target_str(), r.met_str(),
-        ])
+        ]
+        if baseline_column:
+            c.insert(7, r.baseline_name if r.baseline is not None else "-")
+        cells.append(c)
     return _table(headers, cells, align)
 
 

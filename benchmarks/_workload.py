@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-__all__ = ["random_poses", "multisine_trajectory", "TRAJ_DT"]
+__all__ = ["random_poses", "random_twists", "multisine_trajectory", "multisine_motion", "TRAJ_DT"]
 
 #: Sample period of the trajectory (1 kHz servo rate), s.
 TRAJ_DT = 1e-3
@@ -51,3 +51,58 @@ def multisine_trajectory(home_position, n_samples, dt=TRAJ_DT):
     p = np.asarray(home_position, dtype=float) + x[:, :3]
     R = Rotation.from_rotvec(x[:, 3:]).as_matrix()
     return t, np.ascontiguousarray(p), np.ascontiguousarray(R)
+
+
+def random_twists(n, *, seed=0, v_range=0.5, w_range=1.0):
+    """n twists [v; ω]: v uniform in ± v_range (m/s), ω uniform in ± w_range (rad/s). (n, 6)."""
+    rng = np.random.default_rng(seed)
+    return np.ascontiguousarray(np.concatenate([rng.uniform(-v_range, v_range, (n, 3)),
+                                                rng.uniform(-w_range, w_range, (n, 3))], axis=1))
+
+
+def _rot(axis, ang):
+    c, s = np.cos(ang), np.sin(ang)
+    R = np.zeros(ang.shape + (3, 3))
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    R[..., axis, axis] = 1.0
+    R[..., i, i] = c
+    R[..., j, j] = c
+    R[..., i, j] = -s
+    R[..., j, i] = s
+    return R
+
+
+def multisine_motion(home_position, n_samples, dt=TRAJ_DT, speed=1.0, t0=0.0):
+    """The multi-sine motion with exact velocities and accelerations, for inverse dynamics.
+
+    Position as in `multisine_trajectory`; orientation R = R_z(γ) R_y(β) R_x(α) with (α, β, γ)
+    the three angular multi-sines (so ω and ω̇ have a closed form).  ``speed`` scales all
+    frequencies; samples at t0 + k dt.  Returns t (T,), p (T, 3), R (T, 3, 3), V = [v; ω] (T, 6) with ω spatial
+    (Ṙ = [ω]× R), V̇ = [a; ω̇] (T, 6).
+    """
+    t = t0 + np.arange(n_samples) * dt
+    x = np.zeros((3, n_samples, 6))  # value, first and second derivative
+    for j, comps in enumerate(_MULTISINE):
+        for amp, f, ph in comps:
+            w = 2.0 * np.pi * f * speed
+            arg = w * t + ph
+            x[0, :, j] += amp * np.sin(arg)
+            x[1, :, j] += amp * w * np.cos(arg)
+            x[2, :, j] -= amp * w * w * np.sin(arg)
+    p = np.asarray(home_position, dtype=float) + x[0, :, :3]
+    al, be, ga = x[0, :, 3], x[0, :, 4], x[0, :, 5]
+    dal, dbe, dga = x[1, :, 3], x[1, :, 4], x[1, :, 5]
+    Rz = _rot(2, ga)
+    Rzy = Rz @ _rot(1, be)
+    R = Rzy @ _rot(0, al)
+    ez = np.array([0.0, 0.0, 1.0])
+    ey = Rz[..., :, 1]  # R_z e_y
+    ex = Rzy[..., :, 0]  # R_z R_y e_x
+    w_zy = dga[:, None] * ez + dbe[:, None] * ey  # angular velocity of R_z R_y
+    om = w_zy + dal[:, None] * ex
+    # d/dt(R_z e_y) = γ̇ e_z × R_z e_y,  d/dt(R_z R_y e_x) = ω_zy × R_z R_y e_x
+    omd = (x[2, :, 5, None] * ez + x[2, :, 4, None] * ey + dbe[:, None] * np.cross(dga[:, None] * ez, ey)
+           + x[2, :, 3, None] * ex + dal[:, None] * np.cross(w_zy, ex))
+    V = np.concatenate([x[1, :, :3], om], axis=1)
+    Vd = np.concatenate([x[2, :, :3], omd], axis=1)
+    return t, np.ascontiguousarray(p), np.ascontiguousarray(R), np.ascontiguousarray(V), np.ascontiguousarray(Vd)

@@ -1,13 +1,15 @@
 #!/usr/bin/env python
-"""Benchmark runner of parallel-robots: IK, FK (single, batch, tracking), Jacobian.
+"""Benchmark runner of parallel-robots: IK, FK (single, batch, tracking), Jacobian, dynamics.
 
-    python benchmarks/run.py            # full sizes, < ~2 min
-    python benchmarks/run.py --quick    # small sizes, < ~20 s
+    python benchmarks/run.py            # full sizes, < ~3 min
+    python benchmarks/run.py --quick    # small sizes, < ~40 s
     python benchmarks/run.py --json results.json
+    python benchmarks/run.py --only dynamics --skip mujoco
 
 Every figure is single-threaded (numba and BLAS limited to one thread), measured
 after a warm-up call, as the median over several repeats with ``time.perf_counter``,
-next to a plain-numpy baseline measured in the same run.  Each benchmark first checks
+next to a baseline measured in the same run (plain numpy; MuJoCo for the simulation and
+inverse dynamics, if installed).  Each benchmark first checks
 its result against an independent reference (numpy baseline / true pose); a benchmark
 whose check fails is not timed, and the runner exits with status 1.
 
@@ -37,7 +39,9 @@ import numpy as np  # noqa: E402
 import scipy  # noqa: E402
 
 import _baseline as NB  # noqa: E402
+import _dynamics  # noqa: E402
 import parallel_robots as pr  # noqa: E402
+from _dynamics import DynamicsBenchmarks  # noqa: E402
 from _harness import (  # noqa: E402
     CheckError,
     Row,
@@ -65,11 +69,25 @@ FK_POSE_ATOL = 1e-10  # m and (rotation-matrix entries), FK vs true pose
 SIZES = {
     "full": dict(repeats=11, base_repeats=7, ik_n=1_000_000, ik_cache_n=10_000, fk_calls=2000, fk_base_calls=300,
                  fk_batch_n=100_000, track_base_n=1000, jac_calls=2000, jac_base_calls=2000, jac_batch_n=100_000,
-                 diag_calls=5000),
+                 diag_calls=5000, dyn_n=100_000, dyn_base_n=10_000, dyn_calls=2000, dyn_base_calls=300,
+                 id_n=100_000, mj_id_n=1000, mj_repeats=5),
     "quick": dict(repeats=7, base_repeats=5, ik_n=100_000, ik_cache_n=10_000, fk_calls=500, fk_base_calls=100,
                   fk_batch_n=10_000, track_base_n=200, jac_calls=500, jac_base_calls=500, jac_batch_n=10_000,
-                  diag_calls=1000),
+                  diag_calls=1000, dyn_n=10_000, dyn_base_n=5_000, dyn_calls=500, dyn_base_calls=100,
+                  id_n=10_000, mj_id_n=200, mj_repeats=3),
 }
+
+# Sections: (key, title, method name, groups).  --only / --skip take keys or group names.
+SECTIONS = (
+    ("ik", "IK", "bench_ik", ("kinematics",)),
+    ("fk-single", "FK single", "bench_fk_single", ("kinematics", "fk")),
+    ("fk-batch", "FK batch/track", "bench_fk_batch", ("kinematics", "fk")),
+    ("jacobian", "Jacobian", "bench_jacobian", ("kinematics",)),
+    ("dyn-terms", "Dynamics terms", "bench_dyn_terms", ("dynamics",)),
+    ("simulate", "Simulation", "bench_simulate", ("dynamics", "mujoco")),
+    ("inverse-dynamics", "Inverse dynamics", "bench_inverse_dynamics", ("dynamics", "mujoco")),
+)
+SELECTABLE = sorted({k for k, *_ in SECTIONS} | {g for *_, gs in SECTIONS for g in gs})
 
 
 def _check(cond: bool, msg: str) -> None:
@@ -77,9 +95,11 @@ def _check(cond: bool, msg: str) -> None:
         raise CheckError(msg)
 
 
-class Runner:
-    def __init__(self, cfg: dict):
+class Runner(DynamicsBenchmarks):
+    def __init__(self, cfg: dict, sections=None, use_mujoco: bool = True):
         self.cfg = cfg
+        self.sections = [k for k, *_ in SECTIONS] if sections is None else list(sections)
+        self.use_mujoco = use_mujoco
         self.robot = pr.default_hexapod()
         self.a = self.robot.a_A
         self.b = self.robot.b_B
@@ -102,7 +122,7 @@ class Runner:
         fn()  # warm-up (JIT compile / cache load, first-touch of the output pages)
         return measure(fn, reps, calls)
 
-    def _section(self, name: str, fn) -> None:
+    def _section(self, name: str, fn, table: str = "kinematics") -> None:
         """Run one section; on a failed check drop all its rows (nothing wrong is reported)."""
         t0 = time.perf_counter()
         n_rows = len(self.rows)
@@ -121,7 +141,8 @@ class Runner:
             del self.rows[n_rows:]
             for k in set(self.diag) - diag_keys:
                 del self.diag[k]
-            self.rows.append(Row(name=f"{name}: NOT REPORTED", key=name, n=0, poses_per_call=1, error=msg))
+            self.rows.append(Row(name=f"{name}: NOT REPORTED", key=name, n=0, poses_per_call=1, error=msg,
+                                 table=table))
             self.failed.append(f"{name}: {msg}")
             print(f"  CHECK FAILED in {name}: {msg}", flush=True)
         print(f"  [{name} done in {time.perf_counter() - t0:.1f} s]", flush=True)
@@ -601,10 +622,9 @@ class Runner:
 
     # ------------------------------------------------------------------ driver
     def run(self) -> None:
-        self._section("IK", self.bench_ik)
-        self._section("FK single", self.bench_fk_single)
-        self._section("FK batch/track", self.bench_fk_batch)
-        self._section("Jacobian", self.bench_jacobian)
+        for key, title, meth, groups in SECTIONS:
+            if key in self.sections:
+                self._section(title, getattr(self, meth), "dynamics" if "dynamics" in groups else "kinematics")
 
 
 def _environment() -> dict:
@@ -626,6 +646,7 @@ def _environment() -> dict:
         "scipy": scipy.__version__,
         "numba": numba.__version__,
         "parallel_robots": getattr(pr, "__version__", "?"),
+        "mujoco": getattr(_dynamics.mujoco, "__version__", None),
         "numba_threads": numba.get_num_threads(),
         "env": {k: os.environ.get(k) for k in ("OPENBLAS_CORETYPE", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
                                                "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")},
@@ -635,9 +656,20 @@ def _environment() -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="small sizes (< ~20 s)")
+    ap.add_argument("--quick", action="store_true", help="small sizes (< ~40 s)")
     ap.add_argument("--json", metavar="PATH", help="also write the results as JSON (atomically)")
+    ap.add_argument("--only", metavar="LIST", default="",
+                    help="run only these comma-separated sections or groups: " + ", ".join(SELECTABLE))
+    ap.add_argument("--skip", metavar="LIST", default="",
+                    help="skip these sections or groups; 'mujoco' skips only the MuJoCo baselines")
     args = ap.parse_args(argv)
+    only = {x.strip() for x in args.only.split(",") if x.strip()}
+    skip = {x.strip() for x in args.skip.split(",") if x.strip()}
+    bad = (only | skip) - set(SELECTABLE)
+    if bad:
+        ap.error(f"unknown section(s) {', '.join(sorted(bad))}; choose from {', '.join(SELECTABLE)}")
+    sections = [k for k, _, _, gs in SECTIONS
+                if (not only or k in only or only & set(gs)) and k not in skip and not (skip - {"mujoco"}) & set(gs)]
 
     numba.set_num_threads(1)
     mode = "quick" if args.quick else "full"
@@ -646,23 +678,42 @@ def main(argv=None) -> int:
     print(f"parallel-robots benchmarks ({mode}): {env['cpu']}, {env['cpu_count']} CPUs; python {env['python']}, "
           f"numpy {env['numpy']}, numba {env['numba']} ({env['numba_threads']} thread), "
           f"OPENBLAS_CORETYPE={env['env']['OPENBLAS_CORETYPE']}")
-    print(f"single-threaded; median of {cfg['repeats']} repeats (numpy baselines {cfg['base_repeats']}) after a "
-          f"warm-up call; FK tol {FK_TOL:g}, trajectory step {TRAJ_DT * 1e3:g} ms", flush=True)
+    print(f"single-threaded; median of {cfg['repeats']} repeats (numpy baselines {cfg['base_repeats']}, MuJoCo "
+          f"{cfg['mj_repeats']}) after a warm-up call; FK tol {FK_TOL:g}, trajectory step {TRAJ_DT * 1e3:g} ms",
+          flush=True)
+    mj_ver = env["mujoco"]
+    print(f"sections: {', '.join(sections) or '(none)'}; MuJoCo: "
+          + ("mujoco not installed" if mj_ver is None else f"{mj_ver}" + (" (baselines skipped: --skip mujoco)"
+                                                                          if "mujoco" in skip else "")), flush=True)
     load0 = os.getloadavg()
     print(f"load average at start: {load0[0]:.2f} (1 min)" + (
         "  -- other processes are using the CPU: expect noisy numbers" if load0[0] > 0.5 else ""), flush=True)
     t0 = time.perf_counter()
-    runner = Runner(cfg)
+    runner = Runner(cfg, sections, use_mujoco="mujoco" not in skip)
     runner.run()
     wall = time.perf_counter() - t0
     load1 = os.getloadavg()
 
-    print()
-    print(render_table(runner.rows))
-    print("  N: poses per repeat (one batch call, or N consecutive single-pose calls); per pose = median/call "
-          "divided by poses per call;")
-    print("  numpy base/pose: the plain-numpy baseline's median per pose (* measured on fewer poses, see JSON); "
-          "base/ours = speed-up over it.")
+    kin = [r for r in runner.rows if r.table == "kinematics"]
+    dyn = [r for r in runner.rows if r.table == "dynamics"]
+    if kin:
+        print()
+        print("Kinematics")
+        print(render_table(kin))
+        print("  N: poses per repeat (one batch call, or N consecutive single-pose calls); per pose = median/call "
+              "divided by poses per call;")
+        print("  numpy base/pose: the plain-numpy baseline's median per pose (* measured on fewer poses, see JSON); "
+              "base/ours = speed-up over it.")
+    if dyn:
+        print()
+        print("Dynamics")
+        print(render_table(dyn, baseline_column=True, per="sample"))
+        print("  N: samples per repeat: states (DYN), RKMK4 steps of one 10 s run (SIM), trajectory samples (ID), or "
+              "N consecutive single-state calls;")
+        print("  per sample = median/call / samples per call; base/sample: the baseline's median per sample (* "
+              "measured on fewer samples); base/ours = speed-up over it.")
+        print(f"  SIM target: <= {_dynamics.SIM_TARGET_WALL * 1e3:g} ms wall for the whole 10 s run AND >= "
+              f"{_dynamics.SIM_TARGET_RATIO:g}x faster than MuJoCo mj_step (base/ours).")
     for sec, items in runner.diag.items():
         print()
         print(f"Breakdown - {sec}")
@@ -670,11 +721,14 @@ def main(argv=None) -> int:
     for v in runner.notes.values():
         print("  " + v)
     print()
-    targeted = [r for r in runner.rows if r.target is not None and r.stats is not None]
+    with_target = [r for r in runner.rows if r.target is not None and r.stats is not None]
+    targeted = [r for r in with_target if r.target_met is not None]
+    unjudged = [r.key for r in with_target if r.target_met is None]
     met = [r for r in targeted if r.target_met]
     print(f"targets (judged on the median): {len(met)} of {len(targeted)} rows meet theirs"
           + ("" if len(met) == len(targeted) else "; missed: " + ", ".join(r.key for r in targeted
-                                                                          if not r.target_met)))
+                                                                          if not r.target_met))
+          + (f"; not judged (ratio to MuJoCo not measured): {', '.join(unjudged)}" if unjudged else ""))
     if runner.failed:
         print("CORRECTNESS CHECKS FAILED (those benchmarks were not timed):")
         for f in runner.failed:
@@ -686,9 +740,15 @@ def main(argv=None) -> int:
             "mode": mode,
             "config": cfg,
             "environment": env,
+            "sections": sections,
             "targets": {"ik_rate_poses_per_s": IK_TARGET_RATE, "fk_single_s": FK_SINGLE_TARGET,
-                        "fk_batch_per_pose_s": FK_BATCH_TARGET},
-            "tolerances": {"fk_tol": FK_TOL, "ik_atol": IK_ATOL, "jac_atol": JAC_ATOL, "fk_pose_atol": FK_POSE_ATOL},
+                        "fk_batch_per_pose_s": FK_BATCH_TARGET, "sim_10s_wall_s": _dynamics.SIM_TARGET_WALL,
+                        "sim_min_ratio_vs_mj_step": _dynamics.SIM_TARGET_RATIO,
+                        "inverse_dynamics_per_sample_s": _dynamics.ID_TARGET},
+            "tolerances": {"fk_tol": FK_TOL, "ik_atol": IK_ATOL, "jac_atol": JAC_ATOL, "fk_pose_atol": FK_POSE_ATOL,
+                           "dyn_rtol": _dynamics.DYN_RTOL, "mujoco_tau_rtol": _dynamics.MJ_TAU_RTOL,
+                           "sim_energy_rtol": _dynamics.SIM_ENERGY_RTOL, "mujoco_pose_atol": _dynamics.MJ_POSE_ATOL,
+                           "mujoco_loop_atol": _dynamics.MJ_LOOP_ATOL, "motion_fd_rtol": _dynamics.MOTION_FD_RTOL},
             "rows": [r.as_dict() for r in runner.rows],
             "diagnostics": {sec: [{k: (v.as_dict() if isinstance(v, Stats) else v) for k, v in d.items()}
                                   for d in items] for sec, items in runner.diag.items()},

@@ -294,7 +294,7 @@ def inverse_dynamics_batch(a, b, par, P, R, V, Vd, Fd, tau_out, status):
             for j in range(6):
                 JT[i, j] = J[j, i]
         piv = _solve_inplace(JT, rhs, 6)
-        status[k] = 0 if piv > 1e-14 else 1
+        status[k] = 0 if piv > 1e-8 else (2 if piv > 1e-14 else 1)
         for i in range(6):
             tau_out[k, i] = rhs[i] + tf[i]
 
@@ -436,7 +436,12 @@ def simulate_rk4(a, b, par, p0, R0, V0, tau_seq, Fd_seq, dt, n_steps, l_min, l_m
                 for i in range(6):
                     Vs[i] = V[i] + c * dt * kv[st - 1, i]
                 so3_exp_left_update_into(th[0], th[1], th[2], R, Rs)
-            if not _accel(a, b, par, ps, Rs, Vs, tau, Fd, acc, M, Cv, G, J, l, ld, tf):
+            if st == 0:
+                # first stage = the acceleration already computed at this state with these forces
+                # (end of the previous step, or before the loop): "first same as last"
+                for i in range(6):
+                    acc[i] = Vd_out[k, i]
+            elif not _accel(a, b, par, ps, Rs, Vs, tau, Fd, acc, M, Cv, G, J, l, ld, tf):
                 return SIM_MASS_MATRIX, k
             for i in range(3):
                 kp[st, i] = Vs[i]

@@ -11,13 +11,14 @@ M is symmetric positive definite and Ṁ − 2C is skew-symmetric (errata 5.29).
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from .._validation import as_vectors
-from ..exceptions import InvalidInputError, SingularityError
-from ..kinematics._common import flat_poses, unflatten
+from ..exceptions import InvalidInputError, SingularityError, SingularityWarning
+from ..kinematics._common import check_robot, flat_poses, unflatten
 from . import _kernels as K
 
 __all__ = ["DynamicsTerms", "dynamics_terms", "inverse_dynamics", "forward_dynamics", "pack_parameters",
@@ -43,6 +44,7 @@ def pack_parameters(robot) -> np.ndarray:
     ----------
     Taghirad §5.3a (limb and platform parameters); errata C-14, §C5.
     """
+    check_robot(robot)
     if robot.platform_inertia is None:
         raise InvalidInputError(
             f"robot {robot.name!r} has no platform_inertia: the dynamics need mass properties "
@@ -156,7 +158,12 @@ def inverse_dynamics(robot, p, R, V, V_dot, F_d=None) -> np.ndarray:
     Raises
     ------
     SingularityError
-        J is singular at a state.
+        J is singular at a state (LU pivot ratio < 1e-14).
+
+    Warns
+    -----
+    SingularityWarning
+        J is near-singular (pivot ratio < 1e-8): τ is ill-conditioned.
 
     References
     ----------
@@ -171,8 +178,11 @@ def inverse_dynamics(robot, p, R, V, V_dot, F_d=None) -> np.ndarray:
     st = np.empty(N, dtype=np.int64)
     K.inverse_dynamics_batch(robot.a_A, robot.b_B, par, pf, Rf, Vf, np.ascontiguousarray(Vdf),
                              np.ascontiguousarray(Fdf), tau, st)
-    if np.any(st != 0):
+    if np.any(st == 1):
         raise SingularityError("inverse_dynamics: J is singular at a state; the leg forces are not unique")
+    if np.any(st == 2):
+        warnings.warn("inverse_dynamics: J is near-singular at some state (LU pivot ratio < 1e-8): "
+                      "the leg forces are ill-conditioned", SingularityWarning, stacklevel=2)
     return unflatten(tau, batch)
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..differential.jacobian import jacobian, jacobian_derivative
+from ..differential.singularity import DEFAULT_SINGULARITY_THRESHOLD, check_conditioning
 from ..exceptions import SingularityError
 from .closed_form import dynamics_terms
 
@@ -40,7 +41,8 @@ class JointSpaceTerms:
     J: np.ndarray
 
 
-def joint_space_terms(robot, p, R, V) -> JointSpaceTerms:
+def joint_space_terms(robot, p, R, V, *, on_singular="raise",
+                      singular_threshold=DEFAULT_SINGULARITY_THRESHOLD) -> JointSpaceTerms:
     """M_q, C_q, G_q at states (Taghirad §6.5a, eqs. 111-112; errata 6.12).
 
     Parameters
@@ -52,6 +54,10 @@ def joint_space_terms(robot, p, R, V) -> JointSpaceTerms:
         ᴬR_B.
     V : array_like (..., 6)
         Twist [v; ω]; q̇ = J V.
+    on_singular : {"raise", "warn", "ignore"}, keyword-only
+        What to do when 1/κ of the scaled J is below ``singular_threshold``: M_q grows
+        without bound at a forward singularity, so the default is to raise.
+    singular_threshold : float
 
     Returns
     -------
@@ -60,7 +66,7 @@ def joint_space_terms(robot, p, R, V) -> JointSpaceTerms:
     Raises
     ------
     SingularityError
-        J singular at a state.
+        J singular or near-singular at a state (with ``on_singular="raise"``).
 
     References
     ----------
@@ -68,6 +74,7 @@ def joint_space_terms(robot, p, R, V) -> JointSpaceTerms:
     """
     t = dynamics_terms(robot, p, R, V)
     J = jacobian(robot, p, R)
+    check_conditioning(J, robot.characteristic_length, on_singular, singular_threshold, "joint_space_terms")
     Jd = jacobian_derivative(robot, p, R, V)
     try:
         Jinv = np.linalg.inv(J)

@@ -165,9 +165,17 @@ def simulate(robot, duration, *, dt=1e-3, p0=None, R0=None, V0=None, tau=None, F
         return _run_rkmk4(robot, par, p0, R0, V0, tau_arr, tau_fn, Fd_arr, Fd_fn, dt, n_steps, check_limits,
                           progress)
     if method == "scipy":
+        if integrator not in _SCIPY_METHODS:
+            raise InvalidInputError(f"integrator must be one of {_SCIPY_METHODS} (scipy.integrate.solve_ivp); "
+                                    f"got {integrator!r}")
+        rtol = as_positive_scalar(rtol, "rtol")
+        atol = as_positive_scalar(atol, "atol")
         return _run_scipy(robot, par, p0, R0, V0, tau_arr, tau_fn, Fd_arr, Fd_fn, dt, duration, integrator, rtol,
                           atol, check_limits, progress)
     raise InvalidInputError(f"method must be 'rkmk4' or 'scipy'; got {method!r}")
+
+
+_SCIPY_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 
 def _limits(robot):
@@ -183,7 +191,10 @@ def _result(t, P, RR, V, Vd, tau, st):
 
 
 def _expand(arr, n_steps):
-    return np.broadcast_to(arr, (n_steps + 1, arr.shape[1])) if arr.shape[0] == 1 else arr[: n_steps + 1]
+    """Force samples as one row per sample (n_steps + 1), the last row held when fewer are given."""
+    if arr.shape[0] >= n_steps + 1:
+        return arr[: n_steps + 1]
+    return np.concatenate([arr, np.repeat(arr[-1:], n_steps + 1 - arr.shape[0], axis=0)])
 
 
 def _run_rkmk4(robot, par, p0, R0, V0, tau_arr, tau_fn, Fd_arr, Fd_fn, dt, n_steps, check_limits, progress):
