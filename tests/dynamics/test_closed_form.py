@@ -425,8 +425,8 @@ def test_trajectory_twist_is_the_derivative_of_the_pose():
     for t in (0.1, 0.7, 1.3):
         p, R, V = traj(BASE, t)
         h = 1e-3
-        pdot = d4(lambda s: traj(BASE, t + s)[0], h)
-        W = d4(lambda s: traj(BASE, t + s)[1], h) @ R.T
+        pdot = d4(lambda s, t=t: traj(BASE, t + s)[0], h)
+        W = d4(lambda s, t=t: traj(BASE, t + s)[1], h) @ R.T
         # fourth-order FD, h = 1e-3: truncation ~h⁴/30 · 0.1 · 8⁵ ≈ 1e-10, rounding ~1e-13
         np.testing.assert_allclose(pdot, V[:3], atol=1e-9)
         np.testing.assert_allclose(W, skew(V[3:]), atol=1e-9)
@@ -563,11 +563,9 @@ def test_non_finite_and_non_rotation_inputs_are_refused(home):
         inverse_dynamics(BASE, np.zeros((2, 3)), np.stack([R] * 3), z, z)  # batches (2,) and (3,) do not broadcast
 
 
-@pytest.mark.xfail(strict=True, raises=AttributeError,
-                   reason="BUG: closed_form.* call pack_parameters(robot) before check_robot, so a non-robot "
-                          "argument raises AttributeError instead of InvalidInputError")
 @pytest.mark.parametrize("fn", ["dynamics_terms", "inverse_dynamics", "forward_dynamics", "mechanical_energy"])
 def test_non_robot_argument_raises_invalid_input(fn, home):
+    """A non-robot first argument is an InvalidInputError naming ``robot`` (not an AttributeError)."""
     p, R = home
     z = np.zeros(6)
     call = dict(dynamics_terms=lambda: dynamics_terms("hexapod", p, R, z),

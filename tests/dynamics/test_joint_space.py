@@ -98,8 +98,9 @@ def test_joint_space_gravity_and_coriolis_are_mapped_task_space_terms(x, V, seed
     t = dynamics_terms(robot, p, R, V)
     J = jacobian_ref(robot, p, R)
     G_ref = np.linalg.solve(J.T, t.G)
-    np.testing.assert_allclose(js.G_q, G_ref, rtol=0, atol=1e-12 * np.abs(G_ref).max())
-    np.testing.assert_allclose(js.G_q, pr.force_distribution(robot, p, R, t.G), rtol=0, atol=1e-12 * np.abs(G_ref).max())
+    tol = 1e-12 * np.abs(G_ref).max()
+    np.testing.assert_allclose(js.G_q, G_ref, rtol=0, atol=tol)
+    np.testing.assert_allclose(js.G_q, pr.force_distribution(robot, p, R, t.G), rtol=0, atol=tol)
     Jd_V = pr.jacobian_derivative(robot, p, R, V) @ V
     CqV_ref = np.linalg.solve(J.T, t.C @ V - t.M @ np.linalg.solve(J, Jd_V))
     np.testing.assert_allclose(js.C_q @ (J @ V), CqV_ref, rtol=0, atol=1e-12 * (np.abs(CqV_ref).max() + 1e-3))
@@ -250,13 +251,19 @@ def test_joint_space_errors(home):
         joint_space_terms(BASE, np.zeros(4), R, np.zeros(6))
 
 
-@pytest.mark.xfail(strict=True, raises=pytest.fail.Exception, reason="BUG: joint_space_terms raises SingularityError only when np.linalg.inv "
-                                      "itself fails; at the rounding-level singular pose ψ = 90° (det J ≈ 1e-17, "
-                                      "where inverse_dynamics raises) it returns M_q with entries ~1e33")
-def test_joint_space_terms_at_a_singular_pose_raise(home):
+def test_joint_space_terms_at_a_singular_pose(home):
+    """At ψ = 90° about the vertical (det J ≈ 1e-17) M_q is unbounded: joint_space_terms raises
+    SingularityError by default (as inverse_dynamics does), warns with on_singular="warn"."""
     p, _ = home
     R = expm(skew([0.0, 0.0, np.pi / 2]))
     with pytest.raises(SingularityError):
         inverse_dynamics(BASE, p, R, np.zeros(6), np.zeros(6))
-    with pytest.raises(SingularityError):
+    with pytest.raises(SingularityError, match="joint_space_terms"):
         joint_space_terms(BASE, p, R, np.zeros(6))
+    with pytest.warns(pr.exceptions.SingularityWarning):
+        joint_space_terms(BASE, p, R, np.zeros(6), on_singular="warn")
+    # a well-conditioned pose is not flagged, whatever the policy
+    for policy in ("raise", "warn", "ignore"):
+        joint_space_terms(BASE, *home, np.zeros(6), on_singular=policy)
+    with pytest.raises(InvalidInputError, match="on_singular"):
+        joint_space_terms(BASE, *home, np.zeros(6), on_singular="maybe")

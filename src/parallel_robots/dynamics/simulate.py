@@ -118,7 +118,8 @@ def simulate(robot, duration, *, dt=1e-3, p0=None, R0=None, V0=None, tau=None, F
     robot : ParallelRobot
         With inertial parameters.
     duration : float
-        s.
+        s; rounded up to a whole number of steps ``dt`` (both methods return the samples
+        k·dt, k = 0 … ⌈duration/dt⌉).
     dt : float, keyword-only
         Step (``rkmk4``) or output interval (``scipy``), s.
     p0, R0 : array_like (3,), (3, 3), optional
@@ -316,8 +317,8 @@ def _run_scipy(robot, par, p0, R0, V0, tau_arr, tau_fn, Fd_arr, Fd_fn, dt, durat
         events.append(ev_joint)
 
     y0 = np.concatenate([p0, quat_from_matrix(R0, scalar_first=True), V0])
-    t_eval = np.arange(0.0, duration + 0.5 * dt, dt)
-    t_eval = t_eval[t_eval <= duration + 1e-12]
+    # the same sample times as the fixed-step method: k dt for k = 0..ceil(duration/dt)
+    t_eval = np.arange(int(math.ceil(duration / dt - 1e-9)) + 1) * dt
     status = SimulationStatus.COMPLETED
     try:
         sol = solve_ivp(rhs, (0.0, float(t_eval[-1])), y0, method=integrator, t_eval=t_eval, rtol=rtol, atol=atol,
