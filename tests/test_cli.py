@@ -5,12 +5,15 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import parallel_robots as pr
 from parallel_robots.cli import main
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def run(argv, capsys):
@@ -144,7 +147,7 @@ def test_export_mjcf(tmp_path, capsys):
     capsys.readouterr()
     assert main(["export", "mjcf", "-o", str(out)]) == 2  # never overwrites silently
     assert "--overwrite" in capsys.readouterr().err and out.read_text() == before
-    assert main(["export", "mjcf", "examples/three_six.toml"]) == 0
+    assert main(["export", "mjcf", str(EXAMPLES / "three_six.toml")]) == 0
     assert capsys.readouterr().out.startswith("<mujoco")
 
 

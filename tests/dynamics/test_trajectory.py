@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,6 +14,8 @@ from parallel_robots.cli import main
 from parallel_robots.dynamics import actuator_forces, inverse_dynamics, load_trajectory_csv, trajectory_from_samples
 from parallel_robots.dynamics.trajectory import TrajectoryError, write_actuator_csv
 from parallel_robots.exceptions import InvalidInputError
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 W = 2 * np.pi * np.array([0.5, 0.4, 0.6, 0.45, 0.55, 0.35])
 AMP = np.array([0.05, 0.04, 0.03, 0.08, 0.06, 0.1])
@@ -180,17 +183,18 @@ def test_write_csv_atomic_and_no_overwrite(tmp_path):
 
 
 def test_cli_forces(tmp_path, capsys):
-    code = main(["forces", "examples/trajectory.csv", "--json"])
+    code = main(["forces", str(EXAMPLES / "trajectory.csv"), "--json"])
     d = json.loads(capsys.readouterr().out)
     assert code == 0 and d["within_limits"] and d["samples"] == 401
-    tr = load_trajectory_csv("examples/trajectory.csv")
+    tr = load_trajectory_csv(str(EXAMPLES / "trajectory.csv"))
     rep = actuator_forces(pr.default_hexapod(), tr)
     np.testing.assert_allclose(d["peak_force"], rep.peak_force)
     out = tmp_path / "f.csv"
-    assert main(["forces", "examples/default_hexapod.toml", "examples/trajectory.csv", "-o", str(out)]) == 0
+    argv = ["forces", str(EXAMPLES / "default_hexapod.toml"), str(EXAMPLES / "trajectory.csv"), "-o", str(out)]
+    assert main(argv) == 0
     assert out.exists()
     capsys.readouterr()
-    assert main(["forces", "examples/trajectory.csv", "-o", str(out)]) == 2
+    assert main(["forces", str(EXAMPLES / "trajectory.csv"), "-o", str(out)]) == 2
     assert "exists" in capsys.readouterr().err
     assert main(["forces", "missing.csv"]) == 2
 
