@@ -14,12 +14,12 @@ from numba import njit
 
 
 @njit(cache=False)
-def noop_dispatch(a, b, l, p0, R0, tol, max_iter):
+def noop_dispatch(ab, l, p0, R0, tol, max_iter):
     return 0
 
 
 @njit(cache=False)
-def noop_alloc_return(a, b, l, p0, R0, tol, max_iter):
+def noop_alloc_return(ab, l, p0, R0, tol, max_iter):
     return np.empty((4, 3)), 0, 0, 0.0, 0.0
 
 
@@ -31,7 +31,7 @@ def det_batch(J, out):
 
 
 @njit(cache=False)
-def noop_alloc_one(a, b, l, p0, R0, tol, max_iter):
+def noop_alloc_one(ab, l, p0, R0, tol, max_iter):
     """Like ``noop_alloc_return`` but one (12,) array for p and R: what packing would save."""
     return np.empty(12), 0, 0, 0.0, 0.0
 

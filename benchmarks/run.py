@@ -274,7 +274,8 @@ class Runner(DynamicsBenchmarks):
         chk["mean_iterations"] = float(np.mean([r.iterations for r in res]))
         chk["max_iterations"] = int(np.max([r.iterations for r in res]))
         chk["max_residual"] = float(np.max([r.residual for r in res]))
-        raw = [fks(a, b, l, p, Rg, tol, mi) for l, p, Rg in items]
+        ab = robot._kernel_ab  # fk_single takes [a, b] as one (n, 6) array
+        raw = [fks(ab, l, p, Rg, tol, mi) for l, p, Rg in items]
         # fk_single returns (X (4, 3): row 0 = p, rows 1-3 = R, status, iterations, residual, pivot ratio)
         chk_raw = self._fk_errors([x[0][0] for x in raw], [x[0][1:] for x in raw], P[1:M + 1], R[1:M + 1],
                                   status=[x[1] for x in raw])
@@ -295,7 +296,7 @@ class Runner(DynamicsBenchmarks):
 
         def run_raw():
             for l, p, Rg in items:
-                fks(a, b, l, p, Rg, tol, mi)
+                fks(ab, l, p, Rg, tol, mi)
 
         base = self._time(run_base, calls=Mb, base=True)
         common = dict(n=M, poses_per_call=1, baseline=base, baseline_name="numpy Newton per pose (solve+Rodrigues)",
@@ -337,17 +338,17 @@ class Runner(DynamicsBenchmarks):
 
         def disp():
             for l, p, Rr in ditems:
-                nd(a, b, l, p, Rr, tol, mi)
+                nd(ab, l, p, Rr, tol, mi)
 
         def alloc():
             for l, p, Rr in ditems:
-                na(a, b, l, p, Rr, tol, mi)
+                na(ab, l, p, Rr, tol, mi)
 
         n1 = _probes.noop_alloc_one
 
         def alloc1():
             for l, p, Rr in ditems:
-                n1(a, b, l, p, Rr, tol, mi)
+                n1(ab, l, p, Rr, tol, mi)
 
         s_disp = self._time(disp, calls=D)
         s_alloc = self._time(alloc, calls=D)
@@ -356,7 +357,7 @@ class Runner(DynamicsBenchmarks):
                    f"no Python, no dispatch; {s_comp.median / it_mean * 1e9:.0f} ns per Newton iteration")
         self._diag(sec, "B  Python loop + empty Python function call", D, s_floor, "floor of any call from Python")
         self._diag(sec, "C  numba dispatch of a no-op with fk_single's arguments", D, s_disp,
-                   "type-check + unbox 5 arrays, 2 scalars")
+                   "type-check + unbox 4 arrays, 2 scalars")
         self._diag(sec, "D  ... + allocate & return fk_single's outputs", D, s_alloc,
                    "+ NRT alloc of p (3,), R (3,3) + boxing a 6-tuple")
         self._diag(sec, "D' ... same but p, R packed in one (12,) array", D, s_alloc1,

@@ -383,6 +383,62 @@ def _det_lu(A, W, n):
     return det
 
 
+@njit(cache=True, inline="always")
+def _lu_inplace(A, piv, n):
+    """LU factorisation with partial pivoting in place (row swaps recorded in ``piv``).
+
+    Returns det A (0.0 when exactly singular).
+    """
+    det = 1.0
+    for c in range(n):
+        pr = c
+        pv = abs(A[c, c])
+        for r in range(c + 1, n):
+            if abs(A[r, c]) > pv:
+                pv = abs(A[r, c])
+                pr = r
+        piv[c] = pr
+        if pv == 0.0:
+            return 0.0
+        if pr != c:
+            det = -det
+            for j in range(n):
+                t = A[c, j]
+                A[c, j] = A[pr, j]
+                A[pr, j] = t
+        det *= A[c, c]
+        inv = 1.0 / A[c, c]
+        for r in range(c + 1, n):
+            f = A[r, c] * inv
+            A[r, c] = f
+            for j in range(c + 1, n):
+                A[r, j] -= f * A[c, j]
+    return det
+
+
+@njit(cache=True, inline="always")
+def _lu_solve(A, piv, x, n):
+    """Solve with the factors of `_lu_inplace` (x overwritten).
+
+    `_lu_inplace` swaps whole rows (multipliers included), so L is stored in the final
+    row order: apply every swap first, then the forward substitution.
+    """
+    for c in range(n):
+        pr = piv[c]
+        if pr != c:
+            t = x[c]
+            x[c] = x[pr]
+            x[pr] = t
+    for c in range(n):
+        for r in range(c + 1, n):
+            x[r] -= A[r, c] * x[c]
+    for c in range(n - 1, -1, -1):
+        t = x[c]
+        for j in range(c + 1, n):
+            t -= A[c, j] * x[j]
+        x[c] = t / A[c, c]
+
+
 @njit(cache=True)
 def fk_track(a, b, L, p0, R0, tol, max_iter, length_scale, jump_ratio, P_out, R_out, status, iters, resid, dets,
              jumps):
@@ -398,8 +454,8 @@ def fk_track(a, b, L, p0, R0, tol, max_iter, length_scale, jump_ratio, P_out, R_
     N = L.shape[0]
     n = a.shape[0]
     J = np.empty((n, 6))
-    Jprev = np.empty((n, 6))
-    W = np.empty((n, n))
+    LU = np.empty((n, n))  # LU factors of J at the previous solution (det and the predicted step)
+    piv = np.empty(n, dtype=np.int64)
     l = np.empty(n)
     dx = np.empty(n)
     Rtmp = np.empty((3, 3))
@@ -417,16 +473,12 @@ def fk_track(a, b, L, p0, R0, tol, max_iter, length_scale, jump_ratio, P_out, R_
         iters[k] = it
         resid[k] = r
         jumps[k] = False
-        _jacobian_rows(a, b, P_out[k], R_out[k], J, l)
-        dets[k] = _det_lu(J, W, n) if n == 6 else np.nan
         ok = st == ST_CONVERGED
         if ok and prev_ok and n == 6:
-            # predicted step J_{k-1}^{-1} ΔL
+            # predicted step J_{k-1}^{-1} ΔL with the stored factors of J_{k-1}
             for i in range(n):
                 dx[i] = L[k, i] - L[k - 1, i]
-                for j in range(n):
-                    W[i, j] = Jprev[i, j]
-            _solve_inplace(W, dx, n)
+            _lu_solve(LU, piv, dx, n)
             for i in range(3):
                 for j in range(3):
                     Rrel[i, j] = (R_out[k, i, 0] * R_out[k - 1, j, 0] + R_out[k, i, 1] * R_out[k - 1, j, 1]
@@ -441,17 +493,25 @@ def fk_track(a, b, L, p0, R0, tol, max_iter, length_scale, jump_ratio, P_out, R_
                 e = (dth[i] - dx[3 + i]) * length_scale
                 err += e * e
                 size += (dx[3 + i] * length_scale) ** 2
-            flip = (dets[k] > 0.0) != (dets[k - 1] > 0.0)
-            if flip or not (np.sqrt(err) <= jump_ratio * np.sqrt(size) + 1e-9 * length_scale):
+            if not (np.sqrt(err) <= jump_ratio * np.sqrt(size) + 1e-9 * length_scale):
                 jumps[k] = True
+        # J at the solution: after a converged solve fk_newton leaves it in J unfactorised
+        if not ok:
+            _jacobian_rows(a, b, P_out[k], R_out[k], J, l)
+        if n == 6:
+            for i in range(n):
+                for j in range(n):
+                    LU[i, j] = J[i, j]
+            dets[k] = _lu_inplace(LU, piv, n)
+            if ok and prev_ok and ((dets[k] > 0.0) != (dets[k - 1] > 0.0)):
+                jumps[k] = True
+        else:
+            dets[k] = np.nan
         if ok:
             for i in range(3):
                 pg[i] = P_out[k, i]
                 for j in range(3):
                     Rg[i, j] = R_out[k, i, j]
-            for i in range(n):
-                for j in range(6):
-                    Jprev[i, j] = J[i, j]
         prev_ok = ok
 
 
@@ -532,13 +592,16 @@ def _segment_distance(P0, P1, Q0, Q1):
 
 
 @njit(cache=True)
-def fk_single(a, b, l_meas, p0, R0, tol, max_iter):
+def fk_single(ab, l_meas, p0, R0, tol, max_iter):
     """`fk_newton` for one pose, allocating its output (the low-overhead Python path).
 
+    ``ab`` (n, 6) holds [aᵢ, ᴮbᵢ] side by side (one argument less to dispatch).
     Returns (X, status, iterations, residual, pivot ratio) with X (4, 3): row 0 the
     position, rows 1-3 the rotation matrix (one array to box instead of two).
     """
-    n = a.shape[0]
+    n = ab.shape[0]
+    a = ab[:, :3]
+    b = ab[:, 3:]
     X = np.empty((4, 3))
     J = np.empty((n, 6))
     l = np.empty(n)

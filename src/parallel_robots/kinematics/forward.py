@@ -218,7 +218,7 @@ def forward_kinematics(robot, l, *, p0=None, R0=None, tol=1e-12, max_iter=50, ra
             and 0.0 < tol < np.inf and max_iter >= 1):
         pg = robot.home_position if p0 is None else p0
         Rg = robot.home_rotation if R0 is None else R0
-        X, st, it, res, pv = K.fk_single(robot.a_A, robot.b_B, l, pg, Rg, tol, max_iter)
+        X, st, it, res, pv = K.fk_single(robot._kernel_ab, l, pg, Rg, tol, max_iter)
         if st >= K.ST_BAD_LEGS:
             _raise_bad(st, l, pg, Rg)
         out = FKResult._packed(X, _STATUS[st], it, res, pv)
@@ -233,7 +233,7 @@ def forward_kinematics(robot, l, *, p0=None, R0=None, tol=1e-12, max_iter=50, ra
         pg = robot.home_position if p0 is None else as_vectors(p0, "p0", finite=False)
         Rg = robot.home_rotation if R0 is None else as_matrices(R0, "R0", (3, 3), finite=False)
         if pg.shape == (3,) and Rg.shape == (3, 3):
-            X, st, it, res, pv = K.fk_single(robot.a_A, robot.b_B, np.ascontiguousarray(lf),
+            X, st, it, res, pv = K.fk_single(robot._kernel_ab, np.ascontiguousarray(lf),
                                              np.ascontiguousarray(pg), np.ascontiguousarray(Rg), tol, max_iter)
             if st >= K.ST_BAD_LEGS:
                 _raise_bad(st, lf, pg, Rg)

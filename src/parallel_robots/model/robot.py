@@ -318,6 +318,9 @@ class ParallelRobot:
         pr = np.array(pairs, dtype=np.int64).reshape(-1, 2)
         pr.setflags(write=False)
         s(self, "collision_pairs", pr)
+        # private writable copy [a, b] for the single-pose FK kernel (numba dispatches writable
+        # arrays faster than read-only ones); never handed out
+        s(self, "_kernel_ab", np.ascontiguousarray(np.hstack([a, b])))
         if self.characteristic_length is None:
             L = float(np.mean(np.linalg.norm(b, axis=1)))
             if L < COINCIDENT_TOL:
