@@ -1,6 +1,6 @@
 """Virtual-work (d'Alembert) inverse dynamics of the Stewart-Gough platform (Taghirad §5.4).
 
-The book's §5.4 is a TODO heading; this module implements the completion of errata 5.30
+The book's §5.4 is only a heading; this module implements the completion of errata 5.30
 (C8): the d'Alembert inertial forces of every body are projected onto the platform twist
 through the body Jacobians, so no joint force ever appears.  It is extended with the
 platform CoM offset of errata §C5 and with viscous friction in the prismatic joints.
@@ -124,7 +124,7 @@ def virtual_work_inverse_dynamics(robot, p, R, V, V_dot, F_d=None, *, on_singula
     References
     ----------
     Errata 5.30 (virtual-work completion, C8), §C5 (platform CoM offset), 5.26 (eq. 97,
-    J̇ᵢ), C-14; Taghirad §5.4 (TODO heading), §5.2 eqs. (61)-(65) (rigid-body momenta).
+    J̇ᵢ), C-14; Taghirad §5.4 (heading only in the text), §5.2 eqs. (61)-(65) (rigid-body momenta).
 
     Examples
     --------

@@ -22,13 +22,26 @@ ST_BAD_LEGS = 4
 ST_BAD_GUESS = 5
 
 
+@njit(cache=True, inline="always", fastmath={"contract"})
+def _lengths_of_pose(a, b, px, py, pz, r00, r01, r02, r10, r11, r12, r20, r21, r22, out_row):
+    """out_row[i] = ‖p + R bᵢ − aᵢ‖ for one pose given as scalars (shared by the IK kernels)."""
+    for i in range(a.shape[0]):
+        bx = b[i, 0]
+        by = b[i, 1]
+        bz = b[i, 2]
+        dx = px + r00 * bx + r01 * by + r02 * bz - a[i, 0]
+        dy = py + r10 * bx + r11 * by + r12 * bz - a[i, 1]
+        dz = pz + r20 * bx + r21 * by + r22 * bz - a[i, 2]
+        out_row[i] = np.sqrt(dx * dx + dy * dy + dz * dz)
+
+
 # FMA contraction only ("contract"): no NaN/inf assumptions, results within 1 ulp-level
 # of the plain kernel (measured 4e-16 m vs numpy), and ~1.5x the throughput.
 @njit(cache=True, fastmath={"contract"})
 def leg_lengths_batch(a, b, p, R, out):
     """l[k, i] = ‖p_k + R_k bᵢ − aᵢ‖ (eq. 14 in the norm form of errata 3.5)."""
     N = p.shape[0]
-    n = a.shape[0]
+    a.shape[0]
     for k in range(N):
         px = p[k, 0]
         py = p[k, 1]
@@ -42,14 +55,7 @@ def leg_lengths_batch(a, b, p, R, out):
         r20 = R[k, 2, 0]
         r21 = R[k, 2, 1]
         r22 = R[k, 2, 2]
-        for i in range(n):
-            bx = b[i, 0]
-            by = b[i, 1]
-            bz = b[i, 2]
-            dx = px + r00 * bx + r01 * by + r02 * bz - a[i, 0]
-            dy = py + r10 * bx + r11 * by + r12 * bz - a[i, 1]
-            dz = pz + r20 * bx + r21 * by + r22 * bz - a[i, 2]
-            out[k, i] = np.sqrt(dx * dx + dy * dy + dz * dz)
+        _lengths_of_pose(a, b, px, py, pz, r00, r01, r02, r10, r11, r12, r20, r21, r22, out[k])
 
 
 @njit(cache=True, fastmath={"contract"})
@@ -62,7 +68,7 @@ def leg_lengths_checked_batch(a, b, p, R, out, tol):
     ~15 ns of a separate pass over the input (measured in ``benchmarks/``).
     """
     N = p.shape[0]
-    n = a.shape[0]
+    a.shape[0]
     for k in range(N):
         px = p[k, 0]
         py = p[k, 1]
@@ -83,14 +89,7 @@ def leg_lengths_checked_batch(a, b, p, R, out, tol):
         # NaN/inf in R makes det NaN/inf; in p, the sum below is not finite
         if not (e <= tol and abs(det - 1.0) <= tol and abs(px) + abs(py) + abs(pz) < np.inf):
             return k
-        for i in range(n):
-            bx = b[i, 0]
-            by = b[i, 1]
-            bz = b[i, 2]
-            dx = px + r00 * bx + r01 * by + r02 * bz - a[i, 0]
-            dy = py + r10 * bx + r11 * by + r12 * bz - a[i, 1]
-            dz = pz + r20 * bx + r21 * by + r22 * bz - a[i, 2]
-            out[k, i] = np.sqrt(dx * dx + dy * dy + dz * dz)
+        _lengths_of_pose(a, b, px, py, pz, r00, r01, r02, r10, r11, r12, r20, r21, r22, out[k])
     return -1
 
 
