@@ -45,6 +45,9 @@ def pack_parameters(robot) -> np.ndarray:
     Taghirad §5.3a (limb and platform parameters); errata C-14, §C5.
     """
     check_robot(robot)
+    cached = robot.__dict__.get("_dynamics_parameters")
+    if cached is not None:
+        return cached
     if robot.platform_inertia is None:
         raise InvalidInputError(
             f"robot {robot.name!r} has no platform_inertia: the dynamics need mass properties "
@@ -53,7 +56,11 @@ def pack_parameters(robot) -> np.ndarray:
     pi, li = robot.platform_inertia, robot.leg_inertia
     legs = np.stack([li.cylinder_mass, li.cylinder_com, li.piston_mass, li.piston_com,
                      li.cylinder_inertia + li.piston_inertia, li.viscous_friction], axis=1)
-    return np.concatenate([[pi.mass], pi.com, pi.inertia.ravel(), robot.gravity, legs.ravel()])
+    par = np.concatenate([[pi.mass], pi.com, pi.inertia.ravel(), robot.gravity, legs.ravel()])
+    par.setflags(write=False)
+    # the model is immutable: pack once per robot (a private cache, not part of its state)
+    object.__setattr__(robot, "_dynamics_parameters", par)
+    return par
 
 
 @dataclass(frozen=True)
