@@ -30,6 +30,10 @@ def flat_poses(robot, p, R, *extra, check: bool = True):
     else:
         p = as_matrices(p, "p", (3,), finite=False)
         R = as_matrices(R, "R", (3, 3), finite=False)
+    if p.ndim == 1 and R.ndim == 2 and all(x.ndim == k for x, k, _ in extra):
+        # one pose, no batch: skip the broadcasting machinery (it dominates single calls)
+        return (), p.reshape(1, 3), R.reshape(1, 3, 3), [np.ascontiguousarray(x.reshape((1,) + x.shape))
+                                                           for x, _, _ in extra]
     batch, arrs = broadcast_batch((p, 1, "p"), (R, 2, "R"), *extra)
     N = int(np.prod(batch)) if batch else 1
     out = [np.ascontiguousarray(x.reshape((N,) + x.shape[len(batch):])) for x in arrs]
