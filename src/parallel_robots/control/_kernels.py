@@ -1,0 +1,348 @@
+"""Numba kernels of the motion controllers and the compiled closed loop (Taghirad Ch. 6).
+
+Control laws (errata §6, C-11: e_x = [p_d − p; log(R_d Rᵀ)^∨], ė_x = V_d − V):
+
+* task space, F then τ = J⁻ᵀ(X) F (§6.3, force distribution §6.2):
+  PD  F = K_p e + K_d ė                                     (§6.3a, errata 6.2)
+  PDFF F = K_p e + K_d ė + M̂(X_d)V̇_d + Ĉ(X_d, V_d)V_d + Ĝ(X_d)   (§6.3b, errata 6.3-6.4)
+  IDC F = M̂(X) a + Ĉ(X, V)V + Ĝ(X), a = V̇_d + K_d ė + K_p e   (§6.3c, eqs. 108a-c)
+  PDG F = K_p e + K_d ė + Ĝ(X)                              (§6.3d, errata 6.8)
+  RIDC as IDC with a_r = a + δ_a (errata 6.11: ε = −[e; ė], v = BᵀPε, δ_a = −ρ v/max(‖v‖, ϵ))
+* joint space, q = leg lengths, e_q = L(X_d) − q, ė_q = J(X_d)V_d − q̇ (§6.5, errata 6.12-6.15),
+  dynamic terms evaluated at X_d (errata 6.13):
+  JPD  τ = K_p e_q + K_d ė_q
+  JPDFF τ = K_p e_q + K_d ė_q + J_d⁻ᵀ(M̂ V̇_d + Ĉ V_d + Ĝ)(X_d)     (errata 6.14)
+  JIDC τ = M̂_q a_q + Ĉ_q q̇ + Ĝ_q,  a_q = q̈_d + K_d ė_q + K_p e_q  (eq. 113)
+Every law adds the modelled friction ĉ ⊙ l̇ (with l̇ measured) when ``friction_comp``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..dynamics._kernels import LEG_STRIDE, P_LEGS, _terms, simulate_rk4
+from ..kinematics._kernels import _jacobian_rows, _solve_inplace, fk_newton
+from ..spatial._kernels import so3_exp_left_update_into, so3_log_into
+
+TASK_PD = 0
+TASK_PDFF = 1
+TASK_IDC = 2
+TASK_PDG = 3
+TASK_RIDC = 4
+JOINT_PD = 10
+JOINT_PDFF = 11
+JOINT_IDC = 12
+
+FB_POSE = 0  # pose and twist measured (Fig. 15)
+FB_LEGS = 1  # leg lengths and rates measured, online FK (Fig. 16)
+
+
+@njit(cache=True)
+def _pose_error(p, R, pd, Rd, e):
+    Rrel = np.empty((3, 3))
+    for i in range(3):
+        e[i] = pd[i] - p[i]
+        for j in range(3):
+            Rrel[i, j] = Rd[i, 0] * R[j, 0] + Rd[i, 1] * R[j, 1] + Rd[i, 2] * R[j, 2]
+    w = np.empty(3)
+    so3_log_into(Rrel, w)
+    e[3] = w[0]
+    e[4] = w[1]
+    e[5] = w[2]
+
+
+@njit(cache=True)
+def control_law(kind, a, b, par, p, R, V, q, qdot, pd, Rd, Vd, Vdd, Kp, Kd, rob, Plow, friction_comp, tau):
+    """Actuator forces τ (n,) of controller ``kind`` from the measured and desired states.
+
+    ``a, b, par`` describe the controller's model (possibly different from the plant).
+    ``rob`` = [α, φ, boundary ϵ, ‖[K_p K_d]‖] and ``Plow`` = (BᵀP) (6, 12) for the robust law.
+    Returns the LU pivot ratio of the J used (0 means singular).
+    """
+    n = a.shape[0]
+    M = np.empty((6, 6))
+    C = np.empty((6, 6))
+    Cv = np.empty(6)
+    G = np.empty(6)
+    J = np.empty((n, 6))
+    l = np.empty(n)
+    ld = np.empty(n)
+    tf = np.empty(n)
+    F = np.empty(6)
+    e = np.empty(6)
+    ed = np.empty(6)
+    JT = np.empty((6, 6))
+    piv = 1.0
+    if kind < 10:
+        _pose_error(p, R, pd, Rd, e)
+        for i in range(6):
+            ed[i] = Vd[i] - V[i]
+        if kind == TASK_PD or kind == TASK_PDG:
+            if kind == TASK_PDG:
+                _terms(a, b, par, p, R, V, M, Cv, C, G, False, False, tf, J, l, ld)
+            else:
+                _jacobian_rows(a, b, p, R, J, l)
+            for i in range(6):
+                s = 0.0
+                for j in range(6):
+                    s += Kp[i, j] * e[j] + Kd[i, j] * ed[j]
+                F[i] = s + (G[i] if kind == TASK_PDG else 0.0)
+        elif kind == TASK_PDFF:
+            _terms(a, b, par, pd, Rd, Vd, M, Cv, C, G, False, True, tf, J, l, ld)
+            for i in range(6):
+                s = Cv[i] + G[i]
+                for j in range(6):
+                    s += Kp[i, j] * e[j] + Kd[i, j] * ed[j] + M[i, j] * Vdd[j]
+                F[i] = s
+            _jacobian_rows(a, b, p, R, J, l)  # force distribution at the measured pose
+        else:  # IDC / robust IDC at the measured state
+            _terms(a, b, par, p, R, V, M, Cv, C, G, False, True, tf, J, l, ld)
+            acc = np.empty(6)
+            for i in range(6):
+                s = Vdd[i]
+                for j in range(6):
+                    s += Kd[i, j] * ed[j] + Kp[i, j] * e[j]
+                acc[i] = s
+            if kind == TASK_RIDC:
+                # ε = −[e; ė] (errata C-11), v = Bᵀ P ε, δ_a = −ρ v / max(‖v‖, ϵ)
+                v = np.zeros(6)
+                ne = 0.0
+                for i in range(6):
+                    ne += e[i] * e[i] + ed[i] * ed[i]
+                    s = 0.0
+                    for j in range(6):
+                        s -= Plow[i, j] * e[j] + Plow[i, 6 + j] * ed[j]
+                    v[i] = s
+                nv = np.sqrt(np.sum(v * v))
+                nvdd = np.sqrt(np.sum(Vdd * Vdd))
+                alpha, phi, bl, nK = rob[0], rob[1], rob[2], rob[3]
+                rho = (alpha * nvdd + alpha * nK * np.sqrt(ne) + phi) / (1.0 - alpha)
+                den = nv if nv > bl else bl
+                for i in range(6):
+                    acc[i] -= rho * v[i] / den
+            for i in range(6):
+                s = Cv[i] + G[i]
+                for j in range(6):
+                    s += M[i, j] * acc[j]
+                F[i] = s
+        for i in range(6):
+            for j in range(6):
+                JT[i, j] = J[j, i]
+        piv = _solve_inplace(JT, F, 6)
+        for i in range(n):
+            tau[i] = F[i]
+    else:
+        # joint space: desired legs from the controller's model at X_d (errata 6.15)
+        Jd = np.empty((n, 6))
+        qd = np.empty(n)
+        _terms(a, b, par, pd, Rd, Vd, M, Cv, C, G, kind == JOINT_IDC, kind != JOINT_PD, tf, Jd, qd, ld)
+        # q̇_d = J_d V_d is ld; J̇_d V_d term for q̈_d
+        Jdot = np.empty((n, 6))
+        _jdot_rows(a, b, pd, Rd, Vd, Jdot)
+        eq = np.empty(n)
+        eqd = np.empty(n)
+        for i in range(n):
+            eq[i] = qd[i] - q[i]
+            eqd[i] = ld[i] - qdot[i]
+        if kind == JOINT_PD:
+            for i in range(n):
+                s = 0.0
+                for j in range(n):
+                    s += Kp[i, j] * eq[j] + Kd[i, j] * eqd[j]
+                tau[i] = s
+        else:
+            for i in range(6):
+                for j in range(6):
+                    JT[i, j] = Jd[j, i]
+            if kind == JOINT_PDFF:
+                for i in range(6):
+                    s = Cv[i] + G[i]
+                    for j in range(6):
+                        s += M[i, j] * Vdd[j]
+                    F[i] = s
+                piv = _solve_inplace(JT, F, 6)
+                for i in range(n):
+                    s = F[i]
+                    for j in range(n):
+                        s += Kp[i, j] * eq[j] + Kd[i, j] * eqd[j]
+                    tau[i] = s
+            else:
+                # a_q = q̈_d + K_d ė_q + K_p e_q with q̈_d = J̇_d V_d + J_d V̇_d; then
+                # τ = J_d⁻ᵀ [M J_d⁻¹ (a_q − J̇_d J_d⁻¹ q̇) + C J_d⁻¹ q̇ + G]  (= M_q a_q + C_q q̇ + G_q)
+                aq = np.empty(n)
+                for i in range(n):
+                    s = 0.0
+                    for j in range(6):
+                        s += Jdot[i, j] * Vd[j] + Jd[i, j] * Vdd[j]
+                    for j in range(n):
+                        s += Kd[i, j] * eqd[j] + Kp[i, j] * eq[j]
+                    aq[i] = s
+                W = np.empty((6, 6))
+                vq = qdot.copy()
+                for i in range(6):
+                    for j in range(6):
+                        W[i, j] = Jd[i, j]
+                _solve_inplace(W, vq, 6)  # J_d⁻¹ q̇
+                r = np.empty(6)
+                for i in range(n):
+                    s = aq[i]
+                    for j in range(6):
+                        s -= Jdot[i, j] * vq[j]
+                    r[i] = s
+                for i in range(6):
+                    for j in range(6):
+                        W[i, j] = Jd[i, j]
+                _solve_inplace(W, r, 6)  # J_d⁻¹ (a_q − J̇ J⁻¹ q̇)
+                for i in range(6):
+                    s = G[i]
+                    for j in range(6):
+                        s += M[i, j] * r[j] + C[i, j] * vq[j]
+                    F[i] = s
+                piv = _solve_inplace(JT, F, 6)
+                for i in range(n):
+                    tau[i] = F[i]
+    if friction_comp:
+        for i in range(n):
+            tau[i] += par[P_LEGS + LEG_STRIDE * i + 5] * qdot[i]
+    return piv
+
+
+@njit(cache=True)
+def _jdot_rows(a, b, p, R, V, Jd):
+    n = a.shape[0]
+    vx, vy, vz, wx, wy, wz = V[0], V[1], V[2], V[3], V[4], V[5]
+    for i in range(n):
+        bx = R[0, 0] * b[i, 0] + R[0, 1] * b[i, 1] + R[0, 2] * b[i, 2]
+        by = R[1, 0] * b[i, 0] + R[1, 1] * b[i, 1] + R[1, 2] * b[i, 2]
+        bz = R[2, 0] * b[i, 0] + R[2, 1] * b[i, 1] + R[2, 2] * b[i, 2]
+        dx = p[0] + bx - a[i, 0]
+        dy = p[1] + by - a[i, 1]
+        dz = p[2] + bz - a[i, 2]
+        ll = np.sqrt(dx * dx + dy * dy + dz * dz)
+        sx, sy, sz = dx / ll, dy / ll, dz / ll
+        bdx = wy * bz - wz * by
+        bdy = wz * bx - wx * bz
+        bdz = wx * by - wy * bx
+        ux, uy, uz = vx + bdx, vy + bdy, vz + bdz
+        us = ux * sx + uy * sy + uz * sz
+        sdx = (ux - us * sx) / ll
+        sdy = (uy - us * sy) / ll
+        sdz = (uz - us * sz) / ll
+        Jd[i, 0] = sdx
+        Jd[i, 1] = sdy
+        Jd[i, 2] = sdz
+        Jd[i, 3] = (bdy * sz - bdz * sy) + (by * sdz - bz * sdy)
+        Jd[i, 4] = (bdz * sx - bdx * sz) + (bz * sdx - bx * sdz)
+        Jd[i, 5] = (bdx * sy - bdy * sx) + (bx * sdy - by * sdx)
+
+
+@njit(cache=True)
+def closed_loop(kind, feedback, a_p, b_p, par_p, a_c, b_c, par_c, p0, R0, V0, Pd, Rd, Vd, Vdd, Fd, Kp, Kd, rob,
+                Plow, friction_comp, delay, substeps, dt, fmin, fmax, saturate, noise_p, noise_th, noise_v, noise_l,
+                noise_ld, quant_l, l_min, l_max, ax_b, ax_p, cos_b, cos_p, check_limits,
+                P_out, R_out, V_out, tau_out, pe_out, Re_out, status_out):
+    """Discrete-time control at period ``substeps·dt`` with ZOH, plant by RKMK4 at ``dt``.
+
+    Per control sample k: (1) sensors sample the plant at t_k (noise arrays are given per
+    sample, seeded outside); (2) the controller computes τ_k from them (pose feedback, or
+    leg feedback with online FK warm-started at the previous estimate); (3) τ is
+    saturated to [fmin, fmax]; (4) the plant integrates ``substeps`` steps with τ held —
+    τ_k itself, or τ_{k−1} with ``delay`` (one sample of latency).  Returns
+    (status, samples done); ``status_out[k]`` has the pivot ratio of the controller's J.
+    """
+    K = Pd.shape[0]
+    n = a_p.shape[0]
+    sub_P = np.empty((substeps + 1, 3))
+    sub_R = np.empty((substeps + 1, 3, 3))
+    sub_V = np.empty((substeps + 1, 6))
+    sub_Vd = np.empty((substeps + 1, 6))
+    tau = np.zeros(n)
+    tau_prev = np.zeros(n)
+    pm = np.empty(3)
+    Rm = np.empty((3, 3))
+    Vm = np.empty(6)
+    lm = np.empty(n)
+    ldm = np.empty(n)
+    J = np.empty((n, 6))
+    lt = np.empty(n)
+    # FK work arrays (leg feedback)
+    Jw = np.empty((n, 6))
+    lw = np.empty(n)
+    dxw = np.empty(n)
+    Rtw = np.empty((3, 3))
+    ptw = np.empty(3)
+    ltw = np.empty(n)
+    p_est = p0.copy()
+    R_est = R0.copy()
+    for i in range(3):
+        P_out[0, i] = p0[i]
+        for j in range(3):
+            R_out[0, i, j] = R0[i, j]
+    for i in range(6):
+        V_out[0, i] = V0[i]
+    tau_seq = np.empty((1, n))
+    Fd_seq = np.empty((1, 6))
+    for k in range(K):
+        p = P_out[k]
+        R = R_out[k]
+        V = V_out[k]
+        # ---- sensors
+        _jacobian_rows(a_p, b_p, p, R, J, lt)
+        for i in range(n):
+            s = 0.0
+            for j in range(6):
+                s += J[i, j] * V[j]
+            lv = lt[i] + noise_l[k, i]
+            if quant_l > 0.0:
+                lv = quant_l * np.round(lv / quant_l)
+            lm[i] = lv
+            ldm[i] = s + noise_ld[k, i]
+        if feedback == FB_POSE:
+            for i in range(3):
+                pm[i] = p[i] + noise_p[k, i]
+            so3_exp_left_update_into(noise_th[k, 0], noise_th[k, 1], noise_th[k, 2], R, Rm)
+            for i in range(6):
+                Vm[i] = V[i] + noise_v[k, i]
+        else:
+            st, it, res, pv = fk_newton(a_c, b_c, lm, p_est, R_est, 1e-12, 20, pm, Rm, Jw, lw, dxw, Rtw, ptw, ltw)
+            if st != 0 and res > 1e-6:
+                status_out[k] = -1.0
+                return 2, k
+            for i in range(3):
+                p_est[i] = pm[i]
+                for j in range(3):
+                    R_est[i, j] = Rm[i, j]
+            _jacobian_rows(a_c, b_c, pm, Rm, Jw, lw)
+            for i in range(n):
+                Vm[i] = ldm[i]
+            _solve_inplace(Jw, Vm, 6)
+        # ---- controller
+        piv = control_law(kind, a_c, b_c, par_c, pm, Rm, Vm, lm, ldm, Pd[k], Rd[k], Vd[k], Vdd[k], Kp, Kd, rob,
+                          Plow, friction_comp, tau)
+        status_out[k] = piv
+        if saturate:
+            for i in range(n):
+                tau[i] = min(fmax[i], max(fmin[i], tau[i]))
+        _pose_error(p, R, Pd[k], Rd[k], lt)  # true tracking error (reuse lt as 6-vector)
+        for i in range(3):
+            pe_out[k, i] = lt[i]
+            Re_out[k, i] = lt[3 + i]
+        for i in range(n):
+            applied = tau_prev[i] if delay else tau[i]
+            tau_out[k, i] = applied
+            tau_seq[0, i] = applied
+            tau_prev[i] = tau[i]
+        for i in range(6):
+            Fd_seq[0, i] = Fd[k, i]
+        st, done = simulate_rk4(a_p, b_p, par_p, p, R, V, tau_seq, Fd_seq, dt, substeps, l_min, l_max, ax_b, ax_p,
+                                cos_b, cos_p, check_limits, sub_P, sub_R, sub_V, sub_Vd)
+        if st != 0:
+            return st, k
+        for i in range(3):
+            P_out[k + 1, i] = sub_P[substeps, i]
+            for j in range(3):
+                R_out[k + 1, i, j] = sub_R[substeps, i, j]
+        for i in range(6):
+            V_out[k + 1, i] = sub_V[substeps, i]
+    return 0, K

@@ -1,0 +1,317 @@
+"""Motion control of the Stewart-Gough platform in closed loop (Taghirad Ch. 6, errata §6).
+
+`run_motion_control` simulates a controller on the plant: the plant is the robot's
+dynamics (`parallel_robots.dynamics`), integrated by RKMK4 at ``dt``; the controller runs
+in discrete time at ``period`` (an integer multiple of ``dt``) with zero-order hold.
+
+Semantics of one control sample k (t_k = k·period), in this order:
+
+1. the sensors sample the plant at t_k: either the pose and twist (``feedback="pose"``,
+   Fig. 15) or the leg lengths and rates (``feedback="legs"``, Fig. 16: the pose is then
+   estimated by online forward kinematics warm-started at the previous estimate, the twist
+   by V = J⁻¹ l̇); noise (Gaussian, seeded) and encoder quantisation are applied here;
+2. the controller computes τ_k from the sampled values and the desired motion at t_k;
+3. τ_k is saturated to the plant's actuator force limits (``saturate=True``);
+4. the plant integrates over [t_k, t_{k+1}] with τ held constant — τ_k, or τ_{k−1} with
+   ``delay=True`` (one sample of computation latency).
+
+The controller's model (``model=``) may differ from the plant (payload, inertia, geometry
+calibration error): the controller uses ``model`` for J, IK and the dynamic terms.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validation import as_positive_scalar
+from ..dynamics.closed_form import pack_parameters
+from ..dynamics.simulate import SimulationStatus
+from ..dynamics.trajectory import Trajectory
+from ..exceptions import InvalidInputError
+from ..kinematics._common import check_robot
+from . import _kernels as K
+
+__all__ = ["CONTROLLERS", "SensorNoise", "MotionControlResult", "run_motion_control", "robust_lyapunov"]
+
+#: Controller names → (kernel code, space).  Equations in `control._kernels`.
+CONTROLLERS = {
+    "task_pd": K.TASK_PD,
+    "task_pd_ff": K.TASK_PDFF,
+    "task_idc": K.TASK_IDC,
+    "task_pd_gravity": K.TASK_PDG,
+    "task_robust_idc": K.TASK_RIDC,
+    "joint_pd": K.JOINT_PD,
+    "joint_pd_ff": K.JOINT_PDFF,
+    "joint_idc": K.JOINT_IDC,
+}
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """Standard deviations of the sensor noise (Gaussian, per sample) and encoder resolution.
+
+    Parameters
+    ----------
+    position : float
+        Pose sensor, m (per axis).
+    orientation : float
+        Pose sensor, rad (rotation-vector components).
+    twist : float
+        Twist sensor, m/s and rad/s.
+    leg_length : float
+        Leg encoders, m.
+    leg_rate : float
+        Leg velocity, m/s.
+    quantization : float
+        Encoder resolution, m (0 = none).
+    seed : int
+        Seed of the noise sequence (runs are reproducible).
+    """
+
+    position: float = 0.0
+    orientation: float = 0.0
+    twist: float = 0.0
+    leg_length: float = 0.0
+    leg_rate: float = 0.0
+    quantization: float = 0.0
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class MotionControlResult:
+    """Closed-loop time series at the control samples, with metrics.
+
+    Attributes
+    ----------
+    t : ndarray (K,)
+    p, R, V : ndarray (K, 3), (K, 3, 3), (K, 6)
+        True platform state.
+    p_d, R_d, V_d : ndarray
+        Desired motion.
+    tau : ndarray (K, n)
+        Forces applied over [t_k, t_{k+1}) (after saturation and delay), N.
+    e_position : ndarray (K, 3)
+        p_d − p, m.
+    e_orientation : ndarray (K, 3)
+        log(R_d Rᵀ)^∨, rad (errata C-11).
+    l : ndarray (K, n)
+        Leg lengths, m.
+    status : SimulationStatus
+    message : str
+    metrics : dict
+        ``rms_position``, ``max_position`` (m), ``rms_orientation``, ``max_orientation``
+        (rad), ``steady_position``, ``steady_orientation`` (mean norm over the last 10 %),
+        ``peak_force`` (N), ``time_in_saturation`` (s), ``settling_time`` (s: last time
+        the position error norm exceeded 2 % of its peak, or 0).
+    """
+
+    t: np.ndarray
+    p: np.ndarray
+    R: np.ndarray
+    V: np.ndarray
+    p_d: np.ndarray
+    R_d: np.ndarray
+    V_d: np.ndarray
+    tau: np.ndarray
+    e_position: np.ndarray
+    e_orientation: np.ndarray
+    l: np.ndarray
+    status: SimulationStatus
+    message: str
+    metrics: dict
+
+
+def robust_lyapunov(Kp, Kd, Q=None):
+    """P of AᵀP + PA = −Q for the robust IDC, A = [[0, I], [−K_p, −K_d]] (errata 6.11).
+
+    Parameters
+    ----------
+    Kp, Kd : ndarray (6, 6)
+        Gains.
+    Q : ndarray (12, 12), optional
+        Default blkdiag(10³·I, I): a fast sliding surface (errata 6.11 guidance).
+
+    Returns
+    -------
+    P : ndarray (12, 12)
+
+    References
+    ----------
+    Taghirad §6.4a; errata 6.11 (robust IDC completion).
+    """
+    from scipy.linalg import solve_continuous_lyapunov
+
+    A = np.block([[np.zeros((6, 6)), np.eye(6)], [-Kp, -Kd]])
+    if Q is None:
+        Q = np.block([[1e3 * np.eye(6), np.zeros((6, 6))], [np.zeros((6, 6)), np.eye(6)]])
+    P = solve_continuous_lyapunov(A.T, -Q)
+    return 0.5 * (P + P.T)
+
+
+def _gain(x, name, n):
+    g = np.asarray(x, dtype=float)
+    if g.ndim == 0:
+        g = np.full(n, float(g))
+    if g.shape == (n,):
+        g = np.diag(g)
+    if g.shape != (n, n) or not np.all(np.isfinite(g)):
+        raise InvalidInputError(f"{name} must be a number, {n} numbers or a {n}×{n} matrix; got shape {g.shape}")
+    return np.ascontiguousarray(g)
+
+
+def _limits(robot):
+    cb = np.where(np.isinf(robot.base_joint_max_angle), -2.0, np.cos(np.minimum(robot.base_joint_max_angle, np.pi)))
+    cp = np.where(np.isinf(robot.platform_joint_max_angle), -2.0,
+                  np.cos(np.minimum(robot.platform_joint_max_angle, np.pi)))
+    return cb, cp
+
+
+def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, model=None, period=1e-3, dt=None,
+                       feedback="pose", delay=False, noise=None, saturate=True, F_d=None, robust=None,
+                       friction_compensation=True, p0=None, R0=None, V0=None, check_limits=True):
+    """Simulate a motion controller on the platform (Taghirad §6.3-6.5, Figs. 15-18).
+
+    Parameters
+    ----------
+    robot : ParallelRobot
+        The plant (with inertia).
+    traj : Trajectory
+        Desired motion, sampled at the control period (see `control.trajectories`).
+    controller : str
+        One of `CONTROLLERS`.
+    Kp, Kd : float, (6,) or (6, 6)
+        Gains; task space in [m; rad] error units, joint space per leg.  Defaults: a
+        well-damped choice per controller family (ω_n = 20 rad/s, ζ = 1 for IDC;
+        2·10⁵ N/m, 6·10³ N·s/m for the PD laws).
+    model : ParallelRobot, optional
+        The controller's model (default: the plant itself).
+    period : float
+        Control period, s; equal to the trajectory's sample spacing.
+    dt : float, optional
+        Plant step, s; default ``period``; ``period`` must be an integer multiple.
+    feedback : {"pose", "legs"}
+        Measured quantities (Fig. 15 / Fig. 16).
+    delay : bool
+        One sample of latency between measurement and actuation.
+    noise : SensorNoise, optional
+    saturate : bool
+        Clip τ to the plant's actuator force limits.
+    F_d : array_like (6,) or (K, 6), optional
+        Disturbance wrench on the platform.
+    robust : dict, optional
+        For ``task_robust_idc``: ``alpha`` (< 1), ``phi`` (N/kg-scale bound), ``boundary``
+        (ϵ), ``Q`` (12×12).  Defaults α = 0.3, φ = 1, ϵ = 1e-3.
+    friction_compensation : bool
+        Add the model's ĉ ⊙ l̇ to τ.
+    p0, R0, V0 : optional
+        Initial plant state (default: the trajectory's first sample).
+    check_limits : bool
+        Stop the plant at stroke or joint-cone limits.
+
+    Returns
+    -------
+    MotionControlResult
+
+    References
+    ----------
+    Taghirad §6.2-6.5, eqs. (106)-(113); errata 6.2-6.15, C-10, C-11.
+    """
+    check_robot(robot)
+    model = robot if model is None else check_robot(model)
+    if not isinstance(traj, Trajectory):
+        raise InvalidInputError(f"traj must be a Trajectory; got {type(traj).__name__}")
+    if controller not in CONTROLLERS:
+        raise InvalidInputError(f"controller must be one of {sorted(CONTROLLERS)}; got {controller!r}")
+    kind = CONTROLLERS[controller]
+    if feedback not in ("pose", "legs"):
+        raise InvalidInputError(f"feedback must be 'pose' or 'legs'; got {feedback!r}")
+    period = as_positive_scalar(period, "period")
+    dt = period if dt is None else as_positive_scalar(dt, "dt")
+    sub = period / dt
+    if abs(sub - round(sub)) > 1e-9 or round(sub) < 1:
+        raise InvalidInputError(f"period ({period:g} s) must be an integer multiple of dt ({dt:g} s)")
+    sub = int(round(sub))
+    if traj.t.size >= 2 and not np.allclose(np.diff(traj.t), period, rtol=1e-6, atol=1e-12):
+        raise InvalidInputError(f"the trajectory must be sampled at the control period {period:g} s")
+    n = robot.n_legs
+    idc_like = kind in (K.TASK_IDC, K.TASK_RIDC, K.JOINT_IDC)
+    wn = 20.0
+    if Kp is None:
+        Kp = wn * wn if idc_like else 2e5
+    if Kd is None:
+        Kd = 2 * wn if idc_like else 6e3
+    Kp = _gain(Kp, "Kp", 6)
+    Kd = _gain(Kd, "Kd", 6)
+    rob = np.zeros(4)
+    Plow = np.zeros((6, 12))
+    if kind == K.TASK_RIDC:
+        rp = dict(alpha=0.3, phi=1.0, boundary=1e-3, Q=None) | (robust or {})
+        if not (0 <= rp["alpha"] < 1):
+            raise InvalidInputError(f"robust alpha must be in [0, 1); got {rp['alpha']!r}")
+        P = robust_lyapunov(Kp, Kd, rp["Q"])
+        Plow = np.ascontiguousarray(P[6:, :])
+        rob = np.array([rp["alpha"], rp["phi"], rp["boundary"], np.linalg.norm(np.hstack([Kp, Kd]), 2)])
+    Kq = len(traj.t)
+    Fd = np.zeros((Kq, 6)) if F_d is None else np.ascontiguousarray(np.broadcast_to(np.asarray(F_d, float), (Kq, 6)))
+    ns = noise or SensorNoise()
+    rng = np.random.default_rng(ns.seed)
+    z3 = lambda s: rng.normal(0.0, s, (Kq, 3)) if s > 0 else np.zeros((Kq, 3))  # noqa: E731
+    npos, nth = z3(ns.position), z3(ns.orientation)
+    nv = rng.normal(0.0, ns.twist, (Kq, 6)) if ns.twist > 0 else np.zeros((Kq, 6))
+    nl = rng.normal(0.0, ns.leg_length, (Kq, n)) if ns.leg_length > 0 else np.zeros((Kq, n))
+    nld = rng.normal(0.0, ns.leg_rate, (Kq, n)) if ns.leg_rate > 0 else np.zeros((Kq, n))
+    p0 = traj.p[0] if p0 is None else np.asarray(p0, float)
+    R0 = traj.R[0] if R0 is None else np.asarray(R0, float)
+    V0 = traj.V[0] if V0 is None else np.asarray(V0, float)
+    cb, cp = _limits(robot)
+    P = np.empty((Kq + 1, 3))
+    RR = np.empty((Kq + 1, 3, 3))
+    V = np.empty((Kq + 1, 6))
+    tau = np.zeros((Kq, n))
+    pe = np.zeros((Kq, 3))
+    Re = np.zeros((Kq, 3))
+    stat = np.zeros(Kq)
+    c = np.ascontiguousarray
+    st, k = K.closed_loop(kind, K.FB_POSE if feedback == "pose" else K.FB_LEGS, robot.a_A, robot.b_B,
+                          pack_parameters(robot), model.a_A, model.b_B, pack_parameters(model), c(p0), c(R0), c(V0),
+                          c(traj.p), c(traj.R), c(traj.V), c(traj.V_dot), Fd, Kp, Kd, rob, Plow,
+                          bool(friction_compensation), bool(delay), sub, dt, robot.force_min, robot.force_max,
+                          bool(saturate), npos, nth, nv, nl, nld, float(ns.quantization), robot.l_min, robot.l_max,
+                          robot.base_joint_axis_A, robot.platform_joint_axis_B, cb, cp, bool(check_limits),
+                          P, RR, V, tau, pe, Re, stat)
+    status = SimulationStatus(int(st)) if st in {s.value for s in SimulationStatus} else SimulationStatus.NON_FINITE
+    msg = "completed" if st == 0 else f"stopped at t = {k * period:g} s: {status.name.lower().replace('_', ' ')}"
+    if st == 2 and feedback == "legs" and stat[min(k, Kq - 1)] == -1.0:
+        msg = f"stopped at t = {k * period:g} s: online forward kinematics failed"
+    kk = k
+    from ..kinematics.inverse import leg_lengths
+
+    l = leg_lengths(robot, P[:kk], RR[:kk]) if kk else np.zeros((0, n))
+    metrics = _metrics(traj.t[:kk], pe[:kk], Re[:kk], tau[:kk], robot, dt=period)
+    return MotionControlResult(traj.t[:kk], P[:kk], RR[:kk], V[:kk], traj.p[:kk], traj.R[:kk], traj.V[:kk],
+                               tau[:kk], pe[:kk], Re[:kk], l, status, msg, metrics)
+
+
+def _metrics(t, pe, Re, tau, robot, dt):
+    if t.size == 0:
+        return {}
+    ep = np.linalg.norm(pe, axis=1)
+    eo = np.linalg.norm(Re, axis=1)
+    tail = max(1, t.size // 10)
+    sat = np.any((tau >= robot.force_max - 1e-9) | (tau <= robot.force_min + 1e-9), axis=1)
+    peak = float(np.max(ep))
+    above = np.nonzero(ep > 0.02 * peak)[0] if peak > 0 else np.array([], dtype=int)
+    return {
+        "rms_position": float(np.sqrt(np.mean(ep**2))),
+        "max_position": peak,
+        "rms_orientation": float(np.sqrt(np.mean(eo**2))),
+        "max_orientation": float(np.max(eo)),
+        "steady_position": float(np.mean(ep[-tail:])),
+        "steady_orientation": float(np.mean(eo[-tail:])),
+        "peak_force": float(np.max(np.abs(tau))),
+        "time_in_saturation": float(np.count_nonzero(sat) * dt),
+        "settling_time": float(t[above[-1]] - t[0]) if above.size else 0.0,
+        "duration": float(t[-1] - t[0] + dt),
+    }
