@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import warnings
 
@@ -65,6 +66,12 @@ def _add_pose(p: argparse.ArgumentParser, what: str) -> None:
     g.add_argument("--degrees", action="store_true", help="angles of --rotvec/--euler in degrees")
 
 
+def _controllers():
+    from .control.motion import CONTROLLERS
+
+    return CONTROLLERS
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
     ap = _Parser(prog="parallel-robots", description="Analyse parallel robots (Stewart-Gough hexapods).")
@@ -91,6 +98,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="OUT.csv", help="write t, τ, l, l̇ and power per leg to this CSV")
     p.add_argument("--overwrite", action="store_true", help="replace OUT.csv if it exists")
     p.add_argument("--json", action="store_true", help="machine-readable JSON summary")
+    p = sub.add_parser("simulate", help="closed-loop motion control simulation (the main job)")
+    p.add_argument("scenario", nargs="?", metavar="SCENARIO.toml", help="scenario file (default: embedded scenario)")
+    p.add_argument("-o", "--output", metavar="OUTDIR",
+                   help="folder for the time series, summary and plots (default: a new ./sim-<name>[-N] folder)")
+    p.add_argument("--controller", choices=sorted(_controllers()), help="override the scenario's controller")
+    p.add_argument("--overwrite", action="store_true", help="replace output files in OUTDIR")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p = sub.add_parser("compare", help="run every motion controller on the same scenario and compare")
+    p.add_argument("scenario", nargs="?", metavar="SCENARIO.toml", help="scenario file (default: embedded scenario)")
+    p.add_argument("--json", action="store_true", help="machine-readable JSON")
     p = sub.add_parser("export", help="export the robot to another tool's format (mjcf: MuJoCo)")
     p.add_argument("format", choices=["mjcf"], help="output format")
     p.add_argument("robot", nargs="?", metavar="ROBOT.toml", help="robot file (default: the embedded hexapod)")
@@ -389,6 +406,87 @@ def cmd_forces(args):
     return "\n".join(txt), code
 
 
+class _Bar:
+    """A text progress bar on stderr (only when stderr is a terminal or forced)."""
+
+    def __init__(self, label: str, enabled: bool):
+        self.label = label
+        self.enabled = enabled
+        self.last = -1
+
+    def __call__(self, frac: float) -> None:
+        if not self.enabled:
+            return
+        pct = int(100 * frac)
+        if pct == self.last:
+            return
+        self.last = pct
+        n = pct // 4
+        sys.stderr.write(f"\r{self.label} [{'#' * n}{'.' * (25 - n)}] {pct:3d}%")
+        if pct >= 100:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _scenario(path):
+    from .control.scenario import load_scenario, scenario_from_dict
+
+    return scenario_from_dict({}, source="<embedded default>") if path is None else load_scenario(path)
+
+
+def _new_dir(name: str) -> str:
+    from pathlib import Path
+
+    base = Path(f"sim-{name}")
+    cand, i = base, 2
+    while cand.exists():
+        cand = Path(f"{base}-{i}")
+        i += 1
+    return str(cand)
+
+
+def cmd_simulate(args):
+    from .control.scenario import run_scenario, summary_table, write_outputs
+
+    scn = _scenario(args.scenario)
+    bar = _Bar(f"simulating {scn.name}", sys.stderr.isatty() or os.environ.get("PARALLEL_ROBOTS_PROGRESS") == "1")
+    res, settings = run_scenario(scn, controller=args.controller, progress=bar)
+    outdir = args.output or _new_dir(scn.name)
+    try:
+        paths = write_outputs(res, settings, outdir, overwrite=args.overwrite)
+    except FileExistsError as exc:
+        raise CLIError(str(exc)) from None
+    code = 0 if res.status.name == "COMPLETED" else EXIT_FAILURE
+    d = {"settings": settings, "status": res.status.name, "message": res.message, "metrics": res.metrics,
+         "outputs": [str(p) for p in paths]}
+    if args.json:
+        return d, code
+    txt = [f"scenario: {scn.name} ({scn.source}); robot: {settings['robot']}; controller: {settings['controller']}; "
+           f"control period {settings['period'] * 1e3:g} ms, plant step {settings['dt'] * 1e3:g} ms, "
+           f"feedback: {settings['feedback']}", f"status: {res.message}", "",
+           summary_table([(settings["controller"], res.metrics)]), "",
+           f"outputs in {outdir}: " + ", ".join(p.name for p in paths)]
+    return "\n".join(txt), code
+
+
+def cmd_compare(args):
+    from .control.motion import CONTROLLERS
+    from .control.scenario import run_scenario, summary_table
+
+    scn = _scenario(args.scenario)
+    rows, d = [], {}
+    bar = _Bar(f"comparing on {scn.name}", sys.stderr.isatty() or os.environ.get("PARALLEL_ROBOTS_PROGRESS") == "1")
+    names = sorted(CONTROLLERS)
+    for i, name in enumerate(names):
+        res, _ = run_scenario(scn, controller=name)
+        rows.append((name if res.status.name == "COMPLETED" else f"{name} ({res.message})", res.metrics))
+        d[name] = {"status": res.status.name, "message": res.message, "metrics": res.metrics}
+        bar((i + 1) / len(names))
+    if args.json:
+        return d
+    return f"scenario: {scn.name} ({scn.source}); each controller with its default gains\n\n" + summary_table(rows)
+
+
 def cmd_export(args):
     from .mujoco_io import export_mjcf
 
@@ -414,7 +512,7 @@ def _violations_of(args) -> list[str]:
 
 
 COMMANDS = {"info": cmd_info, "ik": cmd_ik, "fk": cmd_fk, "analyze": cmd_analyze, "forces": cmd_forces,
-            "export": cmd_export}
+            "export": cmd_export, "simulate": cmd_simulate, "compare": cmd_compare}
 
 
 _VALUE_OPTIONS = {"--position", "--rotvec", "--euler", "--quat", "--matrix", "--legs"}
@@ -460,6 +558,9 @@ def main(argv=None) -> int:
         elif code and args.command == "forces":
             v = out["violations"] if isinstance(out, dict) else ["see the table above"]
             print("parallel-robots: error: actuator limits exceeded: " + "; ".join(v[:3]), file=sys.stderr)
+        elif code and args.command == "simulate":
+            msg = out["message"] if isinstance(out, dict) else "the simulation stopped early (see above)"
+            print(f"parallel-robots: error: {msg}", file=sys.stderr)
         elif code and args.command == "fk":
             print("parallel-robots: error: forward kinematics did not converge from this guess", file=sys.stderr)
         return code

@@ -1,9 +1,12 @@
 """Motion control of parallel robots (Taghirad Ch. 6, errata §6).
 
 `motion` runs the book's task-space and joint-space controllers in a compiled sampled-data
-closed loop on the platform dynamics.
+closed loop on the platform dynamics; `scenario` reads scenario files (TOML) and writes the
+results (time series, JSON summary, plots) of the ``parallel-robots simulate`` main job.
 """
 
 from .motion import CONTROLLERS, MotionControlResult, SensorNoise, robust_lyapunov, run_motion_control
+from .scenario import Scenario, load_scenario, run_scenario, scenario_from_dict, write_outputs
 
-__all__ = ["CONTROLLERS", "MotionControlResult", "SensorNoise", "robust_lyapunov", "run_motion_control"]
+__all__ = ["CONTROLLERS", "MotionControlResult", "SensorNoise", "robust_lyapunov", "run_motion_control",
+           "Scenario", "load_scenario", "scenario_from_dict", "run_scenario", "write_outputs"]

@@ -240,7 +240,7 @@ def _jdot_rows(a, b, p, R, V, Jd):
 @njit(cache=True)
 def closed_loop(kind, feedback, a_p, b_p, par_p, a_c, b_c, par_c, p0, R0, V0, Pd, Rd, Vd, Vdd, Fd, Kp, Kd, rob,
                 Plow, friction_comp, delay, substeps, dt, fmin, fmax, saturate, noise_p, noise_th, noise_v, noise_l,
-                noise_ld, quant_l, l_min, l_max, ax_b, ax_p, cos_b, cos_p, check_limits,
+                noise_ld, quant_l, l_min, l_max, ax_b, ax_p, cos_b, cos_p, check_limits, carry_tau, carry_p, carry_R,
                 P_out, R_out, V_out, tau_out, pe_out, Re_out, status_out):
     """Discrete-time control at period ``substeps·dt`` with ZOH, plant by RKMK4 at ``dt``.
 
@@ -250,6 +250,9 @@ def closed_loop(kind, feedback, a_p, b_p, par_p, a_c, b_c, par_c, p0, R0, V0, Pd
     saturated to [fmin, fmax]; (4) the plant integrates ``substeps`` steps with τ held —
     τ_k itself, or τ_{k−1} with ``delay`` (one sample of latency).  Returns
     (status, samples done); ``status_out[k]`` has the pivot ratio of the controller's J.
+    ``carry_tau`` (n,), ``carry_p`` (3,), ``carry_R`` (3, 3) hold the last commanded τ and the
+    online-FK estimate; they are read at the start and written at the end, so a run split
+    into chunks continues exactly.
     """
     K = Pd.shape[0]
     n = a_p.shape[0]
@@ -258,7 +261,7 @@ def closed_loop(kind, feedback, a_p, b_p, par_p, a_c, b_c, par_c, p0, R0, V0, Pd
     sub_V = np.empty((substeps + 1, 6))
     sub_Vd = np.empty((substeps + 1, 6))
     tau = np.zeros(n)
-    tau_prev = np.zeros(n)
+    tau_prev = carry_tau
     pm = np.empty(3)
     Rm = np.empty((3, 3))
     Vm = np.empty(6)
@@ -273,8 +276,8 @@ def closed_loop(kind, feedback, a_p, b_p, par_p, a_c, b_c, par_c, p0, R0, V0, Pd
     Rtw = np.empty((3, 3))
     ptw = np.empty(3)
     ltw = np.empty(n)
-    p_est = p0.copy()
-    R_est = R0.copy()
+    p_est = carry_p
+    R_est = carry_R
     for i in range(3):
         P_out[0, i] = p0[i]
         for j in range(3):

@@ -170,7 +170,7 @@ def _limits(robot):
 
 def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, model=None, period=1e-3, dt=None,
                        feedback="pose", delay=False, noise=None, saturate=True, F_d=None, robust=None,
-                       friction_compensation=True, p0=None, R0=None, V0=None, check_limits=True):
+                       friction_compensation=True, p0=None, R0=None, V0=None, check_limits=True, progress=None):
     """Simulate a motion controller on the platform (Taghirad §6.3-6.5, Figs. 15-18).
 
     Parameters
@@ -209,6 +209,8 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
         Initial plant state (default: the trajectory's first sample).
     check_limits : bool
         Stop the plant at stroke or joint-cone limits.
+    progress : callable, optional
+        ``progress(fraction_done)``, called between chunks of the run (the CLI's bar).
 
     Returns
     -------
@@ -274,13 +276,33 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
     Re = np.zeros((Kq, 3))
     stat = np.zeros(Kq)
     c = np.ascontiguousarray
-    st, k = K.closed_loop(kind, K.FB_POSE if feedback == "pose" else K.FB_LEGS, robot.a_A, robot.b_B,
-                          pack_parameters(robot), model.a_A, model.b_B, pack_parameters(model), c(p0), c(R0), c(V0),
-                          c(traj.p), c(traj.R), c(traj.V), c(traj.V_dot), Fd, Kp, Kd, rob, Plow,
-                          bool(friction_compensation), bool(delay), sub, dt, robot.force_min, robot.force_max,
-                          bool(saturate), npos, nth, nv, nl, nld, float(ns.quantization), robot.l_min, robot.l_max,
-                          robot.base_joint_axis_A, robot.platform_joint_axis_B, cb, cp, bool(check_limits),
-                          P, RR, V, tau, pe, Re, stat)
+    carry_tau = np.zeros(n)
+    carry_p = c(p0, dtype=float).copy()
+    carry_R = c(R0, dtype=float).copy()
+    # run in chunks so that long runs can report progress; the kernel carries its state across
+    n_chunks = 1 if progress is None else max(1, min(50, Kq // 100))
+    bounds = np.linspace(0, Kq, n_chunks + 1).astype(int)
+    args_robot = (robot.a_A, robot.b_B, pack_parameters(robot), model.a_A, model.b_B, pack_parameters(model))
+    st, k = 0, 0
+    for j in range(n_chunks):
+        s0, s1 = int(bounds[j]), int(bounds[j + 1])
+        if s1 <= s0:
+            continue
+        seg = slice(s0, s1)
+        st, kc = K.closed_loop(kind, K.FB_POSE if feedback == "pose" else K.FB_LEGS, *args_robot,
+                               c(P[s0] if s0 else p0, dtype=float), c(RR[s0] if s0 else R0, dtype=float),
+                               c(V[s0] if s0 else V0, dtype=float), c(traj.p[seg]), c(traj.R[seg]), c(traj.V[seg]),
+                               c(traj.V_dot[seg]), c(Fd[seg]), Kp, Kd, rob, Plow, bool(friction_compensation),
+                               bool(delay), sub, dt, robot.force_min, robot.force_max, bool(saturate), c(npos[seg]),
+                               c(nth[seg]), c(nv[seg]), c(nl[seg]), c(nld[seg]), float(ns.quantization), robot.l_min,
+                               robot.l_max, robot.base_joint_axis_A, robot.platform_joint_axis_B, cb, cp,
+                               bool(check_limits), carry_tau, carry_p, carry_R, P[s0:s1 + 1], RR[s0:s1 + 1],
+                               V[s0:s1 + 1], tau[seg], pe[seg], Re[seg], stat[seg])
+        k = s0 + kc
+        if progress is not None:
+            progress(s1 / Kq)
+        if st != 0:
+            break
     status = SimulationStatus(int(st)) if st in {s.value for s in SimulationStatus} else SimulationStatus.NON_FINITE
     msg = "completed" if st == 0 else f"stopped at t = {k * period:g} s: {status.name.lower().replace('_', ' ')}"
     if st == 2 and feedback == "legs" and stat[min(k, Kq - 1)] == -1.0:
