@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..dynamics._kernels import LEG_STRIDE, P_LEGS, _terms, simulate_rk4
+from ..dynamics._kernels import LEG_STRIDE, P_LEGS, _rk4_core, _terms
 from ..kinematics._kernels import _jacobian_rows, _solve_inplace, fk_newton
 from ..spatial._kernels import so3_exp_left_update_into, so3_log_into
 
@@ -338,8 +338,8 @@ def closed_loop(kind, feedback, a_p, b_p, par_p, a_c, b_c, par_c, p0, R0, V0, Pd
             tau_prev[i] = tau[i]
         for i in range(6):
             Fd_seq[0, i] = Fd[k, i]
-        st, done = simulate_rk4(a_p, b_p, par_p, p, R, V, tau_seq, Fd_seq, dt, substeps, l_min, l_max, ax_b, ax_p,
-                                cos_b, cos_p, check_limits, sub_P, sub_R, sub_V, sub_Vd)
+        st, done = _rk4_core(a_p, b_p, par_p, p, R, V, tau_seq, Fd_seq, dt, substeps, l_min, l_max, ax_b, ax_p,
+                                cos_b, cos_p, check_limits, sub_P, sub_R, sub_V, sub_Vd, False)
         if st != 0:
             return st, k
         for i in range(3):

@@ -258,13 +258,11 @@ def build_trajectory(scn: Scenario, robot):
     if amp.shape != (6,) or freq.shape != (6,):
         raise ScenarioError(f"{scn.source}: trajectory.amplitudes and .frequencies must have 6 numbers each")
     fade = float(tr.get("fade", 1.0))
-    env = np.ones_like(t)
-    if fade > 0:
-        up = np.clip(t / fade, 0, 1)
-        down = np.clip((duration - t) / fade, 0, 1)
-        env = np.sin(0.5 * np.pi * up) ** 2 * np.sin(0.5 * np.pi * down) ** 2  # C¹-smooth, zero at both ends
-    s = amp * np.sin(2 * np.pi * np.outer(t, freq)) * env[:, None]
-    return trajectory_from_samples(t, s[:, :3] + robot.home_position, s[:, 3:], source=scn.source)
+    from .trajectories import periodic
+
+    # exact V and V̇ (ω = J_l(θ)θ̇ and its derivative), smooth fade-in/out
+    return periodic(robot.home_position, robot.home_rotation, amp, freq, duration=duration, dt=period,
+                    ramp=min(fade, 0.5 * duration))
 
 
 def _model(scn: Scenario, robot):

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..kinematics._kernels import _solve_inplace
+from ..kinematics._kernels import _jacobian_rows, _solve_inplace
 from ..spatial._kernels import so3_exp_left_update_into, so3_left_jacobian_inv_into
 
 # layout of the packed parameter array
@@ -378,6 +378,15 @@ def simulate_rk4(a, b, par, p0, R0, V0, tau_seq, Fd_seq, dt, n_steps, l_min, l_m
     stroke or joint-cone limit (when ``check_limits``), det J sign change (crossing a
     singularity), non-finite state, non-SPD mass matrix.  Returns (status, steps done).
     """
+    return _rk4_core(a, b, par, p0, R0, V0, tau_seq, Fd_seq, dt, n_steps, l_min, l_max, ax_base, ax_plat, cos_base,
+                     cos_plat, check_limits, P_out, R_out, V_out, Vd_out, True)
+
+
+@njit(cache=True)
+def _rk4_core(a, b, par, p0, R0, V0, tau_seq, Fd_seq, dt, n_steps, l_min, l_max, ax_base, ax_plat, cos_base,
+                 cos_plat, check_limits, P_out, R_out, V_out, Vd_out, final_accel):
+    """`simulate_rk4`; with ``final_accel`` false the acceleration after the last step is not
+    evaluated (a closed loop recomputes it with new forces anyway): ``Vd_out[-1]`` is then NaN."""
     n = a.shape[0]
     M = np.empty((6, 6))
     Cv = np.empty(6)
@@ -468,7 +477,14 @@ def simulate_rk4(a, b, par, p0, R0, V0, tau_seq, Fd_seq, dt, n_steps, l_min, l_m
         # acceleration at the new state (output, and the next step's first stage)
         ntau = tau_seq[k + 1] if k + 1 < tau_seq.shape[0] else tau
         nFd = Fd_seq[k + 1] if k + 1 < Fd_seq.shape[0] else Fd
-        okM = _accel(a, b, par, P_out[k + 1], R_out[k + 1], V_out[k + 1], ntau, nFd, acc, M, Cv, G, J, l, ld, tf)
+        okM_eval = final_accel or k + 1 < n_steps
+        if okM_eval:
+            okM = _accel(a, b, par, P_out[k + 1], R_out[k + 1], V_out[k + 1], ntau, nFd, acc, M, Cv, G, J, l, ld, tf)
+        else:
+            okM = True
+            _jacobian_rows(a, b, P_out[k + 1], R_out[k + 1], J, l)
+            for i in range(6):
+                acc[i] = np.nan
         for i in range(6):
             Vd_out[k + 1, i] = acc[i]
         finite = True
@@ -477,7 +493,7 @@ def simulate_rk4(a, b, par, p0, R0, V0, tau_seq, Fd_seq, dt, n_steps, l_min, l_m
             for j in range(3):
                 finite = finite and np.isfinite(R_out[k + 1, i, j])
         for i in range(6):
-            finite = finite and np.isfinite(V_out[k + 1, i]) and np.isfinite(acc[i])
+            finite = finite and np.isfinite(V_out[k + 1, i]) and (np.isfinite(acc[i]) or not okM_eval)
         if not finite:
             return SIM_NONFINITE, k + 1
         if not okM:
