@@ -463,7 +463,11 @@ def cmd_simulate(args):
         return d, code
     txt = [f"scenario: {scn.name} ({scn.source}); robot: {settings['robot']}; controller: {settings['controller']}; "
            f"control period {settings['period'] * 1e3:g} ms, plant step {settings['dt'] * 1e3:g} ms, "
-           f"feedback: {settings['feedback']}", f"status: {res.message}", "",
+           f"feedback: {settings['feedback']}",
+           "trajectory check: " + ("ok (stroke, joint cones, singularity margin, actuator speed and force)"
+                                   if settings["trajectory_check"]["ok"] else
+                                   "PROBLEMS\n  " + "\n  ".join(settings["trajectory_check"]["violations"])),
+           f"status: {res.message}", "",
            summary_table([(settings["controller"], res.metrics)]), "",
            f"outputs in {outdir}: " + ", ".join(p.name for p in paths)]
     return "\n".join(txt), code

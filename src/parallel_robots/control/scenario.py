@@ -302,9 +302,13 @@ def run_scenario(scn: Scenario, *, controller=None, progress=None) -> tuple[Moti
     ----------
     Taghirad §6.2-6.5 (the controllers and topologies).
     """
+    from .trajectories import check_trajectory
+
     robot = _robot(scn)
     traj = build_trajectory(scn, robot)
     plant, model = _model(scn, robot)
+    # before the run: the desired motion against stroke, joint cones, singularity margin and actuator limits
+    check = check_trajectory(plant, traj)
     c = dict(scn.data["controller"])
     name = controller or c["name"]
     sen = scn.data.get("sensors", {})
@@ -323,7 +327,9 @@ def run_scenario(scn: Scenario, *, controller=None, progress=None) -> tuple[Moti
                              **kw)
     settings = {"scenario": scn.name, "source": scn.source, "robot": robot.name, "controller": name,
                 "period": float(c["period"]), "dt": float(scn.data["plant"]["dt"]),
-                "feedback": c.get("feedback", "pose"), "samples": int(res.t.size)}
+                "feedback": c.get("feedback", "pose"), "samples": int(res.t.size),
+                "trajectory_check": {"ok": bool(check.ok), "violations": list(check.violations),
+                                     "min_dexterity": float(check.min_dexterity)}}
     return res, settings
 
 
