@@ -173,3 +173,44 @@ def test_bad_arguments():
         run_motion_control(ROBOT, FAST, period=2e-3)
     with pytest.raises(InvalidInputError, match="Kp"):
         run_motion_control(ROBOT, FAST, Kp=np.ones(5))
+
+
+def test_claim6_adaptive_idc_drives_the_error_down_with_bounded_estimates():
+    # plant with 30 % more payload; the model starts from the nominal values (errata 6.11)
+    pi = ROBOT.platform_inertia
+    plant = ROBOT.replace(platform_inertia=PlatformInertia(1.3 * pi.mass, pi.com, 1.3 * pi.inertia))
+    motion = sine_motion(8.0, [0.04, -0.03, 0.02], 0.05, 1.0)
+    idc = run_motion_control(plant, motion, controller="task_idc", model=ROBOT)
+    ad = run_motion_control(plant, motion, controller="task_adaptive_idc", model=ROBOT)
+    e_idc = np.linalg.norm(idc.e_position, axis=1)
+    e_ad = np.linalg.norm(ad.e_position, axis=1)
+    last = slice(-2000, None)
+    assert e_ad[last].mean() < 0.05 * e_idc[last].mean()  # towards zero
+    assert e_ad[last].mean() < 0.2 * e_ad[:2000].mean()  # and decreasing over the run
+    # the mass estimate converges to the plant's; every estimate stays in its projection box
+    assert ad.theta[-1, 0] == pytest.approx(1.3 * pi.mass, rel=0.02)
+    assert np.all(ad.theta > 0) and np.all(np.isfinite(ad.theta))
+    # with the adaptation switched off it is plain IDC
+    frozen = run_motion_control(plant, motion, controller="task_adaptive_idc", model=ROBOT,
+                                robust=dict(gamma=[0, 0, 0, 0]))
+    np.testing.assert_allclose(frozen.p, idc.p, atol=1e-12)
+
+
+def test_platform_regressor_reproduces_the_platform_wrench():
+    # Y(x, V, V̇) θ equals the platform's M_p V̇ + C_p V + G_p of the closed form (massless legs)
+    from parallel_robots.control._kernels import platform_regressor
+    from parallel_robots.dynamics import dynamics_terms
+    from parallel_robots.model.inertia import LegInertia
+
+    pi = ROBOT.platform_inertia
+    r = ROBOT.replace(leg_inertia=LegInertia())
+    rng = np.random.default_rng(5)
+    R = rot(rng.normal(size=3), 0.3)
+    V, Vd = rng.normal(size=6), rng.normal(size=6)
+    t = dynamics_terms(r, ROBOT.home_position, R, V)
+    ref = t.M @ Vd + t.C @ V + t.G
+    rc = np.asarray(pi.com)
+    I_O = pi.inertia + pi.mass * (rc @ rc * np.eye(3) - np.outer(rc, rc))
+    Y = np.empty((6, 4))
+    platform_regressor(R, rc, V, Vd, ROBOT.gravity, Y)
+    np.testing.assert_allclose(Y @ np.r_[pi.mass, np.diag(I_O)], ref, rtol=1e-12, atol=1e-9)

@@ -8,6 +8,8 @@ Control laws (errata §6, C-11: e_x = [p_d − p; log(R_d Rᵀ)^∨], ė_x = V_d
   IDC F = M̂(X) a + Ĉ(X, V)V + Ĝ(X), a = V̇_d + K_d ė + K_p e   (§6.3c, eqs. 108a-c)
   PDG F = K_p e + K_d ė + Ĝ(X)                              (§6.3d, errata 6.8)
   RIDC as IDC with a_r = a + δ_a (errata 6.11: ε = −[e; ė], v = BᵀPε, δ_a = −ρ v/max(‖v‖, ϵ))
+  AIDC IDC with the platform parameters θ̂ = [m, I_O] estimated on line (errata 6.11):
+       θ̂̇ = −Γ⁻¹ Φᵀ Bᵀ P ε, Φ = M̂⁻¹ Y(x, ẋ, ẍ), projected onto a box (see `closed_loop`)
 * joint space, q = leg lengths, e_q = L(X_d) − q, ė_q = J(X_d)V_d − q̇ (§6.5, errata 6.12-6.15),
   dynamic terms evaluated at X_d (errata 6.13):
   JPD  τ = K_p e_q + K_d ė_q
@@ -30,6 +32,7 @@ TASK_PDFF = 1
 TASK_IDC = 2
 TASK_PDG = 3
 TASK_RIDC = 4
+TASK_AIDC = 5
 JOINT_PD = 10
 JOINT_PDFF = 11
 JOINT_IDC = 12
@@ -238,9 +241,70 @@ def _jdot_rows(a, b, p, R, V, Jd):
 
 
 @njit(cache=True)
+def platform_regressor(R, rcB, V, acc, g, Y):
+    """Y (6, 4) with [f; n] of the platform = Y θ, θ = [m, I_O,xx, I_O,yy, I_O,zz] (errata 6.11).
+
+    For a platform whose CoM offset r_c = R ᴮr_c is known and whose inertia about O_B is
+    diagonal in {B}: f = m(a − g + ω̇ × r_c + ω × (ω × r_c)), n = I_O ω̇ + ω × I_O ω + m r_c × (a − g)
+    with I_O = R diag(I) Rᵀ; the I columns are R(e_k ω̇_b,k + ω_b,k (ω_b × e_k)).
+    """
+    rc = np.empty(3)
+    for i in range(3):
+        rc[i] = R[i, 0] * rcB[0] + R[i, 1] * rcB[1] + R[i, 2] * rcB[2]
+    w = V[3:]
+    wd = acc[3:]
+    ag = np.empty(3)
+    for i in range(3):
+        ag[i] = acc[i] - g[i]
+    wr = np.array([w[1] * rc[2] - w[2] * rc[1], w[2] * rc[0] - w[0] * rc[2], w[0] * rc[1] - w[1] * rc[0]])
+    for i in range(6):
+        for j in range(4):
+            Y[i, j] = 0.0
+    Y[0, 0] = ag[0] + (wd[1] * rc[2] - wd[2] * rc[1]) + (w[1] * wr[2] - w[2] * wr[1])
+    Y[1, 0] = ag[1] + (wd[2] * rc[0] - wd[0] * rc[2]) + (w[2] * wr[0] - w[0] * wr[2])
+    Y[2, 0] = ag[2] + (wd[0] * rc[1] - wd[1] * rc[0]) + (w[0] * wr[1] - w[1] * wr[0])
+    Y[3, 0] = rc[1] * ag[2] - rc[2] * ag[1]
+    Y[4, 0] = rc[2] * ag[0] - rc[0] * ag[2]
+    Y[5, 0] = rc[0] * ag[1] - rc[1] * ag[0]
+    # body-frame rates
+    wb = np.empty(3)
+    wdb = np.empty(3)
+    for i in range(3):
+        wb[i] = R[0, i] * w[0] + R[1, i] * w[1] + R[2, i] * w[2]
+        wdb[i] = R[0, i] * wd[0] + R[1, i] * wd[1] + R[2, i] * wd[2]
+    for k in range(3):
+        col = np.zeros(3)
+        col[k] = wdb[k]
+        # ω_b,k (ω_b × e_k)
+        ek = np.zeros(3)
+        ek[k] = 1.0
+        cx = wb[1] * ek[2] - wb[2] * ek[1]
+        cy = wb[2] * ek[0] - wb[0] * ek[2]
+        cz = wb[0] * ek[1] - wb[1] * ek[0]
+        col[0] += wb[k] * cx
+        col[1] += wb[k] * cy
+        col[2] += wb[k] * cz
+        for i in range(3):
+            Y[3 + i, 1 + k] = R[i, 0] * col[0] + R[i, 1] * col[1] + R[i, 2] * col[2]
+
+
+@njit(cache=True)
+def _set_platform(par, theta, rcB):
+    """Write θ = [m, I_O,xx, I_O,yy, I_O,zz] into a packed parameter array (inertia about the CoM)."""
+    m = theta[0]
+    par[0] = m
+    r2 = rcB[0] * rcB[0] + rcB[1] * rcB[1] + rcB[2] * rcB[2]
+    for i in range(3):
+        for j in range(3):
+            io = theta[1 + i] if i == j else 0.0
+            par[4 + 3 * i + j] = io - m * ((r2 if i == j else 0.0) - rcB[i] * rcB[j])
+
+
+@njit(cache=True)
 def closed_loop(kind, feedback, a_p, b_p, par_p, a_c, b_c, par_c, p0, R0, V0, Pd, Rd, Vd, Vdd, Fd, Kp, Kd, rob,
                 Plow, friction_comp, delay, substeps, dt, fmin, fmax, saturate, noise_p, noise_th, noise_v, noise_l,
                 noise_ld, quant_l, l_min, l_max, ax_b, ax_p, cos_b, cos_p, check_limits, carry_tau, carry_p, carry_R,
+                theta, gamma_inv, theta_lo, theta_hi, rcB, carry_V, period, theta_out,
                 P_out, R_out, V_out, tau_out, pe_out, Re_out, status_out):
     """Discrete-time control at period ``substeps·dt`` with ZOH, plant by RKMK4 at ``dt``.
 
@@ -286,6 +350,21 @@ def closed_loop(kind, feedback, a_p, b_p, par_p, a_c, b_c, par_c, p0, R0, V0, Pd
         V_out[0, i] = V0[i]
     tau_seq = np.empty((1, n))
     Fd_seq = np.empty((1, 6))
+    adaptive = kind == TASK_AIDC
+    par_k = par_c.copy()
+    Yr = np.empty((6, 4))
+    Mh = np.empty((6, 6))
+    Ch = np.empty((1, 1))
+    Cvh = np.empty(6)
+    Gh = np.empty(6)
+    Jh = np.empty((n, 6))
+    lh = np.empty(n)
+    ldh = np.empty(n)
+    tfh = np.empty(n)
+    accm = np.empty(6)
+    eps_v = np.empty(6)
+    e6 = np.empty(6)
+    g = par_c[13:16]
     for k in range(K):
         p = P_out[k]
         R = R_out[k]
@@ -321,8 +400,36 @@ def closed_loop(kind, feedback, a_p, b_p, par_p, a_c, b_c, par_c, p0, R0, V0, Pd
                 Vm[i] = ldm[i]
             _solve_inplace(Jw, Vm, 6)
         # ---- controller
-        piv = control_law(kind, a_c, b_c, par_c, pm, Rm, Vm, lm, ldm, Pd[k], Rd[k], Vd[k], Vdd[k], Kp, Kd, rob,
-                          Plow, friction_comp, tau)
+        if adaptive:
+            _set_platform(par_k, theta, rcB)
+            piv = control_law(TASK_IDC, a_c, b_c, par_k, pm, Rm, Vm, lm, ldm, Pd[k], Rd[k], Vd[k], Vdd[k], Kp, Kd,
+                              rob, Plow, friction_comp, tau)
+            # update law θ̂̇ = −Γ⁻¹ Φᵀ Bᵀ P ε, Φ = M̂⁻¹ Y(x, ẋ, ẍ), ε = −[e; ė] (errata 6.11);
+            # ẍ from a backward difference of the measured twist
+            for i in range(6):
+                accm[i] = (Vm[i] - carry_V[i]) / period
+            _pose_error(pm, Rm, Pd[k], Rd[k], e6)
+            for i in range(6):
+                s = 0.0
+                for j in range(6):
+                    s -= Plow[i, j] * e6[j] + Plow[i, 6 + j] * (Vd[k, j] - Vm[j])
+                eps_v[i] = s
+            _terms(a_c, b_c, par_k, pm, Rm, Vm, Mh, Cvh, Ch, Gh, False, True, tfh, Jh, lh, ldh)
+            if k > 0:
+                platform_regressor(Rm, rcB, Vm, accm, g, Yr)
+                _solve_inplace(Mh, eps_v, 6)  # M̂⁻¹ Bᵀ P ε (M̂ symmetric)
+                for j in range(4):
+                    s = 0.0
+                    for i in range(6):
+                        s += Yr[i, j] * eps_v[i]
+                    theta[j] = min(theta_hi[j], max(theta_lo[j], theta[j] - period * gamma_inv[j] * s))
+            for j in range(4):
+                theta_out[k, j] = theta[j]
+            for i in range(6):
+                carry_V[i] = Vm[i]
+        else:
+            piv = control_law(kind, a_c, b_c, par_c, pm, Rm, Vm, lm, ldm, Pd[k], Rd[k], Vd[k], Vdd[k], Kp, Kd, rob,
+                              Plow, friction_comp, tau)
         status_out[k] = piv
         if saturate:
             for i in range(n):

@@ -42,6 +42,7 @@ CONTROLLERS = {
     "task_idc": K.TASK_IDC,
     "task_pd_gravity": K.TASK_PDG,
     "task_robust_idc": K.TASK_RIDC,
+    "task_adaptive_idc": K.TASK_AIDC,
     "joint_pd": K.JOINT_PD,
     "joint_pd_ff": K.JOINT_PDFF,
     "joint_idc": K.JOINT_IDC,
@@ -98,6 +99,8 @@ class MotionControlResult:
         log(R_d Rᵀ)^∨, rad (errata C-11).
     l : ndarray (K, n)
         Leg lengths, m.
+    theta : ndarray (K, 4) or None
+        Adaptive IDC only: the estimates [m, I_O,xx, I_O,yy, I_O,zz] (kg, kg·m²) at each sample.
     status : SimulationStatus
     message : str
     metrics : dict
@@ -118,6 +121,7 @@ class MotionControlResult:
     e_position: np.ndarray
     e_orientation: np.ndarray
     l: np.ndarray
+    theta: np.ndarray | None
     status: SimulationStatus
     message: str
     metrics: dict
@@ -202,7 +206,11 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
         Disturbance wrench on the platform.
     robust : dict, optional
         For ``task_robust_idc``: ``alpha`` (< 1), ``phi`` (N/kg-scale bound), ``boundary``
-        (ϵ), ``Q`` (12×12).  Defaults α = 0.3, φ = 1, ϵ = 1e-3.
+        (ϵ), ``Q`` (12×12).  Defaults α = 0.3, φ = 1, ϵ = 1e-3.  For ``task_adaptive_idc``:
+        ``gamma`` (4 adaptation gains Γ⁻¹ for [m, I_O,xx, I_O,yy, I_O,zz], default
+        [1e5, 1e3, 1e3, 1e3]), ``bounds`` ((4,), (4,) projection box, default 0.2×–5× the model's
+        values) and ``Q``.  The adaptive law needs the model's inertia about O_B diagonal in
+        {B} (errata 6.11 regressor); the CoM offset is taken as known.
     friction_compensation : bool
         Add the model's ĉ ⊙ l̇ to τ.
     p0, R0, V0 : optional
@@ -238,7 +246,7 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
     if traj.t.size >= 2 and not np.allclose(np.diff(traj.t), period, rtol=1e-6, atol=1e-12):
         raise InvalidInputError(f"the trajectory must be sampled at the control period {period:g} s")
     n = robot.n_legs
-    idc_like = kind in (K.TASK_IDC, K.TASK_RIDC, K.JOINT_IDC)
+    idc_like = kind in (K.TASK_IDC, K.TASK_RIDC, K.TASK_AIDC, K.JOINT_IDC)
     wn = 20.0
     if Kp is None:
         Kp = wn * wn if idc_like else 2e5
@@ -248,6 +256,29 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
     Kd = _gain(Kd, "Kd", 6)
     rob = np.zeros(4)
     Plow = np.zeros((6, 12))
+    theta = np.zeros(4)
+    gamma_inv = np.zeros(4)
+    lo = np.zeros(4)
+    hi = np.zeros(4)
+    rcB = np.zeros(3)
+    if kind == K.TASK_AIDC:
+        ap = dict(gamma=[1e5, 1e3, 1e3, 1e3], bounds=None, Q=None) | (robust or {})
+        pi = model.platform_inertia
+        rcB = np.array(pi.com, dtype=float)
+        I_O = pi.inertia + pi.mass * (rcB @ rcB * np.eye(3) - np.outer(rcB, rcB))
+        if np.max(np.abs(I_O - np.diag(np.diag(I_O)))) > 1e-9 * np.max(np.abs(I_O)):
+            raise InvalidInputError("task_adaptive_idc needs the model's platform inertia about O_B to be diagonal "
+                                    "in {B} (errata 6.11 regressor)")
+        theta = np.array([pi.mass, *np.diag(I_O)])
+        gamma_inv = np.asarray(ap["gamma"], dtype=float)
+        if gamma_inv.shape != (4,) or np.any(gamma_inv < 0):
+            raise InvalidInputError("robust['gamma'] must be 4 non-negative adaptation gains")
+        if ap["bounds"] is None:
+            lo, hi = 0.2 * theta, 5.0 * theta
+        else:
+            lo, hi = (np.asarray(x, dtype=float) for x in ap["bounds"])
+        P = robust_lyapunov(Kp, Kd, ap["Q"])
+        Plow = np.ascontiguousarray(P[6:, :])
     if kind == K.TASK_RIDC:
         rp = dict(alpha=0.3, phi=1.0, boundary=1e-3, Q=None) | (robust or {})
         if not (0 <= rp["alpha"] < 1):
@@ -279,6 +310,8 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
     carry_tau = np.zeros(n)
     carry_p = c(p0, dtype=float).copy()
     carry_R = c(R0, dtype=float).copy()
+    carry_V = c(V0, dtype=float).copy()
+    theta_out = np.zeros((Kq, 4))
     # run in chunks so that long runs can report progress; the kernel carries its state across
     n_chunks = 1 if progress is None else max(1, min(50, Kq // 100))
     bounds = np.linspace(0, Kq, n_chunks + 1).astype(int)
@@ -296,7 +329,8 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
                                bool(delay), sub, dt, robot.force_min, robot.force_max, bool(saturate), c(npos[seg]),
                                c(nth[seg]), c(nv[seg]), c(nl[seg]), c(nld[seg]), float(ns.quantization), robot.l_min,
                                robot.l_max, robot.base_joint_axis_A, robot.platform_joint_axis_B, cb, cp,
-                               bool(check_limits), carry_tau, carry_p, carry_R, P[s0:s1 + 1], RR[s0:s1 + 1],
+                               bool(check_limits), carry_tau, carry_p, carry_R, theta, gamma_inv, lo, hi, rcB,
+                               carry_V, float(period), theta_out[seg], P[s0:s1 + 1], RR[s0:s1 + 1],
                                V[s0:s1 + 1], tau[seg], pe[seg], Re[seg], stat[seg])
         k = s0 + kc
         if progress is not None:
@@ -313,7 +347,8 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
     l = leg_lengths(robot, P[:kk], RR[:kk]) if kk else np.zeros((0, n))
     metrics = _metrics(traj.t[:kk], pe[:kk], Re[:kk], tau[:kk], robot, dt=period)
     return MotionControlResult(traj.t[:kk], P[:kk], RR[:kk], V[:kk], traj.p[:kk], traj.R[:kk], traj.V[:kk],
-                               tau[:kk], pe[:kk], Re[:kk], l, status, msg, metrics)
+                               tau[:kk], pe[:kk], Re[:kk], l, theta_out[:kk] if kind == K.TASK_AIDC else None,
+                               status, msg, metrics)
 
 
 def _metrics(t, pe, Re, tau, robot, dt):
