@@ -4,11 +4,14 @@
 closed loop on the platform dynamics; `scenario` reads scenario files (TOML) and writes the
 results (time series, JSON summary, plots) of the ``parallel-robots simulate`` main job;
 `trajectories` generates desired motions (point-to-point profiles, via points, periodic) and
-checks them against the robot's limits before a run.
+checks them against the robot's limits before a run; `blocks`, `diagram` and `topologies`
+compose the book's Figs. 15-18 from named-port blocks (a slower, inspectable twin of the
+compiled loop, equal to it bit for bit where the semantics coincide).
 """
 
 from .motion import CONTROLLERS, MotionControlResult, SensorNoise, robust_lyapunov, run_motion_control
 from .scenario import Scenario, load_scenario, run_scenario, scenario_from_dict, write_outputs
+from .topologies import joint_space_loop, task_space_loop
 from .trajectories import (
     TrajectoryCheck,
     check_trajectory,
@@ -21,4 +24,5 @@ from .trajectories import (
 
 __all__ = ["CONTROLLERS", "MotionControlResult", "SensorNoise", "robust_lyapunov", "run_motion_control",
            "Scenario", "load_scenario", "scenario_from_dict", "run_scenario", "write_outputs", "time_scaling",
-           "point_to_point", "via_points", "periodic", "from_csv", "check_trajectory", "TrajectoryCheck"]
+           "point_to_point", "via_points", "periodic", "from_csv", "check_trajectory", "TrajectoryCheck",
+           "task_space_loop", "joint_space_loop"]
