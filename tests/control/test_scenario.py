@@ -27,7 +27,7 @@ def test_default_scenario_runs_and_outputs_are_consistent(tmp_path):
     paths = write_outputs(res, settings, tmp_path)
     data = np.loadtxt(tmp_path / "timeseries.csv", delimiter=",", skiprows=1)
     np.testing.assert_allclose(data[:, 0], res.t)
-    np.testing.assert_allclose(data[:, 10:13], res.e_position, atol=1e-12)
+    np.testing.assert_allclose(data[:, 19:22], res.e_position, atol=1e-12)
     z = np.load(tmp_path / "timeseries.npz")
     np.testing.assert_array_equal(z["tau"], res.tau)
     summary = json.loads((tmp_path / "summary.json").read_text())

@@ -106,7 +106,8 @@ class MotionControlResult:
     metrics : dict
         ``rms_position``, ``max_position`` (m), ``rms_orientation``, ``max_orientation``
         (rad), ``steady_position``, ``steady_orientation`` (mean norm over the last 10 %),
-        ``peak_force`` (N), ``time_in_saturation`` (s), ``settling_time`` (s: last time
+        ``peak_force`` (N), ``peak_speed`` (leg rate, m/s), ``peak_power`` (max |τᵢ l̇ᵢ|, W),
+        ``time_in_saturation`` (s), ``settling_time`` (s: last time
         the position error norm exceeded 2 % of its peak, or 0).
     """
 
@@ -345,13 +346,16 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
     from ..kinematics.inverse import leg_lengths
 
     l = leg_lengths(robot, P[:kk], RR[:kk]) if kk else np.zeros((0, n))
-    metrics = _metrics(traj.t[:kk], pe[:kk], Re[:kk], tau[:kk], robot, dt=period)
+    from ..differential.jacobian import leg_rates
+
+    l_dot = leg_rates(robot, P[:kk], RR[:kk], V[:kk]) if kk else np.zeros((0, n))
+    metrics = _metrics(traj.t[:kk], pe[:kk], Re[:kk], tau[:kk], robot, dt=period, l_dot=l_dot)
     return MotionControlResult(traj.t[:kk], P[:kk], RR[:kk], V[:kk], traj.p[:kk], traj.R[:kk], traj.V[:kk],
                                tau[:kk], pe[:kk], Re[:kk], l, theta_out[:kk] if kind == K.TASK_AIDC else None,
                                status, msg, metrics)
 
 
-def _metrics(t, pe, Re, tau, robot, dt):
+def _metrics(t, pe, Re, tau, robot, dt, l_dot):
     if t.size == 0:
         return {}
     ep = np.linalg.norm(pe, axis=1)
@@ -368,6 +372,8 @@ def _metrics(t, pe, Re, tau, robot, dt):
         "steady_position": float(np.mean(ep[-tail:])),
         "steady_orientation": float(np.mean(eo[-tail:])),
         "peak_force": float(np.max(np.abs(tau))),
+        "peak_speed": float(np.max(np.abs(l_dot))),
+        "peak_power": float(np.max(np.abs(tau * l_dot))),
         "time_in_saturation": float(np.count_nonzero(sat) * dt),
         "settling_time": float(t[above[-1]] - t[0]) if above.size else 0.0,
         "duration": float(t[-1] - t[0] + dt),

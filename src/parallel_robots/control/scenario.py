@@ -336,13 +336,14 @@ def run_scenario(scn: Scenario, *, controller=None, progress=None) -> tuple[Moti
 def summary_table(rows: list[tuple[str, dict]]) -> str:
     """Text table of metrics, one row per (label, metrics)."""
     hdr = ["controller", "RMS pos [mm]", "max pos [mm]", "RMS ori [mrad]", "max ori [mrad]", "steady pos [mm]",
-           "peak |τ| [N]", "saturated [s]"]
+           "peak |τ| [N]", "peak |l̇| [m/s]", "peak power [W]", "saturated [s]"]
     body = []
     for label, m in rows:
         body.append([label, f"{1e3 * m.get('rms_position', np.nan):.4f}", f"{1e3 * m.get('max_position', np.nan):.4f}",
                      f"{1e3 * m.get('rms_orientation', np.nan):.4f}",
                      f"{1e3 * m.get('max_orientation', np.nan):.4f}",
                      f"{1e3 * m.get('steady_position', np.nan):.4f}", f"{m.get('peak_force', np.nan):.1f}",
+                     f"{m.get('peak_speed', np.nan):.4f}", f"{m.get('peak_power', np.nan):.1f}",
                      f"{m.get('time_in_saturation', np.nan):.3f}"])
     w = [max(len(str(r[i])) for r in [hdr] + body) for i in range(len(hdr))]
     lines = ["  ".join(str(c).rjust(w[i]) for i, c in enumerate(hdr)), "  ".join("-" * x for x in w)]
@@ -391,10 +392,15 @@ def write_outputs(res: MotionControlResult, settings: dict, outdir, *, overwrite
     from ..spatial import so3
 
     n = res.tau.shape[1]
-    cols = (["t", "x", "y", "z", "rx", "ry", "rz", "x_d", "y_d", "z_d", "ex", "ey", "ez", "eox", "eoy", "eoz"]
+    cols = (["t", "x", "y", "z", "rx", "ry", "rz", "vx", "vy", "vz", "wx", "wy", "wz", "x_d", "y_d", "z_d",
+             "rx_d", "ry_d", "rz_d", "ex", "ey", "ez", "eox", "eoy", "eoz"]
             + [f"tau{i + 1}" for i in range(n)] + [f"l{i + 1}" for i in range(n)])
-    data = np.column_stack([res.t, res.p, so3.log(res.R) if res.t.size else np.zeros((0, 3)), res.p_d,
-                            res.e_position, res.e_orientation, res.tau, res.l])
+    log = (lambda R: so3.log(R)) if res.t.size else (lambda R: np.zeros((0, 3)))
+    data = np.column_stack([res.t, res.p, log(res.R), res.V, res.p_d, log(res.R_d), res.e_position,
+                            res.e_orientation, res.tau, res.l])
+    if res.theta is not None:
+        cols += ["m_hat", "Ixx_hat", "Iyy_hat", "Izz_hat"]
+        data = np.column_stack([data, res.theta])
     paths = []
 
     def csv(tmp):
@@ -402,8 +408,9 @@ def write_outputs(res: MotionControlResult, settings: dict, outdir, *, overwrite
 
     def npz(tmp):
         with open(tmp, "wb") as fh:
+            extra = {} if res.theta is None else {"theta": res.theta}
             np.savez(fh, t=res.t, p=res.p, R=res.R, V=res.V, p_d=res.p_d, R_d=res.R_d, V_d=res.V_d, tau=res.tau,
-                     e_position=res.e_position, e_orientation=res.e_orientation, l=res.l)
+                     e_position=res.e_position, e_orientation=res.e_orientation, l=res.l, **extra)
 
     def js(tmp):
         with open(tmp, "w", encoding="utf-8") as fh:
