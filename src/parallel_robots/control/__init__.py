@@ -6,10 +6,12 @@ results (time series, JSON summary, plots) of the ``parallel-robots simulate`` m
 `trajectories` generates desired motions (point-to-point profiles, via points, periodic) and
 checks them against the robot's limits before a run; `blocks`, `diagram` and `topologies`
 compose the book's Figs. 15-18 from named-port blocks (a slower, inspectable twin of the
-compiled loop, equal to it bit for bit where the semantics coincide).
+compiled loop, equal to it bit for bit where the semantics coincide); `mujoco_plant` drives
+the exported MuJoCo model with the same control laws (as a block or in a loop).
 """
 
 from .motion import CONTROLLERS, MotionControlResult, SensorNoise, robust_lyapunov, run_motion_control
+from .mujoco_plant import MujocoPlant, mujoco_motion_control
 from .scenario import Scenario, load_scenario, run_scenario, scenario_from_dict, write_outputs
 from .topologies import joint_space_loop, task_space_loop
 from .trajectories import (
@@ -25,4 +27,4 @@ from .trajectories import (
 __all__ = ["CONTROLLERS", "MotionControlResult", "SensorNoise", "robust_lyapunov", "run_motion_control",
            "Scenario", "load_scenario", "scenario_from_dict", "run_scenario", "write_outputs", "time_scaling",
            "point_to_point", "via_points", "periodic", "from_csv", "check_trajectory", "TrajectoryCheck",
-           "task_space_loop", "joint_space_loop"]
+           "task_space_loop", "joint_space_loop", "MujocoPlant", "mujoco_motion_control"]
