@@ -69,3 +69,12 @@ def test_blocks_check_their_ports_and_arguments():
     np.testing.assert_allclose(out["q_ddot_d"], pr.leg_accelerations(ROBOT, TRAJ.p[10], TRAJ.R[10], TRAJ.V[10],
                                                                      TRAJ.V_dot[10]), rtol=1e-10, atol=1e-12)
     assert "ctrl" in task_space_loop(ROBOT, TRAJ).to_dot()
+
+
+def test_fig16_online_fk_diagram_equals_pose_feedback():
+    # leg feedback through online FK recovers the pose to 1e-12: the same motion as Fig. 15
+    a = simulate_diagram(task_space_loop(ROBOT, TRAJ, feedback="legs"), TRAJ.t[-1], dt=1e-3)
+    b = simulate_diagram(task_space_loop(ROBOT, TRAJ, feedback="pose"), TRAJ.t[-1], dt=1e-3)
+    np.testing.assert_allclose(a["p"], b["p"], atol=1e-11)
+    with pytest.raises(InvalidInputError, match="feedback"):
+        task_space_loop(ROBOT, TRAJ, feedback="camera")

@@ -32,7 +32,7 @@ from .diagram import DiagramBuilder
 from .motion import CONTROLLERS, _gain, _limits
 
 __all__ = ["TrajectorySource", "StewartPlant", "TaskSpaceController", "ForceDistribution", "InverseKinematicsBlock",
-           "JointSpacePD", "task_space_loop", "joint_space_loop"]
+           "JointSpacePD", "OnlineForwardKinematics", "task_space_loop", "joint_space_loop"]
 
 _REF = "Taghirad §6.2 (controller topologies, Figs. 15-18); errata 6.2-6.15; STYLE B8."
 
@@ -141,6 +141,60 @@ def _law_inputs(kind, model, Kp, Kd, period, friction):
     a, b = model.a_A, model.b_B
     par = pack_parameters(model)
     return a, b, par, _gain(Kp, "Kp", 6), _gain(Kd, "Kd", 6), bool(friction)
+
+
+class OnlineForwardKinematics(Block):
+    """Pose and twist from leg lengths and rates (Fig. 16): Newton FK on SE(3), V = J⁻¹ l̇.
+
+    A memoryless block with direct feedthrough (it adds no latency): every evaluation solves
+    from the same guess (``p0, R0``), which suits motions within the basin of that assembly
+    mode.  (A warm start would need state updated at the same instant as the output, which the
+    diagram semantics reserve to discrete blocks; the compiled loop of `run_motion_control`
+    with ``feedback="legs"`` does warm-start from the previous estimate.)
+
+    Ports
+    -----
+    l (6,), l_dot (6,) : inputs, m and m/s.
+    p (3,), R (3, 3), V (6,) : outputs, the estimated state (V = J⁻¹ l̇).
+
+    Parameters
+    ----------
+    model : ParallelRobot
+        The geometry used by the controller.
+    period : float
+        Sample period of the loop, s (kept for symmetry with the other blocks).
+    p0, R0 : optional
+        Guess of every solve (default home).
+
+    References
+    ----------
+    Taghirad §6.2, Fig. 16; §3.3d, errata 3.7 (Newton FK on SE(3)).
+    """
+
+    def __init__(self, model, period, *, p0=None, R0=None):
+        check_robot(model)
+        g = np.concatenate([np.asarray(model.home_position if p0 is None else p0, float).ravel(),
+                            np.asarray(model.home_rotation if R0 is None else R0, float).ravel()])
+        g.setflags(write=False)
+        self._declare(inputs={"l": PortSpec((6,), "m"), "l_dot": PortSpec((6,), "m/s")}, outputs=dict(_X_PORTS),
+                      discrete_state_size=0, direct_feedthrough=True, model=model, _g=g, _period=float(period))
+
+    def _solve(self, l, guess):
+        n = self.model.n_legs
+        c = np.ascontiguousarray
+        X, st, it, res, pv = KK.fk_single(self.model._kernel_ab, c(l, dtype=float), c(guess[:3]),
+                                          c(guess[3:].reshape(3, 3)), 1e-12, 50)
+        if st != 0 and res > 1e-9:
+            raise InvalidInputError(f"OnlineForwardKinematics: no solution near the last estimate (residual {res:.3g})")
+        p, R = X[0].copy(), X[1:].copy()
+        J = np.empty((n, 6))
+        lj = np.empty(n)
+        KK._jacobian_rows(self.model.a_A, self.model.b_B, p, R, J, lj)
+        return p, R, J
+
+    def output(self, t, x, xd, u):
+        p, R, J = self._solve(u["l"], self._g)
+        return {"p": p, "R": R, "V": np.linalg.solve(J, np.asarray(u["l_dot"], float))}
 
 
 class TaskSpaceController(Block):
@@ -302,8 +356,8 @@ class JointSpacePD(Block):
 
 
 def task_space_loop(robot, traj, *, controller="task_idc", Kp=400.0, Kd=40.0, period=None, model=None,
-                    force_distribution=False):
-    """Fig. 15 (controller → τ) or Fig. 18 (controller → F → force distribution) as a diagram.
+                    force_distribution=False, feedback="pose"):
+    """Fig. 15 / 16 (controller → τ) or Fig. 18 (controller → F → force distribution) as a diagram.
 
     Parameters
     ----------
@@ -319,6 +373,9 @@ def task_space_loop(robot, traj, *, controller="task_idc", Kp=400.0, Kd=40.0, pe
         Controller's model (default the plant).
     force_distribution : bool
         Build Fig. 18.
+    feedback : {"pose", "legs"}
+        ``"legs"``: the controller gets the pose from `OnlineForwardKinematics` of the plant's
+        leg lengths and rates (Fig. 16).
 
     Returns
     -------
@@ -338,8 +395,17 @@ def task_space_loop(robot, traj, *, controller="task_idc", Kp=400.0, Kd=40.0, pe
     out = "wrench" if force_distribution else "tau"
     b.add("ctrl", TaskSpaceController(controller, model, Kp, Kd, period, output=out,
                                       friction_compensation=not force_distribution))
+    if feedback == "legs":
+        b.add("fk", OnlineForwardKinematics(model, period, p0=traj.p[0], R0=traj.R[0]))
+        b.connect("plant.l", "fk.l")
+        b.connect("plant.l_dot", "fk.l_dot")
+        src = "fk"
+    elif feedback == "pose":
+        src = "plant"
+    else:
+        raise InvalidInputError(f"feedback must be 'pose' or 'legs'; got {feedback!r}")
     for s in ("p", "R", "V"):
-        b.connect(f"plant.{s}", f"ctrl.{s}")
+        b.connect(f"{src}.{s}", f"ctrl.{s}")
     for s in ("p_d", "R_d", "V_d", "V_dot_d"):
         b.connect(f"traj.{s}", f"ctrl.{s}")
     if force_distribution:
