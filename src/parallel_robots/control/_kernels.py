@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 
 from ..dynamics._kernels import LEG_STRIDE, P_LEGS, _rk4_core, _terms
-from ..kinematics._kernels import _jacobian_rows, _solve_inplace, fk_newton
+from ..kinematics._kernels import _jacobian_dot_rows, _jacobian_rows, _solve_inplace, fk_newton
 from ..spatial._kernels import so3_exp_left_update_into, so3_log_into
 
 TASK_PD = 0
@@ -142,7 +142,7 @@ def control_law(kind, a, b, par, p, R, V, q, qdot, pd, Rd, Vd, Vdd, Kp, Kd, rob,
         _terms(a, b, par, pd, Rd, Vd, M, Cv, C, G, kind == JOINT_IDC, kind != JOINT_PD, tf, Jd, qd, ld)
         # q̇_d = J_d V_d is ld; J̇_d V_d term for q̈_d
         Jdot = np.empty((n, 6))
-        _jdot_rows(a, b, pd, Rd, Vd, Jdot)
+        _jacobian_dot_rows(a, b, pd, Rd, Vd, Jdot)
         eq = np.empty(n)
         eqd = np.empty(n)
         for i in range(n):
@@ -209,35 +209,6 @@ def control_law(kind, a, b, par, p, R, V, q, qdot, pd, Rd, Vd, Vdd, Kp, Kd, rob,
         for i in range(n):
             tau[i] += par[P_LEGS + LEG_STRIDE * i + 5] * qdot[i]
     return piv
-
-
-@njit(cache=True)
-def _jdot_rows(a, b, p, R, V, Jd):
-    n = a.shape[0]
-    vx, vy, vz, wx, wy, wz = V[0], V[1], V[2], V[3], V[4], V[5]
-    for i in range(n):
-        bx = R[0, 0] * b[i, 0] + R[0, 1] * b[i, 1] + R[0, 2] * b[i, 2]
-        by = R[1, 0] * b[i, 0] + R[1, 1] * b[i, 1] + R[1, 2] * b[i, 2]
-        bz = R[2, 0] * b[i, 0] + R[2, 1] * b[i, 1] + R[2, 2] * b[i, 2]
-        dx = p[0] + bx - a[i, 0]
-        dy = p[1] + by - a[i, 1]
-        dz = p[2] + bz - a[i, 2]
-        ll = np.sqrt(dx * dx + dy * dy + dz * dz)
-        sx, sy, sz = dx / ll, dy / ll, dz / ll
-        bdx = wy * bz - wz * by
-        bdy = wz * bx - wx * bz
-        bdz = wx * by - wy * bx
-        ux, uy, uz = vx + bdx, vy + bdy, vz + bdz
-        us = ux * sx + uy * sy + uz * sz
-        sdx = (ux - us * sx) / ll
-        sdy = (uy - us * sy) / ll
-        sdz = (uz - us * sz) / ll
-        Jd[i, 0] = sdx
-        Jd[i, 1] = sdy
-        Jd[i, 2] = sdz
-        Jd[i, 3] = (bdy * sz - bdz * sy) + (by * sdz - bz * sdy)
-        Jd[i, 4] = (bdz * sx - bdx * sz) + (bz * sdx - bx * sdz)
-        Jd[i, 5] = (bdx * sy - bdy * sx) + (bx * sdy - by * sdx)
 
 
 @njit(cache=True)

@@ -320,7 +320,7 @@ class InverseKinematicsBlock(Block):
         l = np.empty(6)
         KK._jacobian_rows(self.model.a_A, self.model.b_B, p, R, J, l)
         Jd = np.empty((6, 6))
-        CK._jdot_rows(self.model.a_A, self.model.b_B, p, R, V, Jd)
+        KK._jacobian_dot_rows(self.model.a_A, self.model.b_B, p, R, V, Jd)
         return {"q_d": l, "q_dot_d": J @ V, "q_ddot_d": Jd @ V + J @ Vd}
 
 

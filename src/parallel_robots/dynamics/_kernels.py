@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..kinematics._kernels import _jacobian_rows, _solve_inplace
+from ..kinematics._kernels import _jacobian_rows, _lu_inplace, _solve_inplace
 from ..spatial._kernels import so3_exp_left_update_into, so3_left_jacobian_inv_into
 
 # layout of the packed parameter array
@@ -340,31 +340,12 @@ SIM_JOINT_ANGLE = 5
 
 @njit(cache=True)
 def _det6(A, W):
+    """det of the (6, 6) A via the LU of `kinematics._kernels._lu_inplace` on the work copy W."""
     for i in range(6):
         for j in range(6):
             W[i, j] = A[i, j]
-    det = 1.0
-    for c in range(6):
-        piv = c
-        pv = abs(W[c, c])
-        for r in range(c + 1, 6):
-            if abs(W[r, c]) > pv:
-                pv = abs(W[r, c])
-                piv = r
-        if pv == 0.0:
-            return 0.0
-        if piv != c:
-            det = -det
-            for j in range(6):
-                t = W[c, j]
-                W[c, j] = W[piv, j]
-                W[piv, j] = t
-        det *= W[c, c]
-        for r in range(c + 1, 6):
-            f = W[r, c] / W[c, c]
-            for j in range(c + 1, 6):
-                W[r, j] -= f * W[c, j]
-    return det
+    piv = np.empty(6, dtype=np.int64)
+    return _lu_inplace(W, piv, 6)
 
 
 @njit(cache=True)

@@ -150,40 +150,45 @@ def jacobian_batch(a, b, p, R, J_out):
         _jacobian_rows(a, b, p[k], R[k], J_out[k], l)
 
 
+@njit(cache=True, inline="always")
+def _jacobian_dot_rows(a, b, p, R, V, Jd):
+    """J̇ (n, 6) at one pose: rows [ṡᵢᵀ, (ḃᵢ × ŝᵢ + bᵢ × ṡᵢ)ᵀ], ḃᵢ = ω × bᵢ, ṡᵢ = Pᵢ(v + ω × bᵢ)/lᵢ (errata 4.6)."""
+    n = a.shape[0]
+    vx, vy, vz = V[0], V[1], V[2]
+    wx, wy, wz = V[3], V[4], V[5]
+    for i in range(n):
+        bx = R[0, 0] * b[i, 0] + R[0, 1] * b[i, 1] + R[0, 2] * b[i, 2]
+        by = R[1, 0] * b[i, 0] + R[1, 1] * b[i, 1] + R[1, 2] * b[i, 2]
+        bz = R[2, 0] * b[i, 0] + R[2, 1] * b[i, 1] + R[2, 2] * b[i, 2]
+        dx = p[0] + bx - a[i, 0]
+        dy = p[1] + by - a[i, 1]
+        dz = p[2] + bz - a[i, 2]
+        ll = np.sqrt(dx * dx + dy * dy + dz * dz)
+        sx, sy, sz = dx / ll, dy / ll, dz / ll
+        # ḃ = ω × b
+        bdx = wy * bz - wz * by
+        bdy = wz * bx - wx * bz
+        bdz = wx * by - wy * bx
+        # velocity of B_i: v_b = v + ω × b
+        ux, uy, uz = vx + bdx, vy + bdy, vz + bdz
+        us = ux * sx + uy * sy + uz * sz
+        # ṡ = (I − ŝŝᵀ) v_b / l
+        sdx = (ux - us * sx) / ll
+        sdy = (uy - us * sy) / ll
+        sdz = (uz - us * sz) / ll
+        Jd[i, 0] = sdx
+        Jd[i, 1] = sdy
+        Jd[i, 2] = sdz
+        Jd[i, 3] = (bdy * sz - bdz * sy) + (by * sdz - bz * sdy)
+        Jd[i, 4] = (bdz * sx - bdx * sz) + (bz * sdx - bx * sdz)
+        Jd[i, 5] = (bdx * sy - bdy * sx) + (bx * sdy - by * sdx)
+
+
 @njit(cache=True)
 def jacobian_dot_batch(a, b, p, R, V, Jd_out):
-    """J̇[k]: rows [ṡᵢᵀ, (ḃᵢ × ŝᵢ + bᵢ × ṡᵢ)ᵀ] with ḃᵢ = ω × bᵢ, ṡᵢ = Pᵢ (v + ω × bᵢ)/lᵢ (errata 4.6)."""
-    N = p.shape[0]
-    n = a.shape[0]
-    for k in range(N):
-        vx, vy, vz = V[k, 0], V[k, 1], V[k, 2]
-        wx, wy, wz = V[k, 3], V[k, 4], V[k, 5]
-        for i in range(n):
-            bx = R[k, 0, 0] * b[i, 0] + R[k, 0, 1] * b[i, 1] + R[k, 0, 2] * b[i, 2]
-            by = R[k, 1, 0] * b[i, 0] + R[k, 1, 1] * b[i, 1] + R[k, 1, 2] * b[i, 2]
-            bz = R[k, 2, 0] * b[i, 0] + R[k, 2, 1] * b[i, 1] + R[k, 2, 2] * b[i, 2]
-            dx = p[k, 0] + bx - a[i, 0]
-            dy = p[k, 1] + by - a[i, 1]
-            dz = p[k, 2] + bz - a[i, 2]
-            ll = np.sqrt(dx * dx + dy * dy + dz * dz)
-            sx, sy, sz = dx / ll, dy / ll, dz / ll
-            # ḃ = ω × b
-            bdx = wy * bz - wz * by
-            bdy = wz * bx - wx * bz
-            bdz = wx * by - wy * bx
-            # velocity of B_i: v_b = v + ω × b
-            ux, uy, uz = vx + bdx, vy + bdy, vz + bdz
-            us = ux * sx + uy * sy + uz * sz
-            # ṡ = (I − ŝŝᵀ) v_b / l
-            sdx = (ux - us * sx) / ll
-            sdy = (uy - us * sy) / ll
-            sdz = (uz - us * sz) / ll
-            Jd_out[k, i, 0] = sdx
-            Jd_out[k, i, 1] = sdy
-            Jd_out[k, i, 2] = sdz
-            Jd_out[k, i, 3] = (bdy * sz - bdz * sy) + (by * sdz - bz * sdy)
-            Jd_out[k, i, 4] = (bdz * sx - bdx * sz) + (bz * sdx - bx * sdz)
-            Jd_out[k, i, 5] = (bdx * sy - bdy * sx) + (bx * sdy - by * sdx)
+    """J̇[k] at each pose k along the twist V[k] (errata 4.6 completion)."""
+    for k in range(p.shape[0]):
+        _jacobian_dot_rows(a, b, p[k], R[k], V[k], Jd_out[k])
 
 
 @njit(cache=True, inline="always")
@@ -349,37 +354,6 @@ def fk_newton_batch(a, b, L, P0, R0, tol, max_iter, P_out, R_out, status, iters,
         iters[k] = it
         resid[k] = r
         pivots[k] = pv
-
-
-@njit(cache=True, inline="always")
-def _det_lu(A, W, n):
-    """det A by Gaussian elimination with partial pivoting on the work copy W (n, n)."""
-    for i in range(n):
-        for j in range(n):
-            W[i, j] = A[i, j]
-    det = 1.0
-    for c in range(n):
-        piv = c
-        pv = abs(W[c, c])
-        for r in range(c + 1, n):
-            if abs(W[r, c]) > pv:
-                pv = abs(W[r, c])
-                piv = r
-        if pv == 0.0:
-            return 0.0
-        if piv != c:
-            det = -det
-            for j in range(n):
-                t = W[c, j]
-                W[c, j] = W[piv, j]
-                W[piv, j] = t
-        det *= W[c, c]
-        inv = 1.0 / W[c, c]
-        for r in range(c + 1, n):
-            f = W[r, c] * inv
-            for j in range(c + 1, n):
-                W[r, j] -= f * W[c, j]
-    return det
 
 
 @njit(cache=True, inline="always")
