@@ -166,5 +166,5 @@ def test_custom_block_subclass_with_class_attributes():
     d = Doubler()
     assert d.feedthrough_pairs() == {("u", "y")}
     np.testing.assert_array_equal(d.derivative(0, np.zeros(0), np.zeros(0), {}), np.zeros(0))
-    with pytest.raises(NotImplementedError):
+    with pytest.raises(DiagramError, match="does not implement output"):
         Block().output(0, None, None, {})

@@ -226,19 +226,19 @@ class Block:
 
     def output(self, t, x, xd, u) -> dict:
         """Output ports at time ``t`` (pure); see the class Notes for what ``u`` holds."""
-        raise NotImplementedError(f"{type(self).__name__} must implement output()")
+        raise DiagramError(f"block {type(self).__name__} defines outputs but does not implement output()")
 
     def derivative(self, t, x, xd, u) -> np.ndarray:
         """Time derivative of the continuous state, shape ``(state_size,)`` (pure)."""
         if self.state_size == 0:
             return np.zeros(0)
-        raise NotImplementedError(f"{type(self).__name__} has continuous state and must implement derivative()")
+        raise DiagramError(f"block {type(self).__name__} has continuous state but does not implement derivative()")
 
     def update(self, t, x, xd, u) -> np.ndarray:
         """New discrete state at a sample instant, shape ``(discrete_state_size,)`` (pure)."""
         if self.discrete_state_size == 0:
             return np.zeros(0)
-        raise NotImplementedError(f"{type(self).__name__} has discrete state and must implement update()")
+        raise DiagramError(f"block {type(self).__name__} has discrete state but does not implement update()")
 
     def initial_state(self) -> np.ndarray:
         """Default initial continuous state (zeros unless the block says otherwise)."""
