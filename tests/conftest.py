@@ -30,6 +30,14 @@ with warnings.catch_warnings():
         pass
 
 
+# Numba compiles a kernel on its first call (seconds on a cold cache, as in CI): Hypothesis'
+# 200 ms deadline would turn that into a spurious failure, so no test of ours has a deadline.
+from hypothesis import settings as _hyp_settings  # noqa: E402
+
+_hyp_settings.register_profile("parallel-robots", deadline=None)
+_hyp_settings.load_profile("parallel-robots")
+
+
 @pytest.fixture
 def rng():
     """Seeded generator: every random test is reproducible."""
