@@ -10,7 +10,7 @@ singularities), `statics` (§4.7) and `stiffness` (§4.8).  The most used functi
 re-exported here.
 """
 
-from . import conventions, exceptions, spatial
+from . import control, conventions, dynamics, exceptions, spatial
 from .differential import (
     SingularityMeasures,
     classify_singularity,
@@ -61,6 +61,8 @@ __version__ = "0.1.0"
 __all__ = [
     "conventions",
     "spatial",
+    "dynamics",
+    "control",
     "exceptions",
     "ParallelRobot",
     "Limits",

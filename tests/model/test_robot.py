@@ -266,3 +266,12 @@ def test_replace_changes_only_what_is_asked(robot):
 def test_replace_without_changes_is_equal(r):
     r2 = r.replace()
     assert r2 == r, f"replace() changed: {robot_differences(r, r2)}"
+
+
+def test_pickle_round_trip_keeps_the_model_immutable(robot):
+    import pickle
+
+    r2 = pickle.loads(pickle.dumps(robot))
+    assert r2 == robot
+    for arr in (r2.a_A, r2.b_B, r2.l_min, r2.stiffness, r2.home_position):
+        assert not arr.flags.writeable

@@ -436,6 +436,13 @@ class ParallelRobot:
 
     __hash__ = None  # type: ignore[assignment]
 
+    def __reduce__(self):
+        # pickle (e.g. to send a robot to a Dask worker) through the constructor, so the copy is
+        # validated again and its arrays are read-only like the original's
+        return (ParallelRobot, (self.base_points, self.platform_points, self.limits, self.actuators, self.limb_type,
+                                self.home_position, self.home_rotation, self.name, self.characteristic_length,
+                                self.platform_inertia, self.leg_inertia, self.gravity))
+
     def __repr__(self) -> str:
         return (
             f"ParallelRobot(name={self.name!r}, limb_type={self.limb_type!r}, n_legs={self.n_legs}, "
