@@ -1,0 +1,32 @@
+"""Every file shipped in examples/ loads, and every scenario runs to completion."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+import parallel_robots as pr
+from parallel_robots.control import load_scenario, run_scenario
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+ROBOTS = sorted(p for p in EXAMPLES.glob("*.toml") if not p.name.startswith("scenario"))
+SCENARIOS = sorted(EXAMPLES.glob("scenario*.toml"))
+
+
+@pytest.mark.parametrize("path", ROBOTS, ids=lambda p: p.name)
+def test_robot_examples_load(path):
+    r = pr.load_robot(path)
+    assert pr.feasibility(r, r.home_position, r.home_rotation).feasible
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.name)
+def test_scenario_examples_run(path):
+    res, settings = run_scenario(load_scenario(path))
+    assert res.status.name == "COMPLETED", res.message
+    assert settings["trajectory_check"]["ok"], settings["trajectory_check"]["violations"]
+    assert res.metrics["max_position"] < 5e-3
+
+
+def test_there_are_examples():
+    assert len(ROBOTS) >= 3 and len(SCENARIOS) >= 2
