@@ -10,7 +10,7 @@ singularities), `statics` (§4.7) and `stiffness` (§4.8).  The most used functi
 re-exported here.
 """
 
-from . import control, conventions, dynamics, exceptions, spatial
+from . import control, conventions, dynamics, exceptions, spatial, workspace
 from .differential import (
     SingularityMeasures,
     classify_singularity,
@@ -63,6 +63,7 @@ __all__ = [
     "spatial",
     "dynamics",
     "control",
+    "workspace",
     "exceptions",
     "ParallelRobot",
     "Limits",

@@ -1,0 +1,51 @@
+"""Workspace analysis (Taghirad §3.1): which poses satisfy every limit of the robot.
+
+A pose is classified by the first limit it violates (stroke, base joint cone,
+platform joint cone, leg-leg collision, singularity margin; errata 3.6, §4.5) with a
+fused compiled kernel.  On top of it: the constant-orientation workspace on a grid
+of positions (`constant_orientation_workspace`), the orientation workspace over
+tilt-and-torsion angles at a fixed position (`orientation_workspace`) and the range of
+one pose coordinate with the others held (`axis_limits`).
+"""
+
+from .analysis import (
+    CODE_BASE_JOINT,
+    CODE_COLLISION,
+    CODE_FEASIBLE,
+    CODE_PLATFORM_JOINT,
+    CODE_SEARCH_RANGE,
+    CODE_SINGULARITY,
+    CODE_STROKE,
+    AxisLimits,
+    LimitCodes,
+    OrientationWorkspaceResult,
+    WorkspaceResult,
+    axis_limits,
+    constant_orientation_workspace,
+    displaced_pose,
+    limit_codes,
+    limiting_constraint_names,
+    orientation_workspace,
+    tilt_torsion_matrix,
+)
+
+__all__ = [
+    "CODE_FEASIBLE",
+    "CODE_STROKE",
+    "CODE_BASE_JOINT",
+    "CODE_PLATFORM_JOINT",
+    "CODE_COLLISION",
+    "CODE_SINGULARITY",
+    "CODE_SEARCH_RANGE",
+    "LimitCodes",
+    "limit_codes",
+    "limiting_constraint_names",
+    "WorkspaceResult",
+    "constant_orientation_workspace",
+    "OrientationWorkspaceResult",
+    "tilt_torsion_matrix",
+    "orientation_workspace",
+    "AxisLimits",
+    "axis_limits",
+    "displaced_pose",
+]

@@ -1,0 +1,770 @@
+"""Workspace of the Stewart-Gough platform: grids, orientation sets, axis limits (Taghirad §3.1, §3.3c).
+
+The workspace is the set of poses that satisfy every limit of the robot (errata 3.6):
+the actuator stroke, the cones of the passive base and platform joints, leg-leg
+clearance and, optionally, a margin from singularity (§4.5, eq. 48).  All functions
+classify poses with one fused compiled kernel (`_kernels.feasible_codes`) that reports
+the *first* violated limit, in the fixed order of the ``CODE_*`` constants below.
+
+Conventions: positions in m, angles in rad, {A} the base frame, O_B the platform
+origin; a pose is (p, R) = (O_B in {A}, ᴬR_B) as everywhere in the library.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validation import as_float_array, as_positive_scalar, as_rotations, as_vectors
+from ..exceptions import DimensionError, InvalidInputError, UnreachablePoseError
+from ..kinematics._common import check_robot, flat_poses, unflatten
+from . import _kernels as K
+
+__all__ = [
+    "CODE_FEASIBLE",
+    "CODE_STROKE",
+    "CODE_BASE_JOINT",
+    "CODE_PLATFORM_JOINT",
+    "CODE_COLLISION",
+    "CODE_SINGULARITY",
+    "CODE_SEARCH_RANGE",
+    "LimitCodes",
+    "limit_codes",
+    "limiting_constraint_names",
+    "WorkspaceResult",
+    "constant_orientation_workspace",
+    "OrientationWorkspaceResult",
+    "tilt_torsion_matrix",
+    "orientation_workspace",
+    "AxisLimits",
+    "axis_limits",
+    "displaced_pose",
+]
+
+#: The pose satisfies every limit.
+CODE_FEASIBLE = K.CODE_FEASIBLE
+#: A leg length is outside [l_min, l_max].
+CODE_STROKE = K.CODE_STROKE
+#: A leg leaves the cone of its base joint.
+CODE_BASE_JOINT = K.CODE_BASE_JOINT
+#: A leg leaves the cone of its platform joint.
+CODE_PLATFORM_JOINT = K.CODE_PLATFORM_JOINT
+#: Two legs (cylinders of the leg diameter) intersect.
+CODE_COLLISION = K.CODE_COLLISION
+#: The dexterity 1/κ(J_s) is below the requested singularity margin.
+CODE_SINGULARITY = K.CODE_SINGULARITY
+#: `axis_limits` only: no limit was met within the search range.
+CODE_SEARCH_RANGE = -1
+
+_AXES = ("x", "y", "z", "rx", "ry", "rz")
+
+
+# ---------------------------------------------------------------------------- helpers
+def _kernel_args(robot, singularity_margin, length_scale):
+    """Constant kernel arguments of a robot: cone cosines (−inf = unlimited), margin, L_c."""
+    dex = float(singularity_margin)
+    if not (np.isfinite(dex) and 0.0 <= dex < 1.0):
+        raise InvalidInputError(f"singularity_margin must be in [0, 1) (a dexterity 1/κ); got {singularity_margin!r}")
+    L = robot.characteristic_length if length_scale is None else as_positive_scalar(length_scale, "length_scale")
+
+    def cosines(max_angle):
+        # an angle ≤ π is always within a cone of half-angle ≥ π: treat it as unlimited
+        return np.where(max_angle >= np.pi, -np.inf, np.cos(np.minimum(max_angle, np.pi)))
+
+    return (robot.a_A, robot.b_B, robot.l_min, robot.l_max, robot.base_joint_axis_A, robot.platform_joint_axis_B,
+            cosines(robot.base_joint_max_angle), cosines(robot.platform_joint_max_angle), robot.collision_pairs,
+            float(robot.leg_diameter), dex, float(L))
+
+
+def _classify(args, pf, Rf):
+    """Run the kernel on flat (N, 3), (N, 3, 3) poses: (codes int8, index int64, dexterity)."""
+    a, b, lmin, lmax, axb, axp, cb, cp, pairs, diam, dex, L = args
+    N = pf.shape[0]
+    codes = np.empty(N, dtype=np.int8)
+    index = np.empty(N, dtype=np.int64)
+    margin = np.empty(N)
+    K.feasible_codes(a, b, pf, Rf, lmin, lmax, axb, axp, cb, cp, pairs, diam, dex, L, codes, index, margin)
+    return codes, index, margin
+
+
+def _resolution(resolution, k: int, name: str = "resolution") -> tuple[int, ...]:
+    arr = np.atleast_1d(np.asarray(resolution))
+    if arr.ndim != 1 or arr.size not in (1, k) or not np.issubdtype(arr.dtype, np.integer):
+        raise InvalidInputError(f"{name} must be an integer or {k} integers; got {resolution!r}")
+    arr = np.broadcast_to(arr, (k,))
+    if np.any(arr < 2):
+        raise InvalidInputError(f"{name} must be ≥ 2 points per axis; got {resolution!r}")
+    return tuple(int(v) for v in arr)
+
+
+def _cell_centres(lo: float, hi: float, n: int) -> np.ndarray:
+    h = (hi - lo) / n
+    return lo + (np.arange(n) + 0.5) * h
+
+
+# ---------------------------------------------------------------------------- pose codes
+@dataclass(frozen=True)
+class LimitCodes:
+    """First violated limit at each pose (`limit_codes`).
+
+    Attributes
+    ----------
+    codes : ndarray of int8, shape (...)
+        ``CODE_FEASIBLE`` (0), ``CODE_STROKE`` (1), ``CODE_BASE_JOINT`` (2),
+        ``CODE_PLATFORM_JOINT`` (3), ``CODE_COLLISION`` (4), ``CODE_SINGULARITY`` (5).
+    index : ndarray of int64, shape (...)
+        Zero-based leg (codes 1-3) or row of ``robot.collision_pairs`` (code 4); −1 else.
+    dexterity : ndarray, shape (...)
+        1/κ(J_s) where the singularity margin was checked, NaN elsewhere.
+    """
+
+    codes: np.ndarray
+    index: np.ndarray
+    dexterity: np.ndarray
+
+    @property
+    def feasible(self) -> np.ndarray:
+        """Boolean array (...): no limit violated."""
+        return self.codes == CODE_FEASIBLE
+
+
+def limit_codes(robot, p, R, *, singularity_margin=0.0, length_scale=None) -> LimitCodes:
+    """First violated limit of each pose, in the order stroke, joint cones, collision, singularity.
+
+    Parameters
+    ----------
+    robot : ParallelRobot
+    p : array_like, shape (..., 3)
+        Position of O_B in {A}, m.
+    R : array_like, shape (..., 3, 3)
+        Rotation ᴬR_B.
+    singularity_margin : float, keyword-only
+        Smallest admissible dexterity 1/κ(J_s) = σ_min/σ_max of the length-scaled
+        Jacobian J_s = J·diag(1, 1, 1, 1/L_c, 1/L_c, 1/L_c), in [0, 1); 0 (default)
+        skips the check.
+    length_scale : float, optional, keyword-only
+        L_c, m; default ``robot.characteristic_length``.
+
+    Returns
+    -------
+    LimitCodes
+        ``codes``, ``index`` and ``dexterity`` of batch shape (...).
+
+    Raises
+    ------
+    InvalidInputError
+        ``robot`` is not a `ParallelRobot`, a pose is not finite or ``R`` is not a
+        rotation, ``singularity_margin`` is outside [0, 1) or ``length_scale`` ≤ 0.
+    DimensionError
+        ``p`` or ``R`` has the wrong shape.
+
+    Notes
+    -----
+    The limits are those of `parallel_robots.feasibility` and give the same verdicts
+    (joint angles are compared through their cosines, ŝᵢ·axis < cos(max angle), which
+    differs from the angle comparison only by rounding at the cone boundary).  The
+    dexterity is computed from the eigenvalues of J_sᵀJ_s (relative accuracy ≈ 1e-8).
+
+    References
+    ----------
+    Taghirad §3.3c, §4.5, eq. (48); errata 3.6, 4.10.
+
+    Examples
+    --------
+    >>> from parallel_robots import default_hexapod
+    >>> from parallel_robots.workspace import limit_codes
+    >>> r = default_hexapod()
+    >>> int(limit_codes(r, r.home_position + [0, 0, 0.5], r.home_rotation).codes)
+    1
+    """
+    check_robot(robot)
+    args = _kernel_args(robot, singularity_margin, length_scale)
+    batch, pf, Rf, _ = flat_poses(robot, p, R)
+    codes, index, dex = _classify(args, pf, Rf)
+    return LimitCodes(unflatten(codes, batch), unflatten(index, batch), unflatten(dex, batch))
+
+
+def limiting_constraint_names(codes, index, robot=None):
+    """Readable names of limit codes, e.g. ``"stroke of leg 3"`` (legs numbered from 1).
+
+    Parameters
+    ----------
+    codes : array_like of int, shape (...)
+        Limit codes (``CODE_*``; ``CODE_SEARCH_RANGE`` = −1 included).
+    index : array_like of int, shape (...)
+        Zero-based leg index (codes 1-3) or collision-pair row (code 4).
+    robot : ParallelRobot, optional
+        Names the two legs of a collision pair (``"collision of legs 2 and 5"``);
+        without it the pair row is given.
+
+    Returns
+    -------
+    str or ndarray of str, shape (...)
+        A ``str`` for scalar inputs.
+
+    Raises
+    ------
+    InvalidInputError
+        An unknown code, or a pair row outside ``robot.collision_pairs``.
+
+    References
+    ----------
+    Taghirad §3.3c; errata 3.6.
+
+    Examples
+    --------
+    >>> from parallel_robots.workspace import limiting_constraint_names
+    >>> limiting_constraint_names(1, 2)
+    'stroke of leg 3'
+    """
+    c = np.asarray(codes)
+    ix = np.asarray(index)
+    try:
+        c, ix = np.broadcast_arrays(c, ix)
+    except ValueError:
+        raise DimensionError(f"codes {c.shape} and index {ix.shape} do not broadcast") from None
+    if robot is not None:
+        check_robot(robot)
+    out = np.empty(c.shape, dtype=object)
+    for pos in np.ndindex(c.shape):
+        code, i = int(c[pos]), int(ix[pos])
+        if code == CODE_FEASIBLE:
+            s = "feasible"
+        elif code == CODE_STROKE:
+            s = f"stroke of leg {i + 1}"
+        elif code == CODE_BASE_JOINT:
+            s = f"base joint cone of leg {i + 1}"
+        elif code == CODE_PLATFORM_JOINT:
+            s = f"platform joint cone of leg {i + 1}"
+        elif code == CODE_COLLISION:
+            if robot is None:
+                s = f"leg-leg collision (pair {i})"
+            else:
+                if not 0 <= i < robot.collision_pairs.shape[0]:
+                    raise InvalidInputError(
+                        f"index {i} is not a row of robot.collision_pairs ({robot.collision_pairs.shape[0]} pairs)")
+                li, lj = robot.collision_pairs[i]
+                s = f"collision of legs {li + 1} and {lj + 1}"
+        elif code == CODE_SINGULARITY:
+            s = "singularity margin"
+        elif code == CODE_SEARCH_RANGE:
+            s = "search range"
+        else:
+            raise InvalidInputError(f"codes must be limit codes in {{-1, 0, ..., 5}}; got {code}")
+        out[pos] = s
+    if out.ndim == 0:
+        return str(out[()])
+    return out.astype(str)
+
+
+# ---------------------------------------------------------------------------- constant orientation
+@dataclass(frozen=True)
+class WorkspaceResult:
+    """Constant-orientation workspace sampled on a regular grid (`constant_orientation_workspace`).
+
+    Attributes
+    ----------
+    axes : tuple of 3 ndarrays (n_x,), (n_y,), (n_z,)
+        Cell-centre coordinates of O_B along x, y, z of {A}, m; grid point
+        ``[i, j, k]`` is ``(axes[0][i], axes[1][j], axes[2][k])``.
+    bounds : ndarray (3, 2)
+        The box [lo, hi] per axis that the cells tile, m.
+    R : ndarray (3, 3)
+        The fixed orientation ᴬR_B.
+    feasible : ndarray of bool (n_x, n_y, n_z)
+    codes : ndarray of int8 (n_x, n_y, n_z)
+        First violated limit (``CODE_*``).
+    index : ndarray of int64 (n_x, n_y, n_z)
+        Leg or collision-pair index of that limit (−1 when feasible).
+    boundary : ndarray of bool (n_x, n_y, n_z)
+        Cells with a face neighbour of the other verdict.
+    cell_volume : float
+        m³.
+    volume : float
+        Number of feasible cells × cell volume, m³.
+    volume_error : float
+        Error estimate: half the volume of the boundary cells, m³.
+    truncated : bool
+        Some feasible cell lies on a face of the box: the box may cut the workspace.
+    """
+
+    axes: tuple
+    bounds: np.ndarray
+    R: np.ndarray
+    feasible: np.ndarray
+    codes: np.ndarray
+    index: np.ndarray
+    boundary: np.ndarray
+    cell_volume: float
+    volume: float
+    volume_error: float
+    truncated: bool
+
+    def points(self) -> np.ndarray:
+        """Cell-centre positions, ndarray (n_x, n_y, n_z, 3), m."""
+        return np.stack(np.meshgrid(*self.axes, indexing="ij"), axis=-1)
+
+
+def _default_bounds(robot, R) -> np.ndarray:
+    """Bounding box of ∩ᵢ {p : ‖p − (aᵢ − R bᵢ)‖ ≤ l_max,ᵢ}, which holds every feasible p."""
+    c = robot.a_A - robot.b_B @ R.T
+    lo = np.max(c - robot.l_max[:, None], axis=0)
+    hi = np.min(c + robot.l_max[:, None], axis=0)
+    empty = ~(lo < hi)
+    if np.any(empty):  # no position reaches all legs at this orientation: a box around home
+        s = float(np.max(robot.stroke))
+        lo = np.where(empty, robot.home_position - s, lo)
+        hi = np.where(empty, robot.home_position + s, hi)
+    return np.stack([lo, hi], axis=1)
+
+
+#: Cells per axis of the coarse pre-scan that shrinks the default box of the workspace grid.
+_PRESCAN = 24
+
+
+def _prescan_bounds(args, robot, R) -> np.ndarray:
+    """The ball box of `_default_bounds`, shrunk to the feasible cells of a coarse scan plus 3 cells."""
+    box = _default_bounds(robot, R)
+    h = (box[:, 1] - box[:, 0]) / _PRESCAN
+    axes = [_cell_centres(box[d, 0], box[d, 1], _PRESCAN) for d in range(3)]
+    P = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    codes, _, _ = _classify(args, P, np.broadcast_to(np.ascontiguousarray(R), (P.shape[0], 3, 3)))
+    feas = P[codes == CODE_FEASIBLE]
+    if feas.shape[0] == 0:
+        return box
+    lo = np.maximum(box[:, 0], feas.min(axis=0) - 3.0 * h)
+    hi = np.minimum(box[:, 1], feas.max(axis=0) + 3.0 * h)
+    return np.stack([lo, hi], axis=1)
+
+
+def _check_bounds(bounds, k: int, name: str = "bounds") -> np.ndarray:
+    b = as_float_array(bounds, name)
+    if b.shape != (k, 2):
+        raise DimensionError(f"{name} must have shape ({k}, 2) ([lo, hi] per axis); got shape {b.shape}")
+    if not np.all(np.isfinite(b)) or np.any(b[:, 0] >= b[:, 1]):
+        raise InvalidInputError(f"{name} must be finite with lo < hi on every axis; got {b.tolist()}")
+    return b
+
+
+def constant_orientation_workspace(robot, R=None, *, bounds=None, resolution=40, singularity_margin=0.0,
+                                   length_scale=None) -> WorkspaceResult:
+    """Positions of O_B reachable at a fixed orientation, on a regular grid (Taghirad §3.1).
+
+    Parameters
+    ----------
+    robot : ParallelRobot
+    R : array_like (3, 3), optional
+        The fixed ᴬR_B; default ``robot.home_rotation``.
+    bounds : array_like (3, 2), optional, keyword-only
+        Box [lo, hi] (m) per axis of {A}.  Default: start from the bounding box of the
+        intersection of the balls ‖p − (aᵢ − R ᴮbᵢ)‖ ≤ l_max,ᵢ (it contains every
+        feasible position at this orientation), scan it with 24 cells per axis and
+        keep the box of the feasible cells widened by 3 coarse cells.  Parts of the
+        workspace thinner than a coarse cell may be missed; pass ``bounds`` to be sure.
+    resolution : int or 3 ints, keyword-only
+        Number of cells per axis (≥ 2); the poses are the cell centres.
+    singularity_margin : float, keyword-only
+        Smallest admissible dexterity 1/κ(J_s) in [0, 1); 0 (default) skips the check.
+    length_scale : float, optional, keyword-only
+        L_c (m) of the scaled Jacobian; default ``robot.characteristic_length``.
+
+    Returns
+    -------
+    WorkspaceResult
+
+    Raises
+    ------
+    InvalidInputError
+        ``robot`` is not a `ParallelRobot`; ``R`` is not a rotation; bad ``bounds``,
+        ``resolution`` or ``singularity_margin``.
+    DimensionError
+        ``R`` or ``bounds`` has the wrong shape.
+
+    Notes
+    -----
+    ``volume`` = (feasible cells) × (cell volume).  The error estimate ``volume_error``
+    is half the volume of the boundary cells (cells with a face neighbour of the other
+    verdict, counted on both sides of the boundary): the true boundary runs through
+    that band, and a cell whose centre is classified wrongly lies in it.  It is an
+    estimate, not a bound, and shrinks like the cell size (O(h) relative error).
+
+    References
+    ----------
+    Taghirad §3.1 (workspace), §3.3c, §4.5; errata 3.6.
+
+    Examples
+    --------
+    >>> from parallel_robots import default_hexapod
+    >>> from parallel_robots.workspace import constant_orientation_workspace
+    >>> ws = constant_orientation_workspace(default_hexapod(), resolution=20)
+    >>> bool(ws.feasible.any()), ws.volume > ws.volume_error
+    (True, True)
+    """
+    check_robot(robot)
+    R = robot.home_rotation if R is None else as_rotations(R, "R")
+    if R.shape != (3, 3):
+        raise DimensionError(f"R must have shape (3, 3) (one orientation); got shape {R.shape}")
+    args = _kernel_args(robot, singularity_margin, length_scale)
+    b = _prescan_bounds(args, robot, R) if bounds is None else _check_bounds(bounds, 3)
+    n = _resolution(resolution, 3)
+    axes = tuple(_cell_centres(b[d, 0], b[d, 1], n[d]) for d in range(3))
+    P = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    Rf = np.broadcast_to(np.ascontiguousarray(R), (P.shape[0], 3, 3))
+    codes, index, _ = _classify(args, P, Rf)
+    codes = codes.reshape(n)
+    feas = codes == CODE_FEASIBLE
+    bd = np.empty(n, dtype=np.bool_)
+    K.boundary_mask(feas, bd)
+    cell = float(np.prod((b[:, 1] - b[:, 0]) / np.array(n)))
+    faces = (feas[0].any() or feas[-1].any() or feas[:, 0].any() or feas[:, -1].any()
+             or feas[:, :, 0].any() or feas[:, :, -1].any())
+    return WorkspaceResult(axes, b, np.array(R), feas, codes, index.reshape(n), bd, cell,
+                           float(np.count_nonzero(feas)) * cell, 0.5 * float(np.count_nonzero(bd)) * cell,
+                           bool(faces))
+
+
+# ---------------------------------------------------------------------------- orientation workspace
+def tilt_torsion_matrix(phi, theta, sigma) -> np.ndarray:
+    """R = Rz(φ) Ry(θ) Rz(σ − φ): tilt θ about the horizontal axis at azimuth φ + π/2, torsion σ.
+
+    Parameters
+    ----------
+    phi : array_like (...)
+        Azimuth φ of the tilt, rad.
+    theta : array_like (...)
+        Tilt θ (angle between the z axes of {A} and {B}), rad.
+    sigma : array_like (...)
+        Torsion σ, rad.
+
+    Returns
+    -------
+    ndarray (..., 3, 3)
+
+    Notes
+    -----
+    The tilt-and-torsion angles of Bonev: the platform's z axis is tilted by θ
+    towards the azimuth φ, then twisted by σ about it; for θ = 0 the rotation is a
+    pure torsion Rz(σ) whatever φ (no gimbal lock in the torsion).
+
+    References
+    ----------
+    Taghirad §2.3 (Euler angles, here z-y-z with the third angle σ − φ).
+
+    Examples
+    --------
+    >>> from parallel_robots.workspace import tilt_torsion_matrix
+    >>> tilt_torsion_matrix(0.3, 0.0, 0.5).round(6)[0, :2]
+    array([ 0.877583, -0.479426])
+    """
+    phi, theta, sigma = np.broadcast_arrays(*(as_float_array(x, nm) for x, nm in
+                                              ((phi, "phi"), (theta, "theta"), (sigma, "sigma"))))
+
+    def rz(t):
+        c, s = np.cos(t), np.sin(t)
+        z, o = np.zeros_like(t), np.ones_like(t)
+        return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
+
+    c, s = np.cos(theta), np.sin(theta)
+    z, o = np.zeros_like(theta), np.ones_like(theta)
+    ry = np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2)
+    return rz(phi) @ ry @ rz(sigma - phi)
+
+
+@dataclass(frozen=True)
+class OrientationWorkspaceResult:
+    """Orientations reachable at a fixed position (`orientation_workspace`).
+
+    Attributes
+    ----------
+    phi, theta, sigma : ndarray (n_φ,), (n_θ,), (n_σ,)
+        Cell-centre azimuth, tilt and torsion, rad.
+    p : ndarray (3,)
+        The fixed position of O_B, m.
+    R0 : ndarray (3, 3)
+        Reference orientation: the pose of cell (φ, θ, σ) is R(φ, θ, σ) · R0.
+    feasible : ndarray of bool (n_φ, n_θ, n_σ)
+    codes, index : ndarray (n_φ, n_θ, n_σ)
+        First violated limit and its leg / pair index.
+    volume : float
+        Σ over feasible cells of θ Δθ Δφ Δσ, rad³: the volume in the cylindrical
+        representation (θ radius, φ angle, σ height) of the tilt-torsion angles.
+    volume_error : float
+        Half that volume over the boundary cells, rad³.
+    """
+
+    phi: np.ndarray
+    theta: np.ndarray
+    sigma: np.ndarray
+    p: np.ndarray
+    R0: np.ndarray
+    feasible: np.ndarray
+    codes: np.ndarray
+    index: np.ndarray
+    volume: float
+    volume_error: float
+
+
+def orientation_workspace(robot, p=None, *, tilt_max, torsion_range, resolution=24, R0=None,
+                          singularity_margin=0.0, length_scale=None) -> OrientationWorkspaceResult:
+    """Orientations reachable with O_B held at ``p``, on a tilt-and-torsion grid (Taghirad §3.1).
+
+    Parameters
+    ----------
+    robot : ParallelRobot
+    p : array_like (3,), optional
+        Position of O_B in {A}, m; default ``robot.home_position``.
+    tilt_max : float, keyword-only
+        Largest tilt θ sampled, rad (0 < tilt_max ≤ π).
+    torsion_range : (float, float), keyword-only
+        [σ_min, σ_max] sampled, rad.
+    resolution : int or 3 ints, keyword-only
+        Cells along (φ, θ, σ); φ covers [−π, π), θ covers [0, tilt_max].
+    R0 : array_like (3, 3), optional, keyword-only
+        Reference orientation; the sampled poses are R(φ, θ, σ) · R0 (default
+        ``robot.home_rotation``), see `tilt_torsion_matrix`.
+    singularity_margin : float, keyword-only
+        Smallest admissible dexterity 1/κ(J_s) in [0, 1); 0 skips the check.
+    length_scale : float, optional, keyword-only
+        L_c, m; default ``robot.characteristic_length``.
+
+    Returns
+    -------
+    OrientationWorkspaceResult
+
+    Raises
+    ------
+    InvalidInputError
+        Bad ``tilt_max``, ``torsion_range``, ``resolution`` or ``singularity_margin``;
+        ``p`` not finite or ``R0`` not a rotation.
+    DimensionError
+        ``p``, ``R0`` or ``torsion_range`` has the wrong shape.
+
+    References
+    ----------
+    Taghirad §3.1, §2.3, §3.3c; errata 3.6.
+
+    Examples
+    --------
+    >>> from parallel_robots import default_hexapod
+    >>> from parallel_robots.workspace import orientation_workspace
+    >>> ow = orientation_workspace(default_hexapod(), tilt_max=0.6, torsion_range=(-0.6, 0.6), resolution=8)
+    >>> bool(ow.feasible.any()), bool(ow.feasible.all())
+    (True, False)
+    """
+    check_robot(robot)
+    p = robot.home_position if p is None else as_vectors(p, "p")
+    if p.shape != (3,):
+        raise DimensionError(f"p must have shape (3,) (one position); got shape {p.shape}")
+    R0 = robot.home_rotation if R0 is None else as_rotations(R0, "R0")
+    if R0.shape != (3, 3):
+        raise DimensionError(f"R0 must have shape (3, 3); got shape {R0.shape}")
+    tmax = as_positive_scalar(tilt_max, "tilt_max")
+    if tmax > np.pi:
+        raise InvalidInputError(f"tilt_max must be in (0, π] rad; got {tilt_max!r}")
+    tr = _check_bounds(np.reshape(as_float_array(torsion_range, "torsion_range"), (1, -1))
+                       if np.size(torsion_range) == 2 else torsion_range, 1, "torsion_range")[0]
+    args = _kernel_args(robot, singularity_margin, length_scale)
+    n = _resolution(resolution, 3)
+    phi = _cell_centres(-np.pi, np.pi, n[0])
+    theta = _cell_centres(0.0, tmax, n[1])
+    sigma = _cell_centres(tr[0], tr[1], n[2])
+    F, T, S = np.meshgrid(phi, theta, sigma, indexing="ij")
+    Rf = np.ascontiguousarray((tilt_torsion_matrix(F, T, S) @ R0).reshape(-1, 3, 3))
+    pf = np.broadcast_to(np.ascontiguousarray(p), (Rf.shape[0], 3))
+    codes, index, _ = _classify(args, pf, Rf)
+    codes = codes.reshape(n)
+    feas = codes == CODE_FEASIBLE
+    bd = np.empty(n, dtype=np.bool_)
+    K.boundary_mask(feas, bd)
+    dvol = T * (2 * np.pi / n[0]) * (tmax / n[1]) * ((tr[1] - tr[0]) / n[2])
+    return OrientationWorkspaceResult(phi, theta, sigma, np.array(p), np.array(R0), feas, codes, index.reshape(n),
+                                      float(np.sum(dvol[feas])), 0.5 * float(np.sum(dvol[bd])))
+
+
+# ---------------------------------------------------------------------------- axis limits
+@dataclass(frozen=True)
+class AxisLimits:
+    """Admissible range of one pose coordinate with the others fixed (`axis_limits`).
+
+    Attributes
+    ----------
+    axis : str
+        ``"x"``, ``"y"``, ``"z"`` (translation of O_B along {A}'s axis) or ``"rx"``,
+        ``"ry"``, ``"rz"`` (rotation about {A}'s axis through O_B).
+    lower, upper : float
+        Displacements t ≤ 0 ≤ t' from the given pose (m or rad) such that every pose
+        with displacement in [lower, upper] that was sampled is feasible; both end
+        poses are feasible.
+    lower_code, upper_code : int
+        Limit met just beyond each end (``CODE_*``; ``CODE_SEARCH_RANGE`` if none was
+        met within the search range).
+    lower_index, upper_index : int
+        Leg / pair index of that limit (−1 if none).
+    lower_constraint, upper_constraint : str
+        Readable names (`limiting_constraint_names`).
+    """
+
+    axis: str
+    lower: float
+    upper: float
+    lower_code: int
+    lower_index: int
+    upper_code: int
+    upper_index: int
+    lower_constraint: str
+    upper_constraint: str
+
+
+def displaced_pose(p, R, axis: str, t: float):
+    """Pose moved by t along ``axis`` (translation along / rotation about an {A} axis through O_B).
+
+    Parameters
+    ----------
+    p : ndarray (3,)
+        O_B in {A}, m.
+    R : ndarray (3, 3)
+        ᴬR_B.
+    axis : str
+        One of ``"x", "y", "z", "rx", "ry", "rz"``.
+    t : float
+        Displacement, m or rad.
+
+    Returns
+    -------
+    (ndarray (3,), ndarray (3, 3))
+
+    References
+    ----------
+    Taghirad §2.2 (rotation about a fixed axis).
+    """
+    d = _AXES.index(axis)
+    if d < 3:
+        q = np.array(p, dtype=float)
+        q[d] += t
+        return q, np.array(R, dtype=float)
+    i, j = [(1, 2), (2, 0), (0, 1)][d - 3]
+    c, s = np.cos(t), np.sin(t)
+    Q = np.eye(3)
+    Q[i, i] = c
+    Q[j, j] = c
+    Q[i, j] = -s
+    Q[j, i] = s
+    return np.array(p, dtype=float), Q @ R
+
+
+def axis_limits(robot, p, R, axis, *, search=None, n_steps=100, tol=1e-9, singularity_margin=0.0,
+                length_scale=None) -> AxisLimits:
+    """Admissible [min, max] of one pose coordinate, and the limit met at each end (Taghirad §3.1).
+
+    Parameters
+    ----------
+    robot : ParallelRobot
+    p : array_like (3,)
+        Position of O_B in {A}, m (must be feasible with ``R``).
+    R : array_like (3, 3)
+        Rotation ᴬR_B.
+    axis : str
+        ``"x"``, ``"y"``, ``"z"``: translation of O_B along that axis of {A};
+        ``"rx"``, ``"ry"``, ``"rz"``: rotation R ← Rot(axis, t) R about that axis of
+        {A} through O_B (p fixed).
+    search : float, optional, keyword-only
+        Largest displacement tried each way, m or rad.  Default: 2·max(l_max) for
+        translations (no feasible position is farther from another one) and π for
+        rotations.
+    n_steps : int, keyword-only
+        Samples per direction used to bracket the first limit (≥ 1).
+    tol : float, keyword-only
+        Width of the final bisection bracket, m or rad.
+    singularity_margin : float, keyword-only
+        Smallest admissible dexterity 1/κ(J_s) in [0, 1); 0 skips the check.
+    length_scale : float, optional, keyword-only
+        L_c, m; default ``robot.characteristic_length``.
+
+    Returns
+    -------
+    AxisLimits
+
+    Raises
+    ------
+    InvalidInputError
+        Unknown ``axis``; bad ``search``, ``n_steps``, ``tol`` or pose.
+    UnreachablePoseError
+        The given pose is not feasible.
+    DimensionError
+        ``p`` or ``R`` has the wrong shape.
+
+    Notes
+    -----
+    Each direction is sampled at ``search / n_steps`` spacing until the first
+    infeasible sample; the limit is then located by bisection on the feasibility
+    verdict to ``tol``.  An infeasible gap narrower than the spacing can be stepped
+    over (the set along a line need not be an interval).  This is the jog range a
+    hexapod controller displays for one axis.
+
+    References
+    ----------
+    Taghirad §3.1, §3.3c; errata 3.6.
+
+    Examples
+    --------
+    >>> from parallel_robots import default_hexapod
+    >>> from parallel_robots.workspace import axis_limits
+    >>> r = default_hexapod()
+    >>> lim = axis_limits(r, r.home_position, r.home_rotation, "z")
+    >>> lim.lower < 0 < lim.upper, lim.upper_constraint.startswith("stroke")
+    (True, True)
+    """
+    check_robot(robot)
+    if axis not in _AXES:
+        raise InvalidInputError(f"axis must be one of {_AXES}; got {axis!r}")
+    p = as_vectors(p, "p")
+    R = as_rotations(R, "R")
+    if p.shape != (3,) or R.shape != (3, 3):
+        raise DimensionError(f"p must have shape (3,) and R shape (3, 3) (one pose); got {p.shape}, {R.shape}")
+    if search is None:
+        search = 2.0 * float(np.max(robot.l_max)) if _AXES.index(axis) < 3 else np.pi
+    search = as_positive_scalar(search, "search")
+    if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 1:
+        raise InvalidInputError(f"n_steps must be an integer ≥ 1; got {n_steps!r}")
+    tol = as_positive_scalar(tol, "tol")
+    args = _kernel_args(robot, singularity_margin, length_scale)
+
+    def classify(ts):
+        poses = [displaced_pose(p, R, axis, float(t)) for t in ts]
+        pf = np.ascontiguousarray([q for q, _ in poses])
+        Rf = np.ascontiguousarray([Q for _, Q in poses])
+        codes, index, _ = _classify(args, pf, Rf)
+        return codes, index
+
+    c0, i0 = classify([0.0])
+    if c0[0] != CODE_FEASIBLE:
+        raise UnreachablePoseError(
+            "axis_limits needs a feasible starting pose; it violates the "
+            + limiting_constraint_names(int(c0[0]), int(i0[0]), robot))
+    ends = []
+    for sgn in (-1.0, 1.0):
+        ts = sgn * search * np.arange(1, n_steps + 1) / n_steps
+        codes, index = classify(ts)
+        bad = np.nonzero(codes != CODE_FEASIBLE)[0]
+        if bad.size == 0:
+            ends.append((float(ts[-1]), CODE_SEARCH_RANGE, -1))
+            continue
+        j = int(bad[0])
+        lo = 0.0 if j == 0 else float(ts[j - 1])
+        hi = float(ts[j])
+        code, idx = int(codes[j]), int(index[j])
+        while abs(hi - lo) > tol:
+            mid = 0.5 * (lo + hi)
+            if mid == lo or mid == hi:
+                break
+            cm, im = classify([mid])
+            if cm[0] == CODE_FEASIBLE:
+                lo = mid
+            else:
+                hi = mid
+                code, idx = int(cm[0]), int(im[0])
+        ends.append((lo, code, idx))
+    (lo_t, lo_c, lo_i), (hi_t, hi_c, hi_i) = ends
+    return AxisLimits(axis, lo_t, hi_t, lo_c, lo_i, hi_c, hi_i, limiting_constraint_names(lo_c, lo_i, robot),
+                      limiting_constraint_names(hi_c, hi_i, robot))
