@@ -450,6 +450,9 @@ def cmd_simulate(args):
 
     scn = _scenario(args.scenario)
     bar = _Bar(f"simulating {scn.name}", sys.stderr.isatty() or os.environ.get("PARALLEL_ROBOTS_PROGRESS") == "1")
+    if bar.enabled:
+        sys.stderr.write("preparing (the first run compiles the numerical kernels; later runs start at once)\n")
+        sys.stderr.flush()
     res, settings = run_scenario(scn, controller=args.controller, progress=bar)
     outdir = args.output or _new_dir(scn.name)
     try:
