@@ -156,3 +156,19 @@ def test_export_needs_inertia(tmp_path, capsys):
     pr.save_robot(pr.symmetric_6_6(1.0, 0.6, 15, 15, 1.0, degrees=True), path)
     assert main(["export", "mjcf", str(path)]) == 2
     assert "inertia" in capsys.readouterr().err
+
+
+def test_workspace_command(tmp_path, capsys):
+    out = tmp_path / "ws"
+    assert main(["workspace", "--resolution", "24", "-o", str(out), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    from parallel_robots.workspace import constant_orientation_workspace
+
+    ref = constant_orientation_workspace(pr.default_hexapod(), resolution=24)
+    assert d["volume_m3"] == pytest.approx(ref.volume) and d["volume_m3"] > 0
+    assert abs(sum(d["limiting_constraints"].values()) - 1.0) < 1e-9
+    z = np.load(out / "workspace.npz")
+    np.testing.assert_array_equal(z["feasible"], ref.feasible)
+    assert (out / "workspace.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert main(["workspace", "--resolution", "24", "-o", str(out)]) == 2  # never overwrites silently
+    assert main(["workspace", "--resolution", "1"]) == 2

@@ -108,6 +108,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("compare", help="run every motion controller on the same scenario and compare")
     p.add_argument("scenario", nargs="?", metavar="SCENARIO.toml", help="scenario file (default: embedded scenario)")
     p.add_argument("--json", action="store_true", help="machine-readable JSON")
+    p = sub.add_parser("workspace", help="constant-orientation workspace: volume, limiting constraints, slice plot")
+    _add_robot(p)
+    _add_pose(p, "orientation (only the orientation options are used)")
+    p.add_argument("--resolution", type=int, default=60, help="grid cells per axis (default 60)")
+    p.add_argument("--singularity-margin", type=float, default=0.0,
+                   help="also exclude poses with scaled dexterity 1/κ below this (default 0: off)")
+    p.add_argument("-o", "--output", metavar="OUTDIR", help="write workspace.npz and workspace.png here")
+    p.add_argument("--overwrite", action="store_true", help="replace files in OUTDIR")
     p = sub.add_parser("export", help="export the robot to another tool's format (mjcf: MuJoCo)")
     p.add_argument("format", choices=["mjcf"], help="output format")
     p.add_argument("robot", nargs="?", metavar="ROBOT.toml", help="robot file (default: the embedded hexapod)")
@@ -494,6 +502,76 @@ def cmd_compare(args):
     return f"scenario: {scn.name} ({scn.source}); each controller with its default gains\n\n" + summary_table(rows)
 
 
+def cmd_workspace(args):
+    from pathlib import Path
+
+    from .workspace import constant_orientation_workspace, limiting_constraint_names
+
+    robot = _robot(args.robot)
+    _, R = _pose(args, robot)
+    if not (2 <= args.resolution <= 400):
+        raise CLIError(f"--resolution must be between 2 and 400 cells per axis; got {args.resolution}")
+    ws = constant_orientation_workspace(robot, R, resolution=args.resolution,
+                                        singularity_margin=args.singularity_margin)
+    # which limit bounds the workspace: the first violated limit of the infeasible boundary cells
+    edge = ws.boundary & ~ws.feasible
+    names = limiting_constraint_names(ws.codes[edge], ws.index[edge], robot) if np.any(edge) else []
+    counts: dict[str, int] = {}
+    for n in np.atleast_1d(names):
+        counts[str(n)] = counts.get(str(n), 0) + 1
+    total = sum(counts.values()) or 1
+    limits = sorted(((k, v / total) for k, v in counts.items()), key=lambda kv: -kv[1])
+    outputs = []
+    if args.output:
+        out = Path(args.output)
+        out.mkdir(parents=True, exist_ok=True)
+        targets = [out / "workspace.npz", out / "workspace.png"]
+        if any(t.exists() for t in targets) and not args.overwrite:
+            raise CLIError(f"{out}: workspace.npz/png exist; use --overwrite or another -o folder")
+        from .control.scenario import _atomic
+
+        def npz(tmp):
+            with open(tmp, "wb") as fh:
+                np.savez(fh, x=ws.axes[0], y=ws.axes[1], z=ws.axes[2], feasible=ws.feasible, codes=ws.codes,
+                         index=ws.index, R=ws.R, volume=ws.volume, volume_error=ws.volume_error)
+
+        _atomic(targets[0], npz)
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(1, 2, figsize=(10, 4.5))
+        kz = int(np.argmax(ws.feasible.sum(axis=(0, 1))))
+        ext = [ws.bounds[0, 0], ws.bounds[0, 1], ws.bounds[1, 0], ws.bounds[1, 1]]
+        ax[0].imshow(ws.codes[:, :, kz].T, origin="lower", extent=ext, cmap="tab10", vmin=0, vmax=9)
+        ax[0].set_title(f"slice z = {ws.axes[2][kz]:.3f} m (0 = feasible, colour = first limit)")
+        ax[0].set_xlabel("x [m]")
+        ax[0].set_ylabel("y [m]")
+        ky = int(np.argmax(ws.feasible.sum(axis=(0, 2))))
+        ext2 = [ws.bounds[0, 0], ws.bounds[0, 1], ws.bounds[2, 0], ws.bounds[2, 1]]
+        ax[1].imshow(ws.codes[:, ky, :].T, origin="lower", extent=ext2, cmap="tab10", vmin=0, vmax=9)
+        ax[1].set_title(f"slice y = {ws.axes[1][ky]:.3f} m")
+        ax[1].set_xlabel("x [m]")
+        ax[1].set_ylabel("z [m]")
+        fig.tight_layout()
+        _atomic(targets[1], lambda tmp: fig.savefig(tmp, format="png", dpi=90))
+        plt.close(fig)
+        outputs = [str(t) for t in targets]
+    d = {"robot": robot.name, "rotation": R.tolist(), "resolution": args.resolution, "volume_m3": ws.volume,
+         "volume_error_m3": ws.volume_error, "truncated": bool(ws.truncated),
+         "limiting_constraints": {k: v for k, v in limits}, "outputs": outputs}
+    if args.json:
+        return d
+    txt = [f"robot: {robot.name}; constant-orientation workspace on a {args.resolution}³ grid",
+           f"volume: {ws.volume:.5g} ± {ws.volume_error:.2g} m³" + (" (the box may cut it)" if ws.truncated else ""),
+           "", "limiting constraints on the boundary:"]
+    txt += [f"  {100 * v:5.1f} %  {k}" for k, v in limits[:10]]
+    if outputs:
+        txt.append(f"\noutputs: {', '.join(outputs)}")
+    return "\n".join(txt)
+
+
 def cmd_export(args):
     from .mujoco_io import export_mjcf
 
@@ -519,7 +597,8 @@ def _violations_of(args) -> list[str]:
 
 
 COMMANDS = {"info": cmd_info, "ik": cmd_ik, "fk": cmd_fk, "analyze": cmd_analyze, "forces": cmd_forces,
-            "export": cmd_export, "simulate": cmd_simulate, "compare": cmd_compare}
+            "export": cmd_export, "simulate": cmd_simulate, "compare": cmd_compare,
+            "workspace": cmd_workspace}
 
 
 _VALUE_OPTIONS = {"--position", "--rotvec", "--euler", "--quat", "--matrix", "--legs"}
