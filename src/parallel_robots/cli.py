@@ -530,10 +530,9 @@ def cmd_workspace(args):
             raise CLIError(f"{out}: workspace.npz/png exist; use --overwrite or another -o folder")
         from .control.scenario import _atomic
 
-        def npz(tmp):
-            with open(tmp, "wb") as fh:
-                np.savez(fh, x=ws.axes[0], y=ws.axes[1], z=ws.axes[2], feasible=ws.feasible, codes=ws.codes,
-                         index=ws.index, R=ws.R, volume=ws.volume, volume_error=ws.volume_error)
+        def npz(fh):
+            np.savez(fh, x=ws.axes[0], y=ws.axes[1], z=ws.axes[2], feasible=ws.feasible, codes=ws.codes,
+                     index=ws.index, R=ws.R, volume=ws.volume, volume_error=ws.volume_error)
 
         _atomic(targets[0], npz)
         import matplotlib
@@ -555,7 +554,7 @@ def cmd_workspace(args):
         ax[1].set_xlabel("x [m]")
         ax[1].set_ylabel("z [m]")
         fig.tight_layout()
-        _atomic(targets[1], lambda tmp: fig.savefig(tmp, format="png", dpi=90))
+        _atomic(targets[1], lambda fh: fig.savefig(fh, format="png", dpi=90))
         plt.close(fig)
         outputs = [str(t) for t in targets]
     d = {"robot": robot.name, "rotation": R.tolist(), "resolution": args.resolution, "volume_m3": ws.volume,

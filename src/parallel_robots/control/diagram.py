@@ -50,16 +50,14 @@ import contextlib
 import dataclasses
 import heapq
 import math
-import os
-import tempfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from types import MappingProxyType
 from typing import NamedTuple
 
 import numpy as np
 
+from .._files import atomic_write
 from ..exceptions import DimensionError, InvalidInputError
 from .blocks import Block, DiagramError, PortSpec
 
@@ -729,20 +727,7 @@ class DiagramResult:
 
 
 def _atomic_write(path, writer: Callable) -> None:
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            writer(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    atomic_write(path, writer)
 
 
 def _input_function(name: str, value, spec: PortSpec) -> Callable:

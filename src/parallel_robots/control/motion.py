@@ -27,7 +27,7 @@ import numpy as np
 
 from .._validation import as_positive_scalar
 from ..dynamics.closed_form import pack_parameters
-from ..dynamics.simulate import SimulationStatus
+from ..dynamics.simulate import SimulationStatus, _limits
 from ..dynamics.trajectory import Trajectory
 from ..exceptions import InvalidInputError
 from ..kinematics._common import check_robot
@@ -164,13 +164,6 @@ def _gain(x, name, n):
     if g.shape != (n, n) or not np.all(np.isfinite(g)):
         raise InvalidInputError(f"{name} must be a number, {n} numbers or a {n}×{n} matrix; got shape {g.shape}")
     return np.ascontiguousarray(g)
-
-
-def _limits(robot):
-    cb = np.where(np.isinf(robot.base_joint_max_angle), -2.0, np.cos(np.minimum(robot.base_joint_max_angle, np.pi)))
-    cp = np.where(np.isinf(robot.platform_joint_max_angle), -2.0,
-                  np.cos(np.minimum(robot.platform_joint_max_angle, np.pi)))
-    return cb, cp
 
 
 def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, model=None, period=1e-3, dt=None,

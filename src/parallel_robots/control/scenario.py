@@ -53,14 +53,13 @@ from __future__ import annotations
 import copy
 import json
 import math
-import os
-import tempfile
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from .._files import atomic_write
 from ..exceptions import InvalidInputError, RobotFileError
 from .motion import CONTROLLERS, MotionControlResult, SensorNoise, run_motion_control
 
@@ -352,15 +351,8 @@ def summary_table(rows: list[tuple[str, dict]]) -> str:
 
 
 def _atomic(path: Path, write):
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=str(path.parent))
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Atomic write where ``write(fh)`` receives a binary file handle (see `parallel_robots._files`)."""
+    atomic_write(path, write)
 
 
 def write_outputs(res: MotionControlResult, settings: dict, outdir, *, overwrite=False) -> list[Path]:
@@ -403,19 +395,17 @@ def write_outputs(res: MotionControlResult, settings: dict, outdir, *, overwrite
         data = np.column_stack([data, res.theta])
     paths = []
 
-    def csv(tmp):
-        np.savetxt(tmp, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
+    def csv(fh):
+        np.savetxt(fh, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
 
-    def npz(tmp):
-        with open(tmp, "wb") as fh:
-            extra = {} if res.theta is None else {"theta": res.theta}
-            np.savez(fh, t=res.t, p=res.p, R=res.R, V=res.V, p_d=res.p_d, R_d=res.R_d, V_d=res.V_d, tau=res.tau,
-                     e_position=res.e_position, e_orientation=res.e_orientation, l=res.l, **extra)
+    def npz(fh):
+        extra = {} if res.theta is None else {"theta": res.theta}
+        np.savez(fh, t=res.t, p=res.p, R=res.R, V=res.V, p_d=res.p_d, R_d=res.R_d, V_d=res.V_d, tau=res.tau,
+                 e_position=res.e_position, e_orientation=res.e_orientation, l=res.l, **extra)
 
-    def js(tmp):
-        with open(tmp, "w", encoding="utf-8") as fh:
-            json.dump({"settings": settings, "status": res.status.name, "message": res.message,
-                       "metrics": res.metrics}, fh, indent=2)
+    def js(fh):
+        fh.write(json.dumps({"settings": settings, "status": res.status.name, "message": res.message,
+                             "metrics": res.metrics}, indent=2).encode("utf-8"))
 
     for name, fn in (("timeseries.csv", csv), ("timeseries.npz", npz), ("summary.json", js)):
         _atomic(out / name, fn)
@@ -434,7 +424,7 @@ def write_outputs(res: MotionControlResult, settings: dict, outdir, *, overwrite
     ax[1].set_xlabel("t [s]")
     fig.suptitle(f"{settings.get('controller')}: tracking error (e_x = x_d − x)")
     fig.tight_layout()
-    _atomic(out / "tracking_error.png", lambda tmp: fig.savefig(tmp, format="png", dpi=100))
+    _atomic(out / "tracking_error.png", lambda fh: fig.savefig(fh, format="png", dpi=100))
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(8, 4))
     ax.plot(res.t, res.tau)
@@ -442,7 +432,7 @@ def write_outputs(res: MotionControlResult, settings: dict, outdir, *, overwrite
     ax.set_ylabel("actuator force τ [N]")
     ax.legend([f"leg {i + 1}" for i in range(n)], ncol=3, loc="upper right")
     fig.tight_layout()
-    _atomic(out / "actuator_forces.png", lambda tmp: fig.savefig(tmp, format="png", dpi=100))
+    _atomic(out / "actuator_forces.png", lambda fh: fig.savefig(fh, format="png", dpi=100))
     plt.close(fig)
     paths += [out / "tracking_error.png", out / "actuator_forces.png"]
     return paths

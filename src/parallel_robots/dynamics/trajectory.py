@@ -364,8 +364,7 @@ def write_actuator_csv(report: ActuatorReport, path, *, overwrite=False) -> Path
     ----------
     Taghirad §5.3b, eq. (101) (the quantities written).
     """
-    import os
-    import tempfile
+    from .._files import atomic_write
 
     path = Path(path)
     if path.exists() and not overwrite:
@@ -374,16 +373,10 @@ def write_actuator_csv(report: ActuatorReport, path, *, overwrite=False) -> Path
     cols = (["t"] + [f"tau{i + 1}" for i in range(n)] + [f"l{i + 1}" for i in range(n)]
             + [f"ldot{i + 1}" for i in range(n)] + [f"power{i + 1}" for i in range(n)])
     data = np.column_stack([report.t, report.tau, report.l, report.l_dot, report.power])
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=str(path.parent) or ".")
-    try:
-        with os.fdopen(fd, "w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow(cols)
-            for row in data:
-                w.writerow([repr(float(x)) for x in row])
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    def write(fh):
+        w = csv.writer(fh)
+        w.writerow(cols)
+        for row in data:
+            w.writerow([repr(float(x)) for x in row])
+
+    return atomic_write(path, write, text=True)

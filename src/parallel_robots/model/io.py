@@ -64,13 +64,12 @@ from __future__ import annotations
 import difflib
 import json
 import math
-import os
-import tempfile
 import tomllib
 from pathlib import Path
 
 import numpy as np
 
+from .._files import atomic_write
 from ..exceptions import GeometryError, RobotFileError
 from .inertia import LegInertia, PlatformInertia
 from .presets import symmetric_points
@@ -463,15 +462,4 @@ def save_robot(robot: ParallelRobot, path, *, overwrite: bool = False) -> Path:
     if p.exists() and not overwrite:
         raise FileExistsError(f"{p} exists; pass overwrite=True to replace it")
     text = robot_to_toml(robot)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent if str(p.parent) else ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, p)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return p
+    return atomic_write(p, lambda fh: fh.write(text), text=True)
