@@ -33,6 +33,7 @@ WS_RES = 100  # cells per axis: 10⁶ poses
 WS_MARGIN = 0.05
 WS_PAYLOAD = 300.0  # kg
 WS_FORCE = 3000.0  # N
+WS_CHUNK = int(os.environ.get("WS_CHUNK", 262144))  # the library's default chunk size: 4 chunks of the 10⁶ grid
 
 _SUBPROCESS = r"""
 import json, sys, time
@@ -47,7 +48,7 @@ r = default_hexapod()
 r = r.replace(actuators=Actuators(stiffness=r.stiffness, force=(-{force}, {force})))
 box = np.array({box!r})
 kw = dict(bounds=box, resolution={res}, load=StaticLoad({payload}), singularity_margin={margin},
-          executor=LocalExecutor(parallel_kernels=True), chunk_size=10 ** 7)
+          executor=LocalExecutor(parallel_kernels=True), chunk_size={chunk})
 ws = constant_orientation_workspace(r, **kw)
 ts = []
 for _ in range({repeats}):
@@ -141,7 +142,7 @@ class WorkspaceBenchmarks:
         out = [np.empty(Ntot, np.int8), np.empty(Ntot, np.int64), np.empty(Ntot, np.int64), np.empty(Ntot)]
 
         def grid_serial():
-            WK.classify_range(a, b, WK.MODE_CONSTANT, np.zeros((1, 3)), x, y, z, Rs, 0, Ntot, *rest, *out)
+            WK.classify_range(a, b, WK.MODE_CONSTANT, np.zeros((1, 3)), x, y, z, Rs, 0, Ntot, 1, 1, *rest, *out)
 
         # correctness: numpy baseline verdicts on a subset, and the feasible poses
         rng = np.random.default_rng(0)
@@ -164,7 +165,7 @@ class WorkspaceBenchmarks:
         outf = [np.empty(nf, np.int8), np.empty(nf, np.int64), np.empty(nf, np.int64), np.empty(nf)]
 
         def list_serial():
-            WK.classify_range(a, b, WK.MODE_LIST, Pf, x, y, z, Rf, 0, nf, *rest, *outf)
+            WK.classify_range(a, b, WK.MODE_LIST, Pf, x, y, z, Rf, 0, nf, 1, 1, *rest, *outf)
 
         nbf = min(nf, Nb)
         ref_f = numpy_full_check(robot, Pf[:nbf], Rf[:nbf], WS_MARGIN, load_arr)
@@ -194,7 +195,7 @@ class WorkspaceBenchmarks:
         env = dict(os.environ)
         env["NUMBA_NUM_THREADS"] = str(os.cpu_count() or 1)
         code = _SUBPROCESS.format(path=sys.path, force=WS_FORCE, box=box.tolist(), res=WS_RES, payload=WS_PAYLOAD,
-                                  margin=WS_MARGIN, repeats=self.cfg["repeats"])
+                                  margin=WS_MARGIN, repeats=self.cfg["repeats"], chunk=WS_CHUNK)
         proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
         if proc.returncode != 0:
             raise RuntimeError(f"parallel sweep subprocess failed: {proc.stderr.strip().splitlines()[-1:]}")
@@ -223,7 +224,7 @@ class WorkspaceBenchmarks:
 
             def sweep_dask():
                 return constant_orientation_workspace(robot, bounds=box, resolution=WS_RES, executor=dex,
-                                                      chunk_size=Ntot // 8, **kw)
+                                                      chunk_size=WS_CHUNK, **kw)
 
             wd = sweep_dask()  # warm-up: workers import and load the compiled kernels
             if not np.array_equal(wd.codes, ws.codes):

@@ -36,9 +36,13 @@ class Executor(abc.ABC):
     parallel_kernels : bool
         Whether a task should run the multi-threaded kernels (true when the executor
         itself does not run tasks in parallel).
+    moves_results : bool
+        Whether results travel between processes (tasks then return compact encodings
+        where they have one, e.g. a sweep chunk's run-length form).
     """
 
     parallel_kernels: bool = False
+    moves_results: bool = False
 
     def map(self, fn: Callable, iterable: Iterable) -> list:
         """``[fn(x) for x in iterable]``, in order (the signature scipy's ``workers=`` expects).
@@ -175,6 +179,7 @@ class DaskExecutor(Executor):
                 "the Dask executor needs dask.distributed: pip install 'parallel-robots[dask]'") from None
         self._distributed = distributed
         self.parallel_kernels = bool(parallel_kernels)
+        self.moves_results = True
         if client is None:
             try:
                 client = distributed.Client(address, timeout=f"{float(timeout)}s")
@@ -210,6 +215,10 @@ class DaskExecutor(Executor):
         Not from the book: execution infrastructure.
         """
         futures = self.client.map(fn, list(items), pure=False)
+        # the previous call's futures are released only now, in the same batch as this
+        # submission: released at the end of that call, their message would hold this
+        # submission back for the client's batching interval (10 ms)
+        self._held = futures
         where = {f.key: i for i, f in enumerate(futures)}
         try:
             for fut, res in self._distributed.as_completed(futures, with_results=True):

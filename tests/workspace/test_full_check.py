@@ -137,7 +137,7 @@ def test_serial_and_parallel_kernels_agree(robot):
         for kern in (K.classify_range, K.classify_range_parallel):
             o = [np.empty(N - 100, np.int8), np.empty(N - 100, np.int64), np.empty(N - 100, np.int64),
                  np.empty(N - 100)]
-            kern(a, b, mode, np.zeros((1, 3)), *axes, Rs, 100, N, *rest, *o)
+            kern(a, b, mode, np.zeros((1, 3)), *axes, Rs, 100, N - 100, 1, 1, *rest, *o)
             outs.append(o)
         for u, v in zip(outs[0], outs[1], strict=True):
             np.testing.assert_array_equal(u, v)

@@ -67,9 +67,10 @@ _BLOCK = 512  # poses per prange block
 _STRIDE = 2147483647  # prime (2^31 - 1), larger than any block count
 
 
-def _classify_impl(a, b, mode, P, x, y, z, Rs, start, stop, l_min, l_max, ax_b, ax_p, cos_b_max, cos_p_max, pairs,
-                   diameter, dex_min, measure, L_c, load, f_min, f_max, codes_out, index_out, orient_out, margin_out):
-    """First violated limit of poses [start, stop): the one implementation behind every kernel.
+def _classify_impl(a, b, mode, P, x, y, z, Rs, start, n_poses, group, step, l_min, l_max, ax_b, ax_p, cos_b_max,
+                   cos_p_max, pairs, diameter, dex_min, measure, L_c, load, f_min, f_max, codes_out, index_out,
+                   orient_out, margin_out):
+    """First violated limit of ``n_poses`` poses from ``start``: the one implementation behind every kernel.
 
     Parameters (all float64 unless said; n legs, M pairs)
     ----------
@@ -89,8 +90,12 @@ def _classify_impl(a, b, mode, P, x, y, z, Rs, start, stop, l_min, l_max, ax_b, 
         Grid axes (grid modes; ignored in ``MODE_LIST``).
     Rs : (N, 3, 3) or (m, 3, 3)
         Orientations ᴬR_B.
-    start, stop : int
-        Pose range; outputs have length stop − start.
+    start, n_poses, group, step : int
+        Which poses: output row t (0 ≤ t < n_poses) is pose
+        k = start + (t // group)·group·step + t % group — ``n_poses`` consecutive poses
+        from ``start`` when ``step == 1``; with ``step = C`` the groups of ``group``
+        poses number start/group, start/group + C, … (one of C interleaved chunks of a
+        sweep, `workspace.sweep`).  Outputs have length ``n_poses``.
     l_min, l_max : (n,)
         Stroke, m.
     ax_b : (n, 3), ax_p : (n, 3)
@@ -114,24 +119,26 @@ def _classify_impl(a, b, mode, P, x, y, z, Rs, start, stop, l_min, l_max, ax_b, 
     codes_out : int8
         1 stroke, 2 base joint cone, 3 platform joint cone, 4 leg-leg collision,
         5 singularity margin, 6 actuator force, 0 none.
-    index_out : int64
+    index_out : signed int (int64, or a smaller type that holds n and M)
         Zero-based leg (codes 1-3, 6), row of ``pairs`` (code 4), −1 otherwise.
-    orient_out : int64
+    orient_out : signed int (int64, or a smaller type that holds the number of rows of Rs)
         Row of ``Rs`` that decided the verdict (−1: none / ``MODE_LIST``).
-    margin_out : float64
+    margin_out : float64, length n_poses or 0
         Smallest singularity measure over the orientations where it was computed
-        (poses passing checks 1-4 with ``dex_min > 0``), NaN if none.
+        (poses passing checks 1-4 with ``dex_min > 0``), NaN if none; not written
+        when empty.
     """
     n = a.shape[0]
     ny = y.shape[0]
     nz = z.shape[0]
     nR = 1 if mode == MODE_LIST else Rs.shape[0]
-    total = stop - start
+    total = n_poses
     nblk = (total + _BLOCK - 1) // _BLOCK
     check_force = load.shape[0] > 0
     need_J = dex_min > 0.0 or check_force
     inv_L = 1.0 / L_c
     d2 = diameter * diameter
+    keep_margin = margin_out.shape[0] > 0
     for blk in prange(nblk):
         Bw = np.empty((n, 3))
         S = np.empty((n, 3))
@@ -149,8 +156,10 @@ def _classify_impl(a, b, mode, P, x, y, z, Rs, start, stop, l_min, l_max, ax_b, 
         # prange's contiguous share of each thread mixes cheap rejected poses with costly feasible ones
         lo = ((blk * _STRIDE) % nblk) * _BLOCK
         hi = min(total, lo + _BLOCK)
+        o_g = lo % group  # offset of pose t in its group, and its pose number k
+        k = start + (lo // group) * group * step + o_g
+        jump = group * (step - 1)
         for t in range(lo, hi):
-            k = start + t
             if mode == MODE_LIST:
                 px = P[k, 0]
                 py = P[k, 1]
@@ -447,11 +456,48 @@ def _classify_impl(a, b, mode, P, x, y, z, Rs, start, stop, l_min, l_max, ax_b, 
             codes_out[t] = v_code
             index_out[t] = v_index
             orient_out[t] = v_orient
-            margin_out[t] = v_margin
+            if keep_margin:
+                margin_out[t] = v_margin
+            o_g += 1
+            k += 1
+            if o_g == group:
+                o_g = 0
+                k += jump
 
 
 classify_range = njit(cache=True, nogil=True)(_classify_impl)
 classify_range_parallel = njit(cache=True, nogil=True, parallel=True)(_classify_impl)
+
+@njit(cache=True, nogil=True)
+def place_runs(starts, n, v_code, v_index, v_orient, start, group, step, codes, index, orient):
+    """Expand a chunk's run-length result into the flat grid arrays (the inverse of `sweep._Runs.encode`).
+
+    Run j covers chunk rows starts[j] … starts[j + 1] − 1 (the last run ends at row n)
+    and has the values ``v_code[j], v_index[j], v_orient[j]``; chunk row t is grid point
+    k = start + (t // group)·group·step + t % group (as in `_classify_impl`).
+    """
+    nr = starts.shape[0]
+    jump = group * (step - 1)
+    for j in range(nr):
+        t = starts[j]
+        t1 = starts[j + 1] if j + 1 < nr else n
+        c = v_code[j]
+        ii = v_index[j]
+        oo = v_orient[j]
+        o_g = t % group
+        k = start + (t // group) * group * step + o_g
+        while t < t1:  # contiguous stretches: the rest of the run or of its group
+            m = min(t1 - t, group - o_g)
+            codes[k:k + m] = c
+            index[k:k + m] = ii
+            orient[k:k + m] = oo
+            t += m
+            k += m
+            o_g += m
+            if o_g == group:
+                o_g = 0
+                k += jump
+
 
 @njit(cache=True)
 def boundary_mask(feas, out):

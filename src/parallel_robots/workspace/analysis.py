@@ -150,7 +150,7 @@ def _classify(args, pf, Rf):
     index = np.empty(N, dtype=np.int64)
     orient = np.empty(N, dtype=np.int64)
     margin = np.empty(N)
-    K.classify_range(a, b, K.MODE_LIST, pf, _NO_AXIS, _NO_AXIS, _NO_AXIS, Rf, 0, N, *rest, codes, index, orient,
+    K.classify_range(a, b, K.MODE_LIST, pf, _NO_AXIS, _NO_AXIS, _NO_AXIS, Rf, 0, N, 1, 1, *rest, codes, index, orient,
                      margin)
     return codes, index, margin
 
@@ -361,8 +361,9 @@ class WorkspaceResult:
         Limiting constraint (``CODE_*``): for ``"constant"`` and ``"dexterous"`` the
         first limit of the first failing orientation; for ``"reachable"`` the most
         frequent limit over the orientation set.
-    index : ndarray of int64 (n_x, n_y, n_z)
-        Leg or collision-pair index of that limit (−1 when feasible).
+    index : ndarray of signed int (n_x, n_y, n_z)
+        Leg or collision-pair index of that limit (−1 when feasible); the smallest
+        signed integer type that holds it (int8 for a hexapod).
     boundary : ndarray of bool (n_x, n_y, n_z)
         Cells with a face neighbour of the other verdict.
     cell_volume : float
@@ -377,10 +378,11 @@ class WorkspaceResult:
         ``"constant"``, ``"reachable"`` or ``"dexterous"``.
     orientations : ndarray (m, 3, 3)
         The orientation set (one row for ``"constant"``).
-    orientation_index : ndarray of int64 (n_x, n_y, n_z)
+    orientation_index : ndarray of signed int (n_x, n_y, n_z)
         Row of ``orientations`` behind the verdict: the first failing one
         (``"constant"``/``"dexterous"``), the first feasible one or the first failing
         by the reported limit (``"reachable"``); −1 for a feasible constant/dexterous cell.
+        Smallest signed integer type that holds it (int8 up to 127 orientations).
     """
 
     axes: tuple

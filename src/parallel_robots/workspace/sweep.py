@@ -2,8 +2,12 @@
 
 A sweep classifies every point of a regular position grid × an orientation set (the
 verdict of a constant-orientation, reachable or dexterous workspace, see
-`workspace._kernels`).  The flat grid is cut into chunks of consecutive points; each
-chunk is one task of an `parallel_robots.executors.Executor`.
+`workspace._kernels`).  The flat grid (C order) is cut into groups of `GROUP`
+consecutive points and the C chunks take the groups in turn (chunk c: groups c, c + C,
+c + 2C, …), so every chunk samples the whole grid: feasible poses cost several times
+what rejected ones do and sit together, and contiguous chunks would leave one worker
+with the workspace and another with empty space.  Each chunk is one task of an
+`parallel_robots.executors.Executor`.
 
 With an output directory the sweep is *incremental*: ``manifest.json`` (written first)
 holds a fingerprint — a SHA-256 of every kernel input: robot geometry and limits,
@@ -33,8 +37,10 @@ from . import _kernels as K
 __all__ = ["GridTask", "run_grid_sweep", "SWEEP_FORMAT"]
 
 #: Version tag of the manifest and chunk layout (part of the fingerprint).
-SWEEP_FORMAT = "parallel-robots-sweep/1"
+SWEEP_FORMAT = "parallel-robots-sweep/2"
 _MANIFEST = "manifest.json"
+#: Consecutive grid points per group of the interleaved chunk layout (fewer when the chunk size is smaller).
+GROUP = 512
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,21 +82,70 @@ class GridTask:
         return h.hexdigest()
 
 
-def _run_chunk(task: GridTask, parallel: bool, bounds: tuple[int, int]):
-    """Classify the grid points [start, stop) of ``task`` (module level: picklable for Dask)."""
-    start, stop = bounds
+def _run_chunk(task: GridTask, parallel: bool, part: tuple[int, int, int, int], compact: bool = False):
+    """Classify one chunk of ``task`` (module level: picklable for Dask).
+
+    ``part = (start, n, group, step)``: n grid points, in groups of ``group`` from flat
+    index ``start``, every ``step``-th group (`_Layout.part`).  Returns ``(codes, index,
+    orient)`` in the smallest integer types that hold them, or, with ``compact``
+    (results that travel between processes), their `_Runs` encoding when that is
+    smaller.
+    """
+    start, n, group, step = part
     a, b, *rest = task.args
-    n = stop - start
+    ti, to = _index_dtypes(task)
     codes = np.empty(n, dtype=np.int8)
-    index = np.empty(n, dtype=np.int64)
-    orient = np.empty(n, dtype=np.int64)
-    margin = np.empty(n)
+    index = np.empty(n, dtype=ti)
+    orient = np.empty(n, dtype=to)
     kern = K.classify_range_parallel if parallel else K.classify_range
     x, y, z = task.axes
-    kern(a, b, task.mode, _NO_P, x, y, z, task.orientations, start, stop, *rest, codes, index, orient, margin)
-    # compact for transfer and storage (leg/pair indices and orientation rows are small)
-    return codes, index.astype(_small_int(max(task.args[8].shape[0], task.args[0].shape[0]))), \
-        orient.astype(_small_int(task.orientations.shape[0]))
+    kern(a, b, task.mode, _NO_P, x, y, z, task.orientations, start, n, group, step, *rest, codes, index, orient,
+         _NO_MARGIN)
+    res = codes, index, orient
+    return _Runs.encode(*res) if compact else res
+
+
+def _index_dtypes(task: GridTask):
+    """Types of a sweep's leg/pair index and orientation row arrays (the smallest that hold them)."""
+    return _small_int(max(task.args[8].shape[0], task.args[0].shape[0])), _small_int(task.orientations.shape[0])
+
+
+@dataclass(frozen=True, eq=False)
+class _Runs:
+    """Run-length form of a chunk's ``(codes, index, orient)`` (what a remote task returns).
+
+    Workspaces are a few connected regions: along the flat grid order the verdict changes
+    rarely (the default 10⁶-cell sweep has ~4 % as many runs as cells), so a chunk
+    travels as its run starts and one value triple per run — 7 bytes a run against 3
+    bytes a cell.  `encode` keeps the plain arrays when they are smaller.
+    """
+
+    n: int
+    starts: np.ndarray
+    values: tuple
+
+    @staticmethod
+    def encode(codes, index, orient):
+        n = codes.shape[0]
+        if n == 0:
+            return codes, index, orient
+        change = np.empty(n, dtype=bool)
+        change[0] = True
+        np.not_equal(codes[1:], codes[:-1], out=change[1:])
+        change[1:] |= index[1:] != index[:-1]
+        change[1:] |= orient[1:] != orient[:-1]
+        starts = np.flatnonzero(change)
+        width = 4 if n <= np.iinfo(np.int32).max else 8
+        if starts.size * (width + codes.itemsize + index.itemsize + orient.itemsize) >= \
+                n * (codes.itemsize + index.itemsize + orient.itemsize):
+            return codes, index, orient
+        return _Runs(n, starts.astype(np.int32 if width == 4 else np.int64),
+                     (codes[starts], index[starts], orient[starts]))
+
+    def decode(self):
+        """The plain ``(codes, index, orient)`` arrays."""
+        lengths = np.diff(np.append(self.starts, self.n))
+        return tuple(np.repeat(v, lengths) for v in self.values)
 
 
 def _small_int(n: int):
@@ -102,6 +157,45 @@ def _small_int(n: int):
 
 
 _NO_P = np.zeros((1, 3))  # pose list unused in the grid modes
+_NO_MARGIN = np.empty(0)  # the sweeps keep no singularity measure
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """The interleaved chunking of n_points grid points (module docstring)."""
+
+    n_points: int
+    chunk_size: int
+
+    @property
+    def group(self) -> int:
+        return min(GROUP, self.chunk_size)
+
+    @property
+    def n_groups(self) -> int:
+        return -(-self.n_points // self.group)
+
+    @property
+    def n_chunks(self) -> int:
+        return -(-self.n_points // self.chunk_size)
+
+    def part(self, c: int) -> tuple[int, int, int, int]:
+        """``(start, n, group, step)`` of chunk c (the kernel's pose selection)."""
+        g, C, G = self.group, self.n_chunks, self.n_groups
+        n = len(range(c, G, C)) * g
+        if (G - 1) % C == c:  # owns the last group, which may be short
+            n -= G * g - self.n_points
+        return c * g, n, g, C
+
+    def place(self, outs, c: int, res) -> None:
+        """Write chunk c's arrays ``res`` into the flat grid arrays ``outs``."""
+        g, C = self.group, self.n_chunks
+        full = self.n_points // g
+        m = len(range(c, full, C))
+        for o, r in zip(outs, res, strict=True):
+            o[:full * g].reshape(full, g)[c::C] = r[:m * g].reshape(m, g)
+            if r.shape[0] > m * g:  # the short last group
+                o[full * g:] = r[m * g:]
 
 
 def _chunk_path(out: Path, c: int) -> Path:
@@ -138,25 +232,25 @@ def _prepare_dir(out: Path, manifest: dict, resume: bool) -> None:
     atomic_write(mpath, lambda fh: fh.write(json.dumps(manifest, indent=2) + "\n"), text=True)
 
 
-def _write_chunk(path: Path, c: int, bounds, res) -> None:
+def _write_chunk(path: Path, c: int, part, res) -> None:
     codes, index, orient = res
 
     def w(fh):
-        np.savez(fh, chunk=c, start=bounds[0], stop=bounds[1], codes=codes, index=index, orient=orient)
+        np.savez(fh, chunk=c, part=np.asarray(part, dtype=np.int64), codes=codes, index=index, orient=orient)
 
     atomic_write(path, w)
 
 
-def _read_chunk(path: Path, c: int, bounds):
+def _read_chunk(path: Path, c: int, part):
     try:
         with np.load(path) as z:
-            meta = (int(z["chunk"]), int(z["start"]), int(z["stop"]))
+            meta = (int(z["chunk"]), *(int(v) for v in z["part"]))
             res = z["codes"].copy(), z["index"].copy(), z["orient"].copy()
     except Exception as e:  # a damaged file (the sweep itself only writes them atomically)
         raise InvalidInputError(f"{path}: unreadable chunk file ({type(e).__name__}); delete it and resume to "
                                 "recompute that chunk") from None
-    n = bounds[1] - bounds[0]
-    if meta != (c, bounds[0], bounds[1]) or any(r.shape != (n,) for r in res):
+    n = part[1]
+    if meta != (c, *part) or any(r.shape != (n,) for r in res):
         raise InvalidInputError(f"{path}: chunk file does not match the manifest's chunking")
     return res
 
@@ -172,7 +266,9 @@ def run_grid_sweep(task: GridTask, *, executor=None, chunk_size=262144, output_d
     executor : Executor, optional, keyword-only
         Default `LocalExecutor` (multi-threaded kernels in this process).
     chunk_size : int, keyword-only
-        Grid points per chunk (≥ 1).
+        Grid points per chunk (≥ 1), to within two groups: the sweep has
+        ⌈n_points / chunk_size⌉ chunks of nearly equal size, which take groups of
+        `GROUP` consecutive points in turn (module docstring).
     output_dir : path, optional, keyword-only
         Directory for the manifest and the chunk files (created if missing; must be
         empty or hold this sweep).  None: nothing is written.
@@ -186,8 +282,9 @@ def run_grid_sweep(task: GridTask, *, executor=None, chunk_size=262144, output_d
     Returns
     -------
     codes, index, orient : ndarray (n_points,)
-        int8 limit codes, int64 leg/pair index and int64 orientation row per grid point
-        (flat C order over the axes).
+        int8 limit codes, leg/pair index and orientation row per grid point (flat C
+        order over the axes); the index arrays are in the smallest signed integer type
+        that holds their values (int8 for a hexapod and up to 127 orientations).
     n_computed : int
         Chunks computed in this call (the others were read back).
 
@@ -209,39 +306,44 @@ def run_grid_sweep(task: GridTask, *, executor=None, chunk_size=262144, output_d
     chunk_size = int(chunk_size)
     ex = LocalExecutor() if executor is None else executor
     N = task.n_points
-    starts = list(range(0, N, chunk_size))
-    bounds = [(s, min(N, s + chunk_size)) for s in starts]
+    lay = _Layout(N, chunk_size)
+    parts = [lay.part(c) for c in range(lay.n_chunks)]
+    ti, to = _index_dtypes(task)
     codes = np.empty(N, dtype=np.int8)
-    index = np.empty(N, dtype=np.int64)
-    orient = np.empty(N, dtype=np.int64)
-    todo = list(range(len(bounds)))
+    index = np.empty(N, dtype=ti)
+    orient = np.empty(N, dtype=to)
+    todo = list(range(len(parts)))
     out = None
     if output_dir is not None:
         out = Path(output_dir)
         manifest = {"format": SWEEP_FORMAT, "fingerprint": task.fingerprint(chunk_size), "n_points": N,
-                    "chunk_size": chunk_size, "n_chunks": len(bounds), "mode": int(task.mode),
+                    "chunk_size": chunk_size, "n_chunks": len(parts), "group": lay.group, "mode": int(task.mode),
                     "n_orientations": int(task.orientations.shape[0]),
                     "shape": [len(a) for a in task.axes], **(describe or {})}
         _prepare_dir(out, manifest, bool(resume))
         todo = []
-        for c, bd in enumerate(bounds):
+        for c, part in enumerate(parts):
             p = _chunk_path(out, c)
             if p.exists():
-                res = _read_chunk(p, c, bd)
-                codes[bd[0]:bd[1]], index[bd[0]:bd[1]], orient[bd[0]:bd[1]] = res
+                lay.place((codes, index, orient), c, _read_chunk(p, c, part))
             else:
                 todo.append(c)
-    done = len(bounds) - len(todo)
+    done = len(parts) - len(todo)
     if progress is not None:
-        progress(done / len(bounds))
-    fn = partial(_run_chunk, task, ex.parallel_kernels)
-    for j, res in ex.as_completed(fn, [bounds[c] for c in todo]):
+        progress(done / len(parts))
+    fn = partial(_run_chunk, task, ex.parallel_kernels, compact=ex.moves_results)
+    for j, res in ex.as_completed(fn, [parts[c] for c in todo]):
         c = todo[j]
-        bd = bounds[c]
-        if out is not None:
-            _write_chunk(_chunk_path(out, c), c, bd, res)
-        codes[bd[0]:bd[1]], index[bd[0]:bd[1]], orient[bd[0]:bd[1]] = res
+        if isinstance(res, _Runs) and out is None:  # expanded straight into the grid arrays
+            start, _, group, step = parts[c]
+            K.place_runs(res.starts, res.n, *res.values, start, group, step, codes, index, orient)
+        else:
+            if isinstance(res, _Runs):
+                res = res.decode()
+            if out is not None:
+                _write_chunk(_chunk_path(out, c), c, parts[c], res)
+            lay.place((codes, index, orient), c, res)
         done += 1
         if progress is not None:
-            progress(done / len(bounds))
+            progress(done / len(parts))
     return codes, index, orient, len(todo)
