@@ -8,21 +8,25 @@ and leg weights):
   grid (the realistic mix: infeasible cells exit early), and on feasible poses only
   (every check runs); baseline: the same checks written with numpy, vectorised over the
   poses, measured in the same run on a subset (its verdicts are the correctness check);
-* the 10⁶-pose constant-orientation workspace with `LocalExecutor` on all cores —
-  measured in a subprocess, because the runner pins numba to one thread before import;
+* the 10⁶-pose constant-orientation workspace with `LocalExecutor` on all cores;
   baseline: the same sweep with the serial kernel in this process;
-* the same sweep on a Dask ``LocalCluster`` (2 worker processes × 1 thread, 8 chunks);
-  baseline: the local parallel sweep (target: Dask within 1.5x of local).
+* the same call on a Dask ``LocalCluster`` (2 worker processes × 1 thread, the
+  default ``LocalCluster()`` of a 2-core machine); baseline: the local parallel sweep
+  (target: Dask within 1.5x of local).  Both use the library's default chunking
+  (`workspace.sweep.auto_chunk_size`: 4 chunks locally, one per worker thread on
+  the cluster).  The two are timed in one subprocess (the runner pins numba to one
+  thread before import), their calls alternated so that both see the same machine.
 """
 
 from __future__ import annotations
 
 import json
-import logging
 import os
+import shutil
 import subprocess
 import sys
-import warnings
+import tempfile
+from pathlib import Path
 
 import numpy as np
 
@@ -33,29 +37,51 @@ WS_RES = 100  # cells per axis: 10⁶ poses
 WS_MARGIN = 0.05
 WS_PAYLOAD = 300.0  # kg
 WS_FORCE = 3000.0  # N
-WS_CHUNK = int(os.environ.get("WS_CHUNK", 262144))  # the library's default chunk size: 4 chunks of the 10⁶ grid
 
 _SUBPROCESS = r"""
-import json, sys, time
+import json, logging, sys, time, warnings
 import numpy as np
 sys.path[:0] = {path!r}
 from parallel_robots import default_hexapod
-from parallel_robots.executors import LocalExecutor
+from parallel_robots.executors import DaskExecutor, LocalExecutor
 from parallel_robots.model.robot import Actuators
 from parallel_robots.workspace import StaticLoad, constant_orientation_workspace
+import distributed
 import numba
-r = default_hexapod()
-r = r.replace(actuators=Actuators(stiffness=r.stiffness, force=(-{force}, {force})))
-box = np.array({box!r})
-kw = dict(bounds=box, resolution={res}, load=StaticLoad({payload}), singularity_margin={margin},
-          executor=LocalExecutor(parallel_kernels=True), chunk_size={chunk})
-ws = constant_orientation_workspace(r, **kw)
-ts = []
-for _ in range({repeats}):
-    t0 = time.perf_counter()
-    ws2 = constant_orientation_workspace(r, **kw)
-    ts.append(time.perf_counter() - t0)
-print(json.dumps(dict(times=ts, threads=numba.get_num_threads(), n_feasible=int(ws2.feasible.sum()))))
+
+
+def main():
+    r = default_hexapod()
+    r = r.replace(actuators=Actuators(stiffness=r.stiffness, force=(-{force}, {force})))
+    kw = dict(bounds=np.array({box!r}), resolution={res}, load=StaticLoad({payload}), singularity_margin={margin})
+    local = LocalExecutor(parallel_kernels=True)
+    ws = constant_orientation_workspace(r, executor=local, **kw)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # dashboard-port notices of the worker processes
+        cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                           worker_dashboard_address=None, silence_logs=logging.ERROR)
+        client = distributed.Client(cluster)
+    try:
+        dask = DaskExecutor(client=client)
+        wd = constant_orientation_workspace(r, executor=dask, **kw)  # warm-up: workers load the compiled kernels
+        same = bool(np.array_equal(wd.codes, ws.codes) and np.array_equal(wd.index, ws.index))
+        t_local, t_dask = [], []
+        for _ in range({repeats}):  # alternated, so both see the same machine (its speed drifts over minutes)
+            for ex, ts in ((local, t_local), (dask, t_dask)):
+                t0 = time.perf_counter()
+                constant_orientation_workspace(r, executor=ex, **kw)
+                ts.append(time.perf_counter() - t0)
+    finally:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            client.close()
+            cluster.close()
+    print(json.dumps(dict(local=t_local, dask=t_dask, threads=numba.get_num_threads(), same=same,
+                          n_feasible=int(ws.feasible.sum()))))
+
+
+if __name__ == "__main__":
+    main()
 """
 
 
@@ -121,7 +147,7 @@ def numpy_full_check(robot, p, R, margin, load_arr):
 
 class WorkspaceBenchmarks:
     def bench_workspace(self) -> None:
-        from parallel_robots.executors import DaskExecutor, LocalExecutor
+        from parallel_robots.executors import LocalExecutor
         from parallel_robots.model.robot import Actuators
         from parallel_robots.workspace import StaticLoad, constant_orientation_workspace, limit_codes
         from parallel_robots.workspace import _kernels as WK
@@ -188,57 +214,45 @@ class WorkspaceBenchmarks:
         serial_ex = LocalExecutor(parallel_kernels=False)
 
         def sweep_serial():
-            return constant_orientation_workspace(robot, bounds=box, resolution=WS_RES, executor=serial_ex,
-                                                  chunk_size=10 ** 7, **kw)
+            return constant_orientation_workspace(robot, bounds=box, resolution=WS_RES, executor=serial_ex, **kw)
 
         st_ser = self._time(sweep_serial, base=True)
+        # the two sweep rows whose ratio is a target: 3x the usual repeats, local and Dask calls alternated
+        # in one subprocess (a 50 ms call on this shared 2-vCPU machine varies by ±20 % from call to call,
+        # and the machine's speed drifts by up to 2x over minutes)
+        sweep_reps = 3 * self.cfg["repeats"]
         env = dict(os.environ)
         env["NUMBA_NUM_THREADS"] = str(os.cpu_count() or 1)
         code = _SUBPROCESS.format(path=sys.path, force=WS_FORCE, box=box.tolist(), res=WS_RES, payload=WS_PAYLOAD,
-                                  margin=WS_MARGIN, repeats=self.cfg["repeats"], chunk=WS_CHUNK)
-        proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
+                                  margin=WS_MARGIN, repeats=sweep_reps)
+        script = Path(tempfile.mkdtemp()) / "ws_sweeps.py"  # a file, not -c: Dask's worker processes re-import it
+        script.write_text(code)
+        try:
+            proc = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=900)
+        finally:
+            shutil.rmtree(script.parent, ignore_errors=True)
         if proc.returncode != 0:
-            raise RuntimeError(f"parallel sweep subprocess failed: {proc.stderr.strip().splitlines()[-1:]}")
+            raise RuntimeError(f"sweep subprocess failed: {proc.stderr.strip().splitlines()[-1:]}")
         res = json.loads(proc.stdout.strip().splitlines()[-1])
         if res["n_feasible"] != int(ws.feasible.sum()):
             raise AssertionError("parallel sweep and serial kernel disagree")
+        if not res["same"]:
+            raise AssertionError("Dask and local sweeps differ")
         from _harness import Stats
+        from parallel_robots.workspace.sweep import auto_chunk_size
 
-        st_par = Stats(res["times"])
+        st_par = Stats(res["local"])
+        st_d = Stats(res["dask"])
         self._row(name=f"WS  10^6-pose workspace, LocalExecutor ({res['threads']} threads)", key="ws_sweep_local",
                   stats=st_par, n=Ntot, poses_per_call=Ntot, baseline=st_ser, baseline_name="same sweep, 1 core",
                   baseline_n=Ntot, baseline_poses_per_call=Ntot, target=("max_per_call", WS_SWEEP_TARGET),
                   checks={"n_feasible": res["n_feasible"]})
-
-        # Dask LocalCluster: 2 worker processes × 1 thread (serial kernels), 8 chunks
-        import distributed
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # dashboard-port notices of the worker processes
-            cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                               dashboard_address=None, worker_dashboard_address=None,
-                                               silence_logs=logging.ERROR)
-            client = distributed.Client(cluster)
-        try:
-            dex = DaskExecutor(client=client)
-
-            def sweep_dask():
-                return constant_orientation_workspace(robot, bounds=box, resolution=WS_RES, executor=dex,
-                                                      chunk_size=WS_CHUNK, **kw)
-
-            wd = sweep_dask()  # warm-up: workers import and load the compiled kernels
-            if not np.array_equal(wd.codes, ws.codes):
-                raise AssertionError("Dask and local sweeps differ")
-            st_d = self._time(sweep_dask)
-        finally:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                client.close()
-                cluster.close()
-        self._row(name="WS  10^6-pose workspace, Dask LocalCluster 2x1", key="ws_sweep_dask", stats=st_d, n=Ntot,
-                  poses_per_call=Ntot, baseline=st_par, baseline_name="LocalExecutor (all cores)", baseline_n=Ntot,
-                  baseline_poses_per_call=Ntot, target=("max_per_call", WS_DASK_RATIO * st_par.median),
-                  min_ratio=1.0 / WS_DASK_RATIO, checks={"identical_to_local": True})
+        nch = -(-Ntot // auto_chunk_size(Ntot, 2))
+        self._row(name=f"WS  10^6-pose workspace, Dask LocalCluster 2x1 ({nch} chunks)", key="ws_sweep_dask",
+                  stats=st_d, n=Ntot, poses_per_call=Ntot, baseline=st_par, baseline_name="LocalExecutor (all cores)",
+                  baseline_n=Ntot, baseline_poses_per_call=Ntot,
+                  target=("max_per_call", WS_DASK_RATIO * st_par.median), min_ratio=1.0 / WS_DASK_RATIO,
+                  checks={"identical_to_local": True})
         self.notes["workspace"] = (
             "WS: full check = stroke, cones, collision, 1/κ_F ≥ 0.05, forces ±3 kN holding 300 kg; the grid row is "
             "the library's default 10^6 box (infeasible cells exit early); Dask target: <= 1.5x the local sweep.")

@@ -150,7 +150,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", metavar="ADDRESS", help="run the sweep on this Dask scheduler (default: local)")
     p.add_argument("--resume", action="store_true",
                    help="continue the interrupted sweep in OUTDIR/sweep (finished chunks are not redone)")
-    p.add_argument("--chunk-size", type=int, default=262144, help="grid points per chunk (default 262144)")
+    p.add_argument("--chunk-size", type=int, default=None,
+                   help="grid points per chunk (default 262144 locally, one chunk per worker thread with --scheduler, "
+                        "the recorded size with --resume)")
     p = sub.add_parser("design", help="optimise a hexapod design against a SPEC.toml (best designs, Pareto front)")
     p.add_argument("spec", metavar="SPEC.toml", help="design specification (see examples/design/small_positioner.toml)")
     p.add_argument("-o", "--output", metavar="OUTDIR", help="folder for the designs (default ./design-<name>[-N])")
@@ -691,7 +693,7 @@ def cmd_workspace(args):
         raise CLIError("--tilt/--torsion define the orientation set of --kind reachable or dexterous")
     if not (0 <= args.tilt < 90 and 0 <= args.torsion < 180):
         raise CLIError(f"--tilt must be in [0, 90) and --torsion in [0, 180) degrees; got {args.tilt}, {args.torsion}")
-    if args.chunk_size < 1:
+    if args.chunk_size is not None and args.chunk_size < 1:
         raise CLIError(f"--chunk-size must be ≥ 1; got {args.chunk_size}")
     if args.payload is not None and not (math.isfinite(args.payload) and args.payload >= 0):
         raise CLIError(f"--payload must be a mass ≥ 0 in kg; got {args.payload}")

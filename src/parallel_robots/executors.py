@@ -39,10 +39,17 @@ class Executor(abc.ABC):
     moves_results : bool
         Whether results travel between processes (tasks then return compact encodings
         where they have one, e.g. a sweep chunk's run-length form).
+    slots : int
+        Tasks the executor runs at once (1 unless it is a cluster); sweeps size their
+        chunks by it (`workspace.sweep.auto_chunk_size`).
     """
 
     parallel_kernels: bool = False
     moves_results: bool = False
+
+    @property
+    def slots(self) -> int:
+        return 1
 
     def map(self, fn: Callable, iterable: Iterable) -> list:
         """``[fn(x) for x in iterable]``, in order (the signature scipy's ``workers=`` expects).
@@ -189,6 +196,7 @@ class DaskExecutor(Executor):
         else:
             self._own = False
         self.client = client
+        self._held = None  # futures of the latest call (see `as_completed`)
 
     def as_completed(self, fn, items):
         """Submit every task and yield ``(i, result)`` as they finish (see `Executor.as_completed`).
@@ -208,17 +216,19 @@ class DaskExecutor(Executor):
         -----
         If the consumer stops early (an exception, or the generator is closed) the
         futures that have not finished are cancelled.  A task's exception is
-        re-raised here.
+        re-raised here.  The futures of the latest call are released at the next call
+        (or `close`), together with its submission: released as soon as a call ends,
+        their message would hold the next submission back by the client's batching
+        interval (10 ms) — measured, back-to-back 10⁶-pose sweeps started their first
+        task 11–13 ms after the call instead of 4–5 ms.  Their results stay in the
+        workers' memory until then.
 
         References
         ----------
         Not from the book: execution infrastructure.
         """
         futures = self.client.map(fn, list(items), pure=False)
-        # the previous call's futures are released only now, in the same batch as this
-        # submission: released at the end of that call, their message would hold this
-        # submission back for the client's batching interval (10 ms)
-        self._held = futures
+        self._held = futures  # the previous call's futures are released now, in the same batch (Notes)
         where = {f.key: i for i, f in enumerate(futures)}
         try:
             for fut, res in self._distributed.as_completed(futures, with_results=True):
@@ -228,8 +238,15 @@ class DaskExecutor(Executor):
             if pending:
                 self.client.cancel(pending)
 
+    @property
+    def slots(self) -> int:
+        """Worker threads of the cluster, as the scheduler last reported them (≥ 1)."""
+        info = self.client.scheduler_info(n_workers=0)  # cluster totals only: one small request
+        return max(1, int(info.get("total_threads", 1)))
+
     def close(self) -> None:
-        """Close the client if this executor created it."""
+        """Release the latest call's futures; close the client if this executor created it."""
+        self._held = None
         if self._own:
             self.client.close()
 

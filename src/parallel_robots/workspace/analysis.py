@@ -458,7 +458,7 @@ def _prescan_bounds(args, robot, Rs, mode) -> np.ndarray:
     return np.stack([lo, hi], axis=1)
 
 
-def _grid_classify(args, axes, Rs, mode, *, executor=None, chunk_size=262144, output_dir=None, resume=False,
+def _grid_classify(args, axes, Rs, mode, *, executor=None, chunk_size=None, output_dir=None, resume=False,
                    progress=None, describe=None):
     from .sweep import GridTask, run_grid_sweep
 
@@ -479,7 +479,7 @@ def _check_bounds(bounds, k: int, name: str = "bounds") -> np.ndarray:
 
 def position_workspace(robot, orientations=None, *, kind="dexterous", bounds=None, resolution=40,
                        singularity_margin=0.0, singularity_measure="frobenius", length_scale=None, load=None,
-                       executor=None, chunk_size=262144, output_dir=None, resume=False,
+                       executor=None, chunk_size=None, output_dir=None, resume=False,
                        progress=None) -> WorkspaceResult:
     """Positions of O_B feasible with one, some or every orientation of a set (Taghirad §3.1).
 
@@ -511,8 +511,10 @@ def position_workspace(robot, orientations=None, *, kind="dexterous", bounds=Non
         ``robot.force_min``/``force_max``; None skips the force check.
     executor : Executor, optional, keyword-only
         Where the chunks run (`parallel_robots.executors`); default local, all cores.
-    chunk_size : int, keyword-only
-        Grid points per chunk.
+    chunk_size : int, optional, keyword-only
+        Grid points per chunk; default 262144 on the local executor, one chunk per
+        worker thread on a cluster (`workspace.sweep.auto_chunk_size`), the recorded
+        size when resuming.
     output_dir : path, optional, keyword-only
         Write the sweep incrementally here (resumable; see `workspace.sweep`).
     resume : bool, keyword-only
@@ -589,7 +591,7 @@ def position_workspace(robot, orientations=None, *, kind="dexterous", bounds=Non
 
 def constant_orientation_workspace(robot, R=None, *, bounds=None, resolution=40, singularity_margin=0.0,
                                    singularity_measure="frobenius", length_scale=None, load=None, executor=None,
-                                   chunk_size=262144, output_dir=None, resume=False,
+                                   chunk_size=None, output_dir=None, resume=False,
                                    progress=None) -> WorkspaceResult:
     """Positions of O_B reachable at a fixed orientation, on a regular grid (Taghirad §3.1).
 

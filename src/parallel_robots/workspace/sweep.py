@@ -34,13 +34,48 @@ from .._files import atomic_write
 from ..exceptions import InvalidInputError
 from . import _kernels as K
 
-__all__ = ["GridTask", "run_grid_sweep", "SWEEP_FORMAT"]
+__all__ = ["GridTask", "run_grid_sweep", "auto_chunk_size", "SWEEP_FORMAT", "DEFAULT_CHUNK"]
 
 #: Version tag of the manifest and chunk layout (part of the fingerprint).
 SWEEP_FORMAT = "parallel-robots-sweep/2"
 _MANIFEST = "manifest.json"
 #: Consecutive grid points per group of the interleaved chunk layout (fewer when the chunk size is smaller).
 GROUP = 512
+#: Points per chunk on an executor that runs one task at a time (the granularity of progress and resume).
+DEFAULT_CHUNK = 262144
+#: Largest automatic chunk on a cluster (about 0.1-1 s of one core).
+MAX_AUTO_CHUNK = 2 ** 22
+
+
+def auto_chunk_size(n_points: int, slots: int) -> int:
+    """The default chunk size of a sweep of ``n_points`` on an executor running ``slots`` tasks at once.
+
+    One task at a time (`LocalExecutor`, its kernels use every core): `DEFAULT_CHUNK`.
+    On a cluster, tasks should be long against the scheduler's per-task cost (Dask's
+    guidance is ≳ 100 ms) and come in whole rounds, so every worker thread gets the
+    same number of equal chunks (the interleaved layout makes chunks of one sweep cost
+    the same): ``slots`` chunks per round, as few rounds as keep chunks ≤
+    `MAX_AUTO_CHUNK`, and never below `DEFAULT_CHUNK` points.
+
+    Parameters
+    ----------
+    n_points : int
+        Grid points of the sweep.
+    slots : int
+        Tasks the executor runs at once (`Executor.slots`).
+
+    Returns
+    -------
+    int
+
+    References
+    ----------
+    Not from the book: execution infrastructure.
+    """
+    if slots <= 1:
+        return DEFAULT_CHUNK
+    rounds = -(-n_points // (slots * MAX_AUTO_CHUNK))
+    return max(DEFAULT_CHUNK, -(-n_points // (slots * rounds)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -232,6 +267,16 @@ def _prepare_dir(out: Path, manifest: dict, resume: bool) -> None:
     atomic_write(mpath, lambda fh: fh.write(json.dumps(manifest, indent=2) + "\n"), text=True)
 
 
+def _resumed_chunk_size(output_dir):
+    """Chunk size recorded in the manifest of the sweep in ``output_dir`` (None if there is none or it is unusable)."""
+    try:
+        old = json.loads((Path(output_dir) / _MANIFEST).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None  # no sweep there (or a damaged one, which `_prepare_dir` reports)
+    c = old.get("chunk_size") if isinstance(old, dict) else None
+    return c if isinstance(c, int) and not isinstance(c, bool) and c >= 1 else None
+
+
 def _write_chunk(path: Path, c: int, part, res) -> None:
     codes, index, orient = res
 
@@ -255,7 +300,7 @@ def _read_chunk(path: Path, c: int, part):
     return res
 
 
-def run_grid_sweep(task: GridTask, *, executor=None, chunk_size=262144, output_dir=None, resume=False,
+def run_grid_sweep(task: GridTask, *, executor=None, chunk_size=None, output_dir=None, resume=False,
                    progress=None, describe=None):
     """Classify every grid point of ``task`` chunk by chunk, optionally to a resumable directory.
 
@@ -265,10 +310,12 @@ def run_grid_sweep(task: GridTask, *, executor=None, chunk_size=262144, output_d
         What to classify.
     executor : Executor, optional, keyword-only
         Default `LocalExecutor` (multi-threaded kernels in this process).
-    chunk_size : int, keyword-only
+    chunk_size : int, optional, keyword-only
         Grid points per chunk (≥ 1), to within two groups: the sweep has
         ⌈n_points / chunk_size⌉ chunks of nearly equal size, which take groups of
-        `GROUP` consecutive points in turn (module docstring).
+        `GROUP` consecutive points in turn (module docstring).  Default: the chunk size
+        of the sweep being resumed, else `auto_chunk_size` for the executor
+        (262144 on `LocalExecutor`; on a cluster, one chunk per worker thread per round).
     output_dir : path, optional, keyword-only
         Directory for the manifest and the chunk files (created if missing; must be
         empty or hold this sweep).  None: nothing is written.
@@ -301,11 +348,15 @@ def run_grid_sweep(task: GridTask, *, executor=None, chunk_size=262144, output_d
     """
     from ..executors import LocalExecutor
 
+    ex = LocalExecutor() if executor is None else executor
+    N = task.n_points
+    if chunk_size is None:
+        chunk_size = _resumed_chunk_size(output_dir) if resume and output_dir is not None else None
+        if chunk_size is None:
+            chunk_size = auto_chunk_size(N, ex.slots)
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
         raise InvalidInputError(f"chunk_size must be an integer ≥ 1; got {chunk_size!r}")
     chunk_size = int(chunk_size)
-    ex = LocalExecutor() if executor is None else executor
-    N = task.n_points
     lay = _Layout(N, chunk_size)
     parts = [lay.part(c) for c in range(lay.n_chunks)]
     ti, to = _index_dtypes(task)
