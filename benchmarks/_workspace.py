@@ -15,7 +15,10 @@ and leg weights):
   (target: Dask within 1.5x of local).  Both use the library's default chunking
   (`workspace.sweep.auto_chunk_size`: 4 chunks locally, one per worker thread on
   the cluster).  The two are timed in one subprocess (the runner pins numba to one
-  thread before import), their calls alternated so that both see the same machine.
+  thread before import), their calls alternated so that both see the same machine
+  (its speed drifts by up to 2x within seconds to minutes; rounds of blocks of calls
+  gave per-round ratios from 1.04 to 2.39, adjacent calls cancel the drift).  The cost
+  of that: the local calls run beside the idle cluster's processes (measured +3-5 %).
 """
 
 from __future__ import annotations
@@ -243,6 +246,9 @@ class WorkspaceBenchmarks:
 
         st_par = Stats(res["local"])
         st_d = Stats(res["dask"])
+        # Dask/local of each adjacent pair of calls: the machine's drift (seconds to minutes) cancels in a pair
+        pr = np.asarray(res["dask"]) / np.asarray(res["local"])
+        paired = [round(float(v), 3) for v in np.percentile(pr, [25, 50, 75])]
         self._row(name=f"WS  10^6-pose workspace, LocalExecutor ({res['threads']} threads)", key="ws_sweep_local",
                   stats=st_par, n=Ntot, poses_per_call=Ntot, baseline=st_ser, baseline_name="same sweep, 1 core",
                   baseline_n=Ntot, baseline_poses_per_call=Ntot, target=("max_per_call", WS_SWEEP_TARGET),
@@ -252,7 +258,9 @@ class WorkspaceBenchmarks:
                   stats=st_d, n=Ntot, poses_per_call=Ntot, baseline=st_par, baseline_name="LocalExecutor (all cores)",
                   baseline_n=Ntot, baseline_poses_per_call=Ntot,
                   target=("max_per_call", WS_DASK_RATIO * st_par.median), min_ratio=1.0 / WS_DASK_RATIO,
-                  checks={"identical_to_local": True})
+                  checks={"identical_to_local": True, "paired_ratio_q1_median_q3": paired})
         self.notes["workspace"] = (
             "WS: full check = stroke, cones, collision, 1/κ_F ≥ 0.05, forces ±3 kN holding 300 kg; the grid row is "
-            "the library's default 10^6 box (infeasible cells exit early); Dask target: <= 1.5x the local sweep.")
+            "the library's default 10^6 box (infeasible cells exit early); Dask target: <= 1.5x the local sweep "
+            f"(ratio of the medians; Dask/local of adjacent calls: median {paired[1]:.2f}, IQR {paired[0]:.2f}-"
+            f"{paired[2]:.2f}).")
