@@ -134,13 +134,21 @@ def test_serial_and_parallel_kernels_agree(robot):
     N = 23 * 19 * 29
     for mode in (K.MODE_REACHABLE, K.MODE_DEXTEROUS):
         outs = []
-        for kern in (K.classify_range, K.classify_range_parallel):
-            o = [np.empty(N - 100, np.int8), np.empty(N - 100, np.int64), np.empty(N - 100, np.int64),
+        for kern in (K.classify_range, K.classify_range_parallel):  # the sweeps' output types
+            o = [np.empty(N - 100, np.int8), np.empty(N - 100, np.int8), np.empty(N - 100, np.int8),
                  np.empty(N - 100)]
             kern(a, b, mode, np.zeros((1, 3)), *axes, Rs, 100, N - 100, 1, 1, *rest, *o)
             outs.append(o)
         for u, v in zip(outs[0], outs[1], strict=True):
             np.testing.assert_array_equal(u, v)
+        # interleaved selection: row t is pose 111 + (t // 37)·37·3 + t % 37 (groups of 37, every 3rd)
+        t = np.arange(1000)
+        k = 111 + (t // 37) * 37 * 3 + t % 37
+        for kern in (K.classify_range, K.classify_range_parallel):
+            o = [np.empty(1000, np.int8), np.empty(1000, np.int8), np.empty(1000, np.int8), np.empty(1000)]
+            kern(a, b, mode, np.zeros((1, 3)), *axes, Rs, 111, 1000, 37, 3, *rest, *o)
+            for u, v in zip(o, outs[0], strict=True):
+                np.testing.assert_array_equal(u, v[k - 100])
         if mode == K.MODE_DEXTEROUS:  # stroke, cone, singularity and force all occur
             assert {0, 1, 3, 5, 6} <= set(np.unique(outs[0][0]).tolist())
 
