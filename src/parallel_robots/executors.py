@@ -240,7 +240,7 @@ class DaskExecutor(Executor):
 
     @property
     def slots(self) -> int:
-        """Worker threads of the cluster, as the scheduler last reported them (≥ 1)."""
+        """Worker threads of the cluster now (one small request to the scheduler; ≥ 1)."""
         info = self.client.scheduler_info(n_workers=0)  # cluster totals only: one small request
         return max(1, int(info.get("total_threads", 1)))
 

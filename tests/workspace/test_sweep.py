@@ -204,6 +204,8 @@ def test_sweep_directory_is_never_mixed_or_overwritten(robot, tmp_path):
     constant_orientation_workspace(robot, output_dir=out, **kw)
     with pytest.raises(InvalidInputError, match="resume"):
         constant_orientation_workspace(robot, output_dir=out, **kw)
+    with pytest.raises(InvalidInputError, match="already holds this sweep"):  # no chunk size: the recorded one
+        constant_orientation_workspace(robot, output_dir=out, bounds=BOX, resolution=8)
     with pytest.raises(InvalidInputError, match="fingerprint mismatch.*shape"):
         constant_orientation_workspace(robot, output_dir=out, resume=True, bounds=BOX, resolution=9, chunk_size=100)
     with pytest.raises(InvalidInputError, match="fingerprint mismatch"):  # same grid, another margin

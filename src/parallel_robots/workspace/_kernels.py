@@ -468,6 +468,7 @@ def _classify_impl(a, b, mode, P, x, y, z, Rs, start, n_poses, group, step, l_mi
 classify_range = njit(cache=True, nogil=True)(_classify_impl)
 classify_range_parallel = njit(cache=True, nogil=True, parallel=True)(_classify_impl)
 
+
 @njit(cache=True, nogil=True)
 def place_runs(starts, n, v_code, v_index, v_orient, start, group, step, codes, index, orient):
     """Expand a chunk's run-length result into the flat grid arrays (the inverse of `sweep._Runs.encode`).

@@ -514,7 +514,7 @@ def position_workspace(robot, orientations=None, *, kind="dexterous", bounds=Non
     chunk_size : int, optional, keyword-only
         Grid points per chunk; default 262144 on the local executor, one chunk per
         worker thread on a cluster (`workspace.sweep.auto_chunk_size`), the recorded
-        size when resuming.
+        size of a sweep already in ``output_dir``.
     output_dir : path, optional, keyword-only
         Write the sweep incrementally here (resumable; see `workspace.sweep`).
     resume : bool, keyword-only

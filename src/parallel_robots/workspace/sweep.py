@@ -43,7 +43,7 @@ _MANIFEST = "manifest.json"
 GROUP = 512
 #: Points per chunk on an executor that runs one task at a time (the granularity of progress and resume).
 DEFAULT_CHUNK = 262144
-#: Largest automatic chunk on a cluster (about 0.1-1 s of one core).
+#: Largest automatic chunk on a cluster (0.3-2 s of one core with every limit checked).
 MAX_AUTO_CHUNK = 2 ** 22
 
 
@@ -268,7 +268,11 @@ def _prepare_dir(out: Path, manifest: dict, resume: bool) -> None:
 
 
 def _resumed_chunk_size(output_dir):
-    """Chunk size recorded in the manifest of the sweep in ``output_dir`` (None if there is none or it is unusable)."""
+    """Chunk size recorded in the manifest of the sweep in ``output_dir`` (None if there is none or it is unusable).
+
+    Used when no chunk size is given, so that a sweep found there is recognised as the
+    same sweep (resumed, or refused without ``resume``) whatever the executor.
+    """
     try:
         old = json.loads((Path(output_dir) / _MANIFEST).read_text(encoding="utf-8"))
     except (OSError, ValueError):
@@ -314,7 +318,7 @@ def run_grid_sweep(task: GridTask, *, executor=None, chunk_size=None, output_dir
         Grid points per chunk (≥ 1), to within two groups: the sweep has
         ⌈n_points / chunk_size⌉ chunks of nearly equal size, which take groups of
         `GROUP` consecutive points in turn (module docstring).  Default: the chunk size
-        of the sweep being resumed, else `auto_chunk_size` for the executor
+        of the sweep already in ``output_dir``, else `auto_chunk_size` for the executor
         (262144 on `LocalExecutor`; on a cluster, one chunk per worker thread per round).
     output_dir : path, optional, keyword-only
         Directory for the manifest and the chunk files (created if missing; must be
@@ -351,7 +355,7 @@ def run_grid_sweep(task: GridTask, *, executor=None, chunk_size=None, output_dir
     ex = LocalExecutor() if executor is None else executor
     N = task.n_points
     if chunk_size is None:
-        chunk_size = _resumed_chunk_size(output_dir) if resume and output_dir is not None else None
+        chunk_size = _resumed_chunk_size(output_dir) if output_dir is not None else None
         if chunk_size is None:
             chunk_size = auto_chunk_size(N, ex.slots)
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
