@@ -164,6 +164,9 @@ def test_default_chunk_size_follows_the_executor():
         assert chunks % slots == 0  # whole rounds: every worker thread gets the same number
         assert SW.DEFAULT_CHUNK <= cs <= SW.MAX_AUTO_CHUNK
     assert -(-10 ** 6 // SW.auto_chunk_size(10 ** 6, 2)) == 2  # one chunk per worker thread
+    for bad in [(0, 2), (10, 0), (10.5, 2), (10, True), (-3, 4)]:
+        with pytest.raises(InvalidInputError, match="auto_chunk_size: (n_points|slots) must be an integer"):
+            SW.auto_chunk_size(*bad)
 
 
 def test_interrupted_sweep_resumes_only_missing_chunks(robot, tmp_path):

@@ -68,11 +68,19 @@ def auto_chunk_size(n_points: int, slots: int) -> int:
     -------
     int
 
+    Raises
+    ------
+    InvalidInputError
+        ``n_points`` or ``slots`` not an integer ≥ 1.
+
     References
     ----------
     Not from the book: execution infrastructure.
     """
-    if slots <= 1:
+    for name, v in (("n_points", n_points), ("slots", slots)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+            raise InvalidInputError(f"auto_chunk_size: {name} must be an integer ≥ 1; got {v!r}")
+    if slots == 1:
         return DEFAULT_CHUNK
     rounds = -(-n_points // (slots * MAX_AUTO_CHUNK))
     return max(DEFAULT_CHUNK, -(-n_points // (slots * rounds)))
