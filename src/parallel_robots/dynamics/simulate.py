@@ -43,6 +43,7 @@ class SimulationStatus(enum.IntEnum):
     MASS_MATRIX = K.SIM_MASS_MATRIX
     JOINT_ANGLE_LIMIT = K.SIM_JOINT_ANGLE
     INTEGRATOR_FAILED = 10
+    LIMB_OPEN = 6
 
 
 _MESSAGES = {
@@ -53,6 +54,7 @@ _MESSAGES = {
     SimulationStatus.MASS_MATRIX: "the mass matrix is not positive definite",
     SimulationStatus.JOINT_ANGLE_LIMIT: "a passive joint reached its cone limit",
     SimulationStatus.INTEGRATOR_FAILED: "the adaptive integrator failed",
+    SimulationStatus.LIMB_OPEN: "a limb could not close: the platform left the reachable workspace",
 }
 
 

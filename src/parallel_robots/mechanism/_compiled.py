@@ -1,0 +1,119 @@
+"""Compiled dispatch of the mechanism protocol (beyond the book: how the kernels reach every family).
+
+A family describes itself to compiled code by **one named tuple of arrays** (its *kernel
+description*, a `collections.namedtuple` class of its own) and three numba kernels::
+
+    ik(desc, p, R, q_out) -> bool                       # actuated joints q (n,) at (p, R)
+    jacobians(desc, p, R, q, Jx_out, Jq_out) -> None     # J_x (n, m), J_q (n, n): J_x V = J_q q̇ (§4.3 eq. 25)
+    dynamics(desc, p, R, V, M_out, h_out) -> bool        # M (m, m), h (m,): M V̇ + h = J_xᵀ J_q⁻ᵀ τ + F (§5)
+
+(``(p, R)`` the embedded pose and ``V`` the pose-space twist of `pose_space`).
+`register_kernels` binds them to the description's class; the generic kernels (integrator,
+closed loop, laws) call `mech_ik`, `mech_jacobians` and `mech_dynamics`, which numba resolves
+at compile time from the description's type.  The generic kernels are therefore compiled once
+per family and cached on disk like any other kernel (dispatcher objects passed as arguments
+would not be cacheable).
+
+Caveat (numba's cache tracks a function's own file only): after editing a family's kernels
+in a source checkout, clear the ``__pycache__`` of `parallel_robots.mechanism` too.
+"""
+
+from __future__ import annotations
+
+from numba import types
+from numba.extending import overload
+
+__all__ = ["register_kernels", "registered", "mech_ik", "mech_jacobians", "mech_dynamics", "register_law", "mech_law"]
+
+_KERNELS: dict = {}
+
+
+def register_kernels(desc_class, *, ik, jacobians, dynamics) -> None:
+    """Bind a family's compiled kernels to its description class (see the module docstring).
+
+    Parameters
+    ----------
+    desc_class : type
+        A `collections.namedtuple` class used by this family only.
+    ik, jacobians, dynamics : numba dispatchers (``@njit``) with the signatures above.
+    """
+    if not (isinstance(desc_class, type) and issubclass(desc_class, tuple) and hasattr(desc_class, "_fields")):
+        raise TypeError("desc_class must be a namedtuple class")
+    for name, f in (("ik", ik), ("jacobians", jacobians), ("dynamics", dynamics)):
+        if not hasattr(f, "py_func"):
+            raise TypeError(f"{name} must be a numba @njit function")
+    _KERNELS[desc_class] = {"ik": ik.py_func, "jacobians": jacobians.py_func, "dynamics": dynamics.py_func}
+
+
+def registered(desc_class) -> bool:
+    """True if `register_kernels` was called for this description class."""
+    return desc_class in _KERNELS
+
+
+def _impl(desc, what):
+    if isinstance(desc, types.BaseNamedTuple) and desc.instance_class in _KERNELS:
+        return _KERNELS[desc.instance_class][what]
+    return None
+
+
+def mech_ik(desc, p, R, q_out):  # pragma: no cover - resolved by numba
+    """Compiled: actuated joints of the family of ``desc`` (see the module docstring)."""
+    raise NotImplementedError("mech_ik is only callable from compiled code")
+
+
+def mech_jacobians(desc, p, R, q, Jx_out, Jq_out):  # pragma: no cover - resolved by numba
+    """Compiled: J_x and J_q of the family of ``desc``."""
+    raise NotImplementedError("mech_jacobians is only callable from compiled code")
+
+
+def mech_dynamics(desc, p, R, V, M_out, h_out):  # pragma: no cover - resolved by numba
+    """Compiled: M and h of the family of ``desc``."""
+    raise NotImplementedError("mech_dynamics is only callable from compiled code")
+
+
+@overload(mech_ik, jit_options={"cache": True})
+def _ov_ik(desc, p, R, q_out):
+    return _impl(desc, "ik")
+
+
+@overload(mech_jacobians, jit_options={"cache": True})
+def _ov_jac(desc, p, R, q, Jx_out, Jq_out):
+    return _impl(desc, "jacobians")
+
+
+@overload(mech_dynamics, jit_options={"cache": True})
+def _ov_dyn(desc, p, R, V, M_out, h_out):
+    return _impl(desc, "dynamics")
+
+
+# ----------------------------------------------------------------------------- control laws
+_LAWS: dict = {}
+
+
+def register_law(gains_class, law) -> None:
+    """Bind a compiled control law to its gains class (see `mechanism.laws`).
+
+    Parameters
+    ----------
+    gains_class : type
+        A `collections.namedtuple` class used by this law only (its fields are the law's gains).
+    law : numba dispatcher with the signature
+        ``law(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out) -> float`` (see `mechanism.laws`).
+    """
+    if not (isinstance(gains_class, type) and issubclass(gains_class, tuple) and hasattr(gains_class, "_fields")):
+        raise TypeError("gains_class must be a namedtuple class")
+    if not hasattr(law, "py_func"):
+        raise TypeError("law must be a numba @njit function")
+    _LAWS[gains_class] = law.py_func
+
+
+def mech_law(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out):  # pragma: no cover - resolved by numba
+    """Compiled: the control law selected by the type of ``gains``."""
+    raise NotImplementedError("mech_law is only callable from compiled code")
+
+
+@overload(mech_law, jit_options={"cache": True})
+def _ov_law(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out):
+    if isinstance(gains, types.BaseNamedTuple) and gains.instance_class in _LAWS:
+        return _LAWS[gains.instance_class]
+    return None
