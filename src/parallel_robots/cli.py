@@ -103,7 +103,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="replace OUT.csv if it exists")
     p.add_argument("--json", action="store_true", help="machine-readable JSON summary")
     p = sub.add_parser("simulate", help="closed-loop motion control simulation (the main job)")
-    p.add_argument("scenario", nargs="?", metavar="SCENARIO.toml", help="scenario file (default: embedded scenario)")
+    p.add_argument("scenario", nargs="?", metavar="SCENARIO.toml|ROBOT.toml",
+                   help="scenario file (default: embedded scenario), or a robot file of any architecture: its "
+                        "default scenario (a periodic motion sized to its workspace, task-space IDC)")
     p.add_argument("-o", "--output", metavar="OUTDIR",
                    help="folder for the time series, summary and plots (default: a new ./sim-<name>[-N] folder)")
     p.add_argument("--controller", choices=sorted(_controllers()), help="override the scenario's controller")
@@ -125,7 +127,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p = sub.add_parser("compare", help="run every motion (or, for a force scenario, force) controller on the same "
                                        "scenario and compare")
-    p.add_argument("scenario", nargs="?", metavar="SCENARIO.toml", help="scenario file (default: embedded scenario)")
+    p.add_argument("scenario", nargs="?", metavar="SCENARIO.toml|ROBOT.toml",
+                   help="scenario file (default: embedded scenario), or a robot file of any architecture: its "
+                        "default scenario (a periodic motion sized to its workspace, task-space IDC)")
     p.add_argument("--json", action="store_true", help="machine-readable JSON")
     p = sub.add_parser("workspace", help="constant-orientation workspace: volume, limiting constraints, slice plot")
     _add_robot(p)
@@ -554,11 +558,57 @@ def _new_dir(name: str, prefix: str = "sim") -> str:
     return str(cand)
 
 
+def _simulate_robot_file(args):
+    """`simulate ROBOT.toml`: the robot's default scenario on any family (mechanism protocol, issue 14)."""
+    from pathlib import Path
+
+    from .mechanism import LAWS, as_mechanism
+    from .mechanism.run import OUTPUT_NAMES, run_default, summary_table, write_run
+
+    controller = args.controller or "task_idc"
+    if controller not in LAWS:
+        raise CLIError(f"--controller {controller}: a robot file runs one of {sorted(LAWS)} "
+                       "(the other controllers need a scenario file)")
+    mech = as_mechanism(_robot(args.scenario))
+    outdir = Path(args.output or _new_dir(str(getattr(mech.model, "name", "robot")).replace(" ", "_")))
+    names = [n for n in OUTPUT_NAMES if not (args.no_report and n == "report.html")]
+    existing = [n for n in names if (outdir / n).exists()]
+    if existing and not args.overwrite:  # before the run, not after
+        raise CLIError(f"{outdir}: {', '.join(existing)} exist(s); use --overwrite or another -o folder")
+    def say(text):
+        sys.stderr.write(f"parallel-robots: {text}\n")
+        sys.stderr.flush()
+
+    res, settings = run_default(mech, controller=controller, progress=say)
+    say("writing the time series, plots" + ("" if args.no_report else " and report.html"))
+    try:
+        paths = write_run(res, settings, outdir, mech=mech, overwrite=args.overwrite, report=not args.no_report)
+    except FileExistsError as exc:
+        raise CLIError(str(exc)) from None
+    code = 0 if res.status.name == "COMPLETED" else EXIT_FAILURE
+    d = {"settings": settings, "status": res.status.name, "message": res.message, "metrics": res.metrics,
+         "outputs": [str(p) for p in paths]}
+    if args.json:
+        return d, code
+    chk = settings["trajectory_check"]
+    txt = [f"robot: {settings['robot']} ({settings['architecture']}, pose space {settings['pose_space']}); "
+           f"default scenario; controller: {controller}; control period {settings['period'] * 1e3:g} ms",
+           "trajectory check: " + (f"ok (reach, joint ranges, 1/κ ≥ {chk['min_dexterity']:.3g} min, efforts "
+                                   f"{chk['peak_effort_ratio']:.2f}× the limits)" if chk["ok"] else
+                                   "PROBLEMS\n  " + "\n  ".join(chk["violations"])),
+           f"status: {res.message}", "",
+           summary_table([(controller, res.metrics)], mech), "",
+           f"outputs in {outdir}: " + ", ".join(p.name for p in paths)]
+    return "\n".join(txt), code
+
+
 def cmd_simulate(args):
     from pathlib import Path
 
-    from .control.scenario import run_scenario, summary_table, write_outputs
+    from .control.scenario import is_scenario_file, run_scenario, summary_table, write_outputs
 
+    if args.scenario is not None and not is_scenario_file(args.scenario):
+        return _simulate_robot_file(args)
     scn = _scenario(args.scenario)
     outdir = args.output or _new_dir(scn.name)
     report_path = None if args.no_report else Path(outdir) / "report.html"

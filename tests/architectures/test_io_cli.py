@@ -87,8 +87,14 @@ def test_six_three_preset(rng):
     np.testing.assert_allclose(tau @ (J @ V), F @ V, rtol=1e-10)
     rep = pr.feasibility(r, p, R)
     assert rep.leg_clearance.shape == (12,)
-    # the file written by examples/ loads back to the same robot
-    assert pr.load_robot(EX / "six_three.toml") == A.six_three(name="six-three")
+    # the example file is the preset's geometry, with representative inertia (for `simulate six_three.toml`)
+    ex = pr.load_robot(EX / "six_three.toml")
+    import dataclasses
+
+    preset = dataclasses.replace(A.six_three(name="six-three"), platform_inertia=ex.platform_inertia,
+                                 leg_inertia=ex.leg_inertia)
+    assert ex == preset
+    assert ex.platform_inertia.mass == 60.0
 
 
 def test_six_three_collision_check_skips_only_the_shared_joints():

@@ -106,6 +106,11 @@ class StewartGough(Mechanism):
 
         return forward_kinematics_all(self.model, q)
 
+    def limb_points(self, p, R, q):
+        """Legs from the base joints a_i to the platform joints p + R b_i, (n, 2, 3)."""
+        r = self.model
+        return np.stack([r.a_A, np.asarray(p) + r.b_B @ np.asarray(R).T], axis=1)
+
 
 class _ArchMechanism(Mechanism):
     """Adapter over an `architectures` model (their methods already follow the protocol)."""
@@ -158,6 +163,13 @@ class _RUSBase(_ArchMechanism):
     @property
     def effort_limits(self):
         return np.asarray(self.model.torque, dtype=float)
+
+    def limb_points(self, p, R, q):
+        """Crank pivot a_i → crank tip C_i(θ_i) → platform joint p + R b_i, (n, 3, 3)."""
+        a, u, e, w, r, rho, b = self.model.limbs.kernel_args()
+        q = np.asarray(q, dtype=float)
+        C = a + r[:, None] * (np.cos(q)[:, None] * e + np.sin(q)[:, None] * w)
+        return np.stack([a, C, np.asarray(p) + b @ np.asarray(R).T], axis=1)
 
 
 class RUSMechanism(_RUSBase):
@@ -215,3 +227,10 @@ class PlanarMechanism(_ArchMechanism):
     @property
     def effort_limits(self):
         return np.asarray(self.model.force, dtype=float)
+
+    def limb_points(self, p, R, q):
+        """Legs from the base joints to the platform joints in the plane z = 0, (3, 2, 3)."""
+        m = self.model
+        a = np.column_stack([m.base_points, np.zeros(3)])
+        b = np.column_stack([m.platform_points, np.zeros(3)])
+        return np.stack([a, np.asarray(p) + b @ np.asarray(R).T], axis=1)

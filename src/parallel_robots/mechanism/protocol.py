@@ -112,6 +112,13 @@ class Mechanism:
         """All assembly modes at q (where the family has a complete solver)."""
         raise InvalidInputError(f"forward_kinematics_all is not available for the {self.architecture}")
 
+    def limb_points(self, p, R, q):
+        """Polylines of the limbs for drawings: (n, k, 3) joint centres in {A}, m (base joint first).
+
+        The default draws nothing (an empty (0, 2, 3) array); families override it.
+        """
+        return np.zeros((0, 2, 3))
+
     # ------------------------------------------------------------------ generic, on the compiled kernels
     @property
     def m(self) -> int:
