@@ -1,0 +1,390 @@
+"""Numba kernels of the Delta robot (3-RUU translational parallel robot; Taghirad §3.2, §4.3, §5.3).
+
+One implementation each; `delta.DeltaRobot` calls them after validation, and the
+library's generic compiled loop calls `delta_ik`, `delta_jacobians` and `delta_dynamics`
+with the embedded pose ``(p, R)`` (``R`` is ignored: the Delta platform does not turn).
+
+Compiled description ``desc = (arms, glob)`` (see `DeltaRobot.kernel_description`):
+
+* ``arms`` (3, 20) float64, one row per arm i: ``[a (3), r̂ (3), ŵ (3), e (3), σ, L_a, L_b,
+  I_a, m_a, c_a, m_f, 0]`` — crank pivot ``a_i`` in {A} (m), crank direction at θ = 0
+  ``r̂_i``, crank axis ``ŵ_i`` (unit, ⊥ r̂_i), platform joint ``e_i`` (the middle of the
+  forearm's platform end, relative to the platform centre, m), elbow branch σ_i = ±1,
+  arm and forearm lengths (m), crank inertia about its axis (kg·m²), crank mass (kg)
+  and CoM distance from the axis along the arm (m), mass of the forearm pair (two rods, kg);
+* ``glob`` (5,): ``[m_platform + payload (kg), g_x, g_y, g_z (m/s², {A}), has_inertia]``.
+
+Arm i: ``u_i(θ) = cos θ r̂_i + sin θ k̂_i`` with ``k̂_i = ŵ_i × r̂_i`` (θ > 0 turns the arm
+about +ŵ_i), elbow ``C_i = a_i + L_a u_i``, ``t_i = ∂C_i/∂θ_i = L_a(−sin θ r̂_i + cos θ k̂_i)``,
+forearm vector ``d_i = p + e_i − C_i`` with ``‖d_i‖ = L_b``.  Loop closure
+``f_i = ‖d_i‖² − L_b² = 0`` (eq. 24), so ``J_x`` row i = ``2 d_iᵀ`` and
+``J_q = diag(2 d_i · t_i)`` (eq. 26).  IK: with ``g = p + e_i − a_i``,
+``(g·r̂) cos θ + (g·k̂) sin θ = c = (‖g‖² + L_a² − L_b²)/(2 L_a)``, so
+``θ = atan2(g·k̂, g·r̂) − σ acos(c / m)``, ``m = ‖(g·r̂, g·k̂)‖``, and σ = sign(J_q,ii).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+ST_OK = 0
+ST_MAX_ITER = 1
+ST_SINGULAR = 2
+ST_STALLED = 3
+
+#: relative slack of the reach test |c| ≤ m (the stretched / folded boundary itself is reachable)
+REACH_SLACK = 1e-12
+
+
+@njit(cache=True)
+def _arm_theta(arms, i, branch, p0, p1, p2):
+    """Crank angle of arm i for platform centre p on elbow branch ``branch``; (θ, ok)."""
+    gx = p0 + arms[i, 9] - arms[i, 0]
+    gy = p1 + arms[i, 10] - arms[i, 1]
+    gz = p2 + arms[i, 11] - arms[i, 2]
+    rx, ry, rz = arms[i, 3], arms[i, 4], arms[i, 5]
+    wx, wy, wz = arms[i, 6], arms[i, 7], arms[i, 8]
+    kx = wy * rz - wz * ry
+    ky = wz * rx - wx * rz
+    kz = wx * ry - wy * rx
+    La = arms[i, 13]
+    Lb = arms[i, 14]
+    A = gx * rx + gy * ry + gz * rz
+    B = gx * kx + gy * ky + gz * kz
+    c = (gx * gx + gy * gy + gz * gz + La * La - Lb * Lb) / (2.0 * La)
+    m = math.sqrt(A * A + B * B)
+    if not (m > 0.0) or abs(c) > m * (1.0 + REACH_SLACK):
+        return np.nan, False
+    beta = math.acos(min(1.0, max(-1.0, c / m)))
+    th = math.atan2(B, A) - branch * beta
+    if th > math.pi:
+        th -= 2.0 * math.pi
+    elif th <= -math.pi:
+        th += 2.0 * math.pi
+    return th, True
+
+
+@njit(cache=True)
+def _arm_geometry(arms, i, p, th, C, d, t):
+    """Elbow C_i, forearm vector d_i = p + e_i − C_i and t_i = ∂C_i/∂θ_i (written in place)."""
+    rx, ry, rz = arms[i, 3], arms[i, 4], arms[i, 5]
+    wx, wy, wz = arms[i, 6], arms[i, 7], arms[i, 8]
+    kx = wy * rz - wz * ry
+    ky = wz * rx - wx * rz
+    kz = wx * ry - wy * rx
+    La = arms[i, 13]
+    c = math.cos(th)
+    s = math.sin(th)
+    C[0] = arms[i, 0] + La * (c * rx + s * kx)
+    C[1] = arms[i, 1] + La * (c * ry + s * ky)
+    C[2] = arms[i, 2] + La * (c * rz + s * kz)
+    t[0] = La * (-s * rx + c * kx)
+    t[1] = La * (-s * ry + c * ky)
+    t[2] = La * (-s * rz + c * kz)
+    for j in range(3):
+        d[j] = p[j] + arms[i, 9 + j] - C[j]
+
+
+@njit(cache=True)
+def delta_ik(desc, p, R, q_out):
+    """Crank angles θ (3,) at platform centre p (3,), written to ``q_out``; False if an arm cannot close.
+
+    ``R`` is ignored (constant platform orientation).  Unreachable arms get NaN.
+    """
+    arms = desc[0]
+    ok = True
+    for i in range(3):
+        th, oki = _arm_theta(arms, i, arms[i, 12], p[0], p[1], p[2])
+        q_out[i] = th
+        ok = ok and oki
+    return ok
+
+
+@njit(cache=True)
+def delta_jacobians(desc, p, R, q, Jx_out, Jq_out):
+    """J_x (3, 3) = ∂f/∂p (rows 2 d_iᵀ) and J_q (3, 3) = diag(2 d_i·t_i) at (p, θ = q), in place."""
+    arms = desc[0]
+    C = np.empty(3)
+    d = np.empty(3)
+    t = np.empty(3)
+    for i in range(3):
+        _arm_geometry(arms, i, p, q[i], C, d, t)
+        for j in range(3):
+            Jx_out[i, j] = 2.0 * d[j]
+            Jq_out[i, j] = 0.0
+        Jq_out[i, i] = 2.0 * (d[0] * t[0] + d[1] * t[1] + d[2] * t[2])
+
+
+@njit(cache=True)
+def delta_dynamics_at(desc, p, q, V, M_out, h_out):
+    """M (3, 3), h (3,) of M v̇ + h = J_xᵀ J_q⁻ᵀ τ + F at (p, θ = q, v = V); False if J_q is singular.
+
+    Virtual work (Kane) over the bodies, exact for slender uniform rods: platform
+    (translating mass), crank rotors (inertia about the axis, gravity of the arm mass at
+    its CoM), each forearm pair as a uniform slender rod of mass m_f between the elbow C
+    and the platform joint B (both of the pair's rods have the velocities of C and B: the
+    parallelogram translates the rods and the elbow offsets lie on the crank axis).  A
+    slender rod's kinetic energy is (m/6)(‖v_C‖² + v_C·v_B + ‖v_B‖²) exactly (= ½ m‖v_G‖² +
+    ½ (mL²/12)‖ω⊥‖²), so its generalised inertia forces are (m/6)(2a_C + a_B) at C and
+    (m/6)(a_C + 2a_B) at B.
+    """
+    arms = desc[0]
+    glob = desc[1]
+    if glob[4] == 0.0:
+        return False
+    mp = glob[0]
+    g0, g1, g2 = glob[1], glob[2], glob[3]
+    for j in range(3):
+        h_out[j] = -mp * glob[1 + j]
+        for c in range(3):
+            M_out[j, c] = mp if j == c else 0.0
+    C = np.empty(3)
+    d = np.empty(3)
+    t = np.empty(3)
+    Ji = np.empty(3)
+    aCb = np.empty(3)
+    for i in range(3):
+        _arm_geometry(arms, i, p, q[i], C, d, t)
+        jq = d[0] * t[0] + d[1] * t[1] + d[2] * t[2]
+        if jq == 0.0:
+            return False
+        for j in range(3):
+            Ji[j] = d[j] / jq
+        thd = Ji[0] * V[0] + Ji[1] * V[1] + Ji[2] * V[2]
+        # θ̈ = J_i v̇ + θ̈_b from d/dt² ‖d‖² = 0:  θ̈_b = (θ̇² d·(C − a) + ‖v − t θ̇‖²) / (d·t)
+        dd = 0.0
+        drv = 0.0
+        for j in range(3):
+            x = V[j] - t[j] * thd
+            dd += x * x
+            drv += d[j] * (C[j] - arms[i, j])
+        thdd_b = (thd * thd * drv + dd) / jq
+        for j in range(3):  # a_C = t θ̈ − (C − a) θ̇² = t J_i v̇ + a_Cb
+            aCb[j] = thdd_b * t[j] - thd * thd * (C[j] - arms[i, j])
+        Ia = arms[i, 15]
+        ma = arms[i, 16]
+        ca = arms[i, 17]
+        mf = arms[i, 18]
+        La = arms[i, 13]
+        # gravity torque on the crank: ∂(m_a c_a g·u)/∂θ = m_a c_a g·t / L_a
+        qg = ma * ca * (g0 * t[0] + g1 * t[1] + g2 * t[2]) / La
+        k6 = mf / 6.0
+        # rod: f_C = k6 (2 a_C + a_B) − ½ m_f g projected by ∂v_C/∂v = t J_i; f_B = k6 (a_C + 2 a_B) − ½ m_f g
+        tfC = 0.0
+        tt = 0.0
+        for j in range(3):
+            tfC += t[j] * (2.0 * k6 * aCb[j] - 0.5 * mf * glob[1 + j])
+            tt += t[j] * t[j]
+        for j in range(3):
+            h_out[j] += Ji[j] * (Ia * thdd_b - qg + tfC) + k6 * aCb[j] - 0.5 * mf * glob[1 + j]
+            for c in range(3):
+                M_out[j, c] += ((Ia + 2.0 * k6 * tt) * Ji[j] * Ji[c] + k6 * (Ji[j] * t[c] + t[j] * Ji[c])
+                                + (2.0 * k6 if j == c else 0.0))
+    return True
+
+
+@njit(cache=True)
+def delta_dynamics(desc, p, R, V, M_out, h_out):
+    """M (3, 3), h (3,) at platform centre p, velocity V (IK inside); False if an arm cannot close.
+
+    ``R`` is ignored.  See `delta_dynamics_at` for the model.
+    """
+    q = np.empty(3)
+    if not delta_ik(desc, p, R, q):
+        return False
+    return delta_dynamics_at(desc, p, q, V, M_out, h_out)
+
+
+# ----------------------------------------------------------------------------- batched helpers
+@njit(cache=True)
+def delta_ik_batch(desc, P, Q_out, ok_out):
+    """θ (N, 3) and per-arm reachability (N, 3) at N platform centres."""
+    arms = desc[0]
+    for k in range(P.shape[0]):
+        for i in range(3):
+            th, ok = _arm_theta(arms, i, arms[i, 12], P[k, 0], P[k, 1], P[k, 2])
+            Q_out[k, i] = th
+            ok_out[k, i] = ok
+
+
+@njit(cache=True)
+def delta_jacobians_batch(desc, P, Q, Jx_out, Jq_out):
+    R = np.eye(3)
+    for k in range(P.shape[0]):
+        delta_jacobians(desc, P[k], R, Q[k], Jx_out[k], Jq_out[k])
+
+
+@njit(cache=True)
+def delta_dynamics_batch(desc, P, V, M_out, h_out, ok_out):
+    R = np.eye(3)
+    for k in range(P.shape[0]):
+        ok_out[k] = delta_dynamics(desc, P[k], R, V[k], M_out[k], h_out[k])
+
+
+@njit(cache=True)
+def _solve3(A, b, x):
+    """x = A⁻¹ b by Cramer's rule; returns |det A| / (‖A‖_F³) (0 when singular)."""
+    c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
+    c01 = A[1, 2] * A[2, 0] - A[1, 0] * A[2, 2]
+    c02 = A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]
+    det = A[0, 0] * c00 + A[0, 1] * c01 + A[0, 2] * c02
+    nrm = 0.0
+    for i in range(3):
+        for j in range(3):
+            nrm += A[i, j] * A[i, j]
+    rel = abs(det) / max(nrm ** 1.5, 1e-300)
+    if det == 0.0:
+        return 0.0
+    c10 = A[0, 2] * A[2, 1] - A[0, 1] * A[2, 2]
+    c11 = A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0]
+    c12 = A[0, 1] * A[2, 0] - A[0, 0] * A[2, 1]
+    c20 = A[0, 1] * A[1, 2] - A[0, 2] * A[1, 1]
+    c21 = A[0, 2] * A[1, 0] - A[0, 0] * A[1, 2]
+    c22 = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+    x0 = (c00 * b[0] + c10 * b[1] + c20 * b[2]) / det
+    x1 = (c01 * b[0] + c11 * b[1] + c21 * b[2]) / det
+    x2 = (c02 * b[0] + c12 * b[1] + c22 * b[2]) / det
+    x[0] = x0
+    x[1] = x1
+    x[2] = x2
+    return rel
+
+
+@njit(cache=True)
+def _fk_residual(arms, q, p, f, Jx):
+    """f_i = ‖d_i‖² − L_b², J_x; returns max |f_i| / L_b²."""
+    C = np.empty(3)
+    d = np.empty(3)
+    t = np.empty(3)
+    res = 0.0
+    for i in range(3):
+        _arm_geometry(arms, i, p, q[i], C, d, t)
+        Lb = arms[i, 14]
+        f[i] = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - Lb * Lb
+        v = abs(f[i]) / (Lb * Lb)
+        if not v <= res:
+            res = v
+        for j in range(3):
+            Jx[i, j] = 2.0 * d[j]
+    return res
+
+
+@njit(cache=True)
+def delta_fk_newton(desc, q, p0, tol, max_iter, p_out):
+    """Newton on p with step halving (J_x δp = −f); returns (status, iterations, residual)."""
+    arms = desc[0]
+    f = np.empty(3)
+    Jx = np.empty((3, 3))
+    dp = np.empty(3)
+    pt = np.empty(3)
+    ft = np.empty(3)
+    Jt = np.empty((3, 3))
+    mf = np.empty(3)
+    p_out[:] = p0
+    res = _fk_residual(arms, q, p_out, f, Jx)
+    it = 0
+    while it < max_iter:
+        if res <= tol:
+            return ST_OK, it, res
+        it += 1
+        for i in range(3):
+            mf[i] = -f[i]
+        if _solve3(Jx, mf, dp) < 1e-14:
+            return ST_SINGULAR, it, res
+        step = 1.0
+        improved = False
+        rt = res
+        for _ in range(30):
+            for j in range(3):
+                pt[j] = p_out[j] + step * dp[j]
+            rt = _fk_residual(arms, q, pt, ft, Jt)
+            if rt < res or rt <= tol:
+                improved = True
+                break
+            step *= 0.5
+        if not improved:
+            return ST_STALLED, it, res
+        p_out[:] = pt
+        f[:] = ft
+        Jx[:, :] = Jt
+        res = rt
+    if res <= tol:
+        return ST_OK, it, res
+    return ST_MAX_ITER, it, res
+
+
+@njit(cache=True)
+def delta_fk_track(desc, Q, p0, tol, max_iter, P_out, st_out, it_out, res_out, det_out):
+    """Warm-started Newton along Q (T, 3); det J_x (rows = unit forearm directions) per sample."""
+    arms = desc[0]
+    pg = p0.copy()
+    f = np.empty(3)
+    Jx = np.empty((3, 3))
+    for k in range(Q.shape[0]):
+        st, it, res = delta_fk_newton(desc, Q[k], pg, tol, max_iter, P_out[k])
+        st_out[k] = st
+        it_out[k] = it
+        res_out[k] = res
+        _fk_residual(arms, Q[k], P_out[k], f, Jx)
+        det_out[k] = np.linalg.det(Jx)
+        if st == ST_OK:
+            pg[:] = P_out[k]
+
+
+@njit(cache=True)
+def _rhs(desc, y, tau, F, dy, M, h, q, Jx, Jq):
+    """ẏ for y = [p, v]: v̇ = M⁻¹(J_xᵀ J_q⁻ᵀ τ + F − h); False if an arm cannot close or M is singular."""
+    R = np.eye(3)
+    p = y[:3].copy()
+    V = y[3:].copy()
+    if not delta_ik(desc, p, R, q):
+        return False
+    if not delta_dynamics_at(desc, p, q, V, M, h):
+        return False
+    delta_jacobians(desc, p, R, q, Jx, Jq)
+    rhs = np.empty(3)
+    for j in range(3):
+        s = F[j] - h[j]
+        for i in range(3):
+            s += Jx[i, j] / Jq[i, i] * tau[i]
+        rhs[j] = s
+    a = np.empty(3)
+    if _solve3(M, rhs, a) < 1e-14:
+        return False
+    for j in range(3):
+        dy[j] = V[j]
+        dy[3 + j] = a[j]
+    return True
+
+
+@njit(cache=True)
+def delta_simulate_rk4(desc, y0, tau_seq, F_seq, dt, Y_out):
+    """Classical RK4 on [p, v] (R³ is flat); returns the number of steps done."""
+    M = np.empty((3, 3))
+    h = np.empty(3)
+    q = np.empty(3)
+    Jx = np.empty((3, 3))
+    Jq = np.empty((3, 3))
+    y = y0.copy()
+    Y_out[0] = y
+    k1 = np.empty(6)
+    k2 = np.empty(6)
+    k3 = np.empty(6)
+    k4 = np.empty(6)
+    for s in range(tau_seq.shape[0]):
+        tau = tau_seq[s]
+        F = F_seq[s]
+        if not _rhs(desc, y, tau, F, k1, M, h, q, Jx, Jq):
+            return s
+        if not _rhs(desc, y + 0.5 * dt * k1, tau, F, k2, M, h, q, Jx, Jq):
+            return s
+        if not _rhs(desc, y + 0.5 * dt * k2, tau, F, k3, M, h, q, Jx, Jq):
+            return s
+        if not _rhs(desc, y + dt * k3, tau, F, k4, M, h, q, Jx, Jq):
+            return s
+        y = y + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        Y_out[s + 1] = y
+    return tau_seq.shape[0]
