@@ -192,6 +192,36 @@ def test_fk_all_against_dense_newton_scan(robot):
     assert n_checked == 6
 
 
+def test_fk_all_centres_at_one_height(robot):
+    # equal crank angles: the sphere centres lie in one horizontal plane (where the textbook elimination that
+    # divides by their height differences breaks); the two modes are mirror images about that plane
+    for th in (-0.3, 0.0, 0.27, 0.9):
+        q = np.full(3, th)
+        modes = robot.forward_kinematics_all(q)
+        assert modes.shape == (2, 3)
+        zc = -robot.arm_length * math.sin(th)
+        np.testing.assert_allclose(modes[:, :2], 0.0, atol=1e-12)
+        np.testing.assert_allclose(modes[:, 2] - zc, np.array([-1.0, 1.0]) * (modes[1, 2] - zc), atol=1e-12)
+        assert np.max(np.abs(_closure(robot, modes, q))) < 1e-13
+
+
+def test_public_docstrings_cite_the_book():
+    import inspect
+    import re
+
+    from parallel_robots.architectures import delta
+
+    for name in delta.__all__:
+        obj = getattr(delta, name)
+        members = [obj] + [f for n, f in inspect.getmembers(obj, inspect.isfunction) if not n.startswith("_")] \
+            if inspect.isclass(obj) else [obj]
+        for f in members:
+            doc = inspect.getdoc(f) or ""
+            if f is obj or "References" in doc or len(doc.splitlines()) > 3:
+                assert re.search(r"References\n-+\n(.|\n)*(§|eq\.|errata|beyond the book)", doc, re.I), \
+                    f"{name}.{getattr(f, '__name__', '')}"
+
+
 def test_fk_all_degenerate_tangent_and_empty():
     # all sphere centres C_i − e_i coincide at θ = 120° (R_b − r_p + L_a cos θ = 0): a circle of solutions
     m = delta_robot()

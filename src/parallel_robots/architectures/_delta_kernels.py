@@ -93,6 +93,7 @@ def delta_ik(desc, p, R, q_out):
     """Crank angles θ (3,) at platform centre p (3,), written to ``q_out``; False if an arm cannot close.
 
     ``R`` is ignored (constant platform orientation).  Unreachable arms get NaN.
+    Closed form of the loop closure, Taghirad §3.2 eq. (24) (module docstring).
     """
     arms = desc[0]
     ok = True
@@ -105,7 +106,10 @@ def delta_ik(desc, p, R, q_out):
 
 @njit(cache=True)
 def delta_jacobians(desc, p, R, q, Jx_out, Jq_out):
-    """J_x (3, 3) = ∂f/∂p (rows 2 d_iᵀ) and J_q (3, 3) = diag(2 d_i·t_i) at (p, θ = q), in place."""
+    """J_x (3, 3) = ∂f/∂p (rows 2 d_iᵀ) and J_q (3, 3) = diag(2 d_i·t_i) at (p, θ = q), in place.
+
+    Taghirad §4.3, eqs. (25)-(26): J_x V = J_q q̇.  ``R`` is ignored.
+    """
     arms = desc[0]
     C = np.empty(3)
     d = np.empty(3)
@@ -190,7 +194,7 @@ def delta_dynamics_at(desc, p, q, V, M_out, h_out):
 def delta_dynamics(desc, p, R, V, M_out, h_out):
     """M (3, 3), h (3,) at platform centre p, velocity V (IK inside); False if an arm cannot close.
 
-    ``R`` is ignored.  See `delta_dynamics_at` for the model.
+    ``R`` is ignored.  See `delta_dynamics_at` for the model (Taghirad §5.3, virtual work).
     """
     q = np.empty(3)
     if not delta_ik(desc, p, R, q):
@@ -201,13 +205,12 @@ def delta_dynamics(desc, p, R, V, M_out, h_out):
 # ----------------------------------------------------------------------------- batched helpers
 @njit(cache=True)
 def delta_ik_batch(desc, P, Q_out, ok_out):
-    """θ (N, 3) and per-arm reachability (N, 3) at N platform centres."""
-    arms = desc[0]
+    """θ (N, 3) and per-arm reachability (N, 3) at N platform centres (`delta_ik` per centre)."""
+    R = np.eye(3)
     for k in range(P.shape[0]):
+        delta_ik(desc, P[k], R, Q_out[k])
         for i in range(3):
-            th, ok = _arm_theta(arms, i, arms[i, 12], P[k, 0], P[k, 1], P[k, 2])
-            Q_out[k, i] = th
-            ok_out[k, i] = ok
+            ok_out[k, i] = not math.isnan(Q_out[k, i])
 
 
 @njit(cache=True)

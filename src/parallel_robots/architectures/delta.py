@@ -122,6 +122,11 @@ class DeltaInertia:
         Mass of **each** of the two rods of a forearm, kg.  A rod is a uniform slender rod
         (inertia m L_b²/12 about the axes ⟂ to it, none about its own axis) with ball
         joints at both ends.
+
+    References
+    ----------
+    Beyond the book (the Delta's bodies, Clavel 1988); used by the task-space dynamics of
+    Taghirad §5.3 (virtual work), errata C-14 (slender limbs, no spin about the axis).
     """
 
     platform_mass: float
@@ -194,6 +199,12 @@ class DeltaRobot:
     GeometryError
         A bad number (names the argument, what was wrong and what is allowed), or a home
         position that is unreachable, outside the limits or singular.
+
+    References
+    ----------
+    Taghirad §3.1-3.2 (architecture, loop closure eq. 24), §4.3-4.5 (Jacobians eqs. 25-27,
+    singularities), §4.7-4.8 (statics eq. 35, stiffness eq. 45), §5.3 (dynamics); the Delta
+    itself is beyond the book (Clavel 1988).
     """
 
     base_radius: float
@@ -329,7 +340,7 @@ class DeltaRobot:
 
     @property
     def home_pose(self) -> np.ndarray:
-        """The home pose X = p (3,), m in {A}."""
+        """The home pose X = p (3,), platform centre in {A}, m (Taghirad §3.2; orientation constant = I)."""
         return np.array(self.home)
 
     def _flat(self, X, name="X"):
@@ -1269,7 +1280,8 @@ def delta_mjcf_layout(model: DeltaRobot) -> dict:
 
     References
     ----------
-    Beyond the book (MuJoCo MJCF conventions).
+    Beyond the book (MuJoCo MJCF conventions); the configuration is the home loop closure of
+    Taghirad §3.2, eq. (24).
     """
     Ra = np.stack([_rot_axis(model.crank_axes[i], float(model.home_crank_angles[i])) for i in range(3)])
     Rr = np.stack([_rot_between(np.array([0.0, 0.0, 1.0]), model._cone_axis[i]) for i in range(3)])
@@ -1314,7 +1326,8 @@ def delta_to_mjcf(model: DeltaRobot, timestep: float = 1e-3) -> str:
     References
     ----------
     Beyond the book: MuJoCo XML reference (hinge / ball / free joints, ``connect``
-    equality, ``motor`` actuator); the dynamics it models are those of `dynamics_terms`.
+    equality, ``motor`` actuator); the dynamics it models are those of `dynamics_terms`
+    (Taghirad §5.3, eq. 105 form).
     """
     if not isinstance(model, DeltaRobot):
         raise InvalidInputError(f"model must be a DeltaRobot; got {type(model).__name__}")
