@@ -58,6 +58,11 @@ __all__ = ["DeltaInertia", "DeltaRobot", "delta_robot", "delta_from_dict", "delt
 _ANGLES = np.radians([0.0, 120.0, 240.0])
 
 
+def _c(x) -> np.ndarray:
+    """A C-contiguous, writable float64 array (the kernels are compiled for that one array type)."""
+    return np.require(x, np.float64, ["C", "W"])
+
+
 def _scalar(v, name, *, positive=False, nonneg=False, allow_inf=False) -> float:
     if isinstance(v, bool):
         raise GeometryError(f"{name} must be a number; got {v!r}")
@@ -347,7 +352,7 @@ class DeltaRobot:
         Xa = as_vectors(X, name, 3)
         batch = Xa.shape[:-1]
         N = int(np.prod(batch)) if batch else 1
-        return batch, np.ascontiguousarray(Xa.reshape(N, 3))
+        return batch, _c(Xa.reshape(N, 3))
 
     def _arm_vectors(self, P, Q):
         """Elbows C, forearm vectors d = p + e − C and t = ∂C/∂θ, each (N, 3, 3) (numpy, for the analyses)."""
@@ -452,7 +457,7 @@ class DeltaRobot:
             return Q
         qa = as_vectors(q, "q", 3)
         try:
-            return np.ascontiguousarray(np.broadcast_to(qa, batch + (3,)).reshape(N, 3))
+            return _c(np.broadcast_to(qa, batch + (3,)).reshape(N, 3))
         except ValueError:
             raise InvalidInputError(f"q must have shape (..., 3) matching X's batch {batch}; got {qa.shape}") from None
 
@@ -547,7 +552,7 @@ class DeltaRobot:
         if p0.shape != (3,):
             raise InvalidInputError(f"guess must be one position, shape (3,); got {p0.shape}")
         p = np.empty(3)
-        st, it, res = DK.delta_fk_newton(self._desc, th, np.ascontiguousarray(p0, dtype=float), tol, max_iter, p)
+        st, it, res = DK.delta_fk_newton(self._desc, th, _c(p0), tol, max_iter, p)
         if st != DK.ST_OK:
             _fk_fail(f"forward kinematics did not converge ({ArchStatus(st).name}, residual {res:.3g})",
                      raise_on_failure)
@@ -579,7 +584,7 @@ class DeltaRobot:
         Qa = as_vectors(Q, "Q", 3)
         if Qa.ndim != 2:
             raise InvalidInputError(f"Q must have shape (T, 3); got {Qa.shape}")
-        Qa = np.ascontiguousarray(Qa)
+        Qa = _c(Qa)
         tol = as_positive_scalar(tol, "tol")
         max_iter = _check_iter(max_iter)
         p0 = self.home_pose if guess is None else as_vectors(guess, "guess", 3)
@@ -591,7 +596,7 @@ class DeltaRobot:
         it = np.empty(T, dtype=np.int64)
         res = np.empty(T)
         det = np.empty(T)
-        DK.delta_fk_track(self._desc, Qa, np.ascontiguousarray(p0, dtype=float), tol, max_iter, P, st, it, res, det)
+        DK.delta_fk_track(self._desc, Qa, _c(p0), tol, max_iter, P, st, it, res, det)
         jump = np.zeros(T, dtype=bool)
         jump[1:] = np.sign(det[1:]) != np.sign(det[:-1])
         if np.any(st != DK.ST_OK):
@@ -659,7 +664,7 @@ class DeltaRobot:
         sols = []
         for X0 in cands:
             p = np.empty(3)
-            st, _, res = DK.delta_fk_newton(self._desc, th, np.ascontiguousarray(X0), 1e-15, 4, p)
+            st, _, res = DK.delta_fk_newton(self._desc, th, _c(X0), 1e-15, 4, p)
             if not (np.all(np.isfinite(p)) and res <= 1e-15 * 10):
                 p = X0.copy()  # Newton cannot improve (tangent spheres: J_x singular there)
             f = np.sum((p - c) ** 2, axis=1) - L2
@@ -843,7 +848,7 @@ class DeltaRobot:
         Va = as_vectors(V, "V", 3)
         batch, (Xb, Vb) = broadcast_batch((Xa, 1, "X"), (Va, 1, "V"))
         N = int(np.prod(batch)) if batch else 1
-        return batch, np.ascontiguousarray(Xb.reshape(N, 3)), np.ascontiguousarray(Vb.reshape(N, 3))
+        return batch, _c(Xb.reshape(N, 3)), _c(Vb.reshape(N, 3))
 
     def dynamics_terms(self, X, V):
         """M(X), h(X, V) of M V̇ + h = J_xᵀ J_q⁻ᵀ τ + F_ext in task space (§5.3, eq. 105 form).
@@ -960,14 +965,14 @@ class DeltaRobot:
             raise InvalidInputError("pose0 and V0 must have shape (3,)")
         y0 = np.concatenate([p0, V])
         Y = np.full((n_steps + 1, 6), np.nan)
-        done = DK.delta_simulate_rk4(self._desc, y0, _seq(tau, n_steps, 3, "tau"), _seq(F, n_steps, 3, "F"),
-                                     float(dt), Y)
+        done = DK.delta_simulate_rk4(self._desc, _c(y0), _c(_seq(tau, n_steps, 3, "tau")),
+                                     _c(_seq(F, n_steps, 3, "F")), float(dt), Y)
         Y = Y[: done + 1]
         return ArchSimulation(np.arange(done + 1) * dt, Y[:, :3], Y[:, 3:], bool(done == n_steps))
 
 
 def _check_q(q):
-    th = np.ascontiguousarray(as_vectors(q, "q", 3))
+    th = _c(as_vectors(q, "q", 3))
     if th.shape != (3,):
         raise InvalidInputError(f"q must have shape (3,) (one crank-angle vector, rad); got shape {th.shape}")
     return th
