@@ -387,6 +387,9 @@ def test_mass_matrix_spd_and_kinetic_energy(robot):
     assert M.shape == (15, 3, 3) and h.shape == (15, 3)
     np.testing.assert_allclose(M, np.swapaxes(M, -1, -2), atol=1e-14)
     assert np.all(np.linalg.eigvalsh(M) > 0)
+    M1, h1 = robot.dynamics_terms(P, V[0])  # a batch of positions with one velocity broadcasts
+    np.testing.assert_allclose(h1[3], robot.dynamics_terms(P[3], V[0])[1], rtol=1e-14)
+    assert M1.shape == (15, 3, 3)
     T, _ = robot.energy(P, V)
     for k in range(15):
         assert abs(T[k] - _kinetic_energy_by_bodies(robot, P[k], V[k])) < 1e-7 * T[k]
@@ -456,6 +459,10 @@ def test_bad_inputs_named_errors(robot):
         robot.inverse_kinematics([0.0, np.nan, -0.7])
     with pytest.raises(InvalidInputError, match="branch"):
         robot.inverse_kinematics(robot.home, branch=[1, 0, 1])
+    with pytest.raises(InvalidInputError, match="branch"):
+        robot.inverse_kinematics(robot.home, branch=[1, 1])
+    with pytest.raises(InvalidInputError, match="branch"):
+        robot.inverse_kinematics(robot.home, branch="up")
     with pytest.raises(InvalidInputError, match="q must have shape"):
         robot.forward_kinematics([[0.1, 0.2, 0.3]])
     with pytest.raises(UnreachablePoseError):

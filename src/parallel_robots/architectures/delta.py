@@ -416,7 +416,10 @@ class DeltaRobot:
         batch, P = self._flat(X)
         desc = self._desc
         if branch is not None:
-            br = np.array(np.broadcast_to(np.asarray(branch, dtype=float), (3,)))
+            try:
+                br = np.array(np.broadcast_to(np.asarray(branch, dtype=float), (3,)))
+            except (TypeError, ValueError):
+                raise InvalidInputError(f"branch must be +1 or -1, or 3 of them; got {branch!r}") from None
             if not np.all(np.isin(br, (-1.0, 1.0))):
                 raise InvalidInputError(f"branch must be +1 or -1 per arm; got {np.asarray(branch).tolist()}")
             desc = self._build_desc(br)
