@@ -165,6 +165,35 @@ def test_ik_nan_exactly_where_unreachable(robot):
     assert not np.any(ik.within_limits & ~np.all(ik.reachable, -1))
 
 
+def test_limits_crank_range_and_ball_joint_cones(robot):
+    a, _, e, u = _geometry(robot)
+    rng = np.random.default_rng(21)
+    P = rng.uniform([-0.5, -0.5, -1.05], [0.5, 0.5, -0.5], size=(3000, 3))
+    ik = robot.inverse_kinematics(P)
+    reach = np.all(ik.reachable, -1)
+    n = (P[:, None, :] + e - (a + robot.arm_length * u(ik.q))) / robot.forearm_length
+    n0 = robot._cone_axis
+    plat = np.degrees(np.arccos(np.clip(np.sum(n * n0, -1), -1, 1)))  # platform end: neutral direction fixed
+    # elbow end: the angle between the forearm and the home direction, both seen from the arm (turned back by θ)
+    w = np.stack([-np.sin(ANG), np.cos(ANG), np.zeros(3)], 1)
+    dth = -(ik.q - robot.home_crank_angles)
+    c, s_ = np.cos(dth)[..., None], np.sin(dth)[..., None]
+    n_arm = c * n + s_ * np.cross(w, n) + (1 - c) * np.sum(w * n, -1)[..., None] * w
+    elb = np.degrees(np.arccos(np.clip(np.sum(n_arm * n0, -1), -1, 1)))
+    lim = math.degrees(robot.joint_max_angle)
+    cr = robot.crank_range
+    in_range = (ik.q >= cr[:, 0]) & (ik.q <= cr[:, 1])
+    expect = reach & np.all(in_range & (plat <= lim) & (elb <= lim), -1)
+    clear = np.all((np.abs(plat - lim) > 1e-6) & (np.abs(elb - lim) > 1e-6), -1) | ~reach
+    assert np.array_equal(ik.within_limits[clear], expect[clear])
+    assert 0 < np.sum(expect) < np.sum(reach)  # some reachable positions break a limit
+    k = int(np.nonzero(reach & ~expect & clear)[0][0])
+    one = robot.inverse_kinematics(P[k])
+    assert not one.within_limits and any(("ball joint" in v) or ("crank angle" in v) for v in one.violations)
+    free = delta_robot(joint_max_angle=math.inf, crank_range=(-math.pi, math.pi))
+    assert np.array_equal(free.inverse_kinematics(P).within_limits, reach)
+
+
 def test_fk_all_against_dense_newton_scan(robot):
     rng = np.random.default_rng(7)
     desc = robot.kernel_description()
