@@ -92,7 +92,7 @@ def test_preset_home_regular_and_read_only(robot):
     with pytest.raises(ValueError):
         robot.home[0] = 1.0
     desc = robot.kernel_description()
-    assert isinstance(desc, tuple)
+    assert isinstance(desc, tuple) and type(desc) is DK.DeltaDesc and desc._fields == ("arms", "glob")
     for arr in desc:
         assert arr.dtype == np.float64 and arr.flags["C_CONTIGUOUS"]
     # the loop closure of the docstring is what the IK solves
@@ -725,3 +725,27 @@ def test_mujoco_inverse_dynamics_along_trajectory(robot):
                              / np.max(np.abs(ours_inertial)))
     assert worst < 1e-6
     assert worst_inertial < 1e-6
+
+
+# ----------------------------------------------------------------------------- mechanism protocol (when present)
+def test_mechanism_adapter_uses_the_same_kernels(robot):
+    mm = pytest.importorskip("parallel_robots.mechanism")
+    from parallel_robots.architectures import delta
+
+    mech = mm.as_mechanism(robot)
+    assert isinstance(mech, delta.DeltaMechanism) and mech.pose_space == mm.PoseSpace.R3 and mech.m == 3
+    rng = np.random.default_rng(4)
+    for p in _random_reachable(robot, rng, 3):
+        q, ok = mech.joints_at(p, np.eye(3))
+        assert ok and np.array_equal(q, robot.inverse_kinematics(p).q)
+        Jx, Jq = mech.jacobians_at(p, np.eye(3))
+        Jx_r, Jq_r = robot.jacobians(p)
+        assert np.array_equal(Jx, Jx_r) and np.array_equal(Jq, Jq_r)
+        V = rng.normal(scale=0.3, size=3)
+        M, h = mech.dynamics_at(p, np.eye(3), V)
+        M_r, h_r = robot.dynamics_terms(p, V)
+        assert np.array_equal(M, M_r) and np.array_equal(h, h_r)
+    low_g = delta_robot(gravity=(0.0, 0.0, -1.0))
+    gen = mm.simulate(mm.as_mechanism(low_g), 0.2, dt=1e-3, V0=np.array([0.2, -0.1, 0.3]))
+    own = low_g.simulate(0.2, dt=1e-3, V0=(0.2, -0.1, 0.3))
+    np.testing.assert_allclose(gen.p, own.pose, rtol=0, atol=1e-13)  # RKMK4 on R³ × SO(3) = RK4 on R³

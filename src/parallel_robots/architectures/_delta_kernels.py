@@ -4,7 +4,9 @@ One implementation each; `delta.DeltaRobot` calls them after validation, and the
 library's generic compiled loop calls `delta_ik`, `delta_jacobians` and `delta_dynamics`
 with the embedded pose ``(p, R)`` (``R`` is ignored: the Delta platform does not turn).
 
-Compiled description ``desc = (arms, glob)`` (see `DeltaRobot.kernel_description`):
+Compiled description ``desc = DeltaDesc(arms, glob)``, a named tuple of its own (so that the
+library's compiled dispatch, which resolves a family's kernels from the description's type, can
+bind these kernels to it; see `DeltaRobot.kernel_description`):
 
 * ``arms`` (3, 20) float64, one row per arm i: ``[a (3), r̂ (3), ŵ (3), e (3), σ, L_a, L_b,
   I_a, m_a, c_a, m_f, 0]`` — crank pivot ``a_i`` in {A} (m), crank direction at θ = 0
@@ -26,9 +28,15 @@ forearm vector ``d_i = p + e_i − C_i`` with ``‖d_i‖ = L_b``.  Loop closure
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
+
+__all__ = ["DeltaDesc", "delta_ik", "delta_jacobians", "delta_dynamics"]
+
+#: The Delta's compiled description: ``arms`` (3, 20) and ``glob`` (5,), float64, C-contiguous (layout above).
+DeltaDesc = namedtuple("DeltaDesc", ["arms", "glob"])
 
 ST_OK = 0
 ST_MAX_ITER = 1
@@ -95,7 +103,7 @@ def delta_ik(desc, p, R, q_out):
     ``R`` is ignored (constant platform orientation).  Unreachable arms get NaN.
     Closed form of the loop closure, Taghirad §3.2 eq. (24) (module docstring).
     """
-    arms = desc[0]
+    arms = desc.arms
     ok = True
     for i in range(3):
         th, oki = _arm_theta(arms, i, arms[i, 12], p[0], p[1], p[2])
@@ -110,7 +118,7 @@ def delta_jacobians(desc, p, R, q, Jx_out, Jq_out):
 
     Taghirad §4.3, eqs. (25)-(26): J_x V = J_q q̇.  ``R`` is ignored.
     """
-    arms = desc[0]
+    arms = desc.arms
     C = np.empty(3)
     d = np.empty(3)
     t = np.empty(3)
@@ -135,8 +143,8 @@ def delta_dynamics_at(desc, p, q, V, M_out, h_out):
     ½ (mL²/12)‖ω⊥‖²), so its generalised inertia forces are (m/6)(2a_C + a_B) at C and
     (m/6)(a_C + 2a_B) at B.
     """
-    arms = desc[0]
-    glob = desc[1]
+    arms = desc.arms
+    glob = desc.glob
     if glob[4] == 0.0:
         return False
     mp = glob[0]
@@ -278,7 +286,7 @@ def _fk_residual(arms, q, p, f, Jx):
 @njit(cache=True)
 def delta_fk_newton(desc, q, p0, tol, max_iter, p_out):
     """Newton on p with step halving (J_x δp = −f); returns (status, iterations, residual)."""
-    arms = desc[0]
+    arms = desc.arms
     f = np.empty(3)
     Jx = np.empty((3, 3))
     dp = np.empty(3)
@@ -322,7 +330,7 @@ def delta_fk_newton(desc, q, p0, tol, max_iter, p_out):
 @njit(cache=True)
 def delta_fk_track(desc, Q, p0, tol, max_iter, P_out, st_out, it_out, res_out, det_out):
     """Warm-started Newton along Q (T, 3); det J_x (rows = unit forearm directions) per sample."""
-    arms = desc[0]
+    arms = desc.arms
     pg = p0.copy()
     f = np.empty(3)
     Jx = np.empty((3, 3))

@@ -325,15 +325,16 @@ class DeltaRobot:
             glob[4] = 1.0
         arms.setflags(write=False)
         glob.setflags(write=False)
-        return (np.ascontiguousarray(arms), np.ascontiguousarray(glob))
+        return DK.DeltaDesc(np.ascontiguousarray(arms), np.ascontiguousarray(glob))
 
     def kernel_description(self) -> tuple:
-        """The compiled description ``(arms (3, 20), glob (5,))`` read by the `_delta_kernels`.
+        """The compiled description ``DeltaDesc(arms (3, 20), glob (5,))`` read by the `_delta_kernels`.
 
         Returns
         -------
-        tuple of ndarray
-            C-contiguous float64 arrays (read-only); layout in `_delta_kernels`.  Pass it
+        DeltaDesc
+            A named tuple (its own class, `_delta_kernels.DeltaDesc`) of C-contiguous float64
+            arrays (read-only); layout in `_delta_kernels`.  Pass it
             with a position ``p`` (3,) and any ``R`` (3, 3) (ignored) to `delta_ik`,
             `delta_jacobians`, `delta_dynamics`.
 
@@ -1404,3 +1405,93 @@ def delta_to_mjcf(model: DeltaRobot, timestep: float = 1e-3) -> str:
     out.append("  </actuator>")
     out.append("</mujoco>")
     return "\n".join(out) + "\n"
+
+
+# ----------------------------------------------------------------------------- mechanism protocol adapter
+_ADAPTER: list = []
+
+
+def _make_adapter():
+    """Build `DeltaMechanism` (the `parallel_robots.mechanism` adapter) and bind the kernels to `DeltaDesc`.
+
+    Built on first access (module ``__getattr__``) so that this module imports without the
+    mechanism layer and the layer's registry entry ``architectures.delta.DeltaMechanism``
+    resolves when it is present.
+    """
+    from ..mechanism._compiled import register_kernels, registered
+    from ..mechanism.pose_space import PoseSpace
+    from ..mechanism.protocol import Mechanism
+
+    if not registered(DK.DeltaDesc):
+        register_kernels(DK.DeltaDesc, ik=DK.delta_ik, jacobians=DK.delta_jacobians, dynamics=DK.delta_dynamics)
+
+    class DeltaMechanism(Mechanism):
+        """The Delta robot under the mechanism protocol: pose space R³ (R ≡ I), crank angles (Taghirad §4.3).
+
+        Parameters
+        ----------
+        model : DeltaRobot
+        """
+
+        architecture = "Delta"
+        pose_space = PoseSpace.R3
+        actuator_kind = "revolute"
+        model_class = DeltaRobot
+
+        def __init__(self, model):
+            if not isinstance(model, DeltaRobot):
+                raise InvalidInputError(f"DeltaMechanism needs a DeltaRobot; got {type(model).__name__}")
+            super().__init__(model)
+
+        def kernel_description(self):
+            if self.model.inertia is None:
+                raise InvalidInputError(f"the Delta model '{self.model.name}' has no inertia data: give "
+                                        "`inertia=DeltaInertia(...)` (or an [inertia] table in its robot file)")
+            return self.model.kernel_description()
+
+        @property
+        def n_actuators(self):
+            return 3
+
+        @property
+        def q_limits(self):
+            return np.array(self.model.crank_range)
+
+        @property
+        def effort_limits(self):
+            return np.array(self.model.torque)
+
+        @property
+        def rate_limits(self):
+            return np.full(3, self.model.speed_limit)
+
+        @property
+        def has_dynamics(self):
+            return self.model.inertia is not None
+
+        def inverse_kinematics(self, pose):
+            return self.model.inverse_kinematics(pose)
+
+        def jacobians(self, pose):
+            return self.model.jacobians(pose)
+
+        def forward_kinematics(self, q, guess=None):
+            return self.model.forward_kinematics(q, guess=guess)
+
+        def forward_kinematics_all(self, q):
+            return self.model.forward_kinematics_all(q)
+
+    DeltaMechanism.__module__ = __name__
+    DeltaMechanism.__qualname__ = "DeltaMechanism"
+    return DeltaMechanism
+
+
+def __getattr__(name):
+    if name == "DeltaMechanism":
+        if not _ADAPTER:
+            try:
+                _ADAPTER.append(_make_adapter())
+            except ImportError as exc:  # the mechanism layer is not part of this installation
+                raise AttributeError(f"DeltaMechanism needs parallel_robots.mechanism ({exc})") from None
+        return _ADAPTER[0]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
