@@ -26,7 +26,11 @@ solutions"; the analysis follows Taghirad's chapters):
 * elbow branch ``σ_i = sign(J_q,ii)``; σ = +1 is the usual "elbow out" Delta.
 
 The numerical work is in `_delta_kernels` (one numba implementation each, shared with
-the library's compiled loop through `DeltaRobot.kernel_description`).
+the library's compiled loop through `DeltaRobot.kernel_description`, a `DeltaDesc` named
+tuple; `DeltaMechanism`, built on first access when `parallel_robots.mechanism` is
+installed, is the protocol adapter that binds the kernels to it).  Also here: the preset
+`delta_robot`, the robot-file dict I/O `delta_from_dict` / `delta_to_dict` /
+`delta_to_toml` (``architecture = "Delta"``) and the MuJoCo writer `delta_to_mjcf`.
 """
 
 from __future__ import annotations
