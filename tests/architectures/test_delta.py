@@ -718,13 +718,14 @@ def test_mujoco_inverse_dynamics_along_trajectory(robot):
         Jx, Jq = robot.jacobians(p)
         ours = efforts_from_wrench(Jx, Jq, M @ a + h)
         ours_inertial = efforts_from_wrench(Jx, Jq, M @ a + h - h0)
-        theirs = mjm.holding_torques(_traj, t)
+        # joint rates by central differences on the joint manifold: error O(h²), removed by Richardson extrapolation
+        theirs = (4 * mjm.holding_torques(_traj, t, h=2e-4) - mjm.holding_torques(_traj, t, h=4e-4)) / 3
         theirs_inertial = theirs - mjm.holding_torques(_traj, t, static=True)
         worst = max(worst, np.max(np.abs(ours - theirs)) / np.max(np.abs(ours)))
         worst_inertial = max(worst_inertial, np.max(np.abs(ours_inertial - theirs_inertial))
                              / np.max(np.abs(ours_inertial)))
-    assert worst < 1e-6
-    assert worst_inertial < 1e-6
+    assert worst < 1e-8  # measured 1e-9 (the plain h = 1e-4 differences agree to 2e-8)
+    assert worst_inertial < 1e-8
 
 
 # ----------------------------------------------------------------------------- mechanism protocol (when present)
