@@ -481,7 +481,11 @@ def cmd_forces(args):
 
     if len(args.files) > 2:
         raise CLIError("forces takes at most two files: [ROBOT.toml] TRAJECTORY.csv")
+    from .model.robot import ParallelRobot
+
     robot = _robot(args.files[0] if len(args.files) == 2 else None)
+    if not isinstance(robot, ParallelRobot):
+        return _forces_protocol(args, robot)
     traj = load_trajectory_csv(args.files[-1])
     rep = actuator_forces(robot, traj)
     if args.output:
@@ -511,6 +515,45 @@ def cmd_forces(args):
            f"{rep.t[-1] - rep.t[0]:g} s)", "",
            _table(rows, ["leg", "peak |τ| [N]", "RMS τ [N]", "limit [N]", "force use [%]", "peak |l̇| [m/s]",
                          "speed use [%]", "peak power [W]"]), ""]
+    txt.append("within actuator limits: yes" if rep.within_limits else
+               "within actuator limits: NO\n  " + "\n  ".join(rep.violations))
+    if args.output:
+        txt.append(f"time series written to {args.output}")
+    return "\n".join(txt), code
+
+
+def _forces_protocol(args, robot):
+    """`forces` on any other family: its trajectory CSV in its pose coordinates (`mechanism.forces`)."""
+    from pathlib import Path
+
+    from .mechanism import as_mechanism
+    from .mechanism.forces import actuator_efforts, load_motion_csv, write_effort_csv
+
+    mech = as_mechanism(robot)
+    if args.output and Path(args.output).exists() and not args.overwrite:
+        raise CLIError(f"-o {args.output} exists; use --overwrite or another -o file")
+    rep = actuator_efforts(mech, load_motion_csv(mech, args.files[-1]))
+    if args.output:
+        write_effort_csv(rep, args.output, overwrite=args.overwrite)
+    code = 0 if rep.within_limits else EXIT_FAILURE
+    unit = "N·m" if mech.actuator_kind == "revolute" else "N"
+    runit = "rad/s" if mech.actuator_kind == "revolute" else "m/s"
+    d = {"robot": robot.name, "architecture": mech.architecture, "trajectory": str(args.files[-1]),
+         "samples": int(rep.t.size), "duration": float(rep.t[-1] - rep.t[0]), "unit": unit,
+         "peak_effort": rep.peak_effort.tolist(), "rms_effort": rep.rms_effort.tolist(),
+         "peak_rate": rep.peak_rate.tolist(), "peak_power": rep.peak_power.tolist(),
+         "effort_utilisation": rep.effort_utilisation.tolist(), "rate_utilisation": rep.rate_utilisation.tolist(),
+         "within_limits": rep.within_limits, "violations": rep.violations, "output": args.output}
+    if args.json:
+        return d, code
+    lim = mech.effort_limits
+    rows = [[i + 1, f"{rep.peak_effort[i]:.4g}", f"{rep.rms_effort[i]:.4g}", f"{max(abs(lim[i, 0]), lim[i, 1]):g}",
+             f"{100 * rep.effort_utilisation[i]:.1f}", f"{rep.peak_rate[i]:.4g}",
+             f"{100 * rep.rate_utilisation[i]:.1f}", f"{rep.peak_power[i]:.4g}"] for i in range(mech.n_actuators)]
+    txt = [f"robot: {robot.name} ({mech.architecture}); trajectory: {args.files[-1]} ({rep.t.size} samples, "
+           f"{rep.t[-1] - rep.t[0]:g} s)", "",
+           _table(rows, ["actuator", f"peak |τ| [{unit}]", f"RMS τ [{unit}]", f"limit [{unit}]", "effort use [%]",
+                         f"peak |q̇| [{runit}]", "rate use [%]", "peak power [W]"]), ""]
     txt.append("within actuator limits: yes" if rep.within_limits else
                "within actuator limits: NO\n  " + "\n  ".join(rep.violations))
     if args.output:

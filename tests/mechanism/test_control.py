@@ -9,6 +9,7 @@ import parallel_robots as pr
 import parallel_robots.architectures as A
 from parallel_robots import control
 from parallel_robots import mechanism as mm
+from parallel_robots.architectures.delta import delta_robot
 from parallel_robots.dynamics.simulate import SimulationStatus
 from parallel_robots.dynamics.trajectory import Trajectory
 
@@ -52,6 +53,7 @@ FAMILIES = {
     "6-RUS": (A.rus_hexapod, [0.01, -0.006, 0.008, 0.0, 0.0, 0.02]),
     "spherical-3-RUS": (A.spherical_rus, [0.0, 0.0, 0.03]),
     "3-RPR": (A.planar_3rpr, [0.02, -0.01, 0.03]),
+    "Delta": (delta_robot, [0.01, -0.008, 0.012]),
 }
 
 
@@ -163,3 +165,43 @@ def test_closed_loop_rejects_bad_input():
         mm.run_closed_loop(mech, ref, noise={"position": -1.0})
     with pytest.raises(InvalidInputError, match="integer multiple"):
         mm.run_closed_loop(mech, ref, dt=0.0007)
+
+
+def test_a_new_law_is_one_function_and_one_registry_entry():
+    """docs/architecture.md "add a controller": a law registered from outside runs on any family, and
+    with K = 0 it reduces to the feed-forward it adds (F = M(X) V̇_d + G(X) against the recorded efforts)."""
+    from collections import namedtuple
+
+    from numba import njit
+
+    from parallel_robots.mechanism import _loop, laws
+    from parallel_robots.mechanism._compiled import mech_dynamics
+
+    TaskPDGA = namedtuple("TaskPDGA", ["Kp", "Kd"])
+
+    @njit(cache=False)
+    def task_pd_gravity_accel(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out):
+        m = e.shape[0]
+        M = np.empty((m, m))
+        G = np.empty(m)
+        if not mech_dynamics(desc, p, R, np.zeros(m), M, G):
+            return 0.0
+        F = G.copy()
+        for i in range(m):
+            for j in range(m):
+                F[i] += M[i, j] * Ad[j] + gains.Kp[i, j] * e[j] + gains.Kd[i, j] * ed[j]
+        return _loop.task_to_joint(desc, p, R, F, tau_out)
+
+    laws.register("test_pd_gravity_accel", TaskPDGA, task_pd_gravity_accel, space="task", idc_like=False,
+                  reference="docs/architecture.md")
+    try:
+        mech = mm.as_mechanism(A.planar_3rpr())
+        ref, _ = mm.periodic_motion(mech, duration=0.3)
+        res = mm.run_closed_loop(mech, ref, controller="test_pd_gravity_accel", Kp=0.0, Kd=0.0)
+        assert res.status == SimulationStatus.COMPLETED
+        k = 100
+        M, G = mech.dynamics_at(res.p[k], res.R[k], np.zeros(3))
+        Jx, Jq = mech.jacobians_at(res.p[k], res.R[k])
+        np.testing.assert_allclose(res.tau[k], Jq.T @ np.linalg.solve(Jx.T, M @ ref.A[k] + G), rtol=1e-12)
+    finally:
+        laws.LAWS.pop("test_pd_gravity_accel")

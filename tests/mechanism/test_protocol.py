@@ -8,6 +8,7 @@ import pytest
 import parallel_robots as pr
 import parallel_robots.architectures as A
 from parallel_robots import mechanism as mm
+from parallel_robots.architectures.delta import delta_robot
 from parallel_robots.exceptions import InvalidInputError
 
 MODELS = {
@@ -15,6 +16,7 @@ MODELS = {
     "6-RUS": A.rus_hexapod,
     "spherical-3-RUS": A.spherical_rus,
     "3-RPR": A.planar_3rpr,
+    "Delta": delta_robot,
 }
 
 
@@ -95,12 +97,7 @@ def test_pose_space_round_trip(space):
     S = space.selection
     assert S.shape == (6, space.dof) and np.allclose(S.T @ S, np.eye(space.dof))
     # a pose on the subgroup, built through the reference generator of a family of this space
-    fam = {"SE(3)": "6-RUS", "SO(3)": "spherical-3-RUS", "SE(2)": "3-RPR"}.get(space.label)
-    if fam is None:
-        p = rng.normal(size=(4, 3))
-        p2, R2 = space.to_embedded(p)
-        assert np.allclose(R2, np.eye(3)) and np.allclose(space.from_embedded(p2, R2), p)
-        return
+    fam = {"SE(3)": "6-RUS", "SO(3)": "spherical-3-RUS", "SE(2)": "3-RPR", "R3": "Delta"}[space.label]
     mech = mm.as_mechanism(MODELS[fam]())
     ref = mm.reference_from_offsets(mech, np.zeros(4), x, np.zeros_like(x), np.zeros_like(x))
     native = space.from_embedded(ref.p, ref.R)

@@ -77,11 +77,19 @@ def is_architecture(model) -> bool:
     ----------
     Taghirad §3.1 (the three families of fully parallel robots).
     """
-    return isinstance(model, _MODELS)
+    return isinstance(model, _MODELS) or _registered(model)
+
+
+def _registered(model) -> bool:
+    """A model of a family registered in `mechanism.registry` (other than Stewart-Gough)."""
+    from ..mechanism.registry import family_of
+
+    name, _entry = family_of(model)
+    return name is not None and name != "stewart-gough"
 
 
 def _m(model, what="model"):
-    if not isinstance(model, _MODELS):
+    if not (isinstance(model, _MODELS) or _registered(model)):
         from ..exceptions import InvalidInputError
 
         raise InvalidInputError(f"{what} must be RUSHexapod, SphericalRUS or PlanarRPR; got {type(model).__name__} "

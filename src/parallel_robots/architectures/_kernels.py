@@ -304,7 +304,13 @@ def rus_dynamics_at(a, u, e, w, r, b, th, par, g, p, R, V, M, h):
     for j in range(3):
         for c in range(3):
             IB[j, c] = par[0, 4 + 3 * j + c]
-    Ic[:, :] = R @ IB @ R.T
+    for j in range(3):  # I_c = R I_B Rᵀ (explicit: a BLAS call per 3×3 product costs more than the sum)
+        for c in range(3):
+            acc = 0.0
+            for k in range(3):
+                for l in range(3):
+                    acc += R[j, k] * IB[k, l] * R[c, l]
+            Ic[j, c] = acc
     # I_O = I_c − m [r_c]² = I_c + m(|r_c|² I − r_c r_cᵀ)
     rr = rc[0] * rc[0] + rc[1] * rc[1] + rc[2] * rc[2]
     for j in range(6):

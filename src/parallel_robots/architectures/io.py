@@ -139,7 +139,13 @@ def architecture_from_dict(d: dict, *, source: str = "<dict>"):
     c = _Ctx(source)
     arch = d.get("architecture")
     if arch not in ARCHITECTURES[1:]:
-        raise c.err("architecture", f"unknown architecture {arch!r}; allowed: {list(ARCHITECTURES)}")
+        from ..mechanism.registry import FAMILIES, family_entry, hook
+
+        entry = family_entry(arch) if isinstance(arch, str) else None
+        reader = hook(entry, "from_dict") if entry is not None else None
+        if reader is not None:  # a registered family with its own schema
+            return reader(d, source)
+        raise c.err("architecture", f"unknown architecture {arch!r}; allowed: {list(FAMILIES)}")
     if "schema" in d and (isinstance(d["schema"], bool) or d["schema"] != SCHEMA_VERSION):
         raise c.err("schema", f"unsupported schema version {d['schema']!r}; this version reads {SCHEMA_VERSION}")
     name = d.get("name", arch)
@@ -370,5 +376,11 @@ def architecture_to_toml(model) -> str:
     ----------
     Taghirad §3.1 (architectures).
     """
+    from ..mechanism.registry import family_of, hook
+
+    _name, entry = family_of(model)
+    writer = hook(entry, "to_toml") if entry is not None else None
+    if writer is not None:  # a registered family with its own schema
+        return writer(model)
     return _toml_text(architecture_to_dict(model), _COMMENTS,
                       f"# parallel-robots robot file (schema {SCHEMA_VERSION}, architecture {model.architecture})")

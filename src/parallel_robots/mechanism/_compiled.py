@@ -42,7 +42,38 @@ def register_kernels(desc_class, *, ik, jacobians, dynamics) -> None:
     for name, f in (("ik", ik), ("jacobians", jacobians), ("dynamics", dynamics)):
         if not hasattr(f, "py_func"):
             raise TypeError(f"{name} must be a numba @njit function")
-    _KERNELS[desc_class] = {"ik": ik.py_func, "jacobians": jacobians.py_func, "dynamics": dynamics.py_func}
+    _KERNELS[desc_class] = {"ik": _fwd_ik(ik), "jacobians": _fwd_jac(jacobians), "dynamics": _fwd_dyn(dynamics)}
+
+
+# The overloads return small forwarding functions that *call* the family's dispatcher, not its
+# ``py_func``: compiling ``py_func`` inside an overload would write a wrapper-less copy into the
+# family kernel's own cache file, which a later call from Python would load and crash on.
+def _fwd_ik(f):
+    def call(desc, p, R, q_out):
+        return f(desc, p, R, q_out)
+
+    return call
+
+
+def _fwd_jac(f):
+    def call(desc, p, R, q, Jx_out, Jq_out):
+        return f(desc, p, R, q, Jx_out, Jq_out)
+
+    return call
+
+
+def _fwd_dyn(f):
+    def call(desc, p, R, V, M_out, h_out):
+        return f(desc, p, R, V, M_out, h_out)
+
+    return call
+
+
+def _fwd_law(f):
+    def call(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out):
+        return f(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out)
+
+    return call
 
 
 def registered(desc_class) -> bool:
@@ -71,17 +102,17 @@ def mech_dynamics(desc, p, R, V, M_out, h_out):  # pragma: no cover - resolved b
     raise NotImplementedError("mech_dynamics is only callable from compiled code")
 
 
-@overload(mech_ik, jit_options={"cache": True})
+@overload(mech_ik)
 def _ov_ik(desc, p, R, q_out):
     return _impl(desc, "ik")
 
 
-@overload(mech_jacobians, jit_options={"cache": True})
+@overload(mech_jacobians)
 def _ov_jac(desc, p, R, q, Jx_out, Jq_out):
     return _impl(desc, "jacobians")
 
 
-@overload(mech_dynamics, jit_options={"cache": True})
+@overload(mech_dynamics)
 def _ov_dyn(desc, p, R, V, M_out, h_out):
     return _impl(desc, "dynamics")
 
@@ -104,7 +135,7 @@ def register_law(gains_class, law) -> None:
         raise TypeError("gains_class must be a namedtuple class")
     if not hasattr(law, "py_func"):
         raise TypeError("law must be a numba @njit function")
-    _LAWS[gains_class] = law.py_func
+    _LAWS[gains_class] = _fwd_law(law)
 
 
 def mech_law(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out):  # pragma: no cover - resolved by numba
@@ -112,7 +143,7 @@ def mech_law(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out):  # pragma: n
     raise NotImplementedError("mech_law is only callable from compiled code")
 
 
-@overload(mech_law, jit_options={"cache": True})
+@overload(mech_law)
 def _ov_law(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out):
     if isinstance(gains, types.BaseNamedTuple) and gains.instance_class in _LAWS:
         return _LAWS[gains.instance_class]

@@ -21,7 +21,8 @@ __all__ = ["StewartGough", "RUSMechanism", "SphericalMechanism", "PlanarMechanis
 
 
 def _c(x):
-    return np.ascontiguousarray(np.asarray(x, dtype=float))
+    """A writable C-contiguous float64 copy (one compiled specialisation per kernel: no read-only variants)."""
+    return np.array(x, dtype=float, order="C")
 
 
 class _IK:

@@ -1,26 +1,56 @@
-"""The family registry: architecture name → model class → protocol adapter (see `mechanism.protocol`).
+"""The family registry: architecture name → model class → protocol adapter and file hooks (`mechanism.protocol`).
 
-One line per family.  Entries are imported lazily (``module:ModelClass:AdapterClass``), so
-registering a family costs nothing until a model of it is used.
+One line per family.  Entries name their objects by import path and are resolved lazily, so
+registering a family costs nothing until a model of it is used.  A family that brings its own
+robot-file schema and MJCF writer names them too (``from_dict(data, source)``,
+``to_toml(model)``, ``to_mjcf(model, timestep=...)``); `architectures.io`, `model.io.save_robot`
+and `export mjcf` dispatch to them, so adding a family touches only its module and this table.
 """
 
 from __future__ import annotations
 
 import importlib
+from dataclasses import dataclass
 
 from ..exceptions import InvalidInputError
 from .protocol import Mechanism
 
-__all__ = ["FAMILIES", "as_mechanism", "family_names"]
+__all__ = ["FamilyEntry", "FAMILIES", "as_mechanism", "family_names", "family_entry", "family_of", "hook"]
 
-#: architecture name → "module:ModelClass:AdapterClass"
+
+@dataclass(frozen=True)
+class FamilyEntry:
+    """A registered family.
+
+    Attributes
+    ----------
+    module : str
+        Module of the model class (and of the hooks unless they are dotted paths).
+    model : str
+        Model class name.
+    adapter : str
+        ``"module.Class"`` of the `Mechanism` adapter.
+    from_dict, to_toml, to_mjcf : str
+        Optional hook names in ``module`` ("" = the family uses the built-in schema / writer).
+    """
+
+    module: str
+    model: str
+    adapter: str
+    from_dict: str = ""
+    to_toml: str = ""
+    to_mjcf: str = ""
+
+
+_A = "parallel_robots.architectures"
+_F = "parallel_robots.mechanism.families"
 FAMILIES = {
-    "stewart-gough": "parallel_robots.model.robot:ParallelRobot:parallel_robots.mechanism.families.StewartGough",
-    "6-RUS": "parallel_robots.architectures.rus:RUSHexapod:parallel_robots.mechanism.families.RUSMechanism",
-    "spherical-3-RUS": "parallel_robots.architectures.rus:SphericalRUS:"
-                       "parallel_robots.mechanism.families.SphericalMechanism",
-    "3-RPR": "parallel_robots.architectures.planar:PlanarRPR:parallel_robots.mechanism.families.PlanarMechanism",
-    "Delta": "parallel_robots.architectures.delta:DeltaRobot:parallel_robots.architectures.delta.DeltaMechanism",
+    "stewart-gough": FamilyEntry("parallel_robots.model.robot", "ParallelRobot", f"{_F}.StewartGough"),
+    "6-RUS": FamilyEntry(f"{_A}.rus", "RUSHexapod", f"{_F}.RUSMechanism"),
+    "spherical-3-RUS": FamilyEntry(f"{_A}.rus", "SphericalRUS", f"{_F}.SphericalMechanism"),
+    "3-RPR": FamilyEntry(f"{_A}.planar", "PlanarRPR", f"{_F}.PlanarMechanism"),
+    "Delta": FamilyEntry(f"{_A}.delta", "DeltaRobot", f"{_A}.delta.DeltaMechanism", "delta_from_dict",
+                         "delta_to_toml", "delta_to_mjcf"),
 }
 
 _RESOLVED: list = []
@@ -28,20 +58,39 @@ _RESOLVED: list = []
 
 def _resolve():
     if not _RESOLVED:
-        for name, spec in FAMILIES.items():
-            mod, cls, adapter = spec.split(":")
+        for name, entry in FAMILIES.items():
             try:
-                model_cls = getattr(importlib.import_module(mod), cls)
+                model_cls = getattr(importlib.import_module(entry.module), entry.model)
             except (ImportError, AttributeError):
                 continue  # a family whose module is absent is simply not available
-            amod, acls = adapter.rsplit(".", 1)
-            _RESOLVED.append((name, model_cls, amod, acls))
+            _RESOLVED.append((name, model_cls, entry))
     return _RESOLVED
 
 
 def family_names() -> tuple:
     """The registered architecture names whose modules are importable."""
     return tuple(name for name, *_ in _resolve())
+
+
+def family_entry(name):
+    """The `FamilyEntry` of an architecture name, or None."""
+    return FAMILIES.get(name)
+
+
+def family_of(model):
+    """(name, FamilyEntry) of a model of a registered family, or (None, None)."""
+    for name, model_cls, entry in _resolve():
+        if isinstance(model, model_cls):
+            return name, entry
+    return None, None
+
+
+def hook(entry: FamilyEntry, which: str):
+    """The callable of hook ``which`` ("from_dict", "to_toml", "to_mjcf") of a family, or None."""
+    ref = getattr(entry, which)
+    if not ref:
+        return None
+    return getattr(importlib.import_module(entry.module), ref)
 
 
 def as_mechanism(model) -> Mechanism:
@@ -62,8 +111,9 @@ def as_mechanism(model) -> Mechanism:
     """
     if isinstance(model, Mechanism):
         return model
-    for _name, model_cls, amod, acls in _resolve():
-        if isinstance(model, model_cls):
-            return getattr(importlib.import_module(amod), acls)(model)
-    raise InvalidInputError(f"robot must be a model of one of the families {list(family_names())}; "
-                            f"got {type(model).__name__}")
+    _name, entry = family_of(model)
+    if entry is None:
+        raise InvalidInputError(f"robot must be a model of one of the families {list(family_names())}; "
+                                f"got {type(model).__name__}")
+    amod, acls = entry.adapter.rsplit(".", 1)
+    return getattr(importlib.import_module(amod), acls)(model)
