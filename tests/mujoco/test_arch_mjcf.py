@@ -157,8 +157,8 @@ def test_energies_are_the_library_s(family):
         _set(m, d, robot, ref.p[k], ref.R[k], ref.V[k])
         worst_T = max(worst_T, abs(float(d.energy[1]) - float(T_k)) / float(T_k))
         worst_U = max(worst_U, abs((float(d.energy[0]) - U0) - float(U_k - U_ref)))
-    assert worst_T < 1e-12  # achieved ≈ 1e-15
-    assert worst_U < 1e-12  # J; achieved ≈ 1e-14
+    assert worst_T < 1e-12  # relative; achieved ≤ 4.6e-15
+    assert worst_U < 1e-12  # J; achieved ≤ 5.7e-14
 
 
 def test_export_rejects_bad_input():
@@ -236,11 +236,11 @@ def test_mujoco_acceleration_matches_finite_differences(family):
         qacc = mjcf.mujoco_acceleration(m, robot, ref.p[k], ref.R[k], ref.V[k], ref.A[k])
         _, wd = _world_rates(m, d, d.qvel, qacc)
         ws = []
-        for j in (k - 1, k + 1):  # central difference over ±1 ms of the exact reference (error O(h²))
+        for j in (k - 2, k - 1, k + 1, k + 2):  # 5-point central difference over the exact reference (O(h⁴))
             _set(m, d, robot, ref.p[j], ref.R[j], ref.V[j])
             ws.append(_world_rates(m, d, d.qvel, np.zeros(m.nv))[0])
-        fd = (ws[1] - ws[0]) / (2 * _DT)
-        np.testing.assert_allclose(wd, fd, atol=1e-5 * max(1.0, np.abs(wd).max()))
+        fd = (8.0 * (ws[2] - ws[1]) - (ws[3] - ws[0])) / (12.0 * _DT)
+        np.testing.assert_allclose(wd, fd, atol=1e-8 * max(1.0, np.abs(wd).max()))  # achieved ≤ 1.4e-10
 
 
 # ----------------------------------------------------------------------------------------- (1) statics
@@ -257,7 +257,7 @@ def test_static_holding_efforts_agree(family):
         assert res.residual < 1e-10
         assert np.abs(ours).max() > 0.1  # gravity matters (N·m or N)
         worst = max(worst, np.abs(res.tau - ours).max() / np.abs(ours).max())
-    assert worst <= 1e-8  # achieved ≈ 1e-14
+    assert worst <= 1e-8  # achieved 1.3e-14 (6-RUS), 9.0e-15 (spherical), 1.4e-15 (3-RPR)
 
 
 def test_static_efforts_hold_the_pose_in_mujoco(family):
@@ -274,7 +274,7 @@ def test_static_efforts_hold_the_pose_in_mujoco(family):
         mujoco.mj_step(m, d)
         p2, R2, _ = mjcf.our_state(m, d, robot)
         drift = max(drift, float(np.linalg.norm(p2 - p)), float(_angle(R2[None], R[None])[0]))
-    assert drift < 1e-7  # m and rad; achieved ≈ 1e-10
+    assert drift < 1e-7  # m and rad; achieved 2.4e-9 (6-RUS), 2.3e-10 (spherical), 1.4e-10 (3-RPR)
     d.ctrl[:] *= 0.9  # and 10 % less does not hold it (the check can fail)
     for _ in range(800):
         mujoco.mj_step(m, d)
@@ -296,7 +296,7 @@ def test_inverse_dynamics_along_a_moving_trajectory(family):
         assert np.abs(ours - static).max() > 1e-2 * np.abs(ours).max()  # the motion's inertia matters
         assert res.residual < 1e-10
         worst = max(worst, np.abs(res.tau - ours).max() / np.abs(ours).max())
-    assert worst <= 1e-8  # achieved ≈ 1e-14
+    assert worst <= 1e-8  # achieved 1.7e-14 (6-RUS), 8.5e-15 (spherical), 1.1e-15 (3-RPR)
 
 
 def test_rod_axial_inertia_has_no_effect():
@@ -309,7 +309,32 @@ def test_rod_axial_inertia_has_no_effect():
         m, d = _model(robot, rod_axial_inertia=ax)
         _set(m, d, robot, p, R, V)
         taus.append(mio.mujoco_inverse_leg_forces(m, d, qacc=mjcf.mujoco_acceleration(m, robot, p, R, V, A)).tau)
-    assert np.abs(taus[1] - taus[0]).max() <= 1e-12 * np.abs(taus[0]).max()
+    assert np.abs(taus[1] - taus[0]).max() <= 1e-12 * np.abs(taus[0]).max()  # achieved: 0 (bit for bit)
+    with pytest.raises(InvalidInputError, match="transverse"):  # a rod cannot have I_axial > 2 I_transverse
+        mjcf.to_mjcf(robot, rod_axial_inertia=0.1 * robot.inertia.rod_mass)
+
+
+def test_crank_with_small_rotor_inertia_keeps_the_library_s_dynamics():
+    """crank_inertia < m_crank c_crank²: the export moves the crank CoM inwards (same m·c, moment about the
+    axis = crank_inertia); statics and inverse dynamics still agree."""
+    robot0, _, ref, _ = _case("6-RUS")
+    ine = robot0.inertia
+    robot = dataclasses.replace(robot0, inertia=dataclasses.replace(ine, crank_inertia=1e-3))  # m c² = 4.3e-3
+    mech = mm.as_mechanism(robot)
+    m, d = _model(robot)
+    b = m.body("crank1").id
+    mc_export = m.body_mass[b] * m.body_ipos[b][0]
+    assert mc_export == pytest.approx(ine.crank_mass * ine.crank_com, rel=1e-14)
+    assert m.body_inertia[b][2] + m.body_mass[b] * m.body_ipos[b][0] ** 2 == pytest.approx(1e-3, rel=1e-12)
+    worst = 0.0
+    for k in (137, 721):
+        p, R, V, A = ref.p[k], ref.R[k], ref.V[k], ref.A[k]
+        for Vk, Ak in ((np.zeros(6), np.zeros(6)), (V, A)):
+            _set(m, d, robot, p, R, Vk)
+            res = mio.mujoco_inverse_leg_forces(m, d, qacc=mjcf.mujoco_acceleration(m, robot, p, R, Vk, Ak))
+            ours = _library_efforts(mech, p, R, Vk, Ak)
+            worst = max(worst, np.abs(res.tau - ours).max() / np.abs(ours).max())
+    assert worst <= 1e-8
 
 
 # ----------------------------------------------------------------------------------------- (3) forward motion
@@ -341,6 +366,9 @@ def test_forward_motion_agrees_with_simulate(family):
     assert _angle(sim.R, sim.R[:1]).max() > 5e-2
     dp = float(np.linalg.norm(P - sim.p, axis=1).max())
     dR = float(_angle(RR, sim.R).max())
-    assert dp <= 1e-6  # m; achieved 6-RUS ≈ 4e-8, 3-RPR ≈ 5e-12 (spherical: p ≡ 0)
-    assert dR <= 1e-6  # rad; achieved 6-RUS ≈ 1e-7, spherical ≈ 1e-9, 3-RPR ≈ 1e-10
-    assert loop < 1e-8  # m; the soft loops yield ≈ 3e-9 m at 0.25 ms
+    # achieved: 6-RUS 4.2e-8 m / 1.4e-7 rad, spherical 1.8e-10 rad, 3-RPR 1.3e-9 m / 1.9e-10 rad.  The gap scales
+    # with MuJoCo's timestep² (6.6e-7 m / 2.2e-6 rad at 1 ms for the 6-RUS): it is the yield of the soft loop
+    # constraints (solref time constant 2·timestep), not the integrators (simulate at 1 ms vs 0.5 ms: 4e-11 rad).
+    assert dp <= 1e-6  # m (spherical: p ≡ 0)
+    assert dR <= 1e-6  # rad
+    assert loop < 1e-8  # m; the soft loops yield ≤ 3.1e-9 m at 0.25 ms

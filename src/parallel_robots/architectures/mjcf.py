@@ -160,8 +160,8 @@ def to_mjcf(model, timestep=1e-3, integrator="RK4", *, solref=None, solimp=None,
     solimp : tuple (5,), optional
         ``solimp`` of the loop constraints; default `mujoco_io.DEFAULT_SOLIMP` (impedance 0.9999).
     rod_axial_inertia : float or array_like (n,), optional
-        RUS only: moment of each rod about its own axis, kg·m², > 0; default 1e-9 · m_rod (kg → kg·m²).
-        It has no effect on spin-free motions (module notes).
+        RUS only: moment of each rod about its own axis, kg·m², in (0, 2 m_rod ρ²/12]; default
+        1e-9 · m_rod (kg → kg·m²).  It has no effect on spin-free motions (module notes).
     min_mass : float
         Floor (kg, and kg·m² for the moments) for bodies the library treats as massless.
     joint_limits : bool
@@ -263,7 +263,10 @@ def _rus_xml(model, dt, integ, sr, si, rod_axial, mfloor, limits, visual):
         n_loc = Q.T @ ((bA0[i] - C0) / rho)
         Qr = _frame_z(n_loc)
         m_r = max(mr, mfloor)
-        It = max(m_r * rho * rho / 12.0, mfloor, 0.5 * float(eps[i]))
+        It = max(m_r * rho * rho / 12.0, mfloor)
+        if eps[i] > 2.0 * It:
+            raise InvalidInputError(f"rod_axial_inertia of limb {k} ({eps[i]:.3g} kg·m²) exceeds twice the rod's "
+                                    f"transverse moment m ρ²/12 = {It:.3g} kg·m² (no such rigid body)")
         w(f'      <body name="rod{k}" pos="{_f(r)} 0 0" quat="{_v(quat_from_matrix(Qr, scalar_first=True))}">')
         w(f'        <joint name="rod{k}_ball" type="ball" pos="0 0 0"/>')
         w(f'        <inertial pos="0 0 {_f(0.5 * rho)}" mass="{_f(m_r)}" '
