@@ -71,7 +71,7 @@ import math
 import numpy as np
 
 from ..exceptions import InvalidInputError
-from ..mujoco_io import DEFAULT_SOLIMP, _f, _triple, _v
+from ..mujoco_io import DEFAULT_SOLIMP
 from ..spatial import matrix_from_quat, quat_from_matrix
 from .planar import PlanarRPR
 from .rus import RUSHexapod, SphericalRUS
@@ -82,6 +82,23 @@ _INTEGRATORS = {"euler": "Euler", "rk4": "RK4", "implicit": "implicit", "implici
 
 
 # ----------------------------------------------------------------------------------------- helpers
+def _f(x) -> str:
+    """Shortest text that round-trips the float exactly (as `mujoco_io`)."""
+    x = float(x)
+    return "0" if x == 0.0 else repr(x)
+
+
+def _v(xs) -> str:
+    return " ".join(_f(x) for x in np.ravel(xs))
+
+
+def _triple(x, name: str, n: int) -> tuple[float, ...]:
+    t = tuple(float(v) for v in np.ravel(x))
+    if len(t) != n or not all(math.isfinite(v) for v in t):
+        raise InvalidInputError(f"{name} must be {n} finite numbers; got {x!r}")
+    return t
+
+
 def _unit(x):
     return x / np.linalg.norm(x)
 
@@ -179,6 +196,11 @@ def to_mjcf(model, timestep=1e-3, integrator="RK4", *, solref=None, solimp=None,
     ------
     InvalidInputError
         Another model type, no inertia data, or a bad argument.
+
+    References
+    ----------
+    Beyond the book: the MJCF format.  Mass properties as the library's dynamics, Taghirad §5.3 (limb and
+    platform dynamics by virtual work; errata C-14 for the prismatic legs) and §3.1-3.2 (the architectures).
 
     Examples
     --------
@@ -499,6 +521,10 @@ def mujoco_state(mjmodel, model, p, R, V=None):
     qvel : ndarray (nv,)
         θ̇ = J_q⁻¹ J_x V, rod relative angular velocities (rod frame) with zero rod spin, platform
         [v; Rᵀω] / Rᵀω; ψ̇, l̇, [v_x, v_y, ω] (3-RPR).
+
+    References
+    ----------
+    Beyond the book (MuJoCo's coordinates); the velocity relation J_x V = J_q q̇ of Taghirad §4.3 (eq. 25).
     """
     qpos, qvel, _ = _state(mjmodel, model, p, R, V, None)
     return qpos, qvel
@@ -519,6 +545,10 @@ def mujoco_acceleration(mjmodel, model, p, R, V, V_dot):
     qacc : ndarray (nv,)
         θ̈ from the second derivative of the rod constraint, rod ω̇ (spin-free), platform [a; Rᵀω̇]
         (RUS); ψ̈, l̈, [a_x, a_y, ω̇] (3-RPR).
+
+    References
+    ----------
+    Beyond the book (MuJoCo's coordinates); acceleration analysis as Taghirad §5.3a (eqs. 71-75).
     """
     return _state(mjmodel, model, p, R, V, V_dot)[2]
 
@@ -608,6 +638,10 @@ def our_state(mjmodel, data, model):
         Embedded ᴬR_B.
     V : ndarray (m,)
         Pose-space twist ([v; ω] spatial, ω, or [v_x, v_y, ω_z]).
+
+    References
+    ----------
+    Beyond the book (MuJoCo's coordinates); pose and twist as Taghirad §2.1, §4.2 (errata C-5).
     """
     if isinstance(model, PlanarRPR):
         fq, fv = _addr(mjmodel, ["platform_x", "platform_y", "platform_phi"])
