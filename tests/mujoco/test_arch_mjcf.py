@@ -372,3 +372,24 @@ def test_forward_motion_agrees_with_simulate(family):
     assert dp <= 1e-6  # m (spherical: p ≡ 0)
     assert dR <= 1e-6  # rad
     assert loop < 1e-8  # m; the soft loops yield ≤ 3.1e-9 m at 0.25 ms
+
+
+def test_planar_export_at_a_turned_home_and_an_awkward_name():
+    """Home φ ≠ 0 (platform slides given in the turned body frame, refs = home) and a name that needs quoting."""
+    robot = dataclasses.replace(arch.planar_3rpr(home_phi=0.3), gravity=(3.0, -9.0), name='3-RPR "vertical" <a&b>')
+    mech = mm.as_mechanism(robot)
+    m, d = _model(robot)
+    mujoco.mj_forward(m, d)
+    assert mio.loop_closure_error(m, d) < 1e-14
+    p, R, _ = mjcf.our_state(m, d, robot)
+    np.testing.assert_allclose(mech.pose_space.from_embedded(p, R), robot.home, atol=1e-15)
+    np.testing.assert_allclose(m.jnt_axis[[m.joint("platform_x").id, m.joint("platform_y").id]] @ R.T,
+                               [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], atol=1e-15)  # world x and y
+    ref = mm.reference_from_offsets(mech, np.array([0.0]), np.array([[0.05, -0.03, 0.1]]),
+                                    np.array([[0.2, 0.1, -0.5]]), np.array([[-1.0, 2.0, 3.0]]))
+    _set(m, d, robot, ref.p[0], ref.R[0], ref.V[0])
+    assert mio.loop_closure_error(m, d) < 1e-14
+    res = mio.mujoco_inverse_leg_forces(m, d, qacc=mjcf.mujoco_acceleration(m, robot, ref.p[0], ref.R[0], ref.V[0],
+                                                                            ref.A[0]))
+    ours = _library_efforts(mech, ref.p[0], ref.R[0], ref.V[0], ref.A[0])
+    assert np.abs(res.tau - ours).max() <= 1e-8 * np.abs(ours).max()

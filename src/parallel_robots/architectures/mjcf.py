@@ -132,8 +132,10 @@ def _rz(phi):
 
 
 def _header(out, name, dt, integ, gravity):
+    from xml.sax.saxutils import quoteattr
+
     w = out.append
-    w(f'<mujoco model="{name}">')
+    w(f"<mujoco model={quoteattr(str(name))}>")
     w("  <!-- exported by parallel_robots.architectures.mjcf.to_mjcf; units SI; angles in radians -->")
     w('  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>')
     w(f'  <option timestep="{_f(dt)}" integrator="{integ}" gravity="{_v(gravity)}" '
@@ -151,12 +153,6 @@ def _limits(lo, hi):
     if math.isfinite(lo) and math.isfinite(hi):
         return f' ctrlrange="{_f(lo)} {_f(hi)}"'
     return ""
-
-
-def _xml_name(name):
-    from xml.sax.saxutils import quoteattr
-
-    return quoteattr(str(name))[1:-1]
 
 
 # ----------------------------------------------------------------------------------------- export
@@ -249,7 +245,7 @@ def _rus_xml(model, dt, integ, sr, si, rod_axial, mfloor, limits, visual):
             raise InvalidInputError(f"rod_axial_inertia must be finite and > 0 (kg·m²); got {rod_axial!r}")
     out = []
     w = out.append
-    _header(out, _xml_name(model.name), dt, integ, model.gravity)
+    _header(out, model.name, dt, integ, model.gravity)
     bA0 = p0 + np.asarray(L.platform_points) @ R0.T
     rad = 0.01 * float(np.max(L.crank_length + L.rod_length))
     for i in range(n):
@@ -341,7 +337,7 @@ def _planar_xml(model, dt, integ, sr, si, mfloor, limits, visual):
     R0 = _rz(X0[2])
     out = []
     w = out.append
-    _header(out, _xml_name(model.name), dt, integ, [model.gravity[0], model.gravity[1], 0.0])
+    _header(out, model.name, dt, integ, [model.gravity[0], model.gravity[1], 0.0])
     rad = 0.01 * float(np.max(model.l_max))
     for i in range(3):
         k = i + 1
