@@ -48,9 +48,10 @@ Mechanics against the library's model
   its spin is an idle DOF; with an axisymmetric inertia and no axial moment acting on it (the
   joint forces pass through the axis), an initially spin-free rod stays spin-free, and then its
   kinetic energy is exactly the library's whatever the axial moment.  `mujoco_state` sets the rod
-  spin to zero (ω_rod = ŝ × ṡ).  The axial moment must be > 0 for MuJoCo (default 1e-9 · m_rod,
-  kg·m²); the test suite checks that raising it to 1e-3 · m_rod changes nothing (≤ 1e-12).  A
-  universal joint at the crank tip instead would force a spin θ̇₁ sin θ₂ and add its energy.
+  spin to zero (ω_rod = ŝ × ṡ).  The axial moment must be > 0 for MuJoCo and at most twice the
+  transverse one (default 1e-9 · m_rod, kg·m²); raising it to 1e-3 · m_rod changes MuJoCo's inverse
+  dynamics not at all (bit for bit, tests/mujoco/test_arch_mjcf.py).  A universal joint at the crank
+  tip instead would force a spin θ̇₁ sin θ₂ and add ½ I_axial (θ̇₁ sin θ₂)² to the kinetic energy.
 * Crank rotors: the library uses ``crank_inertia`` (about the axis) for the inertia and
   m_crank · c_crank only for gravity; the MJCF crank has that CoM and the centroidal axial moment
   crank_inertia − m_crank c_crank², so its moment about the axis is crank_inertia.  When that is
@@ -58,8 +59,13 @@ Mechanics against the library's model
   does not enter the dynamics, is the only thing that changes).
 * Planar legs: the cylinder turns about Aᵢ (moment I1 + m1 c1²), the piston turns with it and
   slides (CoM c2 from Bᵢ, centroidal I2), as `rpr_dynamics`; all bodies move in the plane.
-* Bodies without mass get ``min_mass`` (kg) and ``min_mass`` (kg·m²) moments (MuJoCo needs them);
-  MuJoCo's loop constraints are soft (solref/solimp as in `mujoco_io.export_mjcf`).
+* Planar motion: every joint axis is z or in the plane, so the z rows of the ``connect`` constraints
+  vanish identically (MuJoCo handles the redundant rows).
+* Bodies without mass get ``min_mass`` (kg) and ``min_mass`` (kg·m²) moments (MuJoCo needs them).
+* What remains different: MuJoCo's loop constraints are soft (solref/solimp as in
+  `mujoco_io.export_mjcf`); ``mujoco_io.mujoco_inverse_leg_forces`` removes that from inverse
+  dynamics (agreement ~1e-14 relative), while forward runs yield by ~timestep² (over 1 s of the
+  6-RUS default motion at a 0.25 ms RK4 step: 4e-8 m and 1.4e-7 rad from ``mechanism.simulate``).
 
 ``mujoco`` is imported lazily: `to_mjcf` needs only numpy.
 """
