@@ -922,12 +922,38 @@ def cmd_design(args):
     return txt, code
 
 
+def _export_family(args, robot):
+    """`export mjcf` of a family with its own MJCF writer (registered in `mechanism.registry`)."""
+    from pathlib import Path
+
+    from ._files import atomic_write
+    from .mechanism.registry import family_of, hook
+
+    name, entry = family_of(robot)
+    writer = hook(entry, "to_mjcf") if entry is not None else None
+    if writer is None:
+        raise CLIError(f"export mjcf: no MJCF writer for the {name or type(robot).__name__} family")
+    if args.output and Path(args.output).exists() and not args.overwrite:
+        raise CLIError(f"{args.output} exists; pass --overwrite to replace it")
+    import inspect
+
+    kw = {"integrator": args.integrator} if "integrator" in inspect.signature(writer).parameters else {}
+    xml = writer(robot, timestep=args.timestep, **kw)
+    if args.output:
+        atomic_write(args.output, lambda fh: fh.write(xml.encode("utf-8")))
+        return f"MJCF of {robot.name!r} ({name}) written to {args.output}"
+    return xml.rstrip("\n")
+
+
 def cmd_export(args):
+    from .model.robot import ParallelRobot
     from .mujoco_io import export_mjcf
 
     robot = _robot(args.robot)
     if not (args.timestep > 0 and math.isfinite(args.timestep)):
         raise CLIError(f"--timestep must be a positive number of seconds; got {args.timestep!r}")
+    if not isinstance(robot, ParallelRobot):
+        return _export_family(args, robot)
     try:
         xml = export_mjcf(robot, args.output, timestep=args.timestep, integrator=args.integrator,
                           stroke_limits=not args.no_stroke_limits, overwrite=args.overwrite)

@@ -38,3 +38,54 @@ def test_simulate_robot_file_rejects_scenario_only_controllers(tmp_path, capsys)
     assert main(["simulate", str(EXAMPLES / "planar_3rpr.toml"), "--controller", "task_robust_idc",
                  "-o", str(tmp_path / "x")]) == 2
     assert "scenario file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["planar_3rpr", "spherical_3rus", "rus_hexapod", "delta"])
+def test_export_mjcf_loads_for_every_family(tmp_path, name):
+    mujoco = pytest.importorskip("mujoco")
+    import parallel_robots as pr
+    from parallel_robots import mechanism as mm
+
+    out = tmp_path / "robot.xml"
+    assert main(["export", "mjcf", str(EXAMPLES / f"{name}.toml"), "-o", str(out)]) == 0
+    m = mujoco.MjModel.from_xml_path(str(out))
+    mech = mm.as_mechanism(pr.load_robot(EXAMPLES / f"{name}.toml"))
+    assert m.nu == mech.n_actuators
+    assert main(["export", "mjcf", str(EXAMPLES / f"{name}.toml"), "-o", str(out)]) == 2  # never overwrites
+
+
+@pytest.mark.parametrize("name", ["planar_3rpr", "delta"])
+def test_forces_on_a_family_trajectory(tmp_path, capsys, name):
+    """`forces ROBOT.toml TRAJ.csv` in the family's pose coordinates: τ equals the protocol's inverse dynamics."""
+    import parallel_robots as pr
+    from parallel_robots import mechanism as mm
+    from parallel_robots.mechanism.forces import load_motion_csv
+
+    robot, traj = EXAMPLES / f"{name}.toml", EXAMPLES / f"trajectory_{name}.csv"
+    out = tmp_path / "f.csv"
+    assert main(["forces", str(robot), str(traj), "-o", str(out), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["within_limits"] and d["samples"] == 401
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    mech = mm.as_mechanism(pr.load_robot(robot))
+    ref = load_motion_csv(mech, traj)
+    k = 200
+    M, h = mech.dynamics_at(ref.p[k], ref.R[k], ref.V[k])
+    Jx, Jq = mech.jacobians_at(ref.p[k], ref.R[k])
+    np.testing.assert_allclose(data[k, 1:1 + mech.n_actuators], Jq.T @ np.linalg.solve(Jx.T, M @ ref.A[k] + h),
+                               rtol=1e-8)
+
+
+def test_family_trajectory_file_errors_name_file_line_and_column(tmp_path, capsys):
+    bad = tmp_path / "t.csv"
+    bad.write_text("t,x,y,phi\n0,0,0,0\n0.1,0,abc,0\n0.2,0,0,0\n0.3,0,0,0\n", encoding="utf-8")
+    assert main(["forces", str(EXAMPLES / "planar_3rpr.toml"), str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "t.csv:3" in err and "column y" in err and "abc" in err
+    bad.write_text("t,x,y,z\n0,0,0,0\n", encoding="utf-8")
+    assert main(["forces", str(EXAMPLES / "planar_3rpr.toml"), str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "phi" in err and "SE(2)" in err
+    bad.write_bytes(b"t,x,y,phi\n\xff\xfe\n")
+    assert main(["forces", str(EXAMPLES / "planar_3rpr.toml"), str(bad)]) == 2
+    assert "UTF-8" in capsys.readouterr().err

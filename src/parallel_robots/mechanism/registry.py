@@ -31,7 +31,8 @@ class FamilyEntry:
     adapter : str
         ``"module.Class"`` of the `Mechanism` adapter.
     from_dict, to_toml, to_mjcf : str
-        Optional hook names in ``module`` ("" = the family uses the built-in schema / writer).
+        Optional hooks: a name in ``module`` or a dotted ``"package.module.function"`` path
+        ("" = the family uses the built-in schema / writer, or has none).
     """
 
     module: str
@@ -46,9 +47,10 @@ _A = "parallel_robots.architectures"
 _F = "parallel_robots.mechanism.families"
 FAMILIES = {
     "stewart-gough": FamilyEntry("parallel_robots.model.robot", "ParallelRobot", f"{_F}.StewartGough"),
-    "6-RUS": FamilyEntry(f"{_A}.rus", "RUSHexapod", f"{_F}.RUSMechanism"),
-    "spherical-3-RUS": FamilyEntry(f"{_A}.rus", "SphericalRUS", f"{_F}.SphericalMechanism"),
-    "3-RPR": FamilyEntry(f"{_A}.planar", "PlanarRPR", f"{_F}.PlanarMechanism"),
+    "6-RUS": FamilyEntry(f"{_A}.rus", "RUSHexapod", f"{_F}.RUSMechanism", to_mjcf=f"{_A}.mjcf.to_mjcf"),
+    "spherical-3-RUS": FamilyEntry(f"{_A}.rus", "SphericalRUS", f"{_F}.SphericalMechanism",
+                                   to_mjcf=f"{_A}.mjcf.to_mjcf"),
+    "3-RPR": FamilyEntry(f"{_A}.planar", "PlanarRPR", f"{_F}.PlanarMechanism", to_mjcf=f"{_A}.mjcf.to_mjcf"),
     "Delta": FamilyEntry(f"{_A}.delta", "DeltaRobot", f"{_A}.delta.DeltaMechanism", "delta_from_dict",
                          "delta_to_toml", "delta_to_mjcf"),
 }
@@ -90,7 +92,8 @@ def hook(entry: FamilyEntry, which: str):
     ref = getattr(entry, which)
     if not ref:
         return None
-    return getattr(importlib.import_module(entry.module), ref)
+    mod, name = ref.rsplit(".", 1) if "." in ref else (entry.module, ref)
+    return getattr(importlib.import_module(mod), name)
 
 
 def as_mechanism(model) -> Mechanism:
