@@ -128,8 +128,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("compare", help="run every motion (or, for a force scenario, force) controller on the same "
                                        "scenario and compare")
     p.add_argument("scenario", nargs="?", metavar="SCENARIO.toml|ROBOT.toml",
-                   help="scenario file (default: embedded scenario), or a robot file of any architecture: its "
-                        "default scenario (a periodic motion sized to its workspace, task-space IDC)")
+                   help="scenario file (default: embedded scenario), or a robot file of any architecture: every "
+                        "protocol controller on its default scenario")
     p.add_argument("--json", action="store_true", help="machine-readable JSON")
     p = sub.add_parser("workspace", help="constant-orientation workspace: volume, limiting constraints, slice plot")
     _add_robot(p)
@@ -750,11 +750,32 @@ def cmd_report(args):
     return "\n".join(txt), code
 
 
+def _compare_robot_file(args):
+    """`compare ROBOT.toml`: every registered law on the robot's default scenario (mechanism protocol)."""
+    from .mechanism import LAWS, as_mechanism, periodic_motion, run_closed_loop
+    from .mechanism.run import summary_table
+
+    mech = as_mechanism(_robot(args.scenario))
+    ref, _chk = periodic_motion(mech)
+    rows, d = [], {}
+    for name in sorted(LAWS):
+        res = run_closed_loop(mech, ref, controller=name)
+        rows.append((name if res.status.name == "COMPLETED" else f"{name} ({res.message})", res.metrics))
+        d[name] = {"status": res.status.name, "message": res.message, "metrics": res.metrics}
+    code = 0 if any(v["status"] == "COMPLETED" for v in d.values()) else EXIT_FAILURE
+    if args.json:
+        return d, code
+    return (f"robot: {mech.model.name} ({mech.architecture}); its default scenario; each controller with its "
+            f"default gains\n\n" + summary_table(rows, mech)), code
+
+
 def cmd_compare(args):
     from .control.force import FORCE_CONTROLLERS
     from .control.motion import CONTROLLERS
-    from .control.scenario import run_scenario, summary_table
+    from .control.scenario import is_scenario_file, run_scenario, summary_table
 
+    if args.scenario is not None and not is_scenario_file(args.scenario):
+        return _compare_robot_file(args)
     scn = _scenario(args.scenario)
     rows, d = [], {}
     bar = _Bar(f"comparing on {scn.name}", sys.stderr.isatty() or os.environ.get("PARALLEL_ROBOTS_PROGRESS") == "1")

@@ -89,3 +89,15 @@ def test_family_trajectory_file_errors_name_file_line_and_column(tmp_path, capsy
     bad.write_bytes(b"t,x,y,phi\n\xff\xfe\n")
     assert main(["forces", str(EXAMPLES / "planar_3rpr.toml"), str(bad)]) == 2
     assert "UTF-8" in capsys.readouterr().err
+
+
+def test_compare_robot_file_runs_every_law(capsys):
+    from parallel_robots.mechanism import LAWS
+
+    assert main(["compare", str(EXAMPLES / "planar_3rpr.toml"), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert set(d) == set(LAWS)
+    assert all(v["status"] == "COMPLETED" for v in d.values())
+    # the book's ranking on a tracking task: IDC and PD+FF track far better than plain PD
+    assert d["task_idc"]["metrics"]["max_position"] < 0.05 * d["task_pd"]["metrics"]["max_position"]
+    assert d["joint_pd_ff"]["metrics"]["max_position"] < 0.05 * d["joint_pd"]["metrics"]["max_position"]
