@@ -720,6 +720,12 @@ def cmd_report(args):
     if not 2 <= max_frames <= 100000:
         raise CLIError(f"--max-frames must be between 2 and 100000; got {max_frames}")
     res = settings = None
+    if robot_path is not None and scn_path is None:
+        from .model.robot import ParallelRobot
+
+        robot0 = _robot(robot_path)
+        if not isinstance(robot0, ParallelRobot):
+            return _report_family(args, robot0, out, max_frames)
     if args.no_simulation:
         if scn_path is not None:
             raise CLIError("--no-simulation: do not also give a scenario file")
@@ -748,6 +754,30 @@ def cmd_report(args):
            f"sections: {', '.join(rep.sections)}",
            f"written to {out} ({rep.sizes['total'] / 1e6:.2f} MB, self-contained; open it in a browser)"]
     return "\n".join(txt), code
+
+
+def _report_family(args, robot, out, max_frames):
+    """`report ROBOT.toml` for any other family (mechanism protocol): robot, home analysis, default scenario."""
+    from .mechanism import as_mechanism
+    from .mechanism.run import run_default, write_report
+
+    mech = as_mechanism(robot)
+    res = settings = None
+    if not args.no_simulation:
+        res, settings = run_default(mech, controller=args.controller or "task_idc")
+    try:
+        write_report(mech, out, res=res, settings=settings, overwrite=args.overwrite, max_frames=max_frames)
+    except FileExistsError as exc:
+        raise CLIError(str(exc)) from None
+    code = 0 if res is None or res.status.name == "COMPLETED" else EXIT_FAILURE
+    d = {"output": str(out), "bytes": out.stat().st_size, "robot": robot.name, "architecture": mech.architecture,
+         "simulation": None if res is None else {"status": res.status.name, "message": res.message,
+                                                 "controller": settings["controller"]}}
+    if args.json:
+        return d, code
+    return (f"report of {robot.name} ({mech.architecture})" + ("" if res is None else
+            f", default scenario ({settings['controller']}: {res.message})") +
+            f"\nwritten to {out} ({d['bytes'] / 1e6:.2f} MB, self-contained; open it in a browser)"), code
 
 
 def _compare_robot_file(args):

@@ -101,3 +101,13 @@ def test_compare_robot_file_runs_every_law(capsys):
     # the book's ranking on a tracking task: IDC and PD+FF track far better than plain PD
     assert d["task_idc"]["metrics"]["max_position"] < 0.05 * d["task_pd"]["metrics"]["max_position"]
     assert d["joint_pd_ff"]["metrics"]["max_position"] < 0.05 * d["joint_pd"]["metrics"]["max_position"]
+
+
+def test_report_robot_file_without_simulation(tmp_path, capsys):
+    out = tmp_path / "r.html"
+    assert main(["report", str(EXAMPLES / "delta.toml"), "--no-simulation", "-o", str(out), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["architecture"] == "Delta" and d["simulation"] is None
+    html = out.read_text(encoding="utf-8")
+    assert "home analysis" in html and "1/κ(J) at home" in html and "holding efforts" in html
+    assert main(["report", str(EXAMPLES / "delta.toml"), "--no-simulation", "-o", str(out)]) == 2

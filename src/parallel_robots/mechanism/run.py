@@ -16,11 +16,12 @@ from pathlib import Path
 import numpy as np
 
 from .._files import atomic_write
+from . import _loop
 from .laws import LAWS
 from .motion import ClosedLoopResult, periodic_motion, run_closed_loop
 from .registry import as_mechanism
 
-__all__ = ["run_default", "write_run", "summary_table", "OUTPUT_NAMES"]
+__all__ = ["run_default", "write_run", "write_report", "summary_table", "OUTPUT_NAMES"]
 
 OUTPUT_NAMES = ("timeseries.csv", "timeseries.npz", "summary.json", "tracking_error.png", "motion.png",
                 "actuator_efforts.png", "report.html")
@@ -150,8 +151,11 @@ def write_run(res: ClosedLoopResult, settings: dict, outdir, *, mech=None, overw
         paths.append(atomic_write(out / name, fn))
     paths += _plots(res, settings, out, cols, X, Xd, mech)
     if report:
-        paths.append(atomic_write(out / "report.html", lambda fh: fh.write(
-            _report_html(res, settings, mech, cols, X, Xd).encode("utf-8"))))
+        if mech is not None:
+            paths.append(write_report(mech, out / "report.html", res=res, settings=settings, overwrite=True))
+        else:
+            paths.append(atomic_write(out / "report.html", lambda fh: fh.write(
+                _report_html(res, settings, mech, cols, X, Xd).encode("utf-8"))))
     return paths
 
 
@@ -253,6 +257,93 @@ def summary_table(rows, mech) -> str:
     return "\n".join(lines)
 
 
+def write_report(mech, path, *, res=None, settings=None, overwrite=False, max_frames=200):
+    """Write the family's self-contained HTML report (robot, home analysis and, with ``res``, the simulation).
+
+    Parameters
+    ----------
+    mech : model or Mechanism
+    path : path
+        The .html file (written atomically; never replaced without ``overwrite``).
+    res : ClosedLoopResult, optional
+    settings : dict, optional
+        From `run_default` (required with ``res``).
+    overwrite : bool
+    max_frames : int
+        Frames of the 3D animation at most.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    mech = as_mechanism(mech)
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise FileExistsError(f"{path} exists; use --overwrite or another -o file")
+    if res is None:
+        text = _robot_report_html(mech)
+    else:
+        space = res.pose_space
+        K = res.t.size
+        cols = _native_columns(space)
+        X = _native_coords(space, res.p, res.R) if K else np.zeros((0, len(cols)))
+        Xd = _native_coords(space, res.reference.p[:K], res.reference.R[:K]) if K else np.zeros((0, len(cols)))
+        text = _report_html(res, settings, mech, cols, X, Xd, max_frames=max_frames)
+    return atomic_write(path, lambda fh: fh.write(text.encode("utf-8")))
+
+
+def _robot_rows(mech):
+    """(label, value) rows of the robot and its home analysis (§4.5-4.7)."""
+    p, R = mech.home_embedded
+    q, _ = mech.joints_at(p, R)
+    Jx, Jq = mech.jacobians_at(p, R)
+    J = np.linalg.solve(Jq, Jx)
+    s = np.linalg.svd(J, compute_uv=False)
+    unit = "rad" if mech.actuator_kind == "revolute" else "m"
+    eunit = "N·m" if mech.actuator_kind == "revolute" else "N"
+    rows = [("robot", getattr(mech.model, "name", "")), ("architecture", mech.architecture),
+            ("pose space", f"{mech.pose_space.label} (twist {', '.join(mech.pose_space.twist_names)})"),
+            ("actuators", f"{mech.n_actuators} {mech.actuator_kind}"),
+            ("home joints", f"{', '.join(f'{x:.4g}' for x in q)} {unit}"),
+            ("joint range", f"[{np.max(mech.q_limits[:, 0]):.4g}, {np.min(mech.q_limits[:, 1]):.4g}] {unit}"),
+            ("effort limits", f"[{np.max(mech.effort_limits[:, 0]):.4g}, {np.min(mech.effort_limits[:, 1]):.4g}] "
+                              f"{eunit}"),
+            ("J = J_q⁻¹J_x singular values at home", ", ".join(f"{x:.4g}" for x in s)),
+            ("1/κ(J) at home", f"{s[-1] / s[0]:.4g}")]
+    if mech.has_dynamics:
+        M, G = mech.dynamics_at(p, R, np.zeros(mech.m))
+        tau = np.empty(mech.n_actuators)
+        _loop.task_to_joint(mech._desc, p, R, G, tau)
+        rows.append(("holding efforts at home (gravity)", f"{', '.join(f'{x:.4g}' for x in tau)} {eunit}"))
+        rows.append(("mass matrix eigenvalues at home", ", ".join(f"{x:.4g}" for x in np.linalg.eigvalsh(M))))
+    return rows
+
+
+def _robot_report_html(mech):
+    import html
+
+    import plotly
+    import plotly.io as pio
+
+    from .motion import MotionReference
+
+    p, R = mech.home_embedded
+    q, _ = mech.joints_at(p, R)
+    fake = ClosedLoopResult(np.zeros(1), p[None], R[None], np.zeros((1, mech.m)), q[None],
+                            np.zeros((1, mech.n_actuators)), np.zeros((1, mech.m)),
+                            MotionReference(np.zeros(1), p[None], R[None], np.zeros((1, mech.m)),
+                                            np.zeros((1, mech.m))), None, "", {}, "", mech.pose_space)
+    fig = _animation(fake, mech, 1)
+    table = "".join(f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(str(v))}</td></tr>"
+                    for k, v in _robot_rows(mech))
+    div = "" if fig is None else pio.to_html(fig, full_html=False, include_plotlyjs=False)
+    title = html.escape(f"{getattr(mech.model, 'name', '')} ({mech.architecture})")
+    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{title}</title>"
+            f"<script type='text/javascript'>{plotly.offline.get_plotlyjs()}</script>"
+            "<style>body{font-family:sans-serif;margin:2em}th{text-align:left;padding-right:1em}</style></head>"
+            f"<body><h1>{title}</h1><h2>Robot and home analysis</h2><table>{table}</table>{div}</body></html>")
+
+
 def _fmt(v):
     if isinstance(v, float):
         return f"{v:.4g}"
@@ -298,6 +389,9 @@ def _report_html(res, settings, mech, cols, X, Xd, max_frames=200):
             ("sensor noise", settings["noise"] or "none"), ("status", res.message)]
     rows += [(k, _fmt(v)) for k, v in res.metrics.items()]
     table = "".join(f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(str(v))}</td></tr>" for k, v in rows)
+    if mech is not None:
+        table = ("".join(f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(str(v))}</td></tr>"
+                         for k, v in _robot_rows(mech)[2:]) + table)
     divs = "".join(pio.to_html(f, full_html=False, include_plotlyjs=False, auto_play=False) for f in figs)
     js = plotly.offline.get_plotlyjs()
     title = html.escape(f"{settings['robot']} — {settings['controller']}")
