@@ -209,13 +209,17 @@ def test_three_six_and_six_three():
     B3 = 0.5 * np.c_[np.cos(ang + np.pi / 3), np.sin(ang + np.pi / 3), np.zeros(3)]
     r33 = pr.from_points(A3[[0, 0, 1, 1, 2, 2]], B3[[2, 0, 0, 1, 1, 2]], leg_length=(0.3, 2.5),
                          home_position=[0.0, 0.0, 0.9], name="3-3")
+    AS._ROBOT_CACHE.clear()
     for robot in (r36, r63, r33):
         g = np.random.default_rng(9)
         for _ in range(3):
             p, R = random_pose(robot, g)
             l = legs_ref(robot, p, R)
             res = forward_kinematics_all(robot, l, seed=4)
-            assert res.n_paths == 16  # planar 3-6 / 6-3 / 3-3: 16 complex solutions
+            # planar 3-6 / 6-3 / 3-3: 16 complex solutions.  The first call tracks the 40 paths of the
+            # generic system (24 go to infinity), later ones the robot's own 16-path start system
+            assert res.n_paths - res.n_at_infinity == 16
+            assert res.n_paths == (40 if _ == 0 else 16)
             assert res.status == AssemblyStatus.COMPLETE
             assert contains(res, p, R) and mirror_closed(res)
             check_verified(robot, res, l)
@@ -433,9 +437,12 @@ def test_near_degenerate_symmetric_hexapod_keeps_its_far_away_start_solutions():
     p = robot.home_position + [-0.16, 0.19, 0.03]
     R = Rotation.from_rotvec([0.1, -0.2, 0.15]).as_matrix()
     l = legs_ref(robot, p, R)
+    AS._ROBOT_CACHE.clear()
     for seed in range(30):
         res = forward_kinematics_all(robot, l, seed=seed)
-        assert res.n_paths == 28
+        # the first call tracks the generic system's 40 paths (12 go to infinity); the second builds the
+        # robot's own 28-solution start system at complex legs, used from then on
+        assert res.n_paths == (40 if seed == 0 else 28)
         assert contains(res, p, R), f"seed {seed}: generating pose missing ({res.count} found)"
         assert mirror_closed(res)
 

@@ -541,3 +541,212 @@ def jacobian_measures(a, b, P, R, length_scale, det_out, inv_cond_out):
                 W[i, j] = J[i, j] if j < 3 else J[i, j] / length_scale
         det_out[k] = _lu_inplace(J, piv, n)
         inv_cond_out[k] = _sv_ratio(W, n)
+
+
+# ---------------------------------------------------------------------------- tracker with a moving patch
+_CUT_T = 0.02  # below this t a path whose x·x/‖z‖² is under the caller's bound is cut as going to infinity
+
+
+@njit(cache=True, inline="always")
+def _x_ratio(z):
+    """|x·x| / ‖z‖² (scale invariant; 0 on the exceptional set x·x = 0)."""
+    nz = 0.0
+    for j in range(8):
+        nz += z[j].real * z[j].real + z[j].imag * z[j].imag
+    return abs(z[0] * z[0] + z[1] * z[1] + z[2] * z[2] + z[3] * z[3]) / nz
+
+
+@njit(cache=True, inline="always")
+def _to_chart(c, z, d):
+    """Re-express a point z and its tangent d in the chart c·z = 1 (w = z/(c·z), ẇ = (ż − w c·ż)/(c·z))."""
+    cz = 0j
+    cd = 0j
+    for j in range(8):
+        cz += c[j] * z[j]
+        cd += c[j] * d[j]
+    for j in range(8):
+        z[j] /= cz
+        d[j] = (d[j] - z[j] * cd) / cz
+
+
+@njit(cache=True)
+def track_path(z0, aT, bT, sT, da, db, ds, geom, Am, Mm, c0, gamma, inf_ratio, zout, work):
+    """`track_one` with an orthonormal moving patch and an early cut of paths going to infinity.
+
+    The equations are homogeneous in z except the patch row, so z lives in P⁷ and any
+    chart c·z = 1 describes the same paths.  With the fixed random chart ``c0`` a path
+    that passes near the hyperplane c0·z = 0 becomes large and fast in that chart
+    (measured: the paths whose ‖z‖ exceeds 10 on the way took 60 steps against 33 for
+    the others).  Here, after every accepted step, the current point is scaled to
+    ‖z‖ = 1 and the chart becomes c = z̄ (so that c·z = 1), with the previous point and
+    both tangents re-expressed in it for the Hermite predictor; the endpoint is returned
+    in the chart ``c0`` (the caller compares endpoints in one chart).
+
+    A path is cut as going to infinity (``PATH_INFINITY``) once t ≤ `_CUT_T` and
+    |x·x|/‖z‖² < ``inf_ratio``: the caller passes a bound below which no real pose can
+    lie (0 disables the cut; the classification at t = 0 still applies).  Returns
+    (status, steps, LU factorisations, rcond at the endpoint) like `track_one`.
+    """
+    F, Ft, dz, d_prev, d_cur, zp, zc, zprev = work[0], work[1], work[2], work[3], work[4], work[5], work[6], work[7]
+    J = np.empty((8, 8), dtype=np.complex128)
+    piv = np.empty(8, dtype=np.int64)
+    rw = np.empty((4, 4))
+    c = np.empty(8, dtype=np.complex128)
+    for j in range(8):
+        c[j] = c0[j]
+        zc[j] = z0[j]
+    t = 1.0
+    tau, dtau = _tau(t, gamma)
+    _eval(zc, tau, geom, aT, bT, sT, da, db, ds, Am, Mm, c, F, J, Ft, rw)
+    rc = _clu(J, piv, 8)
+    nlu = 1
+    if rc == 0.0:
+        for j in range(8):
+            zout[j] = zc[j]
+        return PATH_FAILED, 0, nlu, 0.0
+    for j in range(8):
+        dz[j] = Ft[j]
+    _lu_solve(J, piv, dz, 8)
+    for j in range(8):
+        d_cur[j] = -dz[j] * dtau
+    h = _H0
+    have_prev = False
+    t_prev = 1.0
+    steps = 0
+    status = PATH_FAILED
+    while steps < _MAX_STEPS:
+        steps += 1
+        if h > t:
+            h = t
+        t1 = t - h
+        # ---- predictor: cubic Hermite on the last two points (Euler on the first step)
+        if have_prev:
+            H = t - t_prev  # negative
+            u = (t1 - t_prev) / H
+            u2 = u * u
+            u3 = u2 * u
+            h00 = 2.0 * u3 - 3.0 * u2 + 1.0
+            h10 = u3 - 2.0 * u2 + u
+            h01 = -2.0 * u3 + 3.0 * u2
+            h11 = u3 - u2
+            for j in range(8):
+                zp[j] = h00 * zprev[j] + h10 * H * d_prev[j] + h01 * zc[j] + h11 * H * d_cur[j]
+        else:
+            for j in range(8):
+                zp[j] = zc[j] - h * d_cur[j]
+        # ---- corrector (as in `track_one`)
+        tau, dtau = _tau(t1, gamma)
+        zn = max(1.0, _norm(zp, 8))
+        ok = False
+        first = 0.0
+        prev_corr = 0.0
+        for it in range(3):
+            _eval(zp, tau, geom, aT, bT, sT, da, db, ds, Am, Mm, c, F, J, Ft, rw)
+            rc = _clu(J, piv, 8)
+            nlu += 1
+            if rc == 0.0:
+                break
+            for j in range(8):
+                dz[j] = F[j]
+            _lu_solve(J, piv, dz, 8)
+            for j in range(8):
+                zp[j] -= dz[j]
+            corr = _norm(dz, 8) / zn
+            if it == 0:
+                first = corr
+                if corr > _PRED_MAX:
+                    break
+                if corr <= _TRACK_TOL:
+                    ok = True
+                    break
+            else:
+                theta = corr / prev_corr
+                if theta > _THETA_MAX:
+                    break
+                if corr * theta / (1.0 - theta) <= _TRACK_TOL or corr <= _TRACK_TOL:
+                    ok = True
+                    break
+            prev_corr = corr
+        if ok:
+            for j in range(8):
+                dz[j] = Ft[j]
+            _lu_solve(J, piv, dz, 8)
+            for j in range(8):
+                zprev[j] = zc[j]
+                d_prev[j] = d_cur[j]
+                zc[j] = zp[j]
+                d_cur[j] = -dz[j] * dtau
+            t_prev = t
+            t = t1
+            if first > 0.0:
+                fac = (_PRED_TARGET / first) ** (0.25 if have_prev else 0.5)
+            else:
+                fac = 2.0
+            have_prev = True
+            if t <= 0.0:
+                status = PATH_OK
+                break
+            if t <= _CUT_T and _x_ratio(zc) < inf_ratio:
+                status = PATH_INFINITY
+                break
+            # ---- move the patch: ‖zc‖ = 1, chart c = conj(zc)
+            nzc = _norm(zc, 8)
+            for j in range(8):
+                zc[j] /= nzc
+                d_cur[j] /= nzc
+                c[j] = zc[j].conjugate()
+            _to_chart(c, zc, d_cur)
+            _to_chart(c, zprev, d_prev)
+            fac = min(2.0, max(0.5, 0.9 * fac))
+            h = min(_HMAX, h * fac)
+        else:
+            h *= 0.5
+            if h < _HMIN * max(1.0, t):
+                break
+    for j in range(8):
+        zout[j] = zc[j]
+    if status == PATH_INFINITY:
+        return status, steps, nlu, 0.0
+    if status == PATH_FAILED:
+        nz = _norm(zc, 8)
+        xx = zc[0] * zc[0] + zc[1] * zc[1] + zc[2] * zc[2] + zc[3] * zc[3]
+        if t < 1e-3 and abs(xx) < 1e-4 * nz * nz:
+            status = PATH_INFINITY
+        _to_chart(c0, zout, dz)
+        return status, steps, nlu, 0.0
+    # ---- endpoint refinement at t = 0 in the last chart, then back to the chart c0
+    rc = 0.0
+    conv = False
+    for _ in range(8):
+        _eval(zout, 0.0 + 0j, geom, aT, bT, sT, da, db, ds, Am, Mm, c, F, J, Ft, rw)
+        rc = _clu(J, piv, 8)
+        nlu += 1
+        if rc == 0.0:
+            break
+        for j in range(8):
+            dz[j] = F[j]
+        _lu_solve(J, piv, dz, 8)
+        for j in range(8):
+            zout[j] -= dz[j]
+        if _norm(dz, 8) <= _END_TOL * max(1.0, _norm(zout, 8)):
+            conv = True
+            break
+    xr = _x_ratio(zout)
+    for j in range(8):
+        dz[j] = 0.0
+    _to_chart(c0, zout, dz)
+    if conv and rc >= 1e-14:
+        return (PATH_INFINITY if xr < _FAR_TOL else PATH_OK), steps, nlu, rc
+    return (PATH_INFINITY if xr < _INF_TOL else PATH_SINGULAR), steps, nlu, rc
+
+
+@njit(cache=True)
+def track_paths(Z0, aT, bT, sT, da, db, ds, geom, Am, Mm, c, gamma, inf_ratio, Zout, status, steps, rcond):
+    """`track_path` for every start solution Z0[k] (arguments as in `track_all`)."""
+    work = np.empty((8, 8), dtype=np.complex128)
+    for k in range(Z0.shape[0]):
+        st, ns, nf, rc = track_path(Z0[k], aT, bT, sT, da, db, ds, geom, Am, Mm, c, gamma, inf_ratio, Zout[k], work)
+        status[k] = st
+        steps[k, 0] = ns
+        steps[k, 1] = nf
+        rcond[k] = rc

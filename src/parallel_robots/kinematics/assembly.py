@@ -192,23 +192,35 @@ def _generic_start():
     return _START
 
 
-@dataclass(frozen=True)
+@dataclass(eq=False)
 class _RobotStart:
-    """Level-1 result: the robot's scaled geometry and its own start system."""
+    """One robot geometry: its scaled points and quadrics, and (once known) its own start system.
+
+    ``Z`` is None until a start system is known; the solver then tracks the 40 paths of
+    the stored generic system straight to the target (one pass).  A general geometry
+    keeps the 40 regular endpoints of its first well-conditioned solve as its start
+    system (``s_start`` = the s of those real leg lengths); a special geometry (fewer
+    than 40 finite solutions) gets one at random complex leg lengths on its second call
+    (`_complex_start`, the former "level 1").
+    """
 
     ca: np.ndarray  # base centroid, m
     cb: np.ndarray  # platform centroid in {B}, m
     L: float  # length scale, m
     A: np.ndarray  # (6, 3) complex, scaled centred base points
     B: np.ndarray  # (6, 3) complex, scaled centred platform points
-    s_start: np.ndarray  # (6,) complex: s of the random complex leg lengths
-    Z: np.ndarray  # (N, 8) complex start solutions
-    runs: int
     Am: np.ndarray  # (6, 4, 4) real leg quadrics of the fixed geometry (`_assembly_kernels.quadric_matrices`)
     Mm: np.ndarray
+    l_typical: np.ndarray  # (6,) m, typical leg lengths (home) for the complex start system
+    s_start: np.ndarray | None = None  # (6,) complex: s of the start system's leg lengths
+    Z: np.ndarray | None = None  # (N, 8) complex start solutions (chart c of the generic system)
+    runs: int = 0  # homotopy runs spent on the start system (0: taken from a solve)
+    special: bool = False  # a direct solve found fewer than 40 finite solutions
 
 
 _ROBOT_CACHE: OrderedDict = OrderedDict()
+_START_RCOND = 1e-6  # every endpoint of a direct solve this well conditioned: kept as the start system
+_CUT_MARGIN = 1e-6  # paths cut at infinity below this fraction of the smallest x·x/‖z‖² of a real pose
 
 
 def _random_gamma(rng) -> complex:
@@ -229,7 +241,20 @@ def _crandn(rng, *shape):
 _NO_QUADRICS = np.zeros((6, 4, 4))
 
 
-def _track(Z0, A, B, s, da, db, ds, geom, c, gamma, Am=_NO_QUADRICS, Mm=_NO_QUADRICS):
+def _track(Z0, A, B, s, da, db, ds, geom, c, gamma, Am=_NO_QUADRICS, Mm=_NO_QUADRICS, inf_ratio=0.0):
+    """Track the paths from Z0 (`_assembly_kernels.track_paths`: moving patch, early cut at infinity)."""
+    n = Z0.shape[0]
+    Zo = np.empty_like(Z0)
+    st = np.empty(n, np.int64)
+    ns = np.empty((n, 2), np.int64)
+    rc = np.empty(n)
+    AK.track_paths(Z0, A, B, np.asarray(s, complex), da, db, ds, geom, Am, Mm, c, complex(gamma), float(inf_ratio),
+                   Zo, st, ns, rc)
+    return Zo, st, ns, rc
+
+
+def _track_legacy(Z0, A, B, s, da, db, ds, geom, c, gamma, Am=_NO_QUADRICS, Mm=_NO_QUADRICS, inf_ratio=0.0):
+    """The tracker of the previous release (`_assembly_kernels.track_all`: fixed chart, no cut)."""
     n = Z0.shape[0]
     Zo = np.empty_like(Z0)
     st = np.empty(n, np.int64)
@@ -266,31 +291,47 @@ def _robot_start(robot) -> _RobotStart:
 
 
 def _points_start(a, b, l_typical) -> _RobotStart:
-    """Level 1 for the geometry (a, b), cached by the exact point coordinates (LRU, `_CACHE_SIZE`)."""
+    """The cache entry of the geometry (a, b), keyed by the exact point coordinates (LRU, `_CACHE_SIZE`)."""
     key = np.ascontiguousarray(np.hstack([a, b]), dtype=float).tobytes()
     hit = _ROBOT_CACHE.get(key)
     if hit is not None:
         _ROBOT_CACHE.move_to_end(key)
         return hit
-    rs = _build_start(a, b, l_typical)
+    rs = _geometry(a, b, l_typical)
     _ROBOT_CACHE[key] = rs
     while len(_ROBOT_CACHE) > _CACHE_SIZE:
         _ROBOT_CACHE.popitem(last=False)
     return rs
 
 
-def _build_start(a, b, l_typical) -> _RobotStart:
-    """Level 1: the robot's finite start solutions for random complex leg lengths."""
-    rng = np.random.default_rng(zlib.crc32(np.ascontiguousarray(np.hstack([a, b])).tobytes()))
+def _geometry_rng(a, b):
+    return np.random.default_rng(zlib.crc32(np.ascontiguousarray(np.hstack([a, b])).tobytes()))
+
+
+def _geometry(a, b, l_typical) -> _RobotStart:
+    """Scaled, centred geometry and its quadrics; GeometryError if coincident or architecturally singular."""
     ca = a.mean(axis=0)
     cb = b.mean(axis=0)
     L = float(max(np.abs(a - ca).max(), np.abs(b - cb).max()))
     if not L > 0:
         raise GeometryError("the base and platform points are all coincident")
-    _check_architecture(a, b, L, rng)
+    _check_architecture(a, b, L, _geometry_rng(a, b))
     A = np.ascontiguousarray((a - ca) / L, dtype=complex)
     B = np.ascontiguousarray((b - cb) / L, dtype=complex)
-    lc2 = (l_typical / L) ** 2 * (1.0 + 0.5 * _crandn(rng, 6))
+    Am, Mm = AK.quadric_matrices(A.real, B.real)
+    return _RobotStart(ca, cb, L, A, B, Am, Mm, np.asarray(l_typical, float))
+
+
+def _complex_start(rs: _RobotStart, tracker=_track) -> None:
+    """The robot's finite start solutions for random complex leg lengths (sets ``rs.s_start``, ``rs.Z``).
+
+    The 40 paths of the generic system are tracked to the robot's geometry with random
+    complex leg lengths; finite endpoints are kept, the run is repeated with a new γ
+    until two runs add nothing (at most 6).
+    """
+    rng = _geometry_rng(rs.A.real, rs.B.real)
+    A, B = rs.A, rs.B
+    lc2 = (rs.l_typical / rs.L) ** 2 * (1.0 + 0.5 * _crandn(rng, 6))
     s_c = np.sum(A * A, axis=1) + np.sum(B * B, axis=1) - lc2
     aS, bS, sS, c, Z0 = _generic_start()
     found = np.empty((0, 8), complex)
@@ -298,7 +339,7 @@ def _build_start(a, b, l_typical) -> _RobotStart:
     quiet = 0
     while quiet < 2 and runs < 6:
         runs += 1
-        Zo, st, _, _ = _track(Z0, A, B, s_c, aS - A, bS - B, sS - s_c, True, c, _random_gamma(rng))
+        Zo, st, _, _ = tracker(Z0, A, B, s_c, aS - A, bS - B, sS - s_c, True, c, _random_gamma(rng))
         good = Zo[st == AK.PATH_OK]
         allz = np.vstack([found, good])
         keep = _unique_rows(allz)
@@ -308,8 +349,16 @@ def _build_start(a, b, l_typical) -> _RobotStart:
     if found.shape[0] == 0:
         raise GeometryError("the forward kinematics of this geometry has no isolated solutions "
                             "(architecturally singular or degenerate geometry)")
-    Am, Mm = AK.quadric_matrices(A.real, B.real)
-    return _RobotStart(ca, cb, L, A, B, s_c, np.ascontiguousarray(found), runs, Am, Mm)
+    rs.s_start = s_c
+    rs.Z = np.ascontiguousarray(found)
+    rs.runs = runs
+
+
+def _build_start(a, b, l_typical, tracker=_track) -> _RobotStart:
+    """A geometry with its complex start system (the previous release's level 1)."""
+    rs = _geometry(np.asarray(a, float), np.asarray(b, float), np.asarray(l_typical, float))
+    _complex_start(rs, tracker)
+    return rs
 
 
 # ---------------------------------------------------------------------------- the solver
@@ -510,13 +559,24 @@ def _check_points(x, name) -> np.ndarray:
     return np.ascontiguousarray(arr, dtype=float)
 
 
-def _solve(a, b, Ls, robot, rs: _RobotStart, lv, want_complex, max_attempts, rng, warn) -> AssemblyModes:
-    _, _, _, c, _ = _generic_start()
+def _solve(a, b, Ls, robot, rs: _RobotStart, lv, want_complex, max_attempts, rng, warn,
+           tracker=_track) -> AssemblyModes:
+    aS, bS, sS, c, Z0 = _generic_start()
     A, B = rs.A, rs.B
     s_T = np.sum(A * A, axis=1) + np.sum(B * B, axis=1) - (lv / rs.L) ** 2
-    zero = np.zeros((6, 3), complex)
-    ds = rs.s_start - s_T
-    N = rs.Z.shape[0]
+    if rs.Z is None and rs.special:
+        _complex_start(rs, tracker)  # second call on a special geometry: its own (smaller) start system
+    direct = rs.Z is None
+    if direct:  # one pass from the generic system: geometry and legs move together
+        Zs, da, db, ds, geom = Z0, aS - A, bS - B, sS - s_T, True
+    else:  # the robot's start system: only the legs move
+        zero = np.zeros((6, 3), complex)
+        Zs, da, db, ds, geom = rs.Z, zero, zero, rs.s_start - s_T, False
+    # a real pose has |p| ≤ lᵢ + |aᵢ| + |bᵢ| (scaled) for every leg, so |x·x|/‖z‖² = 1/(1 + |p|²/4) is bounded
+    # below: a path far under that bound near t = 0 cannot end at a real pose and is cut (`track_path`)
+    p_max = float(np.min(lv / rs.L + np.linalg.norm(A.real, axis=1) + np.linalg.norm(B.real, axis=1)))
+    inf_ratio = _CUT_MARGIN / (1.0 + 0.25 * p_max * p_max)
+    N = Zs.shape[0]
     sol_p = np.empty((0, 3))
     sol_R = np.empty((0, 3, 3))
     cplx = np.empty((0, 8), complex)
@@ -526,8 +586,7 @@ def _solve(a, b, Ls, robot, rs: _RobotStart, lv, want_complex, max_attempts, rng
     pc = np.inf
     while attempts < max_attempts and not complete:
         attempts += 1
-        Zo, st, _, rc = _track(rs.Z, A, B, s_T, zero, zero, ds, False, c, _random_gamma(rng), rs.Am,
-                               rs.Mm)
+        Zo, st, _, rc = tracker(Zs, A, B, s_T, da, db, ds, geom, c, _random_gamma(rng), rs.Am, rs.Mm, inf_ratio)
         ok = st == AK.PATH_OK
         sing = st == AK.PATH_SINGULAR  # reached t = 0 at a multiple root (legs at a singularity)
         good = Zo[ok]
@@ -538,10 +597,18 @@ def _solve(a, b, Ls, robot, rs: _RobotStart, lv, want_complex, max_attempts, rng
         n_failed = int(np.sum(st == AK.PATH_FAILED)) + (good.shape[0] - keep.size)
         complete = n_failed == 0
         good = good[keep]
+        rc_good = rc[ok][keep]
         if good.shape[0]:
-            pc = min(pc, float(np.min(rc[ok][keep])))
+            pc = min(pc, float(np.min(rc_good)))
         if n_sing:
             pc = 0.0
+        if direct and attempts == 1:
+            if complete and n_sing == 0 and good.shape[0] == N and float(np.min(rc_good)) >= _START_RCOND:
+                # all 40 regular and distinct: these legs are off the discriminant, a valid start system
+                rs.s_start = s_T
+                rs.Z = np.ascontiguousarray(good)
+            elif complete and good.shape[0] + n_sing < N:
+                rs.special = True
         ends = np.vstack([good, Zo[sing]])
         allc = np.vstack([cplx, ends])
         cplx = allc[_unique_rows(allc)]
@@ -550,14 +617,29 @@ def _solve(a, b, Ls, robot, rs: _RobotStart, lv, want_complex, max_attempts, rng
         # residual test on the refined pose still decides)
         P, R = _poses_from_study(rs, ends)
         imag = np.maximum(np.abs(P.imag).max(axis=1) / rs.L, np.abs(R.imag).max(axis=(1, 2)))
-        loose = np.r_[rc[ok][keep] < _LOOSE_RCOND, np.ones(n_sing, bool)]
+        loose = np.r_[rc_good < _LOOSE_RCOND, np.ones(n_sing, bool)]
         cand = imag <= np.where(loose, _REAL_TOL_SINGULAR, _REAL_TOL)
         if np.any(cand):
             p_ref, R_ref = _refine(a, b, lv, P[cand].real, R[cand].real, rs.L,
                                    np.where(loose[cand], 1e-3, 1e-6))
             sol_p, sol_R = _merge(sol_p, sol_R, p_ref, R_ref, rs.L)
+    if direct and cplx.shape[0] == 0 and rs.Z is None:
+        # no finite endpoint at all: a degenerate geometry raises here (GeometryError); otherwise
+        # these legs just have no finite solution
+        _complex_start(rs, tracker)
     return _result(a, b, Ls, robot, rs, lv, sol_p, sol_R, cplx, complete, N, n_inf, n_failed, attempts, pc,
                    want_complex, warn)
+
+
+def _solve_legacy(robot, l, seed=None):
+    """The solver of the previous release, for the benchmark's baseline: a new geometry pays the
+    complex start system (three or more runs of the generic system's 40 paths, fixed chart), then the
+    legs homotopy; nothing is cached."""
+    lv = _check_legs(robot, l)
+    rng = np.random.default_rng(seed)
+    rs = _build_start(robot.a_A, robot.b_B, robot.home_leg_lengths, tracker=_track_legacy)
+    return _solve(robot.a_A, robot.b_B, float(robot.characteristic_length), robot, rs, lv, False, 3, rng, True,
+                  tracker=_track_legacy)
 
 
 def _refine(a, b, lv, P0, R0, L, max_move):
