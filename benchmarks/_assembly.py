@@ -1,16 +1,21 @@
-"""All-assembly-modes forward kinematics benchmark (issue 6 target: ≤ 2 ms median per general 6-6 solve).
+"""All-assembly-modes forward kinematics benchmark (issue 6 target: ≤ 2 ms median per general 6-6 solve on a
+known geometry; issue 15 target: ≤ 3 ms on a new geometry).
 
 Ours: `parallel_robots.kinematics.forward_kinematics_all` on random general (non-planar)
-6-6 geometries at random reachable poses, every real solution included, with the robot's
-start system already cached (the per-geometry level-1 run is timed separately as
-"cold").  Each solve is timed on its own, so the spread (q1-q3, p10-p90) is over
-problems.  Stage split (same problems): homotopy tracking (the compiled kernel), real
-Newton refinement of the candidates, and the rest (Study → pose, dedup, det J / SVD
-conditioning, result record).
+6-6 geometries at random reachable poses, every real solution included.
 
-Baseline measured in the same run: the existing Newton kernel (`fk_newton_batch`) from
-``BASE_STARTS`` random starts per problem — the "many random guesses" way of looking for
-all modes — with the fraction of the homotopy's solutions it finds.
+* "same geometry": the robot's start system is already kept (its first call solved it); the first
+  call on each geometry is reported separately.  Each solve is timed on its own, so the spread
+  (q1-q3, p10-p90) is over problems.  Stage split (same problems): homotopy tracking (the compiled
+  kernel), real Newton refinement of the candidates, and the rest (Study → pose, dedup, det J / SVD
+  conditioning, result record).  Baseline measured in the same run: the existing Newton kernel
+  (`fk_newton_batch`) from ``BASE_STARTS`` random starts per problem — the "many random guesses" way
+  of looking for all modes — with the fraction of the homotopy's solutions it finds.
+* "new geometry each call": the solver's cache is emptied before every call, so each solve tracks
+  the generic system's 40 paths straight to the problem.  Baseline, alternately on the same problems
+  in the same run: the previous release's two-level solver (`assembly._solve_legacy`), which re-solves
+  a complex start system for each new geometry; both must return the same modes.  The repeat-call
+  cost of both ("same geometry, new legs") is in the diagnostics.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ import time
 import numpy as np
 
 ASSEMBLY_TARGET = 2e-3  # s, median per general 6-6 solve
+NEW_GEOMETRY_TARGET = 3e-3  # s, median per general 6-6 solve on a geometry not seen before (issue 15)
 BASE_STARTS = 200
 REPEATS = 3  # timed solves per problem (new random γ each)
 
@@ -54,8 +60,11 @@ class AssemblyBenchmarks:
         cold = []
         for _ in range(n_geom):
             robot = _general_robot(pr, g)
+            AS._ROBOT_CACHE.pop(np.ascontiguousarray(np.hstack([robot.a_A, robot.b_B])).tobytes(), None)
+            p = robot.home_position + g.uniform(-0.15, 0.15, 3)
+            l0 = pr.leg_lengths(robot, p, so3.exp(g.uniform(-0.3, 0.3, 3)))
             t0 = time.perf_counter()
-            AS._robot_start(robot)
+            pr.kinematics.forward_kinematics_all(robot, l0, seed=0)  # first call: new geometry, start kept
             cold.append(time.perf_counter() - t0)
             for _ in range(n_legs):
                 p = robot.home_position + g.uniform(-0.15, 0.15, 3)
@@ -129,7 +138,7 @@ class AssemblyBenchmarks:
                     hit.add(int(np.argmin(dd)))
             frac.append(len(hit) / max(1, res.count))
         st = Stats(times)
-        self._row(name="FK all modes, general 6-6, per solve (cached start)", key="fk_all_modes", n=1,
+        self._row(name="FK all modes, general 6-6, same geometry (cached start)", key="fk_all_modes", n=1,
                   poses_per_call=1, stats=st, baseline=Stats(base_t),
                   baseline_name=f"{BASE_STARTS} random-start Newton solves (fk_newton_batch)",
                   target=("max_per_call", ASSEMBLY_TARGET),
@@ -138,10 +147,11 @@ class AssemblyBenchmarks:
                   extra={"p10": float(np.percentile(times, 10)), "p90": float(np.percentile(times, 90)),
                          "best_of_3_median_s": float(np.median(best)),
                          "mean_lu_per_path": float(np.mean(lus)),
-                         "cold_level1_median_s": float(np.median(cold)),
+                         "first_call_new_geometry_median_s": float(np.median(cold)),
                          "stage_tracking_median_s": float(np.median(t_track)),
                          "stage_refinement_median_s": float(np.median(t_ref)),
                          "mean_steps_per_path": float(np.mean(steps))})
+        self._bench_new_geometry(pr, AS, so3, g, quick)
         # Dietmaier's 40-real geometry (data and citation: `assembly.DIETMAIER_1998`)
         D = AS.DIETMAIER_1998
         dp = np.array(D["position"])
@@ -186,7 +196,66 @@ class AssemblyBenchmarks:
                    "best total minus the two best stages above")
         self._diag(sec, "  p10 / p90 of the per-solve time (all solves)", len(times), Stats(times),
                    f"p10 {np.percentile(times, 10) * 1e3:.2f} ms, p90 {np.percentile(times, 90) * 1e3:.2f} ms")
-        self._diag(sec, "  cold: level-1 start system of a new geometry (once per robot)", n_geom, Stats(cold),
-                   "cached afterwards")
+        self._diag(sec, "  first call on each benchmark geometry (new geometry, start kept)", n_geom, Stats(cold),
+                   "its 40 endpoints become the start system of the calls above")
         self._diag(sec, "  baseline: fraction of the modes the random-start Newton finds", nb, Stats(base_t),
                    f"{np.mean(frac) * 100:.0f} % on average with {BASE_STARTS} starts")
+
+    def _bench_new_geometry(self, pr, AS, so3, g, quick) -> None:
+        """Row "new geometry each call": every solve is on a geometry the solver has not seen (the cache is
+        emptied before each call), against the previous release's two-level solver (`assembly._solve_legacy`:
+        complex start system re-solved for the geometry, then the legs homotopy) on the same problem,
+        alternately in the same run.  The repeat-call cost of both is measured too ("same geometry")."""
+        from _harness import CheckError, Stats
+
+        n_prob = 10 if quick else 30
+        t_new, t_old, t_rep, t_rep_old, attempts = [], [], [], [], []
+        for k in range(n_prob + 1):
+            robot = _general_robot(pr, g)
+            p = robot.home_position + g.uniform(-0.15, 0.15, 3)
+            R = so3.exp(g.uniform(-0.3, 0.3, 3))
+            l = pr.leg_lengths(robot, p, R)
+            l2 = pr.leg_lengths(robot, p + g.uniform(-0.05, 0.05, 3), R @ so3.exp(g.uniform(-0.1, 0.1, 3)))
+            t0 = time.perf_counter()
+            old = AS._solve_legacy(robot, l, seed=k)
+            t1 = time.perf_counter()
+            AS._ROBOT_CACHE.clear()
+            t2 = time.perf_counter()
+            new = pr.kinematics.forward_kinematics_all(robot, l, seed=k)
+            t3 = time.perf_counter()
+            rep = pr.kinematics.forward_kinematics_all(robot, l2, seed=k)  # same geometry, new legs
+            t4 = time.perf_counter()
+            rs_old = AS._build_start(robot.a_A, robot.b_B, robot.home_leg_lengths, tracker=AS._track_legacy)
+            t5 = time.perf_counter()
+            rep_old = AS._solve_legacy(robot, l2, seed=k, rs=rs_old)
+            t6 = time.perf_counter()
+            for a_, b_ in ((new, old), (rep, rep_old)):
+                if a_.count != b_.count or (a_.count and not np.allclose(a_.position, b_.position, atol=1e-9)):
+                    raise CheckError(f"new-geometry problem {k}: {a_.count} modes against {b_.count} from the"
+                                     " previous solver")
+            d = np.max(np.abs(new.position - p), axis=1) + np.max(np.abs(new.rotation - R), axis=(1, 2))
+            if not (d.min() < 1e-9 and np.all(new.residual <= 1e-12) and new.n_paths == 40):
+                raise CheckError(f"new-geometry problem {k}: generating pose missing or residual too large")
+            if k == 0:  # warm-up (compilation / cache load)
+                continue
+            t_old.append(t1 - t0)
+            t_new.append(t3 - t2)
+            t_rep.append(t4 - t3)
+            t_rep_old.append(t6 - t5)
+            attempts.append(new.attempts)
+        ratio_adj = np.array(t_old) / np.array(t_new)
+        self._row(name="FK all modes, general 6-6, new geometry each call", key="fk_all_modes_new_geometry", n=1,
+                  poses_per_call=1, stats=Stats(t_new), baseline=Stats(t_old),
+                  baseline_name="previous two-level solver (start system re-solved per geometry)",
+                  target=("max_per_call", NEW_GEOMETRY_TARGET),
+                  checks={"problems": n_prob, "same_modes_as_previous_solver": True},
+                  extra={"ratio_of_adjacent_calls_median": float(np.median(ratio_adj)),
+                         "same_geometry_median_s": float(np.median(t_rep)),
+                         "same_geometry_previous_solver_median_s": float(np.median(t_rep_old)),
+                         "calls_with_a_retry": int(np.sum(np.array(attempts) > 1))})
+        sec = "FK all assembly modes"
+        self._diag(sec, "  new geometry: previous/new of adjacent calls on the same problem", n_prob, Stats(t_new),
+                   f"median ratio {np.median(ratio_adj):.2f}x; {int(np.sum(np.array(attempts) > 1))} call(s) retried")
+        self._diag(sec, "  same geometry, new legs (start kept from the call before)", n_prob, Stats(t_rep),
+                   f"previous solver with its cached start: {np.median(t_rep_old) * 1e3:.2f} ms median, ratio "
+                   f"{np.median(t_rep_old) / np.median(t_rep):.2f}x")

@@ -500,3 +500,133 @@ def test_units_and_frame_origins_do_not_matter():
     assert res_mm.count == res.count and res_mm.n_paths == res.n_paths == 40
     for k in range(res.count):
         assert contains(res_mm, (res.position[k] + shift) * 1e3, res.rotation[k], tol=1e-6)
+
+
+# ---------------------------------------------------------------------------- new geometry: one direct pass
+def same_modes(r1, r2, tol=1e-9):
+    return r1.count == r2.count and (r1.count == 0 or (np.allclose(r1.position, r2.position, atol=tol)
+                                                       and np.allclose(r1.rotation, r2.rotation, atol=tol)))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_new_geometry_direct_pass_finds_the_same_modes_as_the_two_level_solver(seed):
+    """A geometry never seen: the 40 paths go straight from the generic system to (geometry, legs).
+    Same real modes as the previous release's two-level solver (its own start system re-solved first),
+    each verified; the 40 endpoints become the geometry's start system, and the next call (legs only)
+    agrees again."""
+    g = np.random.default_rng(300 + seed)
+    for k in range(3):
+        robot = general_3d_robot(1000 + 10 * seed + k)
+        p, R = random_pose(robot, g)
+        l = legs_ref(robot, p, R)
+        AS._ROBOT_CACHE.clear()
+        res = forward_kinematics_all(robot, l, seed=k)
+        rs = AS._robot_start(robot)
+        assert res.n_paths == 40 and res.status == AssemblyStatus.COMPLETE
+        assert rs.Z is not None and rs.Z.shape == (40, 8) and np.allclose(rs.s_start.imag, 0)  # start kept
+        old = AS._solve_legacy(robot, l, seed=k)
+        assert same_modes(res, old), f"{res.count} modes against {old.count} from the two-level solver"
+        assert contains(res, p, R)
+        check_verified(robot, res, l)
+        # a repeat on the same geometry with other legs: legs-only homotopy from the kept start
+        p2, R2 = random_pose(robot, g)
+        l2 = legs_ref(robot, p2, R2)
+        rep = forward_kinematics_all(robot, l2, seed=k)
+        assert rep.n_paths == 40 and rep.status == AssemblyStatus.COMPLETE and contains(rep, p2, R2)
+        assert same_modes(rep, AS._solve_legacy(robot, l2, seed=k))
+        check_verified(robot, rep, l2)
+
+
+def test_new_points_each_call_match_the_two_level_solver():
+    """`assembly_modes_of_points` with new points every call (the 6-RUS case): always the direct pass."""
+    from parallel_robots.kinematics import assembly_modes_of_points
+
+    g = np.random.default_rng(41)
+    for k in range(4):
+        robot = general_3d_robot(2000 + k)
+        p, R = random_pose(robot, g)
+        l = legs_ref(robot, p, R)
+        res = assembly_modes_of_points(robot.a_A, robot.b_B, l, seed=k)
+        assert res.n_paths == 40 and same_modes(res, AS._solve_legacy(robot, l, seed=k))
+
+
+def test_dense_newton_scan_agrees_with_a_direct_pass():
+    """Against the tracker itself: Newton from 3000 random starts (the existing SE(3) kernel) finds no
+    real mode outside the direct pass's set and all of it, on two new general geometries and on the
+    Dietmaier geometry (40 real)."""
+    g = np.random.default_rng(77)
+    for robot in (general_3d_robot(3001), general_3d_robot(3002), dietmaier_robot()):
+        AS._ROBOT_CACHE.clear()
+        if robot.name == "dietmaier-1998":
+            l, p, R = DIETMAIER_LEGS, robot.home_position, robot.home_rotation
+        else:
+            p, R = random_pose(robot, g)
+            l = legs_ref(robot, p, R)
+        res = forward_kinematics_all(robot, l, seed=3)
+        assert res.n_paths == 40 and contains(res, p, R, tol=1e-8)
+        n = 3000
+        Lc = robot.characteristic_length
+        P0 = robot.home_position + g.normal(0, 1.5 * Lc, (n, 3))
+        R0 = Rotation.random(n, random_state=5).as_matrix()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            fk = pr.forward_kinematics(robot, np.broadcast_to(l, (n, 6)), p0=P0, R0=R0, max_iter=100)
+        found = set()
+        for k in np.nonzero(fk.converged)[0]:
+            d = pose_distance(res.position, res.rotation, fk.position[k], fk.rotation[k], Lc)
+            assert d.min() < 1e-7, "Newton found a mode the direct pass missed"
+            found.add(int(np.argmin(d)))
+        assert len(found) == res.count, f"Newton found {len(found)} of {res.count}"
+        if robot.name == "dietmaier-1998":
+            assert res.count == 40
+
+
+def test_special_geometry_first_call_cuts_paths_at_infinity_then_keeps_its_own_start():
+    """Planar symmetric hexapod: 12 of the generic system's 40 paths go to infinity on the first call
+    (cut before t = 0 by the bound on real poses); the second call builds the 28-solution start
+    system at complex legs and tracks only those."""
+    robot = pr.default_hexapod()
+    AS._ROBOT_CACHE.clear()
+    p, R = random_pose(robot, np.random.default_rng(4))
+    l = legs_ref(robot, p, R)
+    first = forward_kinematics_all(robot, l, seed=0)
+    assert first.n_paths == 40 and first.n_at_infinity == 12 and first.status == AssemblyStatus.COMPLETE
+    assert contains(first, p, R) and mirror_closed(first)
+    rs = AS._robot_start(robot)
+    assert rs.Z is None and rs.special
+    second = forward_kinematics_all(robot, l, seed=1)
+    assert second.n_paths == 28 and second.n_at_infinity == 0 and rs.Z.shape == (28, 8)
+    assert same_modes(first, second)
+    # the cut: the paths to infinity stop before t = 0 (fewer steps) and are classified the same
+    aS, bS, sS, c, Z0 = AS._generic_start()
+    sT = np.sum(rs.A * rs.A, axis=1) + np.sum(rs.B * rs.B, axis=1) - (l / rs.L) ** 2
+    out = [AS._track(Z0, rs.A, rs.B, sT, aS - rs.A, bS - rs.B, sS - sT, True, c, 0.8 + 0.6j, rs.Am, rs.Mm, ir)
+           for ir in (0.0, 1e-8)]
+    (_, st0, ns0, _), (_, st1, ns1, _) = out
+    from parallel_robots.kinematics import _assembly_kernels as AK
+
+    inf = st0 == AK.PATH_INFINITY
+    assert inf.sum() == 12 and np.array_equal(st0, st1)
+    # (most reach t = 0 in a few steps anyway in the moving chart; the slow, singular ones are cut)
+    assert np.all(ns1[inf, 0] <= ns0[inf, 0]) and ns1[inf, 0].sum() < ns0[inf, 0].sum()
+    assert np.array_equal(ns1[~inf], ns0[~inf])
+
+
+def test_ill_conditioned_first_call_does_not_become_the_start_system():
+    """Legs at a singularity (a double root) on the first call: the endpoints are not kept as a start."""
+    robot = pr.default_hexapod()
+    p = robot.home_position
+    R_s = Rotation.from_rotvec([0, 0, np.pi / 2]).as_matrix()
+    # a general (non-planar) perturbation of the default hexapod, so that 40 paths are finite
+    g = np.random.default_rng(2)
+    gen = pr.from_points(robot.a_A + g.uniform(-0.05, 0.05, (6, 3)), robot.b_B + g.uniform(-0.05, 0.05, (6, 3)),
+                         leg_length=(0.3, 3.0), home_position=p)
+    AS._ROBOT_CACHE.clear()
+    l = legs_ref(gen, p, R_s)
+    res = forward_kinematics_all(gen, l, seed=0, warn=False)
+    rs = AS._robot_start(gen)
+    if res.path_condition < AS._START_RCOND:
+        assert rs.Z is None
+    else:
+        assert rs.Z.shape == (40, 8)
+    assert contains(res, p, R_s, tol=1e-6)

@@ -631,13 +631,15 @@ def _solve(a, b, Ls, robot, rs: _RobotStart, lv, want_complex, max_attempts, rng
                    want_complex, warn)
 
 
-def _solve_legacy(robot, l, seed=None):
-    """The solver of the previous release, for the benchmark's baseline: a new geometry pays the
-    complex start system (three or more runs of the generic system's 40 paths, fixed chart), then the
-    legs homotopy; nothing is cached."""
+def _solve_legacy(robot, l, seed=None, rs=None):
+    """The solver of the previous release, for the benchmark's baseline: a new geometry (``rs`` None)
+    pays the complex start system (two levels: three or more runs of the generic system's 40 paths, in
+    a fixed chart, then the legs homotopy); ``rs`` from `_build_start` with ``tracker=_track_legacy``
+    is the previous release's cached start (repeat calls).  Not cached here."""
     lv = _check_legs(robot, l)
     rng = np.random.default_rng(seed)
-    rs = _build_start(robot.a_A, robot.b_B, robot.home_leg_lengths, tracker=_track_legacy)
+    if rs is None:
+        rs = _build_start(robot.a_A, robot.b_B, robot.home_leg_lengths, tracker=_track_legacy)
     return _solve(robot.a_A, robot.b_B, float(robot.characteristic_length), robot, rs, lv, False, 3, rng, True,
                   tracker=_track_legacy)
 
