@@ -256,6 +256,31 @@ class AssemblyBenchmarks:
         sec = "FK all assembly modes"
         self._diag(sec, "  new geometry: previous/new of adjacent calls on the same problem", n_prob, Stats(t_new),
                    f"median ratio {np.median(ratio_adj):.2f}x; {int(np.sum(np.array(attempts) > 1))} call(s) retried")
+        # calibration-like: every call a new geometry, 0.2 % (of the point spread) away from the one before
+        robot = _general_robot(pr, g)
+        p = robot.home_position + g.uniform(-0.15, 0.15, 3)
+        R = so3.exp(g.uniform(-0.3, 0.3, 3))
+        a, b = robot.a_A.copy(), robot.b_B.copy()
+        AS._ROBOT_CACHE.clear()
+        t_cal, t_cal_old = [], []
+        for k in range(n_prob + 1):
+            a = a + 0.002 * g.standard_normal((6, 3))
+            b = b + 0.002 * g.standard_normal((6, 3))
+            l = np.linalg.norm(p + b @ R.T - a, axis=1)
+            rob = pr.from_points(a, b, leg_length=(0.01, 10.0), home_position=robot.home_position)
+            t0 = time.perf_counter()
+            new = pr.kinematics.forward_kinematics_all(rob, l, seed=k)
+            t1 = time.perf_counter()
+            old = AS._solve_legacy(rob, l, seed=k)
+            t2 = time.perf_counter()
+            if new.count != old.count or (new.count and not np.allclose(new.position, old.position, atol=1e-9)):
+                raise CheckError(f"calibration-like problem {k}: {new.count} modes against {old.count}")
+            if k:
+                t_cal.append(t1 - t0)
+                t_cal_old.append(t2 - t1)
+        self._diag(sec, "  new geometry near the previous one (calibration-like, 0.2 % steps)", n_prob, Stats(t_cal),
+                   f"starts from the kept neighbour; previous solver {np.median(t_cal_old) * 1e3:.2f} ms median, "
+                   f"ratio {np.median(t_cal_old) / np.median(t_cal):.1f}x")
         self._diag(sec, "  same geometry, new legs (start kept from the call before)", n_prob, Stats(t_rep),
                    f"previous solver with its cached start: {np.median(t_rep_old) * 1e3:.2f} ms median, ratio "
                    f"{np.median(t_rep_old) / np.median(t_rep):.2f}x")

@@ -630,3 +630,31 @@ def test_ill_conditioned_first_call_does_not_become_the_start_system():
     else:
         assert rs.Z.shape == (40, 8)
     assert contains(res, p, R_s, tol=1e-6)
+
+
+def test_nearby_new_geometries_start_from_the_kept_neighbour():
+    """Calibration-like sequence: every call a new geometry 0.2 % away from the one before.  After the
+    first, each starts from the nearest kept 40-solution geometry (not the generic system) and still
+    returns exactly the previous solver's modes; a far geometry does not use a neighbour."""
+    from parallel_robots.kinematics import assembly_modes_of_points
+
+    g = np.random.default_rng(13)
+    robot = general_3d_robot(4001)
+    p, R = random_pose(robot, g)
+    a, b = robot.a_A.copy(), robot.b_B.copy()
+    AS._ROBOT_CACHE.clear()
+    for k in range(6):
+        a = a + 0.002 * g.standard_normal((6, 3))
+        b = b + 0.002 * g.standard_normal((6, 3))
+        l = np.linalg.norm(p + b @ R.T - a, axis=1)
+        rs = AS._points_start(a, b, l)
+        sT = np.sum(rs.A * rs.A, axis=1) + np.sum(rs.B * rs.B, axis=1) - (l / rs.L) ** 2
+        assert (AS._nearest_start(rs, sT) is None) == (k == 0)
+        res = assembly_modes_of_points(a, b, l, seed=k)
+        rob = pr.from_points(a, b, leg_length=(0.01, 10.0), home_position=robot.home_position)
+        assert res.n_paths == 40 and res.status == AssemblyStatus.COMPLETE and contains(res, p, R)
+        assert same_modes(res, AS._solve_legacy(rob, l, seed=k))
+    far = general_3d_robot(4002)
+    rs = AS._robot_start(far)
+    l = legs_ref(far, *random_pose(far, g))
+    assert AS._nearest_start(rs, np.sum(rs.A * rs.A, axis=1) + np.sum(rs.B * rs.B, axis=1) - (l / rs.L) ** 2) is None

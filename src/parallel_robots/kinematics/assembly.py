@@ -225,11 +225,40 @@ class _RobotStart:
     Z: np.ndarray | None = None  # (N, 8) complex start solutions (chart c of the generic system)
     runs: int = 0  # homotopy runs spent on the start system (0: taken from a solve)
     special: bool = False  # a direct solve found fewer than 40 finite solutions
+    params: np.ndarray | None = None  # (42,) complex (A, B, s_start) of a 40-solution start system, else None
 
 
 _ROBOT_CACHE: OrderedDict = OrderedDict()
 _START_RCOND = 1e-6  # every endpoint of a direct solve this well conditioned: kept as the start system
 _CUT_MARGIN = 1e-6  # paths cut at infinity below this fraction of the smallest x·x/‖z‖² of a real pose
+
+
+_NEIGHBOUR_DIST = 2.0  # a kept 40-solution geometry this close (parameter 2-norm, scaled) starts a new one
+
+
+def _params(A, B, s):
+    return np.concatenate([A.ravel(), B.ravel(), np.asarray(s, complex)])
+
+
+def _nearest_start(rs: _RobotStart, s_T):
+    """The kept general geometry nearest to (rs, s_T) in parameters, if within `_NEIGHBOUR_DIST`.
+
+    Its 40 regular endpoints are a valid start system for any target (its parameters are off the
+    discriminant), and a near one gives short paths: measured, 10-20 LU factorisations per path
+    for geometries 0.3-10 % apart against ~84 from the generic system; beyond a distance of ~3
+    there is no gain (random geometries are all about as far as the generic system).  This is the
+    designer's or calibrator's case: every call a new geometry, each close to the one before.
+    """
+    P = _params(rs.A, rs.B, s_T)
+    best = None
+    dmin = _NEIGHBOUR_DIST
+    for e in _ROBOT_CACHE.values():
+        if e is rs or e.params is None:
+            continue
+        d = float(np.linalg.norm(e.params - P))
+        if d < dmin:
+            best, dmin = e, d
+    return best
 
 
 def _random_gamma(rng) -> complex:
@@ -361,6 +390,8 @@ def _complex_start(rs: _RobotStart, tracker=_track) -> None:
     rs.s_start = s_c
     rs.Z = np.ascontiguousarray(found)
     rs.runs = runs
+    if found.shape[0] == 40:
+        rs.params = _params(A, B, s_c)
 
 
 def _build_start(a, b, l_typical, tracker=_track) -> _RobotStart:
@@ -577,8 +608,12 @@ def _solve(a, b, Ls, robot, rs: _RobotStart, lv, want_complex, max_attempts, rng
     if rs.Z is None and rs.special:
         _complex_start(rs, tracker)  # second call on a special geometry: its own (smaller) start system
     direct = rs.Z is None
-    if direct:  # one pass from the generic system: geometry and legs move together
-        Zs, da, db, ds, geom = Z0, aS - A, bS - B, sS - s_T, True
+    if direct:  # one pass from the generic system (or a nearby kept geometry): geometry and legs move together
+        nb = _nearest_start(rs, s_T)
+        if nb is None:
+            Zs, da, db, ds, geom = Z0, aS - A, bS - B, sS - s_T, True
+        else:
+            Zs, da, db, ds, geom = nb.Z, nb.A - A, nb.B - B, nb.s_start - s_T, True
     else:  # the robot's start system: only the legs move
         zero = np.zeros((6, 3), complex)
         Zs, da, db, ds, geom = rs.Z, zero, zero, rs.s_start - s_T, False
@@ -617,6 +652,7 @@ def _solve(a, b, Ls, robot, rs: _RobotStart, lv, want_complex, max_attempts, rng
                 # all 40 regular and distinct: these legs are off the discriminant, a valid start system
                 rs.s_start = s_T
                 rs.Z = np.ascontiguousarray(good)
+                rs.params = _params(A, B, s_T)
             elif complete and good.shape[0] + n_sing < N:
                 rs.special = True
         ends = np.vstack([good, Zo[sing]])
