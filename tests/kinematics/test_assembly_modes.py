@@ -217,9 +217,10 @@ def test_three_six_and_six_three():
             l = legs_ref(robot, p, R)
             res = forward_kinematics_all(robot, l, seed=4)
             # planar 3-6 / 6-3 / 3-3: 16 complex solutions.  The first call tracks the 40 paths of the
-            # generic system (24 go to infinity), later ones the robot's own 16-path start system
-            assert res.n_paths - res.n_at_infinity == 16
-            assert res.n_paths == (40 if _ == 0 else 16)
+            # generic system (24 go to infinity), then, the geometry being special, its own 16-path start
+            # system as a second homotopy (reported); later calls only the latter
+            assert res.n_paths == 16 and res.n_at_infinity == 0
+            assert res.attempts == (2 if _ == 0 else 1)
             assert res.status == AssemblyStatus.COMPLETE
             assert contains(res, p, R) and mirror_closed(res)
             check_verified(robot, res, l)
@@ -440,9 +441,9 @@ def test_near_degenerate_symmetric_hexapod_keeps_its_far_away_start_solutions():
     AS._ROBOT_CACHE.clear()
     for seed in range(30):
         res = forward_kinematics_all(robot, l, seed=seed)
-        # the first call tracks the generic system's 40 paths (12 go to infinity); the second builds the
-        # robot's own 28-solution start system at complex legs, used from then on
-        assert res.n_paths == (40 if seed == 0 else 28)
+        # the first call tracks the generic system's 40 paths (12 go to infinity), then builds the robot's
+        # own 28-solution start system at complex legs and tracks it too; later calls only the latter
+        assert res.n_paths == 28
         assert contains(res, p, R), f"seed {seed}: generating pose missing ({res.count} found)"
         assert mirror_closed(res)
 
@@ -581,22 +582,24 @@ def test_dense_newton_scan_agrees_with_a_direct_pass():
             assert res.count == 40
 
 
-def test_special_geometry_first_call_cuts_paths_at_infinity_then_keeps_its_own_start():
+def test_special_geometry_first_call_cuts_paths_at_infinity_and_builds_its_own_start():
     """Planar symmetric hexapod: 12 of the generic system's 40 paths go to infinity on the first call
-    (cut before t = 0 by the bound on real poses); the second call builds the 28-solution start
-    system at complex legs and tracks only those."""
+    (cut before t = 0 by the bound on real poses); the geometry is special, so the same call builds its
+    28-solution start system at complex legs and tracks it as a second homotopy (merged); later calls
+    track only those 28."""
     robot = pr.default_hexapod()
     AS._ROBOT_CACHE.clear()
     p, R = random_pose(robot, np.random.default_rng(4))
     l = legs_ref(robot, p, R)
     first = forward_kinematics_all(robot, l, seed=0)
-    assert first.n_paths == 40 and first.n_at_infinity == 12 and first.status == AssemblyStatus.COMPLETE
+    assert first.attempts == 2 and first.n_paths == 28 and first.status == AssemblyStatus.COMPLETE
     assert contains(first, p, R) and mirror_closed(first)
     rs = AS._robot_start(robot)
-    assert rs.Z is None and rs.special
+    assert rs.special and rs.Z.shape == (28, 8)
     second = forward_kinematics_all(robot, l, seed=1)
-    assert second.n_paths == 28 and second.n_at_infinity == 0 and rs.Z.shape == (28, 8)
+    assert second.n_paths == 28 and second.n_at_infinity == 0 and second.attempts == 1
     assert same_modes(first, second)
+    assert same_modes(first, AS._solve_legacy(robot, l, seed=2))
     # the cut: the paths to infinity stop before t = 0 (fewer steps) and are classified the same
     aS, bS, sS, c, Z0 = AS._generic_start()
     sT = np.sum(rs.A * rs.A, axis=1) + np.sum(rs.B * rs.B, axis=1) - (l / rs.L) ** 2

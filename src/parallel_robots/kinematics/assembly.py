@@ -12,9 +12,11 @@ parameters (kernels in `_assembly_kernels`):
   every real pose satisfies.  If the 40 endpoints are regular and distinct, they become the
   geometry's start system (cached, keyed by the points);
 * a geometry already seen: its N start solutions are tracked from their leg lengths to the
-  user's (only the legs move).  A special geometry gets its own N < 40 start system at
-  random complex leg lengths on its second call (repeated with new γ until no new endpoint
-  appears), used from then on.
+  user's (only the legs move).  A special geometry (the direct pass found fewer than 40
+  finite solutions) gets its own N < 40 start system at random complex leg lengths in the
+  same first call (repeated with new γ until no new endpoint appears), whose paths are then
+  tracked to the user's legs as a second, independent homotopy (solutions merged); later
+  calls use only that start system.
 
 Real endpoints are converted to (p, R) and refined by the existing SE(3) Newton kernel
 (`_kernels.fk_newton`) to a relative leg-length residual ≤ 1e-12, then deduplicated.  If
@@ -132,21 +134,21 @@ class AssemblyModes:
         1/κ of the length-scaled Jacobian J_s (errata 4.10) at each solution, in [0, 1].
     status : AssemblyStatus
     n_paths : int
-        Paths tracked per attempt: 40 (the generic system's) on a geometry's first call,
-        then the finite solutions of the robot's start system (40 for a general 6-6
-        geometry, 28 for a planar symmetric hexapod, 16 for a 3-6).
+        Paths tracked in the last attempt: the finite solutions of the robot's start
+        system (40 for a general 6-6 geometry, 28 for a planar symmetric hexapod, 16 for
+        a 3-6); 40 (the generic system's) on a general geometry's first call.
     n_complex : int
         Finite complex solutions found (real ones included).  On a first call, a complex
         solution far beyond the bound of the real poses (|p| ≫ the legs) may be counted
         at infinity instead (the early cut: it needs |x·x|/‖z‖² below 10⁻⁶ of the bound every
         real pose meets, at t ≤ 0.02).
     n_at_infinity : int
-        Paths that diverged (no finite pose there: e.g. 12 of the 40 on the first call
-        of a planar symmetric hexapod, or legs with fewer finite solutions).
+        Paths of the last attempt that diverged (no finite pose for these leg lengths).
     n_failed : int
         Paths that failed in the last attempt (0 when ``status`` is not INCOMPLETE).
     attempts : int
-        Homotopy runs used (each with a new random γ).
+        Homotopy runs used (each with a new random γ; on a special geometry's first call,
+        the direct pass and the run of its own start system).
     path_condition : float
         Smallest pivot ratio of the 8×8 homotopy Jacobian over the finite endpoints
         (0 = singular endpoint); a cheap conditioning measure of the solve itself.
@@ -209,7 +211,7 @@ class _RobotStart:
     the stored generic system straight to the target (one pass).  A general geometry
     keeps the 40 regular endpoints of its first well-conditioned solve as its start
     system (``s_start`` = the s of those real leg lengths); a special geometry (fewer
-    than 40 finite solutions) gets one at random complex leg lengths on its second call
+    than 40 finite solutions) gets one at random complex leg lengths in its first call
     (`_complex_start`, the former "level 1").
     """
 
@@ -360,12 +362,14 @@ def _geometry(a, b, l_typical) -> _RobotStart:
     return _RobotStart(ca, cb, L, A, B, Am, Mm, np.asarray(l_typical, float))
 
 
-def _complex_start(rs: _RobotStart, tracker=_track) -> None:
+def _complex_start(rs: _RobotStart, tracker=_track, known=None) -> None:
     """The robot's finite start solutions for random complex leg lengths (sets ``rs.s_start``, ``rs.Z``).
 
     The 40 paths of the generic system are tracked to the robot's geometry with random
     complex leg lengths; finite endpoints are kept, the run is repeated with a new γ
-    until two runs add nothing (at most 6).
+    until two runs add nothing (at most 6).  ``known``: the number of distinct finite
+    solutions a direct pass found at real legs (an independent homotopy): then one run
+    adding nothing suffices once at least that many are known.
     """
     rng = _geometry_rng(rs.A.real, rs.B.real)
     A, B = rs.A, rs.B
@@ -375,7 +379,8 @@ def _complex_start(rs: _RobotStart, tracker=_track) -> None:
     found = np.empty((0, 8), complex)
     runs = 0
     quiet = 0
-    while quiet < 2 and runs < 6:
+    need = 2 if known is None else 1
+    while (quiet < need or (known is not None and found.shape[0] < known)) and runs < 6:
         runs += 1
         Zo, st, _, _ = tracker(Z0, A, B, s_c, aS - A, bS - B, sS - s_c, True, c, _random_gamma(rng))
         good = Zo[st == AK.PATH_OK]
@@ -606,7 +611,7 @@ def _solve(a, b, Ls, robot, rs: _RobotStart, lv, want_complex, max_attempts, rng
     A, B = rs.A, rs.B
     s_T = np.sum(A * A, axis=1) + np.sum(B * B, axis=1) - (lv / rs.L) ** 2
     if rs.Z is None and rs.special:
-        _complex_start(rs, tracker)  # second call on a special geometry: its own (smaller) start system
+        _complex_start(rs, tracker)  # a special geometry without its start system (e.g. not built before)
     direct = rs.Z is None
     if direct:  # one pass from the generic system (or a nearby kept geometry): geometry and legs move together
         nb = _nearest_start(rs, s_T)
@@ -629,8 +634,15 @@ def _solve(a, b, Ls, robot, rs: _RobotStart, lv, want_complex, max_attempts, rng
     attempts = 0
     n_inf = n_failed = 0
     pc = np.inf
-    while attempts < max_attempts and not complete:
+    limit = max_attempts
+    switch = False
+    while attempts < limit and not complete:
         attempts += 1
+        if switch:  # the special geometry's own start system, only the legs move
+            zero = np.zeros((6, 3), complex)
+            Zs, da, db, ds, geom = rs.Z, zero, zero, rs.s_start - s_T, False
+            N = Zs.shape[0]
+            switch = False
         Zo, st, _, rc = tracker(Zs, A, B, s_T, da, db, ds, geom, c, _random_gamma(rng), rs.Am, rs.Mm, inf_ratio)
         ok = st == AK.PATH_OK
         sing = st == AK.PATH_SINGULAR  # reached t = 0 at a multiple root (legs at a singularity)
@@ -654,7 +666,15 @@ def _solve(a, b, Ls, robot, rs: _RobotStart, lv, want_complex, max_attempts, rng
                 rs.Z = np.ascontiguousarray(good)
                 rs.params = _params(A, B, s_T)
             elif complete and good.shape[0] + n_sing < N:
+                # fewer than 40 finite solutions: a special geometry (planar symmetric, coincident joints...).
+                # Its own start system is built now (complex legs, several γ), and its paths are tracked as
+                # a second, independent homotopy whose solutions are merged with these: a path of this pass
+                # that jumped onto one going to infinity (undetectable here) cannot lose a mode
                 rs.special = True
+                _complex_start(rs, tracker, known=good.shape[0] + n_sing)
+                switch = True
+                complete = False
+                limit = max(limit, attempts + 1)
         ends = np.vstack([good, Zo[sing]])
         allc = np.vstack([cplx, ends])
         cplx = allc[_unique_rows(allc)]
