@@ -281,6 +281,26 @@ class AssemblyBenchmarks:
         self._diag(sec, "  new geometry near the previous one (calibration-like, 0.2 % steps)", n_prob, Stats(t_cal),
                    f"starts from the kept neighbour; previous solver {np.median(t_cal_old) * 1e3:.2f} ms median, "
                    f"ratio {np.median(t_cal_old) / np.median(t_cal):.1f}x")
+        # special geometries, new each call: planar symmetric hexapods (28 finite solutions, 12 paths to infinity)
+        t_sp, t_sp_old = [], []
+        for k in range(min(n_prob, 10) + 1):
+            rob = pr.symmetric_6_6(g.uniform(0.8, 1.2), g.uniform(0.4, 0.7), g.uniform(5.0, 25.0),
+                                   g.uniform(35.0, 55.0), g.uniform(0.8, 1.2), degrees=True)
+            l = pr.leg_lengths(rob, rob.home_position + g.uniform(-0.1, 0.1, 3), so3.exp(g.uniform(-0.2, 0.2, 3)))
+            AS._ROBOT_CACHE.clear()
+            t0 = time.perf_counter()
+            new = pr.kinematics.forward_kinematics_all(rob, l, seed=k)
+            t1 = time.perf_counter()
+            old = AS._solve_legacy(rob, l, seed=k)
+            t2 = time.perf_counter()
+            if new.count != old.count or (new.count and not np.allclose(new.position, old.position, atol=1e-9)):
+                raise CheckError(f"planar symmetric problem {k}: {new.count} modes against {old.count}")
+            if k:
+                t_sp.append(t1 - t0)
+                t_sp_old.append(t2 - t1)
+        self._diag(sec, "  planar symmetric hexapod, new geometry each call (28 modes max)", len(t_sp), Stats(t_sp),
+                   f"direct pass + own start system; previous solver {np.median(t_sp_old) * 1e3:.2f} ms median, "
+                   f"ratio {np.median(t_sp_old) / np.median(t_sp):.2f}x")
         self._diag(sec, "  same geometry, new legs (start kept from the call before)", n_prob, Stats(t_rep),
                    f"previous solver with its cached start: {np.median(t_rep_old) * 1e3:.2f} ms median, ratio "
                    f"{np.median(t_rep_old) / np.median(t_rep):.2f}x")
