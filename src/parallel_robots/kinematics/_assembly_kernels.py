@@ -570,6 +570,84 @@ def _to_chart(c, z, d):
 
 
 @njit(cache=True, inline="always")
+def _eval_geom_noft(z, tau, aT, bT, sT, da, db, ds, c, F, J):
+    """`eval_system` with a, b moving, without ∂F/∂τ (the corrector does not need it)."""
+    x0, x1, x2, x3 = z[0], z[1], z[2], z[3]
+    y0, y1, y2, y3 = z[4], z[5], z[6], z[7]
+    dlt = x0 * x0 + x1 * x1 + x2 * x2 + x3 * x3
+    yy = y0 * y0 + y1 * y1 + y2 * y2 + y3 * y3
+    for i in range(6):
+        a0 = aT[i, 0] + tau * da[i, 0]
+        a1 = aT[i, 1] + tau * da[i, 1]
+        a2 = aT[i, 2] + tau * da[i, 2]
+        b0 = bT[i, 0] + tau * db[i, 0]
+        b1 = bT[i, 1] + tau * db[i, 1]
+        b2 = bT[i, 2] + tau * db[i, 2]
+        s = sT[i] + tau * ds[i]
+        u0, u1, u2, u3 = _pure_left(a0, a1, a2, x0, x1, x2, x3)  # a x
+        v0, v1, v2, v3 = _right_pure(x0, x1, x2, x3, b0, b1, b2)  # x b
+        w0, w1, w2, w3 = _right_pure(u0, u1, u2, u3, b0, b1, b2)  # a x b
+        p0, p1, p2, p3 = _pure_left(a0, a1, a2, y0, y1, y2, y3)  # a y
+        q0, q1, q2, q3 = _right_pure(y0, y1, y2, y3, b0, b1, b2)  # y b
+        m0 = v0 - u0
+        m1 = v1 - u1
+        m2 = v2 - u2
+        m3 = v3 - u3
+        uv = u0 * v0 + u1 * v1 + u2 * v2 + u3 * v3
+        F[i] = s * dlt + 4.0 * yy + 4.0 * (y0 * m0 + y1 * m1 + y2 * m2 + y3 * m3) - 2.0 * uv
+        J[i, 0] = 2.0 * s * x0 + 4.0 * (p0 - q0 + w0)
+        J[i, 1] = 2.0 * s * x1 + 4.0 * (p1 - q1 + w1)
+        J[i, 2] = 2.0 * s * x2 + 4.0 * (p2 - q2 + w2)
+        J[i, 3] = 2.0 * s * x3 + 4.0 * (p3 - q3 + w3)
+        J[i, 4] = 8.0 * y0 + 4.0 * m0
+        J[i, 5] = 8.0 * y1 + 4.0 * m1
+        J[i, 6] = 8.0 * y2 + 4.0 * m2
+        J[i, 7] = 8.0 * y3 + 4.0 * m3
+    F[6] = z[0] * z[4] + z[1] * z[5] + z[2] * z[6] + z[3] * z[7]
+    for j in range(4):
+        J[6, j] = z[4 + j]
+        J[6, 4 + j] = z[j]
+    F[7] = -1.0
+    for j in range(8):
+        F[7] += c[j] * z[j]
+        J[7, j] = c[j]
+
+
+@njit(cache=True, inline="always")
+def _ft_only(z, tau, geom, aT, bT, da, db, ds, Ft):
+    """∂F/∂τ alone (as in `eval_system` / `eval_legs`), for the tangent at an accepted point."""
+    x0, x1, x2, x3 = z[0], z[1], z[2], z[3]
+    y0, y1, y2, y3 = z[4], z[5], z[6], z[7]
+    dlt = x0 * x0 + x1 * x1 + x2 * x2 + x3 * x3
+    for i in range(6):
+        ft = ds[i] * dlt
+        if geom:
+            a0 = aT[i, 0] + tau * da[i, 0]
+            a1 = aT[i, 1] + tau * da[i, 1]
+            a2 = aT[i, 2] + tau * da[i, 2]
+            b0 = bT[i, 0] + tau * db[i, 0]
+            b1 = bT[i, 1] + tau * db[i, 1]
+            b2 = bT[i, 2] + tau * db[i, 2]
+            u0, u1, u2, u3 = _pure_left(a0, a1, a2, x0, x1, x2, x3)  # a x
+            v0, v1, v2, v3 = _right_pure(x0, x1, x2, x3, b0, b1, b2)  # x b
+            e0, e1, e2, e3 = _pure_left(da[i, 0], da[i, 1], da[i, 2], x0, x1, x2, x3)  # da x
+            g0, g1, g2, g3 = _right_pure(x0, x1, x2, x3, db[i, 0], db[i, 1], db[i, 2])  # x db
+            ft += (4.0 * (y0 * (g0 - e0) + y1 * (g1 - e1) + y2 * (g2 - e2) + y3 * (g3 - e3))
+                   - 2.0 * (e0 * v0 + e1 * v1 + e2 * v2 + e3 * v3 + u0 * g0 + u1 * g1 + u2 * g2 + u3 * g3))
+        Ft[i] = ft
+    Ft[6] = 0.0
+    Ft[7] = 0.0
+
+
+@njit(cache=True, inline="always")
+def _eval_noft(z, tau, geom, aT, bT, sT, da, db, ds, Am, Mm, c, F, J, Ft, rw):
+    if geom:
+        _eval_geom_noft(z, tau, aT, bT, sT, da, db, ds, c, F, J)
+    else:
+        eval_legs(z, tau, Am, Mm, sT, ds, c, F, J, Ft, rw)
+
+
+@njit(cache=True, inline="always")
 def _clu_r(A, piv, dinv, n):
     """`_clu` that also stores the reciprocal pivots in ``dinv`` (for `_lu_solve_r`).
 
@@ -709,7 +787,7 @@ def track_path(z0, aT, bT, sT, da, db, ds, geom, Am, Mm, c0, gamma, inf_ratio, z
         first = 0.0
         prev_corr = 0.0
         for it in range(3):
-            _eval(zp, tau, geom, aT, bT, sT, da, db, ds, Am, Mm, c, F, J, Ft, rw)
+            _eval_noft(zp, tau, geom, aT, bT, sT, da, db, ds, Am, Mm, c, F, J, Ft, rw)
             rc = _clu_r(J, piv, dinv, 8)
             nlu += 1
             if rc == 0.0:
@@ -736,6 +814,8 @@ def track_path(z0, aT, bT, sT, da, db, ds, geom, Am, Mm, c0, gamma, inf_ratio, z
                     break
             prev_corr = corr
         if ok:
+            # tangent at the accepted point (∂F/∂τ there; the factorisation of the last iterate)
+            _ft_only(zp, tau, geom, aT, bT, da, db, ds, Ft)
             for j in range(8):
                 dz[j] = Ft[j]
             _lu_solve_r(J, piv, dinv, dz, 8)
