@@ -541,3 +541,360 @@ def jacobian_measures(a, b, P, R, length_scale, det_out, inv_cond_out):
                 W[i, j] = J[i, j] if j < 3 else J[i, j] / length_scale
         det_out[k] = _lu_inplace(J, piv, n)
         inv_cond_out[k] = _sv_ratio(W, n)
+
+
+# ---------------------------------------------------------------------------- tracker with a moving patch
+_CUT_T = 0.02  # below this t a path whose x·x/‖z‖² is under the caller's bound is cut as going to infinity
+
+
+@njit(cache=True, inline="always")
+def _x_ratio(z):
+    """|x·x| / ‖z‖² (scale invariant; 0 on the exceptional set x·x = 0)."""
+    nz = 0.0
+    for j in range(8):
+        nz += z[j].real * z[j].real + z[j].imag * z[j].imag
+    return abs(z[0] * z[0] + z[1] * z[1] + z[2] * z[2] + z[3] * z[3]) / nz
+
+
+@njit(cache=True, inline="always")
+def _to_chart(c, z, d):
+    """Re-express a point z and its tangent d in the chart c·z = 1 (w = z/(c·z), ẇ = (ż − w c·ż)/(c·z))."""
+    cz = 0j
+    cd = 0j
+    for j in range(8):
+        cz += c[j] * z[j]
+        cd += c[j] * d[j]
+    for j in range(8):
+        z[j] /= cz
+        d[j] = (d[j] - z[j] * cd) / cz
+
+
+@njit(cache=True, inline="always")
+def _eval_geom_noft(z, tau, aT, bT, sT, da, db, ds, c, F, J):
+    """`eval_system` with a, b moving, without ∂F/∂τ (the corrector does not need it)."""
+    x0, x1, x2, x3 = z[0], z[1], z[2], z[3]
+    y0, y1, y2, y3 = z[4], z[5], z[6], z[7]
+    dlt = x0 * x0 + x1 * x1 + x2 * x2 + x3 * x3
+    yy = y0 * y0 + y1 * y1 + y2 * y2 + y3 * y3
+    for i in range(6):
+        a0 = aT[i, 0] + tau * da[i, 0]
+        a1 = aT[i, 1] + tau * da[i, 1]
+        a2 = aT[i, 2] + tau * da[i, 2]
+        b0 = bT[i, 0] + tau * db[i, 0]
+        b1 = bT[i, 1] + tau * db[i, 1]
+        b2 = bT[i, 2] + tau * db[i, 2]
+        s = sT[i] + tau * ds[i]
+        u0, u1, u2, u3 = _pure_left(a0, a1, a2, x0, x1, x2, x3)  # a x
+        v0, v1, v2, v3 = _right_pure(x0, x1, x2, x3, b0, b1, b2)  # x b
+        w0, w1, w2, w3 = _right_pure(u0, u1, u2, u3, b0, b1, b2)  # a x b
+        p0, p1, p2, p3 = _pure_left(a0, a1, a2, y0, y1, y2, y3)  # a y
+        q0, q1, q2, q3 = _right_pure(y0, y1, y2, y3, b0, b1, b2)  # y b
+        m0 = v0 - u0
+        m1 = v1 - u1
+        m2 = v2 - u2
+        m3 = v3 - u3
+        uv = u0 * v0 + u1 * v1 + u2 * v2 + u3 * v3
+        F[i] = s * dlt + 4.0 * yy + 4.0 * (y0 * m0 + y1 * m1 + y2 * m2 + y3 * m3) - 2.0 * uv
+        J[i, 0] = 2.0 * s * x0 + 4.0 * (p0 - q0 + w0)
+        J[i, 1] = 2.0 * s * x1 + 4.0 * (p1 - q1 + w1)
+        J[i, 2] = 2.0 * s * x2 + 4.0 * (p2 - q2 + w2)
+        J[i, 3] = 2.0 * s * x3 + 4.0 * (p3 - q3 + w3)
+        J[i, 4] = 8.0 * y0 + 4.0 * m0
+        J[i, 5] = 8.0 * y1 + 4.0 * m1
+        J[i, 6] = 8.0 * y2 + 4.0 * m2
+        J[i, 7] = 8.0 * y3 + 4.0 * m3
+    F[6] = z[0] * z[4] + z[1] * z[5] + z[2] * z[6] + z[3] * z[7]
+    for j in range(4):
+        J[6, j] = z[4 + j]
+        J[6, 4 + j] = z[j]
+    F[7] = -1.0
+    for j in range(8):
+        F[7] += c[j] * z[j]
+        J[7, j] = c[j]
+
+
+@njit(cache=True, inline="always")
+def _ft_only(z, tau, geom, aT, bT, da, db, ds, Ft):
+    """∂F/∂τ alone (as in `eval_system` / `eval_legs`), for the tangent at an accepted point."""
+    x0, x1, x2, x3 = z[0], z[1], z[2], z[3]
+    y0, y1, y2, y3 = z[4], z[5], z[6], z[7]
+    dlt = x0 * x0 + x1 * x1 + x2 * x2 + x3 * x3
+    for i in range(6):
+        ft = ds[i] * dlt
+        if geom:
+            a0 = aT[i, 0] + tau * da[i, 0]
+            a1 = aT[i, 1] + tau * da[i, 1]
+            a2 = aT[i, 2] + tau * da[i, 2]
+            b0 = bT[i, 0] + tau * db[i, 0]
+            b1 = bT[i, 1] + tau * db[i, 1]
+            b2 = bT[i, 2] + tau * db[i, 2]
+            u0, u1, u2, u3 = _pure_left(a0, a1, a2, x0, x1, x2, x3)  # a x
+            v0, v1, v2, v3 = _right_pure(x0, x1, x2, x3, b0, b1, b2)  # x b
+            e0, e1, e2, e3 = _pure_left(da[i, 0], da[i, 1], da[i, 2], x0, x1, x2, x3)  # da x
+            g0, g1, g2, g3 = _right_pure(x0, x1, x2, x3, db[i, 0], db[i, 1], db[i, 2])  # x db
+            ft += (4.0 * (y0 * (g0 - e0) + y1 * (g1 - e1) + y2 * (g2 - e2) + y3 * (g3 - e3))
+                   - 2.0 * (e0 * v0 + e1 * v1 + e2 * v2 + e3 * v3 + u0 * g0 + u1 * g1 + u2 * g2 + u3 * g3))
+        Ft[i] = ft
+    Ft[6] = 0.0
+    Ft[7] = 0.0
+
+
+@njit(cache=True, inline="always")
+def _eval_noft(z, tau, geom, aT, bT, sT, da, db, ds, Am, Mm, c, F, J, Ft, rw):
+    if geom:
+        _eval_geom_noft(z, tau, aT, bT, sT, da, db, ds, c, F, J)
+    else:
+        eval_legs(z, tau, Am, Mm, sT, ds, c, F, J, Ft, rw)
+
+
+@njit(cache=True, inline="always")
+def _clu_r(A, piv, dinv, n):
+    """`_clu` that also stores the reciprocal pivots in ``dinv`` (for `_lu_solve_r`).
+
+    numba's complex division is the careful scaled algorithm with branches; the tracker solves
+    about three times per factorisation, so dividing once per pivot here and multiplying in the
+    solves makes a factorisation with three solves ~1.3× faster (measured).
+    """
+    amax = 0.0
+    for i in range(n):
+        for j in range(n):
+            v = abs(A[i, j].real) + abs(A[i, j].imag)
+            if v > amax:
+                amax = v
+    if amax == 0.0:
+        return 0.0
+    pmin = np.inf
+    for k in range(n):
+        pr = k
+        pv = abs(A[k, k].real) + abs(A[k, k].imag)
+        for r in range(k + 1, n):
+            v = abs(A[r, k].real) + abs(A[r, k].imag)
+            if v > pv:
+                pv = v
+                pr = r
+        piv[k] = pr
+        if pv < pmin:
+            pmin = pv
+        if pv == 0.0:
+            return 0.0
+        if pr != k:
+            for j in range(n):
+                t = A[k, j]
+                A[k, j] = A[pr, j]
+                A[pr, j] = t
+        a = A[k, k]
+        d = a.real * a.real + a.imag * a.imag
+        inv = complex(a.real / d, -a.imag / d)
+        dinv[k] = inv
+        for r in range(k + 1, n):
+            f = A[r, k] * inv
+            A[r, k] = f
+            for j in range(k + 1, n):
+                A[r, j] -= f * A[k, j]
+    return pmin / amax
+
+
+@njit(cache=True, inline="always")
+def _lu_solve_r(A, piv, dinv, x, n):
+    """`_kernels._lu_solve` with the reciprocal pivots of `_clu_r` (x overwritten)."""
+    for c in range(n):
+        pr = piv[c]
+        if pr != c:
+            t = x[c]
+            x[c] = x[pr]
+            x[pr] = t
+    for c in range(n):
+        xc = x[c]
+        for r in range(c + 1, n):
+            x[r] -= A[r, c] * xc
+    for c in range(n - 1, -1, -1):
+        t = x[c]
+        for j in range(c + 1, n):
+            t -= A[c, j] * x[j]
+        x[c] = t * dinv[c]
+
+
+@njit(cache=True)
+def track_path(z0, aT, bT, sT, da, db, ds, geom, Am, Mm, c0, gamma, inf_ratio, zout, work):
+    """`track_one` with an orthonormal moving patch and an early cut of paths going to infinity.
+
+    The equations are homogeneous in z except the patch row, so z lives in P⁷ and any
+    chart c·z = 1 describes the same paths.  With the fixed random chart ``c0`` a path
+    that passes near the hyperplane c0·z = 0 becomes large and fast in that chart
+    (measured: the paths whose ‖z‖ exceeds 10 on the way took 60 steps against 33 for
+    the others).  Here, after every accepted step, the current point is scaled to
+    ‖z‖ = 1 and the chart becomes c = z̄ (so that c·z = 1), with the previous point and
+    both tangents re-expressed in it for the Hermite predictor; the endpoint is returned
+    in the chart ``c0`` (the caller compares endpoints in one chart).
+
+    A path is cut as going to infinity (``PATH_INFINITY``) once t ≤ `_CUT_T` and
+    |x·x|/‖z‖² < ``inf_ratio``: the caller passes a bound below which no real pose can
+    lie (0 disables the cut; the classification at t = 0 still applies).  Returns
+    (status, steps, LU factorisations, rcond at the endpoint) like `track_one`.
+    """
+    F, Ft, dz, d_prev, d_cur, zp, zc, zprev = work[0], work[1], work[2], work[3], work[4], work[5], work[6], work[7]
+    J = np.empty((8, 8), dtype=np.complex128)
+    piv = np.empty(8, dtype=np.int64)
+    dinv = np.empty(8, dtype=np.complex128)
+    rw = np.empty((4, 4))
+    c = np.empty(8, dtype=np.complex128)
+    for j in range(8):
+        c[j] = c0[j]
+        zc[j] = z0[j]
+    t = 1.0
+    tau, dtau = _tau(t, gamma)
+    _eval(zc, tau, geom, aT, bT, sT, da, db, ds, Am, Mm, c, F, J, Ft, rw)
+    rc = _clu_r(J, piv, dinv, 8)
+    nlu = 1
+    if rc == 0.0:
+        for j in range(8):
+            zout[j] = zc[j]
+        return PATH_FAILED, 0, nlu, 0.0
+    for j in range(8):
+        dz[j] = Ft[j]
+    _lu_solve_r(J, piv, dinv, dz, 8)
+    for j in range(8):
+        d_cur[j] = -dz[j] * dtau
+    h = _H0
+    have_prev = False
+    t_prev = 1.0
+    steps = 0
+    status = PATH_FAILED
+    while steps < _MAX_STEPS:
+        steps += 1
+        if h > t:
+            h = t
+        t1 = t - h
+        # ---- predictor: cubic Hermite on the last two points (Euler on the first step)
+        if have_prev:
+            H = t - t_prev  # negative
+            u = (t1 - t_prev) / H
+            u2 = u * u
+            u3 = u2 * u
+            h00 = 2.0 * u3 - 3.0 * u2 + 1.0
+            h10 = u3 - 2.0 * u2 + u
+            h01 = -2.0 * u3 + 3.0 * u2
+            h11 = u3 - u2
+            for j in range(8):
+                zp[j] = h00 * zprev[j] + h10 * H * d_prev[j] + h01 * zc[j] + h11 * H * d_cur[j]
+        else:
+            for j in range(8):
+                zp[j] = zc[j] - h * d_cur[j]
+        # ---- corrector (as in `track_one`)
+        tau, dtau = _tau(t1, gamma)
+        zn = max(1.0, _norm(zp, 8))
+        ok = False
+        first = 0.0
+        prev_corr = 0.0
+        for it in range(3):
+            _eval_noft(zp, tau, geom, aT, bT, sT, da, db, ds, Am, Mm, c, F, J, Ft, rw)
+            rc = _clu_r(J, piv, dinv, 8)
+            nlu += 1
+            if rc == 0.0:
+                break
+            for j in range(8):
+                dz[j] = F[j]
+            _lu_solve_r(J, piv, dinv, dz, 8)
+            for j in range(8):
+                zp[j] -= dz[j]
+            corr = _norm(dz, 8) / zn
+            if it == 0:
+                first = corr
+                if corr > _PRED_MAX:
+                    break
+                if corr <= _TRACK_TOL:
+                    ok = True
+                    break
+            else:
+                theta = corr / prev_corr
+                if theta > _THETA_MAX:
+                    break
+                if corr * theta / (1.0 - theta) <= _TRACK_TOL or corr <= _TRACK_TOL:
+                    ok = True
+                    break
+            prev_corr = corr
+        if ok:
+            # tangent at the accepted point (∂F/∂τ there; the factorisation of the last iterate)
+            _ft_only(zp, tau, geom, aT, bT, da, db, ds, Ft)
+            for j in range(8):
+                dz[j] = Ft[j]
+            _lu_solve_r(J, piv, dinv, dz, 8)
+            for j in range(8):
+                zprev[j] = zc[j]
+                d_prev[j] = d_cur[j]
+                zc[j] = zp[j]
+                d_cur[j] = -dz[j] * dtau
+            t_prev = t
+            t = t1
+            if first > 0.0:
+                fac = (_PRED_TARGET / first) ** (0.25 if have_prev else 0.5)
+            else:
+                fac = 2.0
+            have_prev = True
+            if t <= 0.0:
+                status = PATH_OK
+                break
+            if t <= _CUT_T and _x_ratio(zc) < inf_ratio:
+                status = PATH_INFINITY
+                break
+            # ---- move the patch: ‖zc‖ = 1, chart c = conj(zc)
+            nzc = _norm(zc, 8)
+            for j in range(8):
+                zc[j] /= nzc
+                d_cur[j] /= nzc
+                c[j] = zc[j].conjugate()
+            _to_chart(c, zc, d_cur)
+            _to_chart(c, zprev, d_prev)
+            fac = min(2.0, max(0.5, 0.9 * fac))
+            h = min(_HMAX, h * fac)
+        else:
+            h *= 0.5
+            if h < _HMIN * max(1.0, t):
+                break
+    for j in range(8):
+        zout[j] = zc[j]
+    if status == PATH_INFINITY:
+        return status, steps, nlu, 0.0
+    if status == PATH_FAILED:
+        nz = _norm(zc, 8)
+        xx = zc[0] * zc[0] + zc[1] * zc[1] + zc[2] * zc[2] + zc[3] * zc[3]
+        if t < 1e-3 and abs(xx) < 1e-4 * nz * nz:
+            status = PATH_INFINITY
+        _to_chart(c0, zout, dz)
+        return status, steps, nlu, 0.0
+    # ---- endpoint refinement at t = 0 in the last chart, then back to the chart c0
+    rc = 0.0
+    conv = False
+    for _ in range(8):
+        _eval(zout, 0.0 + 0j, geom, aT, bT, sT, da, db, ds, Am, Mm, c, F, J, Ft, rw)
+        rc = _clu_r(J, piv, dinv, 8)
+        nlu += 1
+        if rc == 0.0:
+            break
+        for j in range(8):
+            dz[j] = F[j]
+        _lu_solve_r(J, piv, dinv, dz, 8)
+        for j in range(8):
+            zout[j] -= dz[j]
+        if _norm(dz, 8) <= _END_TOL * max(1.0, _norm(zout, 8)):
+            conv = True
+            break
+    xr = _x_ratio(zout)
+    for j in range(8):
+        dz[j] = 0.0
+    _to_chart(c0, zout, dz)
+    if conv and rc >= 1e-14:
+        return (PATH_INFINITY if xr < _FAR_TOL else PATH_OK), steps, nlu, rc
+    return (PATH_INFINITY if xr < _INF_TOL else PATH_SINGULAR), steps, nlu, rc
+
+
+@njit(cache=True)
+def track_paths(Z0, aT, bT, sT, da, db, ds, geom, Am, Mm, c, gamma, inf_ratio, Zout, status, steps, rcond):
+    """`track_path` for every start solution Z0[k] (arguments as in `track_all`)."""
+    work = np.empty((8, 8), dtype=np.complex128)
+    for k in range(Z0.shape[0]):
+        st, ns, nf, rc = track_path(Z0[k], aT, bT, sT, da, db, ds, geom, Am, Mm, c, gamma, inf_ratio, Zout[k], work)
+        status[k] = st
+        steps[k, 0] = ns
+        steps[k, 1] = nf
+        rcond[k] = rc
