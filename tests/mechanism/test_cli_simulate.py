@@ -111,3 +111,23 @@ def test_report_robot_file_without_simulation(tmp_path, capsys):
     html = out.read_text(encoding="utf-8")
     assert "home analysis" in html and "1/κ(J) at home" in html and "holding efforts" in html
     assert main(["report", str(EXAMPLES / "delta.toml"), "--no-simulation", "-o", str(out)]) == 2
+
+
+def test_delta_kinematics_commands(tmp_path, capsys):
+    """info | ik | fk | analyze | workspace on the Delta: its pose space R³ is read and printed as positions."""
+    robot = str(EXAMPLES / "delta.toml")
+    assert main(["info", robot, "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["pose_space"] == "R3" and d["home"]["position"][2] < 0
+    assert main(["ik", robot, "--position", "0.05,0,-0.7", "--json"]) == 0
+    q = json.loads(capsys.readouterr().out)["q"]
+    assert main(["fk", robot, "--legs", ",".join(map(str, q)), "--json"]) == 0
+    f = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(f["position"], [0.05, 0.0, -0.7], atol=1e-10)
+    assert any(np.allclose(m, [0.05, 0.0, -0.7], atol=1e-10) for m in f["all_assembly_modes"])
+    assert main(["ik", robot, "--position", "0,0,-0.7", "--rotvec", "0,0,0.1"]) == 2  # a Delta only translates
+    assert "only translates" in capsys.readouterr().err
+    assert main(["analyze", robot, "--position", "0,0,-0.7"]) == 0
+    assert "regular" in capsys.readouterr().out
+    assert main(["workspace", robot, "--resolution", "12", "-o", str(tmp_path / "ws")]) == 0
+    assert (tmp_path / "ws" / "workspace.png").stat().st_size > 0

@@ -20,25 +20,39 @@ from . import (
 )
 
 
+def _mech(robot):
+    from ..mechanism import as_mechanism
+
+    return as_mechanism(robot)
+
+
 def _unit(robot):
-    return "m" if isinstance(robot, PlanarRPR) else "rad"
+    return "m" if _mech(robot).actuator_kind == "prismatic" else "rad"
 
 
 def pose_of(args, robot, pose_fn, error):
-    """The pose in the architecture's coordinates from the CLI pose options."""
+    """The pose in the architecture's coordinates (its pose space, `mechanism.PoseSpace`) from the CLI options."""
     p, R = pose_fn(args, robot)
-    if isinstance(robot, PlanarRPR):
+    space = _mech(robot).pose_space.label
+    if space == "SE(2)":
         if abs(R[2, 2] - 1.0) > 1e-9 or abs(p[2]) > 1e-12:
-            raise error("a planar 3-RPR pose needs z = 0 and a rotation about z (e.g. --rotvec 0,0,PHI)")
+            raise error(f"a planar {robot.architecture} pose needs z = 0 and a rotation about z "
+                        "(e.g. --rotvec 0,0,PHI)")
         return np.array([p[0], p[1], math.atan2(R[1, 0], R[0, 0])])
-    if isinstance(robot, SphericalRUS):
+    if space == "SO(3)":
         if np.any(np.abs(p) > 1e-12):
             raise error("a spherical robot only rotates: give the orientation options, not --position")
         return R
+    if space == "R3":
+        if np.max(np.abs(R - np.eye(3))) > 1e-12:
+            raise error(f"the {robot.architecture} only translates: give --position, not an orientation")
+        return np.asarray(p, dtype=float)
     return (p, R)
 
 
-def _pose_json(pose):
+def _pose_json(pose, robot=None):
+    if robot is not None and _mech(robot).pose_space.label == "R3":
+        return {"position": np.asarray(pose, dtype=float).tolist()}
     if isinstance(pose, tuple):
         return {"position": pose[0].tolist(), "rotation": pose[1].tolist()}
     if pose.shape == (3, 3):
@@ -47,10 +61,18 @@ def _pose_json(pose):
 
 
 def info(robot, args):
-    d = {"name": robot.name, "architecture": robot.architecture, "n_actuators": int(len(robot.stiffness_q)),
-         "home": _pose_json(robot.home_pose), "actuator_stiffness": robot.stiffness_q.tolist(),
+    mech = _mech(robot)
+    home = robot.home_pose
+    d = {"name": robot.name, "architecture": robot.architecture, "n_actuators": int(mech.n_actuators),
+         "pose_space": mech.pose_space.label,
+         "home": _pose_json(home, robot),
+         "actuator_stiffness": np.asarray(robot.stiffness_q).tolist(),
          "characteristic_length": robot.characteristic_length}
-    if isinstance(robot, PlanarRPR):
+    if not isinstance(robot, PlanarRPR | RUSHexapod | SphericalRUS):  # any other family: the protocol's data
+        p, R = mech.home_embedded
+        d.update(q_limits=mech.q_limits.tolist(), effort_limits=mech.effort_limits.tolist(),
+                 home_joints=mech.joints_at(p, R)[0].tolist())
+    elif isinstance(robot, PlanarRPR):
         d.update(base_points=robot.base_points.tolist(), platform_points=robot.platform_points.tolist(),
                  leg_length=robot.leg_length.tolist(), home_leg_lengths=robot.home_leg_lengths.tolist())
     else:
@@ -63,14 +85,14 @@ def info(robot, args):
         return d
     lines = [f"robot: {robot.name}  ({robot.architecture}, {d['n_actuators']} actuators)", f"home: {d['home']}"]
     for k, v in d.items():
-        if k not in ("name", "architecture", "n_actuators", "home"):
+        if k not in ("name", "architecture", "n_actuators", "home", "pose_space"):
             lines.append(f"{k:>22}: {np.round(np.asarray(v), 5).tolist()}")
     return "\n".join(lines)
 
 
 def ik(robot, args, pose):
     res = inverse_kinematics(robot, pose)
-    d = {"pose": _pose_json(pose), "q": [None if math.isnan(x) else float(x) for x in res.q],
+    d = {"pose": _pose_json(pose, robot), "q": [None if math.isnan(x) else float(x) for x in res.q],
          "unit": _unit(robot), "reachable": res.reachable.tolist(), "feasible": bool(res.within_limits),
          "violations": list(res.violations)}
     code = 0 if res.within_limits else 1
@@ -88,21 +110,22 @@ def fk(robot, args, q, guess):
         warnings.simplefilter("ignore")
         res = forward_kinematics(robot, q, guess=guess, tol=args.tol, max_iter=args.max_iter)
     ok = bool(res.converged)
-    d = {**(_pose_json(res.pose)), "converged": ok, "status": res.status.name, "iterations": res.iterations,
+    d = {**(_pose_json(res.pose, robot)), "converged": ok, "status": res.status.name, "iterations": res.iterations,
          "residual": res.residual}
-    if isinstance(robot, PlanarRPR | SphericalRUS):
+    if not isinstance(robot, RUSHexapod) and hasattr(robot, "forward_kinematics_all"):
         from . import forward_kinematics_all
 
-        d["all_assembly_modes"] = forward_kinematics_all(robot, q).tolist()
+        d["all_assembly_modes"] = np.asarray(forward_kinematics_all(robot, q)).tolist()
     if args.json:
         return d, (0 if ok else 1)
     txt = [f"status: {res.status.name} after {res.iterations} iteration(s), residual {res.residual:.2e}"]
     if ok:
-        txt.append(f"pose: {_pose_json(res.pose)}")
+        txt.append(f"pose: {_pose_json(res.pose, robot)}")
     if "all_assembly_modes" in d:
-        what = "[x, y, φ]" if isinstance(robot, PlanarRPR) else "(rotation vectors, rad)"
+        space = _mech(robot).pose_space.label
+        what = {"SE(2)": "[x, y, φ]", "R3": "(positions, m)"}.get(space, "(rotation vectors, rad)")
         txt.append(f"all assembly modes {what} ({len(d['all_assembly_modes'])}):")
-        if isinstance(robot, PlanarRPR):
+        if space in ("SE(2)", "R3"):
             txt += [f"  {np.round(x, 6).tolist()}" for x in d["all_assembly_modes"]]
         else:
             from ..spatial import so3
@@ -154,7 +177,7 @@ def fk_all_rus(robot, args, q):
 
 def analyze(robot, args, pose):
     res = inverse_kinematics(robot, pose)
-    d = {"pose": _pose_json(pose), "q": [None if math.isnan(x) else float(x) for x in res.q],
+    d = {"pose": _pose_json(pose, robot), "q": [None if math.isnan(x) else float(x) for x in res.q],
          "feasible": bool(res.within_limits), "violations": list(res.violations)}
     if np.all(res.reachable):
         Jx, Jq = jacobians(robot, pose)
@@ -224,10 +247,14 @@ def workspace(robot, args, pose, error):
                     "implemented); use analyze at given orientations")
     if not (2 <= args.resolution <= 400):
         raise error(f"--resolution must be between 2 and 400 cells per axis; got {args.resolution}")
-    planar = isinstance(robot, PlanarRPR)
-    orientation = float(pose[2]) if planar else pose[1]
-    ws = constant_orientation_workspace(robot, orientation, resolution=args.resolution,
-                                        singularity_margin=args.singularity_margin)
+    space = _mech(robot).pose_space.label
+    planar = space == "SE(2)"
+    if space == "R3":  # a translational robot: its (only) orientation
+        ws = robot.workspace(resolution=args.resolution, singularity_margin=args.singularity_margin)
+    else:
+        orientation = float(pose[2]) if planar else pose[1]
+        ws = constant_orientation_workspace(robot, orientation, resolution=args.resolution,
+                                            singularity_margin=args.singularity_margin)
     limits = _limit_names(robot, ws)
     feas = ws.feasible
     truncated = bool(any(np.take(feas, [0, -1], axis=ax).any() for ax in range(feas.ndim)))
