@@ -132,21 +132,21 @@ def _chol(A, x, n):
 
 
 @njit(cache=True)
-def accel(desc, p, R, V, tau, F, out, q, Jx, Jq, M, h):
-    """V̇ (m,) into ``out``; fills q, J_x, J_q, M, h.  Returns a status (ST_OK, ST_OPEN, ST_SINGULAR, ST_MASS)."""
+def accel_work(desc, p, R, V, tau, F, out, q, Jx, Jq, M, h, W, y, have_joints):
+    """`accel` with scratch W (n, n), y (n,); with ``have_joints`` q, J_x, J_q are already those of (p, R)."""
     n = q.shape[0]
     m = V.shape[0]
-    if not mech_ik(desc, p, R, q):
-        return ST_OPEN
-    mech_jacobians(desc, p, R, q, Jx, Jq)
+    if not have_joints:
+        if not mech_ik(desc, p, R, q):
+            return ST_OPEN
+        mech_jacobians(desc, p, R, q, Jx, Jq)
     if not mech_dynamics(desc, p, R, V, M, h):
         return ST_OPEN
     # y = J_q⁻ᵀ τ
-    W = np.empty((n, n))
     for i in range(n):
+        y[i] = tau[i]
         for j in range(n):
             W[i, j] = Jq[j, i]
-    y = tau.copy()
     if _solve_inplace(W, y, n) == 0.0:
         return ST_SINGULAR
     for c in range(m):
@@ -160,6 +160,13 @@ def accel(desc, p, R, V, tau, F, out, q, Jx, Jq, M, h):
 
 
 @njit(cache=True)
+def accel(desc, p, R, V, tau, F, out, q, Jx, Jq, M, h):
+    """V̇ (m,) into ``out``; fills q, J_x, J_q, M, h.  Returns a status (ST_OK, ST_OPEN, ST_SINGULAR, ST_MASS)."""
+    n = q.shape[0]
+    return accel_work(desc, p, R, V, tau, F, out, q, Jx, Jq, M, h, np.empty((n, n)), np.empty(n), False)
+
+
+@njit(cache=True)
 def det_jx(Jx):
     """det J_x (square) by LU on a copy."""
     n = Jx.shape[0]
@@ -169,9 +176,15 @@ def det_jx(Jx):
 
 
 @njit(cache=True)
-def rkmk4_step(desc, idx, p, R, V, tau, F, dt, p_out, R_out, V_out, q, Jx, Jq, M, h):
-    """One RKMK4 step on R³ × SO(3) of the embedded state (see the module docstring); returns a status."""
+def rkmk4_step(desc, idx, p, R, V, tau, F, dt, p_out, R_out, V_out, q, Jx, Jq, M, h, have_joints=False):
+    """One RKMK4 step on R³ × SO(3) of the embedded state (see the module docstring); returns a status.
+
+    With ``have_joints`` the given q, J_x, J_q are those of (p, R) and the first stage reuses them.
+    """
     m = V.shape[0]
+    n = q.shape[0]
+    W = np.empty((n, n))
+    y = np.empty(n)
     kp = np.zeros((4, 3))
     kth = np.zeros((4, 3))
     kv = np.empty((4, m))
@@ -200,7 +213,7 @@ def rkmk4_step(desc, idx, p, R, V, tau, F, dt, p_out, R_out, V_out, q, Jx, Jq, M
             for i in range(m):
                 Vs[i] = V[i] + c * dt * kv[st - 1, i]
             so3_exp_left_update_into(th[0], th[1], th[2], R, Rs)
-        status = accel(desc, ps, Rs, Vs, tau, F, acc, q, Jx, Jq, M, h)
+        status = accel_work(desc, ps, Rs, Vs, tau, F, acc, q, Jx, Jq, M, h, W, y, have_joints and st == 0)
         if status != ST_OK:
             return status
         for i in range(6):
@@ -282,7 +295,7 @@ def simulate_kernel(desc, cfg, p0, R0, V0, tau_seq, F_seq, P_out, R_out, V_out, 
         q_out[0, i] = q[i]
     for k in range(tau_seq.shape[0]):
         st = rkmk4_step(desc, cfg.idx, P_out[k], R_out[k], V_out[k], tau_seq[k], F_seq[k], cfg.dt, P_out[k + 1],
-                        R_out[k + 1], V_out[k + 1], q, Jx, Jq, M, h)
+                        R_out[k + 1], V_out[k + 1], q, Jx, Jq, M, h, True)
         if st != ST_OK:
             return st, k
         st = _after_step(desc, P_out[k + 1], R_out[k + 1], V_out[k + 1], q, Jx, Jq, det0, cfg.check_limits,
@@ -368,7 +381,7 @@ def closed_loop_kernel(plant, model, gains, cfg, ref, p0, R0, V0, out):
         for i in range(m):
             Vs[i] = V[i]
         for _s in range(cfg.substeps):
-            st = rkmk4_step(plant, idx, ps, Rs, Vs, out.tau[k], ref.F[k], cfg.dt, ps, Rs, Vs, q, Jx, Jq, M, h)
+            st = rkmk4_step(plant, idx, ps, Rs, Vs, out.tau[k], ref.F[k], cfg.dt, ps, Rs, Vs, q, Jx, Jq, M, h, True)
             if st != ST_OK:
                 return st, k
             st = _after_step(plant, ps, Rs, Vs, q, Jx, Jq, det0, cfg.check_limits, cfg.q_min, cfg.q_max)
