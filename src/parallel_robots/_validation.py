@@ -19,6 +19,9 @@ __all__ = [
     "check_finite",
     "broadcast_batch",
     "as_positive_scalar",
+    "as_gain",
+    "gain_problem",
+    "GAIN_DEFINITENESS",
 ]
 
 #: Tolerance on ``‖RᵀR − I‖_max`` and ``|det R − 1|`` for a matrix to count as a rotation.
@@ -155,3 +158,69 @@ def as_positive_scalar(x, name: str, *, allow_zero: bool = False) -> float:
         rel = "≥ 0" if allow_zero else "> 0"
         raise InvalidInputError(f"{name} must be finite and {rel}; got {v!r}")
     return v
+
+
+#: What `as_gain` accepts, by ``definite``: the scalar, vector and matrix forms of a gain.
+GAIN_DEFINITENESS = {
+    "positive": ("a finite positive number, {n} positive numbers or a {n}×{n} symmetric positive-definite matrix"),
+    "semidefinite": ("a finite number ≥ 0, {n} numbers ≥ 0 or a {n}×{n} symmetric positive-semidefinite matrix"),
+    None: "a finite number, {n} finite numbers or a finite {n}×{n} matrix",
+}
+
+
+def _short(x) -> str:
+    r = repr(x)
+    return r if len(r) <= 60 else r[:57] + "..."
+
+
+def gain_problem(x, n: int = 6, *, definite: str | None = "positive"):
+    """``(K, None)`` with ``x`` as an n×n gain matrix, or ``(None, what is wrong)`` (see `as_gain`).
+
+    ``what is wrong`` is a short phrase ("got -400.0", "got shape (2,)", ...) for a message
+    "<name> must be <GAIN_DEFINITENESS[definite]>; <phrase>".
+    """
+    if isinstance(x, bool | np.bool_) or isinstance(x, str | bytes | dict):
+        return None, f"got {_short(x)}"
+    try:
+        g = np.array(x, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        return None, f"got {_short(x)}"
+    if isinstance(x, np.ndarray) and x.dtype.kind not in "fiu":
+        return None, f"got an array of {x.dtype}"
+    if g.ndim == 0:
+        g = np.full(n, float(g))
+    if g.shape not in ((n,), (n, n)):
+        return None, f"got shape {g.shape}"
+    if not np.all(np.isfinite(g)):
+        bad = float(g[~np.isfinite(g)].flat[0])
+        return None, f"got {bad!r} (every entry must be finite)"
+    if g.ndim == 1:
+        if definite == "positive" and not np.all(g > 0):
+            return None, f"got {float(g[np.argmin(g)])!r}"
+        if definite == "semidefinite" and not np.all(g >= 0):
+            return None, f"got {float(g[np.argmin(g)])!r}"
+        return np.diag(g), None
+    if definite is not None:
+        scale = float(np.max(np.abs(g))) or 1.0
+        asym = float(np.max(np.abs(g - g.T)))
+        if asym > 1e-9 * scale:
+            return None, f"got a matrix that is not symmetric (max |K − Kᵀ| = {asym:.3g})"
+        lam = float(np.min(np.linalg.eigvalsh(0.5 * (g + g.T))))
+        if (definite == "positive" and not lam > 1e-12 * scale) or (definite == "semidefinite"
+                                                                    and lam < -1e-12 * scale):
+            return None, f"got a matrix with smallest eigenvalue {lam:.3g}"
+    return np.ascontiguousarray(g), None
+
+
+def as_gain(x, name: str, n: int = 6, *, definite: str | None = "positive") -> np.ndarray:
+    """Return a controller gain as a contiguous float64 (n, n) matrix, or raise a named error.
+
+    A gain is a number (times the identity), n numbers (a diagonal) or an n×n matrix.
+    ``definite="positive"``: positive numbers or a symmetric positive-definite matrix;
+    ``"semidefinite"``: ≥ 0 or positive semidefinite (e.g. a selection of force-controlled
+    directions); ``None``: any finite values.
+    """
+    g, problem = gain_problem(x, n, definite=definite)
+    if g is None:
+        raise InvalidInputError(f"{name} must be {GAIN_DEFINITENESS[definite].format(n=n)}; {problem}")
+    return g
