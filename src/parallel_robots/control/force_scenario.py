@@ -81,6 +81,121 @@ FORCE_KEYS = {
 }
 
 
+#: The keys of [environment] for each environment kind.
+ENVIRONMENT_KIND_KEYS = {
+    "plane": {"kind", "point", "normal", "stiffness", "damping", "friction", "slip_velocity"},
+    "linear": {"kind", "K_e", "C_e", "p_e"},
+    "wrench": {"kind", "wrench", "t_on", "t_off"},
+}
+
+
+def validate_force_sections(f, merged, given):
+    """Check the force-control sections of a scenario (called by `control.scenario.validate_scenario`).
+
+    Parameters
+    ----------
+    f : parallel_robots._schema.Fields
+        Raises the scenario's errors (file and dotted key named).
+    merged : dict
+        The scenario with its defaults.
+    given : dict
+        The scenario as written (to tell given keys from defaults).
+
+    Returns
+    -------
+    None
+
+    References
+    ----------
+    Taghirad §7.1-7.2 (environments, wrench sensors, force controllers).
+    """
+    from .scenario import MAX_MAGNITUDE
+
+    def coords(v, key, n, unit):
+        out = f.vector(v, key, n, unit=unit)
+        if np.any(np.abs(out) > MAX_MAGNITUDE):
+            raise f.err(key, f"must be {n} numbers of magnitude ≤ {MAX_MAGNITUDE:g} ({unit}); got {v!r}")
+        return out
+
+    name = merged["controller"]["name"]
+    _check_other_force_sections(f, merged, name, coords)
+    e = merged.get("environment")
+    if e is None:
+        raise f.err("environment", f"the force controller {name!r} needs an [environment] table (what the tool "
+                                   "touches: kind = 'plane', 'linear' or 'wrench')")
+    kind = f.string(e.get("kind", "plane"), "environment.kind", ("plane", "linear", "wrench"))
+    for k in e:
+        if k not in ENVIRONMENT_KIND_KEYS[kind]:
+            raise f.err(f"environment.{k}", f"is not used by kind = {kind!r} (its keys: "
+                                            f"{', '.join(sorted(ENVIRONMENT_KIND_KEYS[kind] - {'kind'}))})")
+    if kind == "plane":
+        for k in ("point", "normal"):
+            if k not in e:
+                raise f.err(f"environment.{k}", "is required for kind = 'plane' (3 numbers, {A})")
+        coords(e["point"], "environment.point", 3, "m, in {A}")
+        nrm = coords(e["normal"], "environment.normal", 3, "in {A}")
+        if not np.linalg.norm(nrm) > 1e-12:
+            raise f.err("environment.normal", f"must be a non-zero vector; got {e['normal']!r}")
+        f.number(e.get("stiffness", 2e4), "environment.stiffness", lo=0, lo_open=True, unit="N/m")
+        f.number(e.get("damping", 0.0), "environment.damping", lo=0, unit="N·s/m")
+        f.number(e.get("friction", 0.0), "environment.friction", lo=0, unit="Coulomb μ")
+        f.number(e.get("slip_velocity", 1e-3), "environment.slip_velocity", lo=0, lo_open=True, unit="m/s")
+    elif kind == "linear":
+        for k in ("K_e", "p_e"):
+            if k not in e:
+                raise f.err(f"environment.{k}", "is required for kind = 'linear'")
+        f.vector(e["K_e"], "environment.K_e", 6, lo=0, scalar_ok=True, unit="N/m, N·m/rad")
+        if "C_e" in e:
+            f.vector(e["C_e"], "environment.C_e", 6, lo=0, scalar_ok=True, unit="N·s/m, N·m·s/rad")
+        coords(e["p_e"], "environment.p_e", 3, "m, in {A}")
+    else:
+        if "wrench" not in e:
+            raise f.err("environment.wrench", "is required for kind = 'wrench' (6 numbers, N and N·m)")
+        coords(e["wrench"], "environment.wrench", 6, "N, N·m")
+        on = f.number(e.get("t_on", 0.0), "environment.t_on", unit="s")
+        if "t_off" in e:
+            f.number(e["t_off"], "environment.t_off", lo=on, lo_open=True, finite=False,
+                     what=f"a number > environment.t_on = {on:g} (s; inf = never)")
+
+
+def _check_other_force_sections(f, merged, name, coords):
+    """[tool], [force], [impedance], [wrench_sensors] and [actuators] of a force scenario."""
+    tl = merged.get("tool", {})
+    if "offset" in tl:
+        coords(tl["offset"], "tool.offset", 3, "m, in {B}")
+    if "rotvec" in tl:
+        coords(tl["rotvec"], "tool.rotvec", 3, "rad, in {B}")
+    fo = merged.get("force", {})
+    if "desired" in fo:
+        coords(fo["desired"], "force.desired", 6, "N, N·m")
+    elif fo:
+        k = sorted(fo)[0]
+        raise f.err(f"force.{k}", "needs force.desired (the desired wrench it switches on and off)")
+    on = f.number(fo.get("t_on", 0.0), "force.t_on", unit="s")
+    if "t_off" in fo:
+        f.number(fo["t_off"], "force.t_off", lo=on, lo_open=True, finite=False,
+                 what=f"a number > force.t_on = {on:g} (s; inf = never)")
+    im = merged.get("impedance", {})
+    if im and name != "impedance":
+        raise f.err("impedance", f"is used by the controller 'impedance' only, not by {name!r}")
+    for k, lo_open, unit in (("mass", True, "kg, kg·m²"), ("damping", False, "N·s/m, N·m·s/rad"),
+                             ("stiffness", False, "N/m, N·m/rad")):
+        if k in im:
+            f.vector(im[k], f"impedance.{k}", 6, lo=0, lo_open=lo_open, scalar_ok=True, unit=unit)
+    ws = merged.get("wrench_sensors", {})
+    if "ft_noise" in ws:
+        f.vector(ws["ft_noise"], "wrench_sensors.ft_noise", 6, lo=0, scalar_ok=True, unit="N, N·m")
+    if "load_cell_noise" in ws:
+        f.number(ws["load_cell_noise"], "wrench_sensors.load_cell_noise", lo=0, unit="N")
+    for k in ("ft_bandwidth", "load_cell_bandwidth"):
+        if k in ws:
+            f.number(ws[k], f"wrench_sensors.{k}", lo=0, lo_open=True, finite=False, unit="rad/s")
+    if "seed" in ws:
+        f.integer(ws["seed"], "wrench_sensors.seed", lo=0)
+    if "time_constant" in merged.get("actuators", {}):
+        f.number(merged["actuators"]["time_constant"], "actuators.time_constant", lo=0, unit="s")
+
+
 def _err(scn, msg):
     from .scenario import ScenarioError
 
@@ -380,7 +495,7 @@ def write_force_outputs(res: ForceControlResult, settings, outdir, *, overwrite=
     atomic_write(out / "force_tracking.png", lambda fh: fig.savefig(fh, format="png", dpi=100))
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    ax.plot(1e3 * (res.p @ res.normal - res.p[0] @ res.normal), fn_)
+    ax.plot(1e3 * (res.p @ res.normal - (res.p[0] @ res.normal if res.t.size else 0.0)), fn_)
     ax.set_xlabel("displacement of O_B along the normal [mm]")
     ax.set_ylabel("contact force [N]")
     ax.set_title("force–motion relation")

@@ -52,7 +52,6 @@ from __future__ import annotations
 
 import copy
 import json
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -113,20 +112,214 @@ class Scenario:
         return str(self.data.get("name", "scenario"))
 
 
-def _check_keys(d, prefix, source):
-    import difflib
+#: At most this many control samples (trajectory.duration / controller.period): each sample stores the
+#: plant state, the reference and the sensor noise (about 1 kB), so a run stays under about 1 GB.
+MAX_CONTROL_SAMPLES = 1_000_000
+#: At most this many plant steps per control period (controller.period / plant.dt).
+MAX_SUBSTEPS = 10_000
+#: Bound on the magnitude of positions (m), angles (rad) and wrenches (N, N·m) in a scenario: beyond it
+#: nothing is physical and the arithmetic of the run would overflow.
+MAX_MAGNITUDE = 1e9
 
-    allowed = SCENARIO_KEYS[prefix]
+#: The keys each trajectory kind uses (any other key of [trajectory] is an error).
+TRAJECTORY_KIND_KEYS = {
+    "periodic": {"kind", "duration", "amplitudes", "frequencies", "fade"},
+    "hold": {"kind", "duration", "position", "rotvec"},
+    "csv": {"kind", "file"},
+    "point_to_point": {"kind", "duration", "position", "rotvec", "start", "move_time", "back"},
+}
+_MOTION_ONLY_CONTROLLER_KEYS = ("feedback", "delay", "robust")
+
+
+def _fields(source):
+    from .._schema import Fields
+
+    return Fields(source, ScenarioError)
+
+
+def _coords(f, v, key, n, unit):
+    """n finite numbers of magnitude ≤ MAX_MAGNITUDE."""
+    out = f.vector(v, key, n, unit=unit)
+    if np.any(np.abs(out) > MAX_MAGNITUDE):
+        raise f.err(key, f"must be {n} numbers of magnitude ≤ {MAX_MAGNITUDE:g} ({unit}); got {v!r}")
+    return out
+
+
+def validate_scenario(d, source: str = "<dict>") -> dict:
+    """Check every key and value of a scenario (motion and force sections) and fill the defaults.
+
+    Parameters
+    ----------
+    d : dict
+        The parsed scenario file.
+    source : str
+        Named in messages.
+
+    Returns
+    -------
+    dict
+        The scenario with `DEFAULT_SCENARIO` filled in (the values as given, each checked).
+
+    Raises
+    ------
+    ScenarioError
+        A one-line message ``"<source>: <dotted.key>: <problem>; <what is allowed>"``: an
+        unknown key, a table given as a value or a value as a table, a wrong type, a number out
+        of range (negative or non-finite noise, gains that are not positive, ...), or a run
+        that would be too large (`MAX_CONTROL_SAMPLES`, `MAX_SUBSTEPS`).
+
+    References
+    ----------
+    Taghirad §6.2 (the simulated topologies), §7.2 (force control).
+    """
+    from .force_scenario import validate_force_sections
+
+    f = _fields(source)
+    f.table(d, "", SCENARIO_KEYS[""])
+    for sec in SCENARIO_KEYS[""]:
+        if sec in d and sec not in ("name", "robot"):
+            f.table(d[sec], sec, SCENARIO_KEYS[sec])
+    if "name" in d:
+        f.string(d["name"], "name")
+    if "robot" in d:
+        f.string(d["robot"], "robot", nonempty=True)
+    ctrl_in = d.get("controller", {})
+    if "robust" in ctrl_in:
+        f.table(ctrl_in["robust"], "controller.robust", SCENARIO_KEYS["controller.robust"])
+    for sec, t in d.items():
+        if isinstance(t, dict):
+            for k, v in t.items():
+                if isinstance(v, dict) and f"{sec}.{k}" not in SCENARIO_KEYS:
+                    raise f.err(f"{sec}.{k}", f"must be a value, not a table; got {v!r}")
+
+    merged = copy.deepcopy(DEFAULT_SCENARIO)
     for k, v in d.items():
-        key = f"{prefix}.{k}" if prefix else k
-        if k not in allowed:
-            hint = difflib.get_close_matches(k, allowed, n=1)
-            raise ScenarioError(f"{source}: {key}: unknown key{f' (did you mean {hint[0]!r}?)' if hint else ''}; "
-                                f"allowed: {', '.join(sorted(allowed))}")
-        if isinstance(v, dict):
-            if key not in SCENARIO_KEYS:
-                raise ScenarioError(f"{source}: {key}: must be a value, not a table")
-            _check_keys(v, key, source)
+        if isinstance(v, dict) and isinstance(merged.get(k), dict):
+            if k == "trajectory" and v.get("kind", "periodic") != merged[k]["kind"]:
+                merged[k] = {"duration": merged[k]["duration"]}
+            merged[k].update(copy.deepcopy(v))
+        else:
+            merged[k] = copy.deepcopy(v)
+
+    # controller
+    ctrl = merged["controller"]
+    names = sorted(CONTROLLERS) + sorted(FORCE_CONTROLLERS)
+    name = f.string(ctrl.get("name"), "controller.name", names)
+    force = name in FORCE_CONTROLLERS
+    period = f.number(ctrl.get("period"), "controller.period", lo=0, lo_open=True, unit="s")
+    if force:
+        for k in _MOTION_ONLY_CONTROLLER_KEYS:
+            if k in ctrl_in:
+                raise f.err(f"controller.{k}", f"is not used by the force controller {name!r} (force controllers "
+                                               "take their feedback from the name and have no delay or robust term)")
+    else:
+        f.string(ctrl.get("feedback", "pose"), "controller.feedback", ("pose", "legs"))
+        f.boolean(ctrl.get("delay", False), "controller.delay")
+        for k in ("kfp", "kfi"):
+            if k in ctrl_in:
+                raise f.err(f"controller.{k}", f"is a force gain; the motion controller {name!r} does not use it")
+        if "robust" in ctrl_in:
+            if name != "task_robust_idc":
+                raise f.err("controller.robust", f"is used by task_robust_idc only, not by {name!r}")
+            rb = ctrl_in["robust"]
+            if "alpha" in rb:
+                f.number(rb["alpha"], "controller.robust.alpha", lo=0, hi=1, hi_open=True)
+            if "phi" in rb:
+                f.number(rb["phi"], "controller.robust.phi", lo=0)
+            if "boundary" in rb:
+                f.number(rb["boundary"], "controller.robust.boundary", lo=0, lo_open=True, unit="the boundary "
+                         "layer ϵ of the robust term")
+    for k in ("saturate", "friction_compensation"):
+        f.boolean(ctrl.get(k, True), f"controller.{k}")
+    if name == "impedance":
+        for k in ("kp", "kd"):
+            if k in ctrl_in:
+                raise f.err(f"controller.{k}", "impedance control takes the desired impedance ([impedance] mass, "
+                                               "damping, stiffness), not kp/kd")
+    for k in ("kp", "kd"):
+        if k in ctrl:
+            f.gain(ctrl[k], f"controller.{k}", 6, definite="positive")
+    for k in ("kfp", "kfi"):
+        if k in ctrl:
+            f.gain(ctrl[k], f"controller.{k}", 6, definite="semidefinite")
+
+    # plant and sampling
+    dt = f.number(merged["plant"].get("dt"), "plant.dt", lo=0, lo_open=True, unit="s")
+    sub = period / dt
+    if sub > MAX_SUBSTEPS:
+        raise f.err("plant.dt", f"controller.period / plant.dt = {sub:.4g} plant steps per control period; "
+                                f"at most {MAX_SUBSTEPS} are allowed")
+    if abs(sub - round(sub)) > 1e-9 * max(1.0, sub) or round(sub) < 1:
+        raise f.err("plant.dt", f"must divide controller.period ({period:g} s) a whole number of times; "
+                                f"got {dt:g} s")
+
+    # trajectory
+    tr = merged["trajectory"]
+    kind = f.string(tr.get("kind", "periodic"), "trajectory.kind", ("periodic", "hold", "csv", "point_to_point"))
+    for k in d.get("trajectory", {}):
+        if k not in TRAJECTORY_KIND_KEYS[kind]:
+            raise f.err(f"trajectory.{k}", f"is not used by kind = {kind!r} (its keys: "
+                                           f"{', '.join(sorted(TRAJECTORY_KIND_KEYS[kind] - {'kind'}))})")
+    if kind == "csv":
+        if "file" not in tr:
+            raise f.err("trajectory.file", "is required for kind = 'csv' (a CSV file, see dynamics.trajectory)")
+        f.string(tr["file"], "trajectory.file", nonempty=True)
+    else:
+        duration = f.number(tr.get("duration", 10.0), "trajectory.duration", lo=0, lo_open=True, unit="s")
+        n = duration / period
+        if n > MAX_CONTROL_SAMPLES:
+            raise f.err("trajectory.duration", f"trajectory.duration / controller.period = {n:.4g} control samples; "
+                                               f"at most {MAX_CONTROL_SAMPLES} are allowed")
+        if duration < period:
+            raise f.err("trajectory.duration", f"must be at least one control period ({period:g} s); got {duration!r}")
+    if kind == "periodic":
+        _coords(f, tr.get("amplitudes"), "trajectory.amplitudes", 6, "m, m, m, rad, rad, rad")
+        fr = f.vector(tr.get("frequencies"), "trajectory.frequencies", 6, lo=0, unit="Hz")
+        nyq = 0.5 / period
+        if np.any(fr >= nyq):
+            raise f.err("trajectory.frequencies", f"must be below the Nyquist frequency 1/(2·controller.period) = "
+                                                  f"{nyq:g} Hz; got {tr['frequencies']!r}")
+        fade = f.number(tr.get("fade", 1.0), "trajectory.fade", lo=0, unit="s")
+        if 0 < fade < period:
+            raise f.err("trajectory.fade", f"must be 0 (no fade) or at least one control period ({period:g} s); "
+                                           f"got {fade!r}")
+    if kind in ("hold", "point_to_point"):
+        if "position" in tr:
+            _coords(f, tr["position"], "trajectory.position", 3, "m")
+        if "rotvec" in tr:
+            _coords(f, tr["rotvec"], "trajectory.rotvec", 3, "rad")
+    if kind == "point_to_point":
+        t0 = f.number(tr.get("start", 0.0), "trajectory.start", lo=0, unit="s")
+        T = f.number(tr.get("move_time", 1.0), "trajectory.move_time", lo=0, lo_open=True, unit="s")
+        if "back" in tr:
+            f.number(tr["back"], "trajectory.back", lo=t0 + T,
+                     what=f"a finite number ≥ trajectory.start + move_time = {t0 + T:g} (s)")
+
+    # sensors, mismatch, disturbance
+    for k, v in merged["sensors"].items():
+        if k == "seed":
+            f.integer(v, "sensors.seed", lo=0)
+        else:
+            f.number(v, f"sensors.{k}", lo=0, what="a finite number ≥ 0 (m, the encoder resolution; 0 = none)"
+                     if k == "quantization" else "a finite number ≥ 0 (a standard deviation; 0 = no noise)")
+    mm = merged["mismatch"]
+    f.number(mm.get("payload", 1.0), "mismatch.payload", lo=0, lo_open=True, what="a finite number > 0 (the plant's "
+             "platform mass and inertia over the model's)")
+    f.number(mm.get("geometry_error", 0.0), "mismatch.geometry_error", lo=0, hi=1.0,
+             what="a number in [0, 1] (m, the standard deviation of the model's attachment-point errors)")
+    f.integer(mm.get("seed", 0), "mismatch.seed", lo=0)
+    if "disturbance" in merged and "wrench" in merged["disturbance"]:
+        _coords(f, merged["disturbance"]["wrench"], "disturbance.wrench", 6, "N, N·m")
+
+    # force sections (a force controller) or none of them (a motion controller)
+    present = sorted(FORCE_KEYS[""] & set(d))
+    if not force:
+        if present:
+            raise f.err(present[0], f"is a force-control section; the motion controller {name!r} does not use it "
+                                    f"(force controllers: {', '.join(sorted(FORCE_CONTROLLERS))})")
+    else:
+        validate_force_sections(f, merged, d)
+    return merged
 
 
 def scenario_from_dict(d: dict, *, source="<dict>", base_dir=None) -> Scenario:
@@ -144,37 +337,41 @@ def scenario_from_dict(d: dict, *, source="<dict>", base_dir=None) -> Scenario:
     -------
     Scenario
 
+    Raises
+    ------
+    ScenarioError
+        Any key or value out of the schema (`validate_scenario`), or a CSV trajectory that
+        cannot be read or is too long for the control period.
+
     References
     ----------
     Taghirad §6.2 (the controller topology being simulated).
     """
-    if not isinstance(d, dict):
-        raise ScenarioError(f"{source}: a scenario must be a table")
-    _check_keys(d, "", source)
-    merged = copy.deepcopy(DEFAULT_SCENARIO)
-    for k, v in d.items():
-        if isinstance(v, dict) and isinstance(merged.get(k), dict):
-            if k == "trajectory" and v.get("kind", "periodic") != merged[k]["kind"]:
-                merged[k] = {"duration": merged[k]["duration"]}
-            merged[k].update(v)
-        else:
-            merged[k] = v
-    ctrl = merged["controller"]
-    if ctrl.get("name") not in CONTROLLERS and ctrl.get("name") not in FORCE_CONTROLLERS:
-        raise ScenarioError(f"{source}: controller.name: must be one of "
-                            f"{', '.join(sorted(CONTROLLERS) + sorted(FORCE_CONTROLLERS))}; "
-                            f"got {ctrl.get('name')!r}")
-    if ctrl.get("feedback", "pose") not in ("pose", "legs"):
-        raise ScenarioError(f"{source}: controller.feedback: must be 'pose' or 'legs'")
-    tr = merged["trajectory"]
-    if tr.get("kind") not in ("periodic", "hold", "csv", "point_to_point"):
-        raise ScenarioError(f"{source}: trajectory.kind: must be 'periodic', 'hold', 'csv' or 'point_to_point'; "
-                            f"got {tr.get('kind')!r}")
-    for key, val in (("trajectory.duration", tr.get("duration", 1.0)), ("controller.period", ctrl.get("period")),
-                     ("plant.dt", merged["plant"].get("dt"))):
-        if isinstance(val, bool) or not isinstance(val, int | float) or not (val > 0 and math.isfinite(val)):
-            raise ScenarioError(f"{source}: {key}: must be a positive number of seconds; got {val!r}")
-    return Scenario(merged, source, Path(base_dir) if base_dir is not None else Path.cwd())
+    merged = validate_scenario(d, source)
+    scn = Scenario(merged, source, Path(base_dir) if base_dir is not None else Path.cwd())
+    if merged["trajectory"].get("kind") == "csv":
+        _csv_samples(scn)
+    return scn
+
+
+def _csv_samples(scn):
+    """The CSV trajectory of a scenario, checked against the control period (names both files)."""
+    from ..dynamics.trajectory import TrajectoryError, load_trajectory_csv
+
+    f = Path(scn.data["trajectory"]["file"])
+    try:
+        raw = load_trajectory_csv(f if f.is_absolute() else scn.base_dir / f)
+    except TrajectoryError as exc:
+        raise ScenarioError(f"{scn.source}: trajectory.file: {exc}") from None
+    period = float(scn.data["controller"]["period"])
+    n = (raw.t[-1] - raw.t[0]) / period
+    if n > MAX_CONTROL_SAMPLES:
+        raise ScenarioError(f"{scn.source}: trajectory.file: its duration / controller.period = {n:.4g} control "
+                            f"samples; at most {MAX_CONTROL_SAMPLES} are allowed")
+    if n < 3:
+        raise ScenarioError(f"{scn.source}: trajectory.file: spans {raw.t[-1] - raw.t[0]:g} s, less than 4 control "
+                            f"periods ({period:g} s)")
+    return raw
 
 
 def load_scenario(path) -> Scenario:
@@ -188,17 +385,20 @@ def load_scenario(path) -> Scenario:
     -------
     Scenario
 
+    Raises
+    ------
+    ScenarioError
+        Missing or unreadable file, bytes that are not UTF-8, TOML syntax error, or any value
+        out of the schema (`validate_scenario`); the message names the file and the key.
+
     References
     ----------
     Taghirad §6.2 (controller topologies).
     """
+    from .._schema import read_toml
+
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ScenarioError(f"{p}: scenario file not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{p}: TOML syntax error: {exc}") from None
+    data = read_toml(p, ScenarioError, "scenario file")
     return scenario_from_dict(data, source=str(p), base_dir=p.parent)
 
 
@@ -261,7 +461,7 @@ def is_scenario_file(path) -> bool:
     try:
         with open(path, "rb") as fh:
             keys = set(tomllib.load(fh))
-    except (OSError, tomllib.TOMLDecodeError):
+    except (OSError, ValueError):  # tomllib.TOMLDecodeError and UnicodeDecodeError are ValueErrors
         return False
     return keys <= SCENARIO_KEYS[""] and "geometry" not in keys
 
@@ -283,7 +483,7 @@ def build_trajectory(scn: Scenario, robot):
     ----------
     Taghirad §6.1 (trajectory to be tracked); errata C-8 (ω from the rotation vector).
     """
-    from ..dynamics.trajectory import load_trajectory_csv, trajectory_from_samples
+    from ..dynamics.trajectory import trajectory_from_samples
 
     tr = scn.data["trajectory"]
     period = float(scn.data["controller"]["period"])
@@ -293,8 +493,7 @@ def build_trajectory(scn: Scenario, robot):
     if kind == "csv":
         if "file" not in tr:
             raise ScenarioError(f"{scn.source}: trajectory.file: required for kind = 'csv'")
-        f = Path(tr["file"])
-        raw = load_trajectory_csv(f if f.is_absolute() else scn.base_dir / f)
+        raw = _csv_samples(scn)
         t = np.arange(raw.t[0], raw.t[-1] + 0.5 * period, period)
         t = t[t <= raw.t[-1] + 1e-12]
         from scipy.interpolate import CubicSpline
@@ -333,11 +532,18 @@ def _model(scn: Scenario, robot):
     ge = float(mm.get("geometry_error", 0.0))
     if ge > 0:
         rng = np.random.default_rng(int(mm.get("seed", 0)))
-        model = model.replace(base_points=robot.a_A + rng.normal(0, ge, robot.a_A.shape),
-                              platform_points=robot.b_B + rng.normal(0, ge, robot.b_B.shape))
+        try:
+            model = model.replace(base_points=robot.a_A + rng.normal(0, ge, robot.a_A.shape),
+                                  platform_points=robot.b_B + rng.normal(0, ge, robot.b_B.shape))
+        except InvalidInputError as exc:
+            raise ScenarioError(f"{scn.source}: mismatch.geometry_error: the perturbed model is not a valid robot "
+                                f"({exc}); use a smaller error or another mismatch.seed") from None
     plant = robot
     if payload != 1.0:
         pi = robot.platform_inertia
+        if pi is None:
+            raise ScenarioError(f"{scn.source}: mismatch.payload: the robot {robot.name!r} has no [inertia.platform] "
+                                "to scale")
         plant = robot.replace(platform_inertia=PlatformInertia(payload * pi.mass, pi.com, payload * pi.inertia))
     return plant, model
 
@@ -363,17 +569,24 @@ def run_scenario(scn: Scenario, *, controller=None, progress=None) -> tuple[Moti
     """
     from .trajectories import check_trajectory
 
+    c = dict(scn.data["controller"])
+    name = controller or c["name"]
+    if name not in CONTROLLERS and name not in FORCE_CONTROLLERS:
+        raise ScenarioError(f"{scn.source}: controller {name!r} is not one of "
+                            f"{', '.join(sorted(CONTROLLERS) + sorted(FORCE_CONTROLLERS))}")
+    force_only = sorted(FORCE_KEYS[""] & set(scn.data))
+    if name in FORCE_CONTROLLERS and "environment" not in scn.data:
+        raise ScenarioError(f"{scn.source}: controller {name!r} is a force controller and this scenario has no "
+                            "[environment] (nothing to touch, every force would be zero); use a motion controller or "
+                            "add an [environment] (see control.force_scenario)")
+    if name not in FORCE_CONTROLLERS and force_only:
+        raise ScenarioError(f"{scn.source}: controller {name!r} is a motion controller; the section(s) "
+                            f"{', '.join(force_only)} need a force controller ({', '.join(sorted(FORCE_CONTROLLERS))})")
     robot = scenario_robot(scn)
     traj = build_trajectory(scn, robot)
     plant, model = _model(scn, robot)
     # before the run: the desired motion against stroke, joint cones, singularity margin and actuator limits
     check = check_trajectory(plant, traj)
-    c = dict(scn.data["controller"])
-    name = controller or c["name"]
-    force_only = sorted(FORCE_KEYS[""] & set(scn.data))
-    if name not in FORCE_CONTROLLERS and force_only:
-        raise ScenarioError(f"{scn.source}: controller {name!r} is a motion controller; the section(s) "
-                            f"{', '.join(force_only)} need a force controller ({', '.join(sorted(FORCE_CONTROLLERS))})")
     if name in FORCE_CONTROLLERS:
         res, settings = run_force_scenario(scn, robot, traj, plant, model, controller=controller, progress=progress)
         settings["trajectory_check"] = {"ok": bool(check.ok), "violations": list(check.violations),
@@ -390,7 +603,7 @@ def run_scenario(scn: Scenario, *, controller=None, progress=None) -> tuple[Moti
     res = run_motion_control(plant, traj, controller=name, model=model, period=float(c["period"]),
                              dt=float(scn.data["plant"]["dt"]), feedback=c.get("feedback", "pose"),
                              delay=bool(c.get("delay", False)), noise=noise, saturate=bool(c.get("saturate", True)),
-                             F_d=Fd, robust=c.get("robust"),
+                             F_d=Fd, robust=c.get("robust") if name == "task_robust_idc" else None,
                              friction_compensation=bool(c.get("friction_compensation", True)), progress=progress,
                              **kw)
     settings = {"scenario": scn.name, "source": scn.source, "robot": robot.name, "controller": name,
