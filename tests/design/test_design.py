@@ -296,7 +296,7 @@ def test_example_spec_loads_and_bad_specs_are_rejected(tmp_path):
         (lambda d: d["requirements"].update(min_dexterity=1.5), "min_dexterity"),
         (lambda d: d["robot"].update(stiffness=0.0), "robot.stiffness"),
         (lambda d: d["robot"].update(platform_inertia=[[1, 0, 0], [0, 1, 0], [0, 0, -1]]), "platform mass"),
-        (lambda d: d["front"].update(level=3), r"unknown key\(s\) \['level'\] in \[front\]"),
+        (lambda d: d["front"].update(level=3), r"front\.level: unknown key \(did you mean 'levels'\?\)"),
         (lambda d: d["front"].update(objectives=["volume", "volume"]), "front.objectives"),
         (lambda d: d["front"].update(objectives=["volume", "cost"]), "front.objectives"),
         (lambda d: d["front"].update(objectives="volume"), "front.objectives"),
@@ -305,7 +305,7 @@ def test_example_spec_loads_and_bad_specs_are_rejected(tmp_path):
         (lambda d: d["front"].update(levels=2.5), "front.levels"),
         (lambda d: d["front"].update(popsize=1), "front.popsize"),
         (lambda d: d["front"].update(maxiter=0), "front.maxiter"),
-        (lambda d: d.update(front=3), r"\[front\] must be a table"),
+        (lambda d: d.update(front=3), r"front: must be a table \(\[front\]\)"),
         (lambda d: d.update(pareto={}), "unknown key"),
     ]
     for mutate, msg in cases:

@@ -69,7 +69,6 @@ Taghirad §3.1 (workspace requirements), §4.8b (dexterity); Haimes, Lasdon & Wi
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -92,7 +91,6 @@ _OPT_KEYS = {"seed", "maxiter", "popsize", "workspace_resolution", "objective"}
 _FRONT_KEYS = {"objectives", "levels", "maxiter", "popsize"}
 #: The design objectives (all maximised): worst dexterity, workspace volume, worst eigen-stiffness.
 OBJECTIVES = ("dexterity", "volume", "stiffness")
-_MAX_LEVELS = 50
 
 
 @dataclass(frozen=True)
@@ -172,21 +170,20 @@ class DesignSpec:
         return [self.variables[k] for k in self.variable_names]
 
 
-def _num(v, where, *, positive=False, nonneg=False, integer=False):
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise InvalidInputError(f"{where} must be a number; got {v!r}")
-    if integer and not isinstance(v, int):
-        raise InvalidInputError(f"{where} must be an integer; got {v!r}")
-    x = float(v)
-    if math.isnan(x) or (positive and not x > 0) or (nonneg and not x >= 0):
-        raise InvalidInputError(f"{where} must be {'> 0' if positive else '≥ 0' if nonneg else 'a number'}; got {v!r}")
-    return int(v) if integer else x
+#: Limits of the counts of a spec (each sizes an array or a run; beyond them a run never ends).
+LIMITS = {"requirements.resolution": (2, 50), "optimiser.maxiter": (1, 10_000), "optimiser.popsize": (2, 1_000),
+          "optimiser.workspace_resolution": (4, 200), "front.levels": (0, 50), "front.maxiter": (1, 10_000),
+          "front.popsize": (2, 1_000)}
+_MAX_LEVELS = LIMITS["front.levels"][1]
+#: Bound on the magnitude of lengths in a spec, m.
+MAX_LENGTH = 1e3
 
 
-def _unknown(d, allowed, where, src):
-    bad = sorted(set(d) - allowed)
-    if bad:
-        raise InvalidInputError(f"{src}: unknown key(s) {bad} in {where}; allowed: {sorted(allowed)}")
+def _quantity_range(k):
+    """(lo, lo_open, hi, hi_open, text) of a design quantity's allowed values."""
+    if k.endswith("half_angle_deg"):
+        return 0.0, False, 60.0, True, "a number in [0, 60) (degrees: the joint pairs must not overlap)"
+    return 0.0, True, MAX_LENGTH, False, f"a number in (0, {MAX_LENGTH:g}] (m)"
 
 
 def spec_from_dict(d: dict, *, source: str = "<dict>") -> DesignSpec:
@@ -207,7 +204,9 @@ def spec_from_dict(d: dict, *, source: str = "<dict>") -> DesignSpec:
     Raises
     ------
     InvalidInputError
-        Unknown tables or keys, missing requirements, bad numbers or bounds, a design
+        One line ``"<source>: <dotted.key>: <problem>; <what is allowed>"``: unknown tables or
+        keys, a table given as a value or a value as a table, missing requirements, wrong types,
+        numbers out of range (NaN, inf, negative), counts beyond `LIMITS`, bad bounds, a design
         quantity both fixed and variable or neither, bad front objectives or levels.
 
     References
@@ -215,48 +214,65 @@ def spec_from_dict(d: dict, *, source: str = "<dict>") -> DesignSpec:
     Taghirad §3.1 (workspace requirements), §4.8b (dexterity as a design index);
     Haimes, Lasdon & Wismer 1971 (the ε-constraint front, ``[front]``).
     """
-    if not isinstance(d, dict):
-        raise InvalidInputError(f"{source}: a design spec must be a table; got {type(d).__name__}")
-    _unknown(d, {"name", "requirements", "budget", "robot", "variables", "optimiser", "front"}, "the top level",
-             source)
-    req = d.get("requirements")
-    if not isinstance(req, dict) or "box" not in req:
-        raise InvalidInputError(f"{source}: [requirements] with a 'box' of required positions is required")
-    _unknown(req, _REQ_KEYS, "[requirements]", source)
-    box = np.asarray(req["box"], dtype=float) if isinstance(req["box"], list) else None
-    if box is None or box.shape != (3, 2) or not np.all(np.isfinite(box)) or np.any(box[:, 0] > box[:, 1]):
-        raise InvalidInputError(f"{source}: requirements.box must be [[x_lo, x_hi], [y_lo, y_hi], [z_lo, z_hi]] (m) "
-                                f"with lo ≤ hi; got {req['box']!r}")
-    res = _num(req.get("resolution", 3), "requirements.resolution", integer=True)
-    if res < 2:
-        raise InvalidInputError(f"{source}: requirements.resolution must be ≥ 2; got {res}")
-    tilt = math.radians(_num(req.get("tilt_max_deg", 0.0), "requirements.tilt_max_deg", nonneg=True))
-    tr = req.get("torsion_range_deg", [0.0, 0.0])
-    if not (isinstance(tr, list) and len(tr) == 2):
-        raise InvalidInputError(f"{source}: requirements.torsion_range_deg must be [lo, hi]; got {tr!r}")
-    tr = tuple(math.radians(_num(t, "requirements.torsion_range_deg")) for t in tr)
-    if tr[0] > tr[1]:
-        raise InvalidInputError(f"{source}: requirements.torsion_range_deg must have lo ≤ hi; "
-                                f"got {req['torsion_range_deg']}")
-    pm = _num(req.get("payload_mass", 0.0), "requirements.payload_mass", nonneg=True)
-    pc = np.asarray(req.get("payload_com", [0.0, 0.0, 0.0]), dtype=float)
-    if pc.shape != (3,) or not np.all(np.isfinite(pc)):
-        raise InvalidInputError(f"{source}: requirements.payload_com must be 3 numbers (m, in {{B}})")
-    mind = _num(req.get("min_dexterity", 0.0), "requirements.min_dexterity", nonneg=True)
-    if mind >= 1:
-        raise InvalidInputError(f"{source}: requirements.min_dexterity must be in [0, 1); got {mind}")
-    mink = _num(req.get("min_stiffness", 0.0), "requirements.min_stiffness", nonneg=True)
-    bud = d.get("budget", {})
-    _unknown(bud, _BUDGET_KEYS, "[budget]", source)
-    fmax = _num(bud.get("force_max", math.inf), "budget.force_max", positive=True)
-    smax = _num(bud.get("stroke_max", math.inf), "budget.stroke_max", positive=True)
-    rob = d.get("robot", {})
-    _unknown(rob, _ROBOT_KEYS, "[robot]", source)
+    from .._schema import Fields
+
+    f = Fields(source, InvalidInputError)
+    f.table(d, "", {"name", "requirements", "budget", "robot", "variables", "optimiser", "front"})
+    name = f.string(d.get("name", "design"), "name")
+    if "requirements" not in d:
+        raise f.err("requirements", "the [requirements] table with a 'box' of required positions is required")
+    req = f.table(d["requirements"], "requirements", _REQ_KEYS)
+    bud = f.table(d.get("budget", {}), "budget", _BUDGET_KEYS)
+    rob = f.table(d.get("robot", {}), "robot", _ROBOT_KEYS)
+    var = f.table(d.get("variables", {}), "variables", set(DESIGN_QUANTITIES))
+    opt = f.table(d.get("optimiser", {}), "optimiser", _OPT_KEYS)
+    front = f.table(d.get("front", {}), "front", _FRONT_KEYS)
+
+    if "box" not in req:
+        raise f.err("requirements.box", "is required: [[x_lo, x_hi], [y_lo, y_hi], [z_lo, z_hi]] (m)")
+    box_what = (f"[[x_lo, x_hi], [y_lo, y_hi], [z_lo, z_hi]] (m, finite, |x| ≤ {MAX_LENGTH:g}) with lo ≤ hi")
+    box = f.matrix(req["box"], "requirements.box", 3, 2, what=box_what)
+    if np.any(box[:, 0] > box[:, 1]) or np.any(np.abs(box) > MAX_LENGTH):
+        raise f.err("requirements.box", f"must be {box_what}; got {req['box']!r}")
+    res = _count(f, req.get("resolution", 3), "requirements.resolution")
+    tilt = math.radians(f.number(req.get("tilt_max_deg", 0.0), "requirements.tilt_max_deg", lo=0, hi=90,
+                                 unit="degrees"))
+    tr = f.vector(req.get("torsion_range_deg", [0.0, 0.0]), "requirements.torsion_range_deg", 2,
+                  what="[lo, hi] in degrees, -180 ≤ lo ≤ hi ≤ 180")
+    if not (-180 <= tr[0] <= tr[1] <= 180):
+        raise f.err("requirements.torsion_range_deg", f"must be [lo, hi] in degrees, -180 ≤ lo ≤ hi ≤ 180; "
+                                                      f"got {req['torsion_range_deg']!r}")
+    tr = (math.radians(tr[0]), math.radians(tr[1]))
+    pm = f.number(req.get("payload_mass", 0.0), "requirements.payload_mass", lo=0, unit="kg")
+    pc = f.vector(req.get("payload_com", [0.0, 0.0, 0.0]), "requirements.payload_com", 3, unit="m, in {B}")
+    if np.any(np.abs(pc) > MAX_LENGTH):
+        raise f.err("requirements.payload_com", f"must be 3 numbers of magnitude ≤ {MAX_LENGTH:g} (m, in {{B}}); "
+                                                f"got {req['payload_com']!r}")
+    mind = f.number(req.get("min_dexterity", 0.0), "requirements.min_dexterity", lo=0, hi=1, hi_open=True,
+                    what="a number in [0, 1) (the worst 1/κ₂ required; 0 = none)")
+    mink = f.number(req.get("min_stiffness", 0.0), "requirements.min_stiffness", lo=0, unit="N/m")
+
+    fmax = f.number(bud.get("force_max", math.inf), "budget.force_max", lo=0, lo_open=True, finite=False, unit="N")
+    smax = f.number(bud.get("stroke_max", math.inf), "budget.stroke_max", lo=0, lo_open=True, finite=False,
+                    unit="m")
+
     for k, v in rob.items():
-        if k in ("platform_com", "platform_inertia"):
-            continue
-        nonneg = k in ("leg_diameter", "base_half_angle_deg", "platform_half_angle_deg")
-        _num(v, f"robot.{k}", positive=not nonneg, nonneg=nonneg)
+        key = f"robot.{k}"
+        if k in DESIGN_QUANTITIES:
+            lo, lo_open, hi, hi_open, text = _quantity_range(k)
+            f.number(v, key, lo=lo, lo_open=lo_open, hi=hi, hi_open=hi_open, what=text)
+        elif k in ("base_joint_max_angle_deg", "platform_joint_max_angle_deg"):
+            f.number(v, key, lo=0, lo_open=True, finite=False, what="a number > 0 (degrees; inf = no limit)")
+        elif k == "leg_diameter":
+            f.number(v, key, lo=0, hi=MAX_LENGTH, unit="m")
+        elif k == "stiffness":
+            f.number(v, key, lo=0, lo_open=True, unit="N/m")
+        elif k == "platform_mass":
+            f.number(v, key, lo=0, lo_open=True, unit="kg")
+        elif k == "platform_com":
+            f.vector(v, key, 3, unit="m, in {B}")
+        elif k == "platform_inertia":
+            f.matrix(v, key, 3, 3, what="a 3×3 matrix (kg·m², about the CoM, in {B})")
     if "platform_mass" in rob:
         from ..model.inertia import PlatformInertia, validate_platform_inertia
 
@@ -264,64 +280,49 @@ def spec_from_dict(d: dict, *, source: str = "<dict>") -> DesignSpec:
             validate_platform_inertia(PlatformInertia(float(rob["platform_mass"]), rob.get("platform_com", (0, 0, 0)),
                                                       rob.get("platform_inertia", np.eye(3).tolist())))
         except (InvalidInputError, ValueError, TypeError) as e:
-            raise InvalidInputError(f"{source}: [robot] platform mass properties: {e}") from None
+            raise f.err("robot", f"platform mass properties: {' '.join(str(e).split())}") from None
     elif "platform_com" in rob or "platform_inertia" in rob:
-        raise InvalidInputError(f"{source}: robot.platform_com/platform_inertia need robot.platform_mass")
-    var = d.get("variables", {})
-    _unknown(var, set(DESIGN_QUANTITIES), "[variables]", source)
+        raise f.err("robot.platform_mass", "is required with robot.platform_com / robot.platform_inertia (kg)")
+
     variables = {}
     for k, v in var.items():
-        if not (isinstance(v, list) and len(v) == 2):
-            raise InvalidInputError(f"{source}: variables.{k} must be [lower, upper]; got {v!r}")
-        lo, hi = (_num(x, f"variables.{k}") for x in v)
-        if not lo < hi:
-            raise InvalidInputError(f"{source}: variables.{k} must have lower < upper; got {v!r}")
-        variables[k] = (lo, hi)
+        lo_, lo_open, hi_, hi_open, text = _quantity_range(k)
+        what = f"[lower, upper] with lower < upper, each {text.removeprefix('a ')}"
+        b = f.vector(v, f"variables.{k}", 2, what=what)
+        ok = all((x > lo_ if lo_open else x >= lo_) and (x < hi_ if hi_open else x <= hi_) for x in b)
+        if not ok:
+            raise f.err(f"variables.{k}", f"must be {what}; got {v!r}")
+        if not b[0] < b[1]:
+            raise f.err(f"variables.{k}", f"must have lower < upper; got {v!r}")
+        variables[k] = (float(b[0]), float(b[1]))
     for k in DESIGN_QUANTITIES:
         if (k in variables) == (k in rob):
-            raise InvalidInputError(f"{source}: {k} must be either a design variable ([variables]) or fixed "
-                                    f"([robot]), exactly once")
+            raise f.err(k, "must be either a design variable ([variables]) or fixed ([robot]), exactly once")
     if not variables:
-        raise InvalidInputError(f"{source}: [variables] is empty: nothing to optimise")
-    opt = _table(d, "optimiser", source)
-    _unknown(opt, _OPT_KEYS, "[optimiser]", source)
-    objective = opt.get("objective", "dexterity")
-    if objective not in OBJECTIVES:
-        raise InvalidInputError(f"{source}: optimiser.objective must be one of {OBJECTIVES}; got {objective!r}")
-    ints = {}
-    for k, dflt, lo in (("seed", 0, 0), ("maxiter", 20, 1), ("popsize", 10, 2), ("workspace_resolution", 16, 4)):
-        ints[k] = _int(opt.get(k, dflt), f"optimiser.{k}", lo, source)
-    front = _table(d, "front", source)
-    _unknown(front, _FRONT_KEYS, "[front]", source)
+        raise f.err("variables", "is empty: nothing to optimise")
+
+    objective = f.string(opt.get("objective", "dexterity"), "optimiser.objective", OBJECTIVES)
+    ints = {"seed": f.integer(opt.get("seed", 0), "optimiser.seed", lo=0)}
+    for k, dflt in (("maxiter", 20), ("popsize", 10), ("workspace_resolution", 16)):
+        ints[k] = _count(f, opt.get(k, dflt), f"optimiser.{k}")
     fobj = front.get("objectives", ["volume", "dexterity"])
-    if (not isinstance(fobj, list) or len(fobj) != 2 or any(o not in OBJECTIVES for o in fobj)
-            or fobj[0] == fobj[1]):
-        raise InvalidInputError(f"{source}: front.objectives must be two different names of {OBJECTIVES} "
-                                f"[maximised, floored]; got {fobj!r}")
-    levels = _int(front.get("levels", 3), "front.levels", 0, source)
-    if levels > _MAX_LEVELS:
-        raise InvalidInputError(f"{source}: front.levels must be ≤ {_MAX_LEVELS}; got {levels}")
-    fmaxiter = _int(front.get("maxiter", ints["maxiter"]), "front.maxiter", 1, source)
-    fpopsize = _int(front.get("popsize", ints["popsize"]), "front.popsize", 2, source)
-    return DesignSpec(name=str(d.get("name", "design")), box=box, resolution=res, tilt_max=tilt, torsion_range=tr,
+    if (not isinstance(fobj, list) or len(fobj) != 2 or any(not isinstance(o, str) or o not in OBJECTIVES
+                                                            for o in fobj) or fobj[0] == fobj[1]):
+        raise f.err("front.objectives", f"must be two different names of {', '.join(OBJECTIVES)} "
+                                        f"[maximised, floored]; got {fobj!r}")
+    levels = _count(f, front.get("levels", 3), "front.levels")
+    fmaxiter = _count(f, front.get("maxiter", ints["maxiter"]), "front.maxiter")
+    fpopsize = _count(f, front.get("popsize", ints["popsize"]), "front.popsize")
+    return DesignSpec(name=name, box=box, resolution=res, tilt_max=tilt, torsion_range=tr,
                       payload_mass=pm, payload_com=pc, min_dexterity=mind, min_stiffness=mink, force_max=fmax,
                       stroke_max=smax, fixed=dict(rob), variables=variables, objective=objective,
                       front_objectives=tuple(fobj), front_levels=levels, front_maxiter=fmaxiter,
                       front_popsize=fpopsize, source=source, **ints)
 
 
-def _table(d, key, src):
-    t = d.get(key, {})
-    if not isinstance(t, dict):
-        raise InvalidInputError(f"{src}: [{key}] must be a table; got {t!r}")
-    return t
-
-
-def _int(v, where, lo, src):
-    i = _num(v, where, integer=True)
-    if i < lo:
-        raise InvalidInputError(f"{src}: {where} must be ≥ {lo}; got {i}")
-    return i
+def _count(f, v, key):
+    lo, hi = LIMITS[key]
+    return f.integer(v, key, lo=lo, hi=hi)
 
 
 def load_spec(path) -> DesignSpec:
@@ -338,17 +339,14 @@ def load_spec(path) -> DesignSpec:
     Raises
     ------
     InvalidInputError
-        Unreadable file, TOML syntax error, or an invalid spec (`spec_from_dict`).
+        Missing or unreadable file, bytes that are not UTF-8, TOML syntax error, or an invalid
+        spec (`spec_from_dict`); the message names the file (and the key).
 
     References
     ----------
     Taghirad §3.1, §4.8b.
     """
+    from .._schema import read_toml
+
     p = Path(path)
-    try:
-        d = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise InvalidInputError(f"{p}: cannot read the design spec ({e.strerror or e})") from None
-    except tomllib.TOMLDecodeError as e:
-        raise InvalidInputError(f"{p}: TOML syntax error: {e}") from None
-    return spec_from_dict(d, source=str(p))
+    return spec_from_dict(read_toml(p, InvalidInputError, "design spec"), source=str(p))
