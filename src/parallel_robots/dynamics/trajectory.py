@@ -39,6 +39,13 @@ TWIST_COLUMNS = ("vx", "vy", "vz", "wx", "wy", "wz")
 ACCEL_COLUMNS = ("ax", "ay", "az", "dwx", "dwy", "dwz")
 
 
+#: Bound on the magnitude of every value of a trajectory file (s, m, rad and their rates): beyond it the
+#: spline derivatives and the dynamics overflow.
+MAX_MAGNITUDE = 1e9
+#: Smallest time step between two rows of a trajectory file, s.
+MIN_TIME_STEP = 1e-9
+
+
 class TrajectoryError(InvalidInputError):
     """A trajectory (file) is malformed; the message names the row and column."""
 
@@ -177,8 +184,10 @@ def load_trajectory_csv(path) -> Trajectory:
     Raises
     ------
     TrajectoryError
-        Missing file, missing or unknown columns, non-numeric or non-finite values,
-        non-increasing time; the message names the file, the row and the column.
+        Missing or unreadable file, bytes that are not UTF-8, malformed CSV, missing or unknown
+        columns, non-numeric or non-finite values, values beyond `MAX_MAGNITUDE`, fewer than 2
+        rows, non-increasing time or steps under `MIN_TIME_STEP`; one line naming the file,
+        the line and the column.
 
     References
     ----------
@@ -186,15 +195,28 @@ def load_trajectory_csv(path) -> Trajectory:
     """
     path = Path(path)
     try:
-        with path.open(newline="", encoding="utf-8") as fh:
-            numbered = [(i, line) for i, line in enumerate(fh, start=1)
-                        if line.strip() and not line.lstrip().startswith("#")]
-        rows = list(csv.reader(line for _, line in numbered))
-        linenos = [i for i, _ in numbered]
+        raw = path.read_bytes()
     except FileNotFoundError:
         raise TrajectoryError(f"{path}: trajectory file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise TrajectoryError(f"{path}: cannot read trajectory file: {exc}") from None
+    except IsADirectoryError:
+        raise TrajectoryError(f"{path}: is a directory, not a trajectory file") from None
+    except OSError as exc:
+        raise TrajectoryError(f"{path}: cannot read trajectory file: {exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise TrajectoryError(f"{path}: line {line}: not UTF-8 text (byte 0x{raw[exc.start]:02x})") from None
+    rows, linenos = [], []
+    for i, line in enumerate(text.split("\n"), start=1):
+        line = line.rstrip("\r")
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        try:
+            rows.append(next(csv.reader([line], strict=True)))
+        except csv.Error as exc:
+            raise TrajectoryError(f"{path}: line {i}: malformed CSV ({exc})") from None
+        linenos.append(i)
     if not rows:
         raise TrajectoryError(f"{path}: empty file (a header row {', '.join(POSE_COLUMNS)} is required)")
     header = [h.strip() for h in rows[0]]
@@ -229,7 +251,18 @@ def load_trajectory_csv(path) -> Trajectory:
                 raise TrajectoryError(f"{path}: line {r}, column {h}: not a number: {v.strip()!r}") from None
             if not math.isfinite(x):
                 raise TrajectoryError(f"{path}: line {r}, column {h}: value must be finite, got {v.strip()!r}")
+            if abs(x) > MAX_MAGNITUDE:
+                raise TrajectoryError(f"{path}: line {r}, column {h}: value must be of magnitude ≤ "
+                                      f"{MAX_MAGNITUDE:g}, got {v.strip()!r}")
             data[j, c] = x
+    if data.shape[0] < 2:
+        raise TrajectoryError(f"{path}: at least 2 samples (rows after the header) are needed; got {data.shape[0]}")
+    steps = np.diff(data[:, header.index("t")])
+    small = np.nonzero((steps > 0) & (steps < MIN_TIME_STEP))[0]
+    if small.size:
+        k = int(small[0]) + 1
+        raise TrajectoryError(f"{path}: line {linenos[k + 1]}, column t: time step {steps[k - 1]:g} s; "
+                              f"at least {MIN_TIME_STEP:g} s is allowed")
     col = {h: data[:, i] for i, h in enumerate(header)}
     t = col["t"]
     p = np.stack([col["x"], col["y"], col["z"]], axis=1)
