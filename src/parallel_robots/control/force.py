@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import as_positive_scalar
+from .._validation import as_gain, as_positive_scalar
 from ..dynamics.closed_form import pack_parameters
 from ..dynamics.simulate import SimulationStatus, _limits
 from ..dynamics.trajectory import Trajectory
@@ -47,7 +47,7 @@ from .environments import (
     WrenchSensors,
     _as_env,
 )
-from .motion import SensorNoise, _gain, _noise_sequences, _sampling
+from .motion import _check_noise, _initial_state, _noise_sequences, _sampling
 
 __all__ = ["FORCE_CONTROLLERS", "FIGURES", "ForceControlResult", "run_force_control", "default_force_gains",
            "stiffness_steady_state", "single_dof_stiffness", "step_response_metrics"]
@@ -197,7 +197,10 @@ class ForceControlResult:
 def _as_wrench_seq(x, K, name):
     if x is None:
         return np.zeros((K, 6))
-    a = np.asarray(x, float)
+    try:
+        a = np.asarray(x, float)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name} must be a wrench: 6 numbers or ({K}, 6) numbers; got {x!r}"[:200]) from None
     try:
         a = np.ascontiguousarray(np.broadcast_to(a, (K, 6)))
     except ValueError:
@@ -288,18 +291,19 @@ def run_force_control(robot, traj, *, controller="direct_force", environment=Non
     if controller == "impedance":
         if Kp is not None or Kd is not None:
             raise InvalidInputError("impedance takes the desired impedance M_d, C_d, K_d, not Kp/Kd")
-        G[FK.G_KP] = _gain(dflt["K_d"] if K_d is None else K_d, "K_d", 6)
-        G[FK.G_KD] = _gain(dflt["C_d"] if C_d is None else C_d, "C_d", 6)
-        G[FK.G_MD] = _gain(dflt["M_d"] if M_d is None else M_d, "M_d", 6)
-        if np.linalg.matrix_rank(G[FK.G_MD]) < 6:
-            raise InvalidInputError("M_d must be invertible (the impedance law uses M_d⁻¹, errata 7.6)")
+        G[FK.G_KP] = as_gain(dflt["K_d"] if K_d is None else K_d, "K_d", 6, definite="semidefinite")
+        G[FK.G_KD] = as_gain(dflt["C_d"] if C_d is None else C_d, "C_d", 6, definite="semidefinite")
+        # positive definite: the impedance law uses M_d⁻¹ (errata 7.6)
+        G[FK.G_MD] = as_gain(dflt["M_d"] if M_d is None else M_d, "M_d", 6, definite="positive")
     else:
         if M_d is not None or C_d is not None or K_d is not None:
             raise InvalidInputError(f"M_d, C_d, K_d are parameters of 'impedance', not of {controller!r}")
-        G[FK.G_KP] = _gain(dflt["Kp"] if Kp is None else Kp, "Kp", 6)
-        G[FK.G_KD] = _gain(dflt["Kd"] if Kd is None else Kd, "Kd", 6)
-    G[FK.G_KFP] = _gain(dflt["Kfp"] if Kfp is None else Kfp, "Kfp", 6)
-    G[FK.G_KFI] = _gain(dflt["Kfi"] if Kfi is None else Kfi, "Kfi", 6)
+        G[FK.G_KP] = as_gain(dflt["Kp"] if Kp is None else Kp, "Kp", 6, definite="positive")
+        G[FK.G_KD] = as_gain(dflt["Kd"] if Kd is None else Kd, "Kd", 6, definite="positive")
+    G[FK.G_KFP] = as_gain(dflt["Kfp"] if Kfp is None else Kfp, "Kfp", 6, definite="semidefinite")
+    G[FK.G_KFI] = as_gain(dflt["Kfi"] if Kfi is None else Kfi, "Kfi", 6, definite="semidefinite")
+    noise = _check_noise(noise)
+    _initial_state(p0, R0, V0)
     env_kind, envp, Ke, Ce = _as_env(environment)
     Kq = len(traj.t)
     Fdes = _as_wrench_seq(F_desired, Kq, "F_desired")
@@ -307,7 +311,7 @@ def run_force_control(robot, traj, *, controller="direct_force", environment=Non
     # a prescribed wrench is sampled per control period (held over it)
     Fpres = environment.samples(traj.t) if isinstance(environment, ExternalWrench) else np.zeros((Kq, 6))
     Fpres = np.ascontiguousarray(Fpres)
-    ns = noise or SensorNoise()
+    ns = noise
     npos, nth, nv, nl, nld = _noise_sequences(ns, Kq, n)
     rs = np.random.default_rng(np.random.SeedSequence([sensors.seed, 7]))
     nft = rs.normal(0.0, 1.0, (Kq, 6)) * sensors.ft_noise if np.any(sensors.ft_noise > 0) else np.zeros((Kq, 6))

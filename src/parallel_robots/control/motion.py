@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import as_positive_scalar
+from .._validation import as_gain, as_positive_scalar, as_rotations, as_vectors
 from ..dynamics.closed_form import pack_parameters
 from ..dynamics.simulate import SimulationStatus, _limits
 from ..dynamics.trajectory import Trajectory
@@ -180,14 +180,95 @@ def _noise_sequences(ns, K, n):
 
 
 def _gain(x, name, n):
-    g = np.asarray(x, dtype=float)
-    if g.ndim == 0:
-        g = np.full(n, float(g))
-    if g.shape == (n,):
-        g = np.diag(g)
-    if g.shape != (n, n) or not np.all(np.isfinite(g)):
-        raise InvalidInputError(f"{name} must be a number, {n} numbers or a {n}×{n} matrix; got shape {g.shape}")
-    return np.ascontiguousarray(g)
+    """A gain as an n×n matrix: a number, n numbers or a matrix, every entry finite (no sign rule)."""
+    return as_gain(x, name, n, definite=None)
+
+
+_NOISE_FIELDS = ("position", "orientation", "twist", "leg_length", "leg_rate", "quantization")
+
+
+def _check_noise(noise, name="noise"):
+    """``noise`` as a `SensorNoise` with finite standard deviations ≥ 0 and a seed ≥ 0, or a named error."""
+    if noise is None:
+        return SensorNoise()
+    if not isinstance(noise, SensorNoise):
+        raise InvalidInputError(f"{name} must be a SensorNoise; got {type(noise).__name__}")
+    for k in _NOISE_FIELDS:
+        v = getattr(noise, k)
+        ok = isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool | np.bool_)
+        if not ok or not (np.isfinite(v) and v >= 0):
+            what = "the encoder resolution, m; 0 = none" if k == "quantization" else "a standard deviation; 0 = none"
+            raise InvalidInputError(f"{name}.{k} must be a finite number ≥ 0 ({what}); got {v!r}")
+    seed = noise.seed
+    if isinstance(seed, bool | np.bool_) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InvalidInputError(f"{name}.seed must be an integer ≥ 0; got {seed!r}")
+    return noise
+
+
+def _check_robust(robust, controller, kind):
+    """The ``robust`` options of the robust / adaptive IDC, checked (unknown keys and ranges)."""
+    if robust is None:
+        return {}
+    if kind not in (K.TASK_RIDC, K.TASK_AIDC):
+        raise InvalidInputError(f"robust is used by task_robust_idc and task_adaptive_idc only, not by {controller!r}")
+    if not isinstance(robust, dict):
+        raise InvalidInputError(f"robust must be a dict; got {type(robust).__name__}")
+    allowed = {"alpha", "phi", "boundary", "Q"} if kind == K.TASK_RIDC else {"gamma", "bounds", "Q"}
+    unknown = sorted(set(robust) - allowed)
+    if unknown:
+        raise InvalidInputError(f"robust[{unknown[0]!r}] is not an option of {controller}; allowed: "
+                                f"{', '.join(sorted(allowed))}")
+    out = dict(robust)
+
+    def number(k, lo, lo_open, hi=None, what=""):
+        try:
+            v = float(robust[k])
+        except (TypeError, ValueError):
+            v = None
+        if isinstance(robust[k], bool) or v is None or not np.isfinite(v) or (v <= lo if lo_open else v < lo) or (
+                hi is not None and not v < hi):
+            raise InvalidInputError(f"robust[{k!r}] must be {what}; got {robust[k]!r}")
+        out[k] = v
+
+    if "alpha" in robust:
+        number("alpha", 0.0, False, 1.0, "a number in [0, 1)")
+    if "phi" in robust:
+        number("phi", 0.0, False, None, "a finite number ≥ 0")
+    if "boundary" in robust:
+        number("boundary", 0.0, True, None, "a finite number > 0 (the boundary layer ϵ)")
+    if robust.get("Q") is not None:
+        out["Q"] = as_gain(robust["Q"], "robust['Q']", 12, definite="positive")
+    if "gamma" in robust:
+        g = np.asarray(robust["gamma"], dtype=float) if _numeric(robust["gamma"]) else None
+        if g is None or g.shape != (4,) or not np.all(np.isfinite(g)) or np.any(g < 0):
+            raise InvalidInputError(f"robust['gamma'] must be 4 finite adaptation gains ≥ 0; got {robust['gamma']!r}")
+    if robust.get("bounds") is not None:
+        b = np.asarray(robust["bounds"], dtype=float) if _numeric(robust["bounds"]) else None
+        if b is None or b.shape != (2, 4) or not np.all(np.isfinite(b)) or np.any(b[0] > b[1]) or np.any(b[0] <= 0):
+            raise InvalidInputError("robust['bounds'] must be (lo, hi), 4 finite numbers each, 0 < lo ≤ hi; "
+                                    f"got {robust['bounds']!r}")
+    return out
+
+
+def _numeric(x) -> bool:
+    try:
+        a = np.asarray(x)
+    except (TypeError, ValueError):
+        return False
+    return a.dtype.kind in "fiu"
+
+
+def _initial_state(p0, R0, V0):
+    """Validated initial plant state (None: the trajectory's first sample)."""
+    for v, name, n in ((p0, "p0", 3), (V0, "V0", 6)):
+        if v is not None:
+            a = as_vectors(v, name, n)
+            if a.shape != (n,):
+                raise InvalidInputError(f"{name} must have shape ({n},); got {a.shape}")
+    if R0 is not None:
+        R = as_rotations(R0, "R0")
+        if R.shape != (3, 3):
+            raise InvalidInputError(f"R0 must have shape (3, 3); got {R.shape}")
 
 
 def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, model=None, period=1e-3, dt=None,
@@ -263,8 +344,11 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
         Kp = wn * wn if idc_like else 2e5
     if Kd is None:
         Kd = 2 * wn if idc_like else 6e3
-    Kp = _gain(Kp, "Kp", 6)
-    Kd = _gain(Kd, "Kd", 6)
+    Kp = as_gain(Kp, "Kp", 6, definite="positive")
+    Kd = as_gain(Kd, "Kd", 6, definite="positive")
+    robust = _check_robust(robust, controller, kind)
+    ns = _check_noise(noise)
+    _initial_state(p0, R0, V0)
     rob = np.zeros(4)
     Plow = np.zeros((6, 12))
     theta = np.zeros(4)
@@ -273,7 +357,7 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
     hi = np.zeros(4)
     rcB = np.zeros(3)
     if kind == K.TASK_AIDC:
-        ap = dict(gamma=[1e5, 1e3, 1e3, 1e3], bounds=None, Q=None) | (robust or {})
+        ap = dict(gamma=[1e5, 1e3, 1e3, 1e3], bounds=None, Q=None) | robust
         pi = model.platform_inertia
         rcB = np.array(pi.com, dtype=float)
         I_O = pi.inertia + pi.mass * (rcB @ rcB * np.eye(3) - np.outer(rcB, rcB))
@@ -291,15 +375,14 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
         P = robust_lyapunov(Kp, Kd, ap["Q"])
         Plow = np.ascontiguousarray(P[6:, :])
     if kind == K.TASK_RIDC:
-        rp = dict(alpha=0.3, phi=1.0, boundary=1e-3, Q=None) | (robust or {})
-        if not (0 <= rp["alpha"] < 1):
-            raise InvalidInputError(f"robust alpha must be in [0, 1); got {rp['alpha']!r}")
+        rp = dict(alpha=0.3, phi=1.0, boundary=1e-3, Q=None) | robust
         P = robust_lyapunov(Kp, Kd, rp["Q"])
         Plow = np.ascontiguousarray(P[6:, :])
         rob = np.array([rp["alpha"], rp["phi"], rp["boundary"], np.linalg.norm(np.hstack([Kp, Kd]), 2)])
     Kq = len(traj.t)
-    Fd = np.zeros((Kq, 6)) if F_d is None else np.ascontiguousarray(np.broadcast_to(np.asarray(F_d, float), (Kq, 6)))
-    ns = noise or SensorNoise()
+    from .force import _as_wrench_seq
+
+    Fd = _as_wrench_seq(F_d, Kq, "F_d")
     npos, nth, nv, nl, nld = _noise_sequences(ns, Kq, n)
     p0 = traj.p[0] if p0 is None else np.asarray(p0, float)
     R0 = traj.R[0] if R0 is None else np.asarray(R0, float)
