@@ -53,6 +53,13 @@ A force scenario is a `control.scenario` file whose ``controller.name`` is one o
 
     [plant]
     dt = 0.0002                      # s (contact: a divisor of the control period)
+
+A force controller needs an ``[environment]``; the sections above are errors with a motion
+controller, ``[impedance]`` is for ``impedance`` only (which takes no ``kp``/``kd``), and the keys of
+``[environment]`` are those of its ``kind``.  Ranges: stiffness > 0, damping, friction, noise and
+time constant ≥ 0, bandwidths and ``slip_velocity`` > 0 (bandwidths may be ``inf``), impedance mass
+> 0, ``kfp``/``kfi`` ≥ 0 (numbers, 6 numbers or a positive-semidefinite matrix), ``t_off`` > ``t_on``,
+``move_time`` > 0, ``back`` ≥ ``start + move_time``, a non-zero plane normal.
 """
 
 from __future__ import annotations

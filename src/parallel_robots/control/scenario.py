@@ -6,46 +6,54 @@ Scenario schema (every key optional; unknown keys are errors)::
     robot = "my_robot.toml"          # path relative to the scenario file; default: embedded hexapod
 
     [trajectory]
-    kind = "periodic"                # "periodic" | "hold" | "csv"
-    duration = 10.0                  # s
+    kind = "periodic"                # "periodic" | "hold" | "csv" | "point_to_point" (control.force_scenario)
+    duration = 10.0                  # s, > 0, ≥ one control period; not for "csv"
     amplitudes = [0.05, 0.04, 0.03, 0.05, 0.04, 0.06]   # periodic: x, y, z (m), rotation vector (rad)
-    frequencies = [0.5, 0.4, 0.6, 0.45, 0.55, 0.35]     # Hz
-    fade = 1.0                       # s of smooth (sin²) fade-in and fade-out
+    frequencies = [0.5, 0.4, 0.6, 0.45, 0.55, 0.35]     # Hz, ≥ 0 and below 1/(2·period)
+    fade = 1.0                       # s of smooth (sin²) fade-in and fade-out: 0 or ≥ one period
     # hold: position = [x, y, z], rotvec = [rx, ry, rz];  csv: file = "traj.csv" (columns as `forces`)
 
     [controller]
-    name = "task_idc"                # see control.CONTROLLERS
-    kp = 400.0                       # number, 6 numbers, or omitted (controller default)
-    kd = 40.0
-    period = 0.001                   # s
-    feedback = "pose"                # "pose" (Fig. 15) | "legs" (Fig. 16, online FK)
-    delay = false                    # one sample of latency
+    name = "task_idc"                # see control.CONTROLLERS (or control.FORCE_CONTROLLERS)
+    kp = 400.0                       # > 0: number, 6 numbers or a symmetric positive-definite 6×6 matrix;
+    kd = 40.0                        #   omitted: the controller's default
+    period = 0.001                   # s, > 0
+    feedback = "pose"                # "pose" (Fig. 15) | "legs" (Fig. 16, online FK); motion controllers
+    delay = false                    # one sample of latency (true/false); motion controllers
     saturate = true
     friction_compensation = true
     [controller.robust]              # task_robust_idc only
-    alpha = 0.3
-    phi = 1.0
-    boundary = 0.001
+    alpha = 0.3                      # in [0, 1)
+    phi = 1.0                        # ≥ 0
+    boundary = 0.001                 # ϵ > 0
 
     [plant]
-    dt = 0.001                       # s, integer divisor of the control period
+    dt = 0.001                       # s, divides the control period a whole number of times (≤ 10000)
 
-    [sensors]                        # standard deviations; quantisation in m
+    [sensors]                        # standard deviations, finite and ≥ 0; quantisation in m
     position = 0.0
     orientation = 0.0
     twist = 0.0
     leg_length = 0.0
     leg_rate = 0.0
     quantization = 0.0
-    seed = 0
+    seed = 0                         # integer ≥ 0
 
     [mismatch]                       # the controller's model vs the plant
-    payload = 1.0                    # plant platform mass and inertia = model × payload
-    geometry_error = 0.0             # m, random perturbation of the model's attachment points
+    payload = 1.0                    # > 0: plant platform mass and inertia = model × payload
+    geometry_error = 0.0             # m, in [0, 1]: random perturbation of the model's attachment points
     seed = 0
 
     [disturbance]
     wrench = [0, 0, 0, 0, 0, 0]      # constant F_d on the platform, N and N·m
+
+Every value is checked when the file is read (`validate_scenario`): its type (a TOML boolean is not
+a number, a string is not a number, a table is not a value and a value is not a table), its range,
+its shape, and whether the chosen trajectory kind and controller use it (a key they ignore is an
+error, not silently dropped).  Positions, angles and wrenches are bounded by `MAX_MAGNITUDE`; a run
+has at most `MAX_CONTROL_SAMPLES` control samples and `MAX_SUBSTEPS` plant steps per sample.  Each
+error is one line ``"<file>: <dotted.key>: <problem>; <what is allowed>"`` (a `ScenarioError`, an
+`InvalidInputError`: the CLI exits with status 2).
 """
 
 from __future__ import annotations

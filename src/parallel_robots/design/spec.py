@@ -49,6 +49,11 @@ A spec states what the robot must do and what may be chosen:
     maxiter = 6                     # budget of each ε run (default: the [optimiser] values)
     popsize = 5
 
+Every value is checked when the spec is read: its type, its range (lengths finite, > 0 and ≤ 1000 m,
+half-angles in [0°, 60°), tilt in [0°, 90°], torsion in [−180°, 180°], counts within `LIMITS`:
+resolution 2-50, maxiter 1-10000, popsize 2-1000, workspace_resolution 4-200, levels 0-50), and
+errors are one line ``"<file>: <dotted.key>: <problem>; <what is allowed>"``.
+
 The three objectives are the worst-case dexterity min 1/κ₂(J_s) over the required
 poses (``"dexterity"``), the constant-orientation workspace volume at the home
 orientation (``"volume"``, m³) and the worst length-scaled eigen-stiffness

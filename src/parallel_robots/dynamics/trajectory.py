@@ -9,6 +9,9 @@ CSV columns (header row required, any order, extra columns are an error):
 ``t, x, y, z, rx, ry, rz`` — time (s), position of O_B in {A} (m) and orientation as the
 rotation vector θŝ (rad, in {A}, R = exp([θŝ]×)); optional ``vx, vy, vz, wx, wy, wz``
 (twist [v; ω], ω spatial) and ``ax, ay, az, dwx, dwy, dwz`` (its time derivative).
+Lines starting with ``#`` and blank lines are skipped; every value must be a finite number of
+magnitude ≤ `MAX_MAGNITUDE`, there must be at least 2 rows and the time must increase by at least
+`MIN_TIME_STEP`.  Errors are one line naming the file, the line and the column.
 
 Derivatives, when their columns are absent, are computed by a documented smooth method:
 a not-a-knot cubic spline through p(t) and through the rotation vector θ(t) (made
