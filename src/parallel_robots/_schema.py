@@ -173,8 +173,10 @@ def _range_text(lo, hi, lo_open, hi_open, finite, unit) -> str:
     if lo is not None and hi is not None:
         return f"a number in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}{u}"
     if lo is not None:
-        return f"{'a finite' if finite else 'a'} number {'>' if lo_open else '≥'} {lo:g}{u}" + (
-            "" if finite else " (inf allowed)")
+        rel = f"{'>' if lo_open else '≥'} {lo:g}"
+        if finite:
+            return f"a finite number {rel}{u}"
+        return f"a number {rel} ({unit + '; ' if unit else ''}inf allowed)"
     if hi is not None:
         return f"a finite number {'<' if hi_open else '≤'} {hi:g}{u}"
     return f"a finite number{u}"

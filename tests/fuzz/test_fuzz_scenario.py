@@ -137,3 +137,22 @@ def _hold(robot, K=5):
 
     p, R = np.tile(robot.home_position, (K, 1)), np.tile(robot.home_rotation, (K, 1, 1))
     return Trajectory(1e-3 * np.arange(K), p, R, np.zeros((K, 6)), np.zeros((K, 6)))
+
+
+def test_every_shipped_example_loads():
+    from parallel_robots.design import load_spec
+    from parallel_robots.dynamics.trajectory import load_trajectory_csv
+
+    for p in sorted(C.EXAMPLES.glob("scenario_*.toml")):
+        C.dry_run(load_scenario(p))
+    load_spec(C.EXAMPLES / "design" / "small_positioner.toml")
+    assert load_trajectory_csv(C.EXAMPLES / "trajectory.csv").t.size == 401
+
+
+def test_a_plant_step_too_small_for_the_period_is_named():
+    import parallel_robots as pr
+    from parallel_robots.control import run_motion_control
+
+    robot = pr.default_hexapod()
+    with pytest.raises(InvalidInputError, match=r"period / dt = 1e\+294 plant steps per control period; at most"):
+        run_motion_control(robot, _hold(robot), period=1e-3, dt=1e-297)

@@ -155,11 +155,18 @@ def robust_lyapunov(Kp, Kd, Q=None):
     return 0.5 * (P + P.T)
 
 
+#: At most this many plant steps per control period (period / dt) in a run.
+MAX_SUBSTEPS = 10_000_000
+
+
 def _sampling(traj, period, dt):
     """Validated (period, dt, substeps): dt divides the control period, traj is sampled at it."""
     period = as_positive_scalar(period, "period")
     dt = as_positive_scalar(dt, "dt")
     sub = period / dt
+    if sub > MAX_SUBSTEPS:
+        raise InvalidInputError(f"period / dt = {sub:.4g} plant steps per control period; at most {MAX_SUBSTEPS} "
+                                "are allowed")
     if abs(sub - round(sub)) > 1e-9 or round(sub) < 1:
         raise InvalidInputError(f"period ({period:g} s) must be an integer multiple of dt ({dt:g} s)")
     if traj.t.size >= 2 and not np.allclose(np.diff(traj.t), period, rtol=1e-6, atol=1e-12):
