@@ -12,12 +12,18 @@ from __future__ import annotations
 
 import difflib
 import math
+import numbers
 import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from ._validation import GAIN_DEFINITENESS, gain_problem
+
+
+def _is_number(v) -> bool:
+    """An int or float (numpy scalars too), not a boolean."""
+    return isinstance(v, numbers.Real) and not isinstance(v, bool | np.bool_)
 
 
 def _short(v) -> str:
@@ -88,7 +94,7 @@ class Fields:
                unit: str = "", what: str | None = None) -> float:
         """A number (int or float, not a boolean) in the given range."""
         desc = what or _range_text(lo, hi, lo_open, hi_open, finite, unit)
-        if isinstance(v, bool) or not isinstance(v, int | float):
+        if not _is_number(v):
             raise self.err(key, f"must be {desc}; got {_short(v)}")
         x = float(v)
         ok = not math.isnan(x) and (not finite or math.isfinite(x))
@@ -104,8 +110,8 @@ class Fields:
         """A TOML integer (not a float, not a boolean) in [lo, hi]."""
         desc = what or ("an integer" + (f" in [{lo}, {hi}]" if lo is not None and hi is not None
                                         else f" ≥ {lo}" if lo is not None else f" ≤ {hi}" if hi is not None else ""))
-        if isinstance(v, bool) or not isinstance(v, int) or (lo is not None and v < lo) or (hi is not None
-                                                                                           and v > hi):
+        if not (isinstance(v, numbers.Integral) and _is_number(v)) or (lo is not None and v < lo) or (
+                hi is not None and v > hi):
             raise self.err(key, f"must be {desc}; got {_short(v)}")
         return int(v)
 
@@ -136,7 +142,7 @@ class Fields:
             raise self.err(key, f"must be {desc}; got {_short(v)}")
         out = np.empty(n)
         for i, x in enumerate(items):
-            if isinstance(x, bool) or not isinstance(x, int | float):
+            if not _is_number(x):
                 raise self.err(key, f"must be {desc}; got {_short(v)}")
             f = float(x)
             ok = not math.isnan(f) and (not finite or math.isfinite(f))
@@ -155,10 +161,9 @@ class Fields:
 
     def gain(self, v, key: str, n: int = 6, *, definite: str | None = "positive") -> np.ndarray:
         """A gain: a number, ``n`` numbers or an n×n matrix (`_validation.as_gain` rules)."""
-        ok = isinstance(v, int | float) and not isinstance(v, bool) or (
-            isinstance(v, list) and all(isinstance(x, int | float) and not isinstance(x, bool) for x in v)) or (
-            isinstance(v, list) and all(isinstance(r, list) and all(isinstance(x, int | float) and not isinstance(
-                x, bool) for x in r) for r in v) and len(v) > 0)
+        ok = _is_number(v) or (isinstance(v, list) and all(_is_number(x) for x in v)) or (
+            isinstance(v, list) and len(v) > 0 and all(isinstance(r, list) and all(_is_number(x) for x in r)
+                                                        for r in v))
         allowed = GAIN_DEFINITENESS[definite].format(n=n)
         if not ok:
             raise self.err(key, f"must be {allowed}; got {_short(v)}")

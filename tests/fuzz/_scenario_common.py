@@ -21,7 +21,26 @@ def workdir(tmp_path_factory):
     d = tmp_path_factory.mktemp("fuzz")
     for f in ("default_hexapod.toml", "trajectory.csv"):
         shutil.copy(EXAMPLES / f, d / f)
+    (d / "scenario_csv.toml").write_text(CSV_SCENARIO, encoding="utf-8")
     return d
+
+
+#: A seed scenario that follows the shipped trajectory CSV (the examples have none).
+CSV_SCENARIO = """name = "csv"
+robot = "default_hexapod.toml"
+[trajectory]
+kind = "csv"
+file = "trajectory.csv"
+[controller]
+name = "task_pd_ff"
+kp = [2e5, 2e5, 2e5, 2e5, 2e5, 2e5]
+period = 0.002
+[plant]
+dt = 0.001
+[sensors]
+position = 1e-6
+seed = 3
+"""
 
 
 def dry_run(scn):
@@ -42,7 +61,7 @@ def dry_run(scn):
 
 def fuzz_one(folder: Path, name: str, rnd, raw: bool, case: int):
     """Mutate example ``name`` (its parsed document, or with ``raw`` its bytes), load it, check the outcome."""
-    src = EXAMPLES / name
+    src = EXAMPLES / name if (EXAMPLES / name).exists() else folder / name
     path = folder / f"case{case}_{name}"
     if raw:
         data, what = mutate_bytes(src.read_bytes(), rnd)

@@ -18,7 +18,7 @@ from parallel_robots.exceptions import InvalidInputError
 
 from . import _scenario_common as C
 
-FILES = ["scenario_leg_feedback.toml", "scenario_payload_mismatch.toml"]
+FILES = ["scenario_leg_feedback.toml", "scenario_payload_mismatch.toml", "scenario_csv.toml"]
 _case = itertools.count()
 
 

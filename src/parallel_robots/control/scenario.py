@@ -468,7 +468,7 @@ def is_scenario_file(path) -> bool:
     """
     try:
         with open(path, "rb") as fh:
-            keys = set(tomllib.load(fh))
+            keys = set(tomllib.loads(fh.read().decode("utf-8-sig")))
     except (OSError, ValueError):  # tomllib.TOMLDecodeError and UnicodeDecodeError are ValueErrors
         return False
     return keys <= SCENARIO_KEYS[""] and "geometry" not in keys
