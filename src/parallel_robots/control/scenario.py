@@ -297,11 +297,12 @@ def validate_scenario(d, source: str = "<dict>") -> dict:
         if "rotvec" in tr:
             _coords(f, tr["rotvec"], "trajectory.rotvec", 3, "rad")
     if kind == "point_to_point":
-        t0 = f.number(tr.get("start", 0.0), "trajectory.start", lo=0, unit="s")
-        T = f.number(tr.get("move_time", 1.0), "trajectory.move_time", lo=0, lo_open=True, unit="s")
+        t0 = f.number(tr.get("start", 0.0), "trajectory.start", lo=0, hi=MAX_MAGNITUDE, unit="s")
+        T = f.number(tr.get("move_time", 1.0), "trajectory.move_time", lo=0, lo_open=True, hi=MAX_MAGNITUDE,
+                     unit="s")
         if "back" in tr:
-            f.number(tr["back"], "trajectory.back", lo=t0 + T,
-                     what=f"a finite number ≥ trajectory.start + move_time = {t0 + T:g} (s)")
+            f.number(tr["back"], "trajectory.back", lo=t0 + T, hi=MAX_MAGNITUDE,
+                     what=f"a number in [trajectory.start + move_time = {t0 + T:g}, {MAX_MAGNITUDE:g}] (s)")
 
     # sensors, mismatch, disturbance
     for k, v in merged["sensors"].items():
