@@ -58,6 +58,8 @@ BASE = (C.EXAMPLES / "scenario_force_direct.toml").read_text(encoding="utf-8")
     (("name = \"direct_force\"", "name = \"task_idc\""), ["is a force-control section"]),
     (("dt = 0.0002", "dt = 0.0003"), ["plant.dt:", "whole number"]),
     (("move_time = 0.4", "move_time = 0.0"), ["trajectory.move_time:"]),
+    (("move_time = 0.4", "move_time = 4e-301"), ["trajectory.move_time:", "controller.period"]),  # found by running
+    (("move_time = 0.4", "move_time = 1.5e300"), ["trajectory.move_time:", "1e+09"]),  # overflowed at run time
     (("move_time = 0.4", "move_time = 0.4\nback = 1.0"), ["trajectory.back:"]),
     (("[plant]", "[actuators]\ntime_constant = -0.02\n[plant]"), ["actuators.time_constant:"]),
     (("[plant]", "[impedance]\nmass = 1.0\n[plant]"), ["impedance:", "'impedance' only"]),

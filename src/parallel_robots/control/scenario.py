@@ -298,8 +298,8 @@ def validate_scenario(d, source: str = "<dict>") -> dict:
             _coords(f, tr["rotvec"], "trajectory.rotvec", 3, "rad")
     if kind == "point_to_point":
         t0 = f.number(tr.get("start", 0.0), "trajectory.start", lo=0, hi=MAX_MAGNITUDE, unit="s")
-        T = f.number(tr.get("move_time", 1.0), "trajectory.move_time", lo=0, lo_open=True, hi=MAX_MAGNITUDE,
-                     unit="s")
+        T = f.number(tr.get("move_time", 1.0), "trajectory.move_time", lo=period, hi=MAX_MAGNITUDE,
+                     what=f"a number in [controller.period = {period:g}, {MAX_MAGNITUDE:g}] (s)")
         if "back" in tr:
             f.number(tr["back"], "trajectory.back", lo=t0 + T, hi=MAX_MAGNITUDE,
                      what=f"a number in [trajectory.start + move_time = {t0 + T:g}, {MAX_MAGNITUDE:g}] (s)")
