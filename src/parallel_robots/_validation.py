@@ -205,9 +205,12 @@ def gain_problem(x, n: int = 6, *, definite: str | None = "positive"):
         asym = float(np.max(np.abs(g - g.T)))
         if asym > 1e-9 * scale:
             return None, f"got a matrix that is not symmetric (max |K − Kᵀ| = {asym:.3g})"
-        lam = float(np.min(np.linalg.eigvalsh(0.5 * (g + g.T))))
-        if (definite == "positive" and not lam > 1e-12 * scale) or (definite == "semidefinite"
-                                                                    and lam < -1e-12 * scale):
+        d = np.diag(g)
+        if not np.any(g - np.diag(d)):  # diagonal: its entries are its eigenvalues, exactly
+            lam, tol = float(np.min(d)), 0.0
+        else:  # eigvalsh is accurate to a few ulps of the largest entry
+            lam, tol = float(np.min(np.linalg.eigvalsh(0.5 * (g + g.T)))), 8 * np.finfo(float).eps * scale
+        if (definite == "positive" and not lam > tol) or (definite == "semidefinite" and lam < -tol):
             return None, f"got a matrix with smallest eigenvalue {lam:.3g}"
     return np.ascontiguousarray(g), None
 

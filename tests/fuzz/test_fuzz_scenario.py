@@ -49,8 +49,9 @@ def _err(tmp_path, text, *fragments):
     ("controller = 1\n", ["controller: must be a table"]),
     ("plant = [0.0]\n", ["plant: must be a table"]),
     ("tool = [-inf, inf]\n", ["tool: must be a table"]),
-    ("[sensors]\nposition = [1.0, 2.0]\n", ["sensors.position:", "≥ 0"]),
-    ("[sensors]\nposition = -1e-6\n", ["sensors.position:", "≥ 0"]),
+    ("[sensors]\nposition = [1.0, 2.0]\n", ["sensors.position:", "[0, 1e+09]"]),
+    ("[sensors]\nposition = -1e-6\n", ["sensors.position:", "[0, 1e+09]"]),
+    ("[sensors]\nleg_rate = 1e295\n", ["sensors.leg_rate:", "[0, 1e+09]"]),
     ("[sensors]\norientation = nan\n", ["sensors.orientation:", "got nan"]),
     ("[sensors]\ntwist = -inf\n", ["sensors.twist:"]),
     ("[sensors]\nseed = -1\n", ["sensors.seed:", "integer ≥ 0"]),
@@ -156,3 +157,26 @@ def test_a_plant_step_too_small_for_the_period_is_named():
     robot = pr.default_hexapod()
     with pytest.raises(InvalidInputError, match=r"period / dt = 1e\+294 plant steps per control period; at most"):
         run_motion_control(robot, _hold(robot), period=1e-3, dt=1e-297)
+
+
+def test_found_by_running_mutated_scenarios():
+    """Cases the load-only fuzz passed but a short run of the scenario did not (now named errors)."""
+    import warnings
+
+    from parallel_robots._validation import as_gain
+    from parallel_robots.control.motion import robust_lyapunov
+
+    # K_p ≫ K_d²: scipy warned and returned an indefinite P; now one named error, no warning
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(InvalidInputError, match="no positive-definite Lyapunov matrix"):
+            robust_lyapunov(1e9 * np.eye(6), 40.0 * np.eye(6))
+        assert np.all(np.linalg.eigvalsh(robust_lyapunov(400.0 * np.eye(6), 40.0 * np.eye(6))) > 0)
+    # a badly scaled but positive diagonal gain is positive definite (was refused by a relative tolerance)
+    K = as_gain(np.diag([2e13, 2.0, 2.0, 2.0, 2.0, 2.0]), "M_d")
+    assert K[1, 1] == 2.0
+    # an error found by the controller at run time names the scenario file
+    scn = scenario_from_dict({"trajectory": {"duration": 0.01}, "controller": {"name": "task_robust_idc", "kp": 1e9}},
+                             source="r.toml")
+    with pytest.raises(ScenarioError, match=r"^r\.toml: Kp, Kd: the error dynamics"):
+        run_scenario(scn)

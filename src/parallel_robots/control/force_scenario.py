@@ -167,6 +167,8 @@ def validate_force_sections(f, merged, given):
 
 def _check_other_force_sections(f, merged, name, coords):
     """[tool], [force], [impedance], [wrench_sensors] and [actuators] of a force scenario."""
+    from .scenario import MAX_MAGNITUDE
+
     tl = merged.get("tool", {})
     if "offset" in tl:
         coords(tl["offset"], "tool.offset", 3, "m, in {B}")
@@ -191,9 +193,12 @@ def _check_other_force_sections(f, merged, name, coords):
             f.vector(im[k], f"impedance.{k}", 6, lo=0, lo_open=lo_open, scalar_ok=True, unit=unit)
     ws = merged.get("wrench_sensors", {})
     if "ft_noise" in ws:
-        f.vector(ws["ft_noise"], "wrench_sensors.ft_noise", 6, lo=0, scalar_ok=True, unit="N, N·m")
+        if np.any(f.vector(ws["ft_noise"], "wrench_sensors.ft_noise", 6, lo=0, scalar_ok=True, unit="N, N·m")
+                  > MAX_MAGNITUDE):
+            raise f.err("wrench_sensors.ft_noise", f"must be at most {MAX_MAGNITUDE:g} (N, N·m); "
+                                                   f"got {ws['ft_noise']!r}")
     if "load_cell_noise" in ws:
-        f.number(ws["load_cell_noise"], "wrench_sensors.load_cell_noise", lo=0, unit="N")
+        f.number(ws["load_cell_noise"], "wrench_sensors.load_cell_noise", lo=0, hi=MAX_MAGNITUDE, unit="N")
     for k in ("ft_bandwidth", "load_cell_bandwidth"):
         if k in ws:
             f.number(ws[k], f"wrench_sensors.{k}", lo=0, lo_open=True, finite=False, unit="rad/s")

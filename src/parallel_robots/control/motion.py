@@ -21,6 +21,7 @@ calibration error): the controller uses ``model`` for J, IK and the dynamic term
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -151,8 +152,16 @@ def robust_lyapunov(Kp, Kd, Q=None):
     A = np.block([[np.zeros((6, 6)), np.eye(6)], [-Kp, -Kd]])
     if Q is None:
         Q = np.block([[1e3 * np.eye(6), np.zeros((6, 6))], [np.zeros((6, 6)), np.eye(6)]])
-    P = solve_continuous_lyapunov(A.T, -Q)
-    return 0.5 * (P + P.T)
+    with warnings.catch_warnings():
+        # a badly scaled A (K_p ≫ K_d²) makes scipy warn that it perturbs the Sylvester operator; the
+        # result is checked below instead, so that the caller gets one named error or a valid P
+        warnings.simplefilter("ignore", RuntimeWarning)
+        P = solve_continuous_lyapunov(A.T, -Q)
+    P = 0.5 * (P + P.T)
+    if not np.all(np.isfinite(P)) or not np.min(np.linalg.eigvalsh(P)) > 0:
+        raise InvalidInputError("Kp, Kd: the error dynamics ë + K_d ė + K_p e = 0 has no positive-definite Lyapunov "
+                                "matrix P (AᵀP + PA = −Q): choose gains of a comparable scale (e.g. K_d ≈ 2√K_p)")
+    return P
 
 
 #: At most this many plant steps per control period (period / dt) in a run.

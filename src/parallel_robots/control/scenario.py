@@ -309,11 +309,12 @@ def validate_scenario(d, source: str = "<dict>") -> dict:
         if k == "seed":
             f.integer(v, "sensors.seed", lo=0)
         else:
-            f.number(v, f"sensors.{k}", lo=0, what="a finite number ≥ 0 (m, the encoder resolution; 0 = none)"
-                     if k == "quantization" else "a finite number ≥ 0 (a standard deviation; 0 = no noise)")
+            f.number(v, f"sensors.{k}", lo=0, hi=MAX_MAGNITUDE, what=f"a number in [0, {MAX_MAGNITUDE:g}] ("
+                     + ("m, the encoder resolution; 0 = none)" if k == "quantization" else
+                        "a standard deviation; 0 = no noise)"))
     mm = merged["mismatch"]
-    f.number(mm.get("payload", 1.0), "mismatch.payload", lo=0, lo_open=True, what="a finite number > 0 (the plant's "
-             "platform mass and inertia over the model's)")
+    f.number(mm.get("payload", 1.0), "mismatch.payload", lo=0, lo_open=True, hi=1e3, what="a number in (0, 1000] "
+             "(the plant's platform mass and inertia over the model's)")
     f.number(mm.get("geometry_error", 0.0), "mismatch.geometry_error", lo=0, hi=1.0,
              what="a number in [0, 1] (m, the standard deviation of the model's attachment-point errors)")
     f.integer(mm.get("seed", 0), "mismatch.seed", lo=0)
@@ -576,6 +577,15 @@ def run_scenario(scn: Scenario, *, controller=None, progress=None) -> tuple[Moti
     ----------
     Taghirad §6.2-6.5 (the controllers and topologies).
     """
+    try:
+        return _run_scenario(scn, controller=controller, progress=progress)
+    except ScenarioError:
+        raise
+    except InvalidInputError as exc:  # found by the controller's own checks: name the scenario file too
+        raise ScenarioError(f"{scn.source}: {' '.join(str(exc).split())}") from None
+
+
+def _run_scenario(scn, *, controller=None, progress=None):
     from .trajectories import check_trajectory
 
     c = dict(scn.data["controller"])

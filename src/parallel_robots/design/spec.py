@@ -182,6 +182,8 @@ LIMITS = {"requirements.resolution": (2, 50), "optimiser.maxiter": (1, 10_000), 
 _MAX_LEVELS = LIMITS["front.levels"][1]
 #: Bound on the magnitude of lengths in a spec, m.
 MAX_LENGTH = 1e3
+#: Bound on the masses in a spec, kg.
+MAX_MASS = 1e9
 
 
 def _quantity_range(k):
@@ -248,7 +250,7 @@ def spec_from_dict(d: dict, *, source: str = "<dict>") -> DesignSpec:
         raise f.err("requirements.torsion_range_deg", f"must be [lo, hi] in degrees, -180 ≤ lo ≤ hi ≤ 180; "
                                                       f"got {req['torsion_range_deg']!r}")
     tr = (math.radians(tr[0]), math.radians(tr[1]))
-    pm = f.number(req.get("payload_mass", 0.0), "requirements.payload_mass", lo=0, unit="kg")
+    pm = f.number(req.get("payload_mass", 0.0), "requirements.payload_mass", lo=0, hi=MAX_MASS, unit="kg")
     pc = f.vector(req.get("payload_com", [0.0, 0.0, 0.0]), "requirements.payload_com", 3, unit="m, in {B}")
     if np.any(np.abs(pc) > MAX_LENGTH):
         raise f.err("requirements.payload_com", f"must be 3 numbers of magnitude ≤ {MAX_LENGTH:g} (m, in {{B}}); "
@@ -273,7 +275,7 @@ def spec_from_dict(d: dict, *, source: str = "<dict>") -> DesignSpec:
         elif k == "stiffness":
             f.number(v, key, lo=0, lo_open=True, unit="N/m")
         elif k == "platform_mass":
-            f.number(v, key, lo=0, lo_open=True, unit="kg")
+            f.number(v, key, lo=0, lo_open=True, hi=MAX_MASS, unit="kg")
         elif k == "platform_com":
             f.vector(v, key, 3, unit="m, in {B}")
         elif k == "platform_inertia":
