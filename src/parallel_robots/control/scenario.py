@@ -73,7 +73,8 @@ from .force_scenario import FORCE_KEYS, force_summary_table, force_trajectory, r
 from .motion import CONTROLLERS, MotionControlResult, SensorNoise, run_motion_control
 
 __all__ = ["DEFAULT_SCENARIO", "SCENARIO_KEYS", "Scenario", "load_scenario", "scenario_from_dict",
-           "scenario_robot", "is_scenario_file", "build_trajectory", "run_scenario", "write_outputs", "summary_table"]
+           "scenario_robot", "is_scenario_file", "build_trajectory", "run_scenario", "write_outputs", "summary_table",
+           "validate_scenario", "MAX_CONTROL_SAMPLES", "MAX_SUBSTEPS", "MAX_MAGNITUDE"]
 
 DEFAULT_SCENARIO = {
     "name": "default",
