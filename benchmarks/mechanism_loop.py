@@ -84,8 +84,8 @@ def main():
                                                                          Kd=40.0), args.repeats)
         if name == "stewart-gough":
             traj = Trajectory(ref.t, ref.p, ref.R, ref.V, ref.A)
-            bmed, bmn = _median(lambda: control.run_motion_control(model, traj, controller="task_idc", Kp=400.0,
-                                                                   Kd=40.0), args.repeats)
+            bmed, bmn = _median(lambda model=model, traj=traj: control.run_motion_control(
+                model, traj, controller="task_idc", Kp=400.0, Kd=40.0), args.repeats)
             label = "SG compiled loop"
             ratio = med / bmed
             target = f"≤ 0.15 s: {'met' if med <= 0.15 else 'MISSED'}; ratio old/new {bmed / med:.2f}"
@@ -96,7 +96,8 @@ def main():
             bmn *= DURATION / BASE
             label = "Python loop ×20"
             ratio = bmed / med
-            target = f"≤ 0.15 s: {'met' if med <= 0.15 else 'MISSED'}; ≥ 10× Python: {'met' if ratio >= 10 else 'MISSED'}"
+            target = (f"≤ 0.15 s: {'met' if med <= 0.15 else 'MISSED'}; "
+                      f"≥ 10× Python: {'met' if ratio >= 10 else 'MISSED'}")
         print(f"{name:<16} {med:8.3f} s ({mn:.3f}) {label:>12} {bmed:7.3f} s {ratio:7.2f}  {target}")
 
 
