@@ -185,9 +185,9 @@ class ArchitectureBenchmarks:
                   baseline_name="Newton from 300 random starts", baseline_n=calls_all, baseline_poses_per_call=1,
                   checks={"modes_per_call": n_modes})
 
-        # all assembly modes of the 6-RUS: the 6-6 homotopy on the crank tips.  The level-1 start
-        # system depends on the crank tips, i.e. on q: "new q" clears the start-system cache before
-        # every call (each call pays level 1 + level 2), "repeated q" reuses it (level 2 only).
+        # all assembly modes of the 6-RUS: the 6-6 homotopy on the crank tips.  The start system
+        # depends on the crank tips, i.e. on q: "new q" clears the start-system cache before every
+        # call (each call pays the direct pass from the stored generic system), "repeated q" reuses it.
         # Baseline: Newton (the kernel behind forward_kinematics) from 300 random starts, deduplicated.
         from parallel_robots.architectures import _kernels as AKR
         from parallel_robots.kinematics import AssemblyStatus
@@ -230,7 +230,7 @@ class ArchitectureBenchmarks:
         st_rep = self._time(lambda: [A.forward_kinematics_all(hexa, Qh[k], seed=k, warn=False)
                                      for k in range(calls_all)], calls=calls_all)
         base = self._time(lambda: [hscan(Qh[k]) for k in range(calls_all)], calls=calls_all, base=True)
-        for label, key, st_ in (("new q: start system + tracking", "new", st_new),
+        for label, key, st_ in (("new q: direct pass from the generic system", "new", st_new),
                                 ("repeated q: cached start system", "rep", st_rep)):
             self._row(name=f"ARCH 6-RUS forward_kinematics_all ({label})", key=f"arch_rus_fk_all_{key}",
                       n=calls_all, poses_per_call=1, stats=st_, baseline=base,

@@ -279,9 +279,10 @@ def forward_kinematics_all(model, q, *, tol=1e-10, seed=None, max_attempts=3, wa
     points).  Each pose is kept only if the RUS loops close to ``tol`` and the 6-RUS IK of
     the pose, on the branch σ_i = sign(J_q,ii) of each limb in that mode, gives back q;
     the crank branch, joint-limit feasibility (not a filter), det J_x and the §4.5
-    measures are reported per mode.  Cost: the homotopy's level-1 start system depends on
-    the base points, i.e. on q: the first solve at a new crank configuration pays it (a
-    few tens of ms), a repeated q only the per-call tracking.  Same limits as the
+    measures are reported per mode.  Cost: the crank tips (the 6-6 "base") depend on q: the
+    first solve at a new crank configuration tracks the 40 stored generic paths in one direct
+    pass to that geometry (`kinematics.assembly_modes_of_points`), a repeated q only the
+    per-call tracking from the kept start system.  Same limits as the
     Stewart-Gough solver: status ``INCOMPLETE`` when paths still fail after the retries
     (the returned modes are verified, some may be missing).
 
