@@ -82,6 +82,10 @@ def is_architecture(model) -> bool:
 
 def _registered(model) -> bool:
     """A model of a family registered in `mechanism.registry` (other than Stewart-Gough)."""
+    from ..model.robot import ParallelRobot
+
+    if isinstance(model, ParallelRobot) or model is None:  # the common case, without importing the protocol layer
+        return False
     from ..mechanism.registry import family_of
 
     name, _entry = family_of(model)
