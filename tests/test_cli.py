@@ -61,8 +61,8 @@ def test_ik_then_fk_round_trip(capsys):
     code, out, _ = run(["fk", "--legs", legs, "--json"], capsys)
     f = json.loads(out)
     assert code == 0 and f["converged"] and f["residual"] <= 1e-12
-    np.testing.assert_allclose(f["position"], d["pose"]["position"], atol=1e-11)
-    np.testing.assert_allclose(f["rotation"], d["pose"]["rotation"], atol=1e-11)
+    np.testing.assert_allclose(f["pose"]["position"], d["pose"]["position"], atol=1e-11)
+    np.testing.assert_allclose(f["pose"]["rotation"], d["pose"]["rotation"], atol=1e-11)
 
 
 def test_euler_options_mean_the_book_convention(capsys):

@@ -8,6 +8,7 @@ scripts.  Bad input gives one line on stderr and exit status 2; no traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -21,12 +22,46 @@ from .exceptions import ParallelRobotsError
 
 __all__ = ["main", "build_parser"]
 
-EXIT_USAGE = 2
+EXIT_OK = 0
 EXIT_FAILURE = 1
+EXIT_USAGE = 2
+EXIT_ABORTED = 3
+EXIT_INTERRUPTED = 130
+
+#: The exit statuses of every command, one row per (status, commands, meaning): the README's
+#: "Exit status" table is rendered from it (`exit_status_table`) and tests check every row.
+EXIT_STATUS = (
+    (EXIT_OK, "every command", "success"),
+    (EXIT_FAILURE, "`ik`, `analyze`", "the pose is unreachable (stroke, joint cones, leg collision)"),
+    (EXIT_FAILURE, "`fk`", "no convergence from the guess, or the pose found is unreachable; with `--all`: no real "
+                           "pose, or some homotopy paths failed"),
+    (EXIT_FAILURE, "`forces`", "an actuator force or speed limit is exceeded, or the trajectory leaves the reachable "
+                               "poses"),
+    (EXIT_FAILURE, "`simulate`, `report`", "the simulation stopped early (the outputs are still written and say why)"),
+    (EXIT_FAILURE, "`compare`", "no controller completed the run"),
+    (EXIT_FAILURE, "`design`", "no evaluated design meets the spec (the outputs are still written)"),
+    (EXIT_USAGE, "every command", "bad input: an option, an input file, or an output file or folder that cannot be "
+                                  "used or is locked by another run; found before any computation, nothing written"),
+    (EXIT_ABORTED, "`simulate`, `workspace`, `design`, `forces`, `report`, `export`",
+     "the run could not finish: the Dask scheduler was lost, or the outputs could not be written (nothing "
+     "half-written is left; a sweep's finished chunks are kept for `--resume`)"),
+    (EXIT_INTERRUPTED, "every command", "interrupted (Ctrl-C); nothing half-written is left"),
+)
+
+
+def exit_status_table() -> str:
+    """`EXIT_STATUS` as the Markdown table of the README."""
+    rows = ["| status | command | meaning |", "|---:|---|---|"]
+    rows += [f"| {code} | {cmds} | {what} |" for code, cmds, what in EXIT_STATUS]
+    return "\n".join(rows)
 
 
 class CLIError(Exception):
-    """A user error reported as one line."""
+    """A user error reported as one line (exit status 2)."""
+
+
+class CLIAborted(Exception):
+    """A run that started but could not finish, reported as one line (exit status 3)."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -60,7 +95,7 @@ def _add_pose(p: argparse.ArgumentParser, what: str) -> None:
     o.add_argument("--euler", metavar="A,B,C", help="orientation as Euler angles in the sequence --seq, rad")
     o.add_argument("--quat", metavar="W,X,Y,Z", help="orientation as a unit quaternion, scalar first")
     o.add_argument("--matrix", metavar="R11,...,R33", help="orientation as a rotation matrix, 9 numbers row-major")
-    g.add_argument("--seq", default="xyz",
+    g.add_argument("--seq", default=None,
                    help="Euler sequence for --euler: scipy style (XYZ intrinsic, xyz extrinsic, any of the 12) "
                         "or a book name: pitch-roll-yaw, u-v-w, w-v-w, w-u-w (default xyz = pitch-roll-yaw)")
     g.add_argument("--degrees", action="store_true", help="angles of --rotvec/--euler in degrees")
@@ -172,21 +207,62 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+#: What each kind of input file is for (the hint when a file of one kind is given where another is expected).
+_FILE_KINDS = {"robot": "a robot file (ROBOT.toml: info, ik, fk, analyze, forces, workspace, export, report)",
+               "scenario": "a scenario file (SCENARIO.toml: simulate, compare, report)",
+               "design spec": "a design spec (SPEC.toml: design)"}
+
+
+def _file_kind(path) -> str | None:
+    """``"robot"``, ``"scenario"`` or ``"design spec"`` from a TOML file's top-level keys (None: unknown)."""
+    import tomllib
+
+    from .control.scenario import is_scenario_file
+
+    try:
+        with open(path, "rb") as fh:
+            keys = set(tomllib.load(fh))
+    except (OSError, ValueError):
+        return None
+    if "geometry" in keys or "architecture" in keys:
+        return "robot"
+    if keys & {"requirements", "variables", "budget"}:
+        return "design spec"
+    if keys and is_scenario_file(path):
+        return "scenario"
+    return None
+
+
+def _load(kind: str, path, loader):
+    """``loader(path)``; a file of another kind is named as such instead of a schema error (exit 2)."""
+    try:
+        return loader(path)
+    except (ParallelRobotsError, ValueError) as exc:
+        other = _file_kind(path)
+        if other is not None and other != kind:
+            raise CLIError(f"{path} is {_FILE_KINDS[other]}, not {_FILE_KINDS[kind]}") from None
+        raise exc from None
+
+
 def _robot(path):
     from .model import default_hexapod, load_robot
 
-    return default_hexapod() if path is None else load_robot(path)
+    return default_hexapod() if path is None else _load("robot", path, load_robot)
 
 
 def _pose(args, robot):
     from .spatial import euler, quaternion, so3
 
+    if args.seq is not None and args.euler is None:
+        raise CLIError(f"--seq {args.seq}: an Euler sequence needs --euler A,B,C (it is not used otherwise)")
+    if args.degrees and args.rotvec is None and args.euler is None:
+        raise CLIError("--degrees applies to --rotvec or --euler angles (it is not used otherwise)")
     p = robot.home_position.copy() if args.position is None else _floats(args.position, "--position", 3)
     if args.rotvec is not None:
         w = _floats(args.rotvec, "--rotvec", 3)
         R = so3.exp(np.radians(w) if args.degrees else w)
     elif args.euler is not None:
-        R = euler.euler_to_matrix(_floats(args.euler, "--euler", 3), args.seq, degrees=args.degrees)
+        R = euler.euler_to_matrix(_floats(args.euler, "--euler", 3), args.seq or "xyz", degrees=args.degrees)
     elif args.quat is not None:
         R = quaternion.matrix_from_quat(_floats(args.quat, "--quat", 4), scalar_first=True)
     elif args.matrix is not None:
@@ -345,23 +421,24 @@ def cmd_fk(args):
     ok = res.status == SolveStatus.CONVERGED
     rep = feasibility(robot, res.position, res.rotation)
     d = {
-        **_pose_json(res.position, res.rotation),
+        "pose": _pose_json(res.position, res.rotation),  # the shape of ik and analyze
         "converged": bool(ok),
         "status": res.status.name,
         "iterations": int(res.iterations),
         "residual": float(res.residual),
-        "feasible": bool(rep.feasible),
-        "violations": rep.violations(),
+        "feasible": bool(ok and rep.feasible),
+        "violations": rep.violations() if ok else [],
     }
+    code = EXIT_OK if ok and rep.feasible else EXIT_FAILURE  # like ik: an unreachable pose exits 1
     if args.json:
-        return d, (0 if ok else EXIT_FAILURE)
+        return d, code
     txt = [f"status: {res.status.name} after {res.iterations} iteration(s), relative residual {res.residual:.2e}"]
     if ok:
         txt += [_fmt_pose(res.position, res.rotation), "",
                 "feasible: yes" if rep.feasible else "feasible: NO\n  " + "\n  ".join(rep.violations())]
     else:
         txt.append("no solution found from this guess (try --position/--rotvec closer to the expected pose)")
-    return "\n".join(txt), (0 if ok else EXIT_FAILURE)
+    return "\n".join(txt), code
 
 
 def _fk_all(args, robot, legs):
@@ -477,11 +554,32 @@ def cmd_forces(args):
 
     if len(args.files) > 2:
         raise CLIError("forces takes at most two files: [ROBOT.toml] TRAJECTORY.csv")
+    from .kinematics import feasibility
+
     robot = _robot(args.files[0] if len(args.files) == 2 else None)
     traj = load_trajectory_csv(args.files[-1])
+    if args.output:
+        _check_output_file(args.output, args.overwrite)  # before the work, not after
+    reach = feasibility(robot, traj.p, traj.R)
+    if not np.all(reach.feasible):  # a result about the robot, like ik on an unreachable pose: exit 1
+        k = int(np.argmin(reach.feasible))
+        where = f"line {traj.lines[k]}" if traj.lines else f"sample {k + 1}"
+        why = f"{args.files[-1]}: {where} (t = {traj.t[k]:g} s): " + "; ".join(reach.violations((k,))[:3])
+        d = {"robot": robot.name, "trajectory": str(args.files[-1]), "samples": int(traj.t.size),
+             "reachable": False, "within_limits": False, "violations": [f"pose unreachable: {why}"],
+             "output": None}
+        msg = f"the trajectory leaves the reachable poses: {why}"
+        if args.json:
+            return d, EXIT_FAILURE, msg
+        return (f"robot: {robot.name}; trajectory: {args.files[-1]}\n\nreachable: NO\n  {why}\n"
+                "(no actuator forces: the trajectory leaves the robot's reachable poses)"), EXIT_FAILURE, msg
     rep = actuator_forces(robot, traj)
     if args.output:
-        write_actuator_csv(rep, args.output, overwrite=args.overwrite)
+        try:
+            write_actuator_csv(rep, args.output, overwrite=args.overwrite)
+        except FileExistsError:  # appeared while computing
+            raise CLIAborted(f"{args.output} appeared while computing; nothing was replaced "
+                             "(use --overwrite or another -o file)") from None
     code = 0 if rep.within_limits else EXIT_FAILURE
     d = {
         "robot": robot.name,
@@ -494,6 +592,7 @@ def cmd_forces(args):
         "peak_power": rep.peak_power.tolist(),
         "force_utilisation": rep.force_utilisation.tolist(),
         "speed_utilisation": rep.speed_utilisation.tolist(),
+        "reachable": True,
         "within_limits": rep.within_limits,
         "violations": rep.violations,
         "output": args.output,
@@ -539,46 +638,104 @@ class _Bar:
 def _scenario(path):
     from .control.scenario import load_scenario, scenario_from_dict
 
-    return scenario_from_dict({}, source="<embedded default>") if path is None else load_scenario(path)
+    if path is None:
+        return scenario_from_dict({}, source="<embedded default>")
+    return _load("scenario", path, load_scenario)
 
 
-def _new_dir(name: str, prefix: str = "sim") -> str:
-    """A folder name ``PREFIX-NAME`` (or ``PREFIX-NAME-N``) that does not exist yet."""
+def _new_dir(name: str, prefix: str = "sim", skip: int = 0) -> str:
+    """A folder name ``PREFIX-NAME`` (or ``PREFIX-NAME-N``) that does not exist yet (``skip``: pass over that many)."""
     from pathlib import Path
 
     base = Path(f"{prefix}-{name}")
     cand, i = base, 2
-    while cand.exists():
+    while cand.exists() or skip > 0:
+        if not cand.exists():
+            skip -= 1
         cand = Path(f"{base}-{i}")
         i += 1
     return str(cand)
 
 
+#: The arguments of the running command (named in the lock of an output folder).
+_ARGV: list[str] = []
+
+
+def _check_output_file(path, overwrite: bool) -> None:
+    """``-o FILE`` usable (not a folder, its folder writable, no file replaced without --overwrite): else exit 2."""
+    from ._files import OutputError, check_output_file
+
+    try:
+        check_output_file(path, overwrite=overwrite)
+    except OutputError as exc:
+        raise CLIError(str(exc)) from None
+
+
+def _output_folder(path, *, default=None, **kw):
+    """The locked `OutputFolder` of ``-o OUTDIR``, checked before any computation (problems: exit 2).
+
+    ``default`` (a callable of an index giving a folder name) replaces a missing ``path``: a
+    default folder locked by a concurrent run is passed over for the next name.
+    """
+    from ._files import OutputBusyError, OutputError, OutputFolder
+
+    kw.setdefault("command", " ".join(["parallel-robots", *_ARGV]))
+    for attempt in range(1 if path is not None else 20):
+        of = OutputFolder(path if path is not None else default(attempt), **kw)
+        try:
+            return of.__enter__()
+        except OutputBusyError as exc:
+            if path is not None or attempt == 19:
+                raise CLIError(str(exc)) from None
+        except OutputError as exc:
+            raise CLIError(str(exc)) from None
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _dask_lost(exc: BaseException) -> bool:
+    """Whether an exception means that the Dask scheduler or its connection was lost."""
+    seen = 0
+    while exc is not None and seen < 10:
+        text = f"{type(exc).__name__}: {exc}"
+        if any(k in text for k in ("Cancelled", "CommClosed", "StreamClosed", "scheduler", "Scheduler")) \
+                or isinstance(exc, ConnectionError | TimeoutError):
+            return True
+        exc = exc.__cause__ or exc.__context__
+        seen += 1
+    return False
+
+
+#: The files of a ``simulate`` output folder (motion or force scenario; ``summary.json`` marks a complete set).
+SIMULATE_FILES = ("timeseries.csv", "timeseries.npz", "summary.json", "tracking_error.png", "actuator_forces.png",
+                  "force_tracking.png", "force_motion.png", "impedance.png", "report.html")
+
+
 def cmd_simulate(args):
-    from pathlib import Path
 
     from .control.scenario import run_scenario, summary_table, write_outputs
 
     scn = _scenario(args.scenario)
-    outdir = args.output or _new_dir(scn.name)
-    report_path = None if args.no_report else Path(outdir) / "report.html"
-    if report_path is not None and report_path.exists() and not args.overwrite:  # before the run, not after
-        raise CLIError(f"{outdir}: report.html exists; use --overwrite, --no-report or another -o folder")
-    bar = _Bar(f"simulating {scn.name}", sys.stderr.isatty() or os.environ.get("PARALLEL_ROBOTS_PROGRESS") == "1")
-    if bar.enabled:
-        sys.stderr.write("preparing (the first run compiles the numerical kernels; later runs start at once)\n")
-        sys.stderr.flush()
-    res, settings = run_scenario(scn, controller=args.controller, progress=bar)
-    try:
-        paths = write_outputs(res, settings, outdir, overwrite=args.overwrite)
-        if report_path is not None:
+    # the output folder first: usable, nothing replaced without --overwrite, locked against a concurrent run
+    of = _output_folder(args.output, default=lambda k: _new_dir(scn.name, skip=k), names=SIMULATE_FILES,
+                        overwrite=args.overwrite, marker="summary.json")
+    outdir = str(of.path)
+    with of:
+        bar = _Bar(f"simulating {scn.name}",
+                   sys.stderr.isatty() or os.environ.get("PARALLEL_ROBOTS_PROGRESS") == "1")
+        if bar.enabled:
+            sys.stderr.write("preparing (the first run compiles the numerical kernels; later runs start at once)\n")
+            sys.stderr.flush()
+        res, settings = run_scenario(scn, controller=args.controller, progress=bar)
+        # written into the hidden staging folder, then moved into place at once (summary.json last)
+        paths = write_outputs(res, settings, of.staging, overwrite=True)
+        if not args.no_report:
             from .control.scenario import scenario_robot
             from .report import build_report, write_report
 
-            paths.append(write_report(build_report(scenario_robot(scn), res, settings=settings), report_path,
-                                      overwrite=args.overwrite))
-    except FileExistsError as exc:
-        raise CLIError(str(exc)) from None
+            paths.append(write_report(build_report(scenario_robot(scn), res, settings=settings),
+                                      of.staging / "report.html", overwrite=True))
+        of.commit()
+    paths = [of.path / p.name for p in paths]
     code = 0 if res.status.name == "COMPLETED" else EXIT_FAILURE
     d = {"settings": settings, "status": res.status.name, "message": res.message, "metrics": res.metrics,
          "outputs": [str(p) for p in paths]}
@@ -617,12 +774,9 @@ def cmd_report(args):
 
     robot_path, scn_path = _report_files(args.files)
     out = Path(args.output)
-    if out.suffix.lower() not in (".html", ".htm"):
+    if out.suffix.lower() not in (".html", ".htm") and not out.is_dir():
         raise CLIError(f"-o {args.output}: the report is an HTML file; give a name ending in .html")
-    if out.exists() and not args.overwrite:
-        raise CLIError(f"{out} exists; use --overwrite or another -o file")
-    if not out.parent.is_dir():
-        raise CLIError(f"-o {args.output}: folder {out.parent} does not exist")
+    _check_output_file(out, args.overwrite)
     max_frames = DEFAULT_MAX_FRAMES if args.max_frames is None else args.max_frames
     if not 2 <= max_frames <= 100000:
         raise CLIError(f"--max-frames must be between 2 and 100000; got {max_frames}")
@@ -641,8 +795,9 @@ def cmd_report(args):
     rep = build_report(robot, res, settings=settings, max_frames=max_frames)
     try:
         write_report(rep, out, overwrite=args.overwrite)
-    except FileExistsError as exc:
-        raise CLIError(str(exc)) from None
+    except FileExistsError:  # appeared while computing
+        raise CLIAborted(f"{out} appeared while computing; nothing was replaced (use --overwrite or another "
+                         "-o file)") from None
     code = 0 if res is None or res.status.name == "COMPLETED" else EXIT_FAILURE
     d = {"output": str(out), "bytes": rep.sizes["total"], "sections": list(rep.sections),
          "animation_frames": rep.animation_frames, "robot": robot.name,
@@ -672,9 +827,12 @@ def cmd_compare(args):
         rows.append((name if res.status.name == "COMPLETED" else f"{name} ({res.message})", res.metrics))
         d[name] = {"status": res.status.name, "message": res.message, "metrics": res.metrics}
         bar((i + 1) / len(names))
+    ok = any(v["status"] == "COMPLETED" for v in d.values())
+    code, msg = (EXIT_OK, None) if ok else (EXIT_FAILURE, "no controller completed the run (see the table)")
     if args.json:
-        return d
-    return f"scenario: {scn.name} ({scn.source}); each controller with its default gains\n\n" + summary_table(rows)
+        return d, code, msg
+    return (f"scenario: {scn.name} ({scn.source}); each controller with its default gains\n\n"
+            + summary_table(rows)), code, msg
 
 
 def cmd_workspace(args):
@@ -684,6 +842,9 @@ def cmd_workspace(args):
     from .workspace import StaticLoad, orientation_set, position_workspace
 
     robot = _robot(args.robot)
+    if args.position is not None:
+        raise CLIError("workspace: --position is not used (the sweep covers every position of the grid); "
+                       "give only orientation options")
     if (ac := _arch(robot)) is not None:
         return ac.workspace(robot, args, ac.pose_of(args, robot, _pose, CLIError), CLIError)
     _, R = _pose(args, robot)
@@ -691,6 +852,9 @@ def cmd_workspace(args):
         raise CLIError(f"--resolution must be between 2 and 400 cells per axis; got {args.resolution}")
     if args.kind == "constant" and (args.tilt or args.torsion):
         raise CLIError("--tilt/--torsion define the orientation set of --kind reachable or dexterous")
+    if args.kind != "constant" and not (args.tilt or args.torsion):
+        raise CLIError(f"--kind {args.kind} needs an orientation set: --tilt DEG and/or --torsion DEG above 0 "
+                       "(without one it is the constant-orientation workspace)")
     if not (0 <= args.tilt < 90 and 0 <= args.torsion < 180):
         raise CLIError(f"--tilt must be in [0, 90) and --torsion in [0, 180) degrees; got {args.tilt}, {args.torsion}")
     if args.chunk_size is not None and args.chunk_size < 1:
@@ -707,35 +871,80 @@ def cmd_workspace(args):
         Rs = orientation_set(tilt, (-tors, tors), n_azimuth=8 if tilt else 1, n_tilt=2 if tilt else 1,
                              n_torsion=3 if tors else 1, R0=R)
     out = Path(args.output) if args.output else None
-    targets = []
-    if out is not None:
-        targets = [out / "workspace.npz", out / "workspace.png"] + (
-            [out / "maps.npz", out / "maps.csv", out / "maps.png"] if args.maps else [])
-        if any(t.exists() for t in targets) and not (args.overwrite or args.resume):
-            raise CLIError(f"{out}: workspace/maps files exist; use --overwrite, --resume or another -o folder")
-        sweep_dir = out / "sweep"
-        if sweep_dir.exists() and not args.resume:
-            if not args.overwrite:
-                raise CLIError(f"{sweep_dir} holds a sweep; pass --resume to continue it or --overwrite to redo it")
-            import shutil
+    of = None
+    if out is not None:  # checked and locked before any computation
+        from ._files import sweep_temporaries
 
-            shutil.rmtree(sweep_dir)
+        names = ["workspace.npz", "workspace.png"] + (["maps.npz", "maps.csv", "maps.png"] if args.maps else [])
+        of = _output_folder(out, names=names, overwrite=args.overwrite or args.resume, marker="workspace.npz")
+        try:
+            sweep_dir = out / "sweep"
+            if sweep_dir.is_dir():
+                sweep_temporaries(sweep_dir)  # a killed run's half-written chunk or manifest (we hold the lock)
+                if not any(sweep_dir.iterdir()):  # killed before its manifest was written: nothing to resume
+                    sweep_dir.rmdir()
+            if sweep_dir.exists() and not args.resume:
+                if not args.overwrite:
+                    raise CLIError(f"{sweep_dir} holds a sweep; pass --resume to continue it or --overwrite to "
+                                   "redo it")
+                import shutil
+
+                shutil.rmtree(sweep_dir)
+            of.ensure_folder()  # the sweep's chunks go straight into OUTDIR/sweep (they survive a kill)
+        except BaseException:
+            of.__exit__(None, None, None)
+            raise
+    with of if of is not None else contextlib.nullcontext():
+        ws = _workspace_sweep(args, robot, Rs, load, out, position_workspace, get_executor)
+        return _workspace_outputs(args, robot, R, Rs, ws, load, of)
+
+
+def _workspace_sweep(args, robot, Rs, load, out, position_workspace, get_executor):
+    """The sweep of ``workspace``; a lost Dask scheduler is one line (exit 3) naming what is kept."""
     bar = _Bar(f"workspace {args.kind} {args.resolution}³", sys.stderr.isatty()
                or os.environ.get("PARALLEL_ROBOTS_PROGRESS") == "1")
     ex = get_executor(args.scheduler)
     try:
-        ws = position_workspace(robot, Rs, kind=args.kind, resolution=args.resolution,
-                                singularity_margin=args.singularity_margin, load=load, executor=ex,
-                                chunk_size=args.chunk_size, output_dir=None if out is None else out / "sweep",
-                                resume=args.resume, progress=bar)
+        return position_workspace(robot, Rs, kind=args.kind, resolution=args.resolution,
+                                  singularity_margin=args.singularity_margin, load=load, executor=ex,
+                                  chunk_size=args.chunk_size, output_dir=None if out is None else out / "sweep",
+                                  resume=args.resume, progress=bar)
+    except Exception as exc:
+        from .workspace.sweep import SweepInterruptedError
+
+        if isinstance(exc, SweepInterruptedError) or (args.scheduler and _dask_lost(exc)):
+            what = "the Dask scheduler was lost" if args.scheduler else "the executor failed"
+            if isinstance(exc, SweepInterruptedError):
+                what += f" after {exc.done} of {exc.n_chunks} chunks"
+            kept = (f"the finished chunks are kept in {out / 'sweep'}: run the same command with --resume "
+                    "(without --scheduler to continue locally)" if out is not None else
+                    "nothing was kept: with -o OUTDIR a sweep keeps its finished chunks for --resume")
+            raise CLIAborted(f"{what}; {kept}") from None
+        raise
     finally:
+        _close_quietly(ex)
+
+
+def _close_quietly(ex) -> None:
+    """Close an executor; a client whose scheduler is gone may fail to close (that must not hide the error)."""
+    try:
         ex.close()
+    except Exception:  # noqa: BLE001 - the scheduler is gone: nothing left to release
+        pass
+
+
+def _workspace_outputs(args, robot, R, Rs, ws, load, of):
+    out = None if of is None else of.path
     counts = ws.boundary_constraints(robot)
     total = sum(counts.values()) or 1
     limits = [(k, v / total) for k, v in counts.items()]
     outputs = []
-    if out is not None:
+    if of is not None:
         from ._files import atomic_write
+
+        stage = of.staging
+        targets = [stage / "workspace.npz", stage / "workspace.png"] + (
+            [stage / "maps.npz", stage / "maps.csv", stage / "maps.png"] if args.maps else [])
 
         def npz(fh):
             np.savez(fh, x=ws.axes[0], y=ws.axes[1], z=ws.axes[2], feasible=ws.feasible, codes=ws.codes,
@@ -769,8 +978,9 @@ def cmd_workspace(args):
 
             m = workspace_maps(robot, R, plane="xy", bounds=ws.bounds[:2], resolution=min(args.resolution, 120),
                                load=load, singularity_margin=args.singularity_margin)
-            save_maps(m, out, overwrite=True)
-        outputs = [str(t) for t in targets]
+            save_maps(m, stage, overwrite=True)
+        of.commit()
+        outputs = [str(out / t.name) for t in targets]
     d = {"robot": robot.name, "kind": ws.kind, "rotation": R.tolist(), "n_orientations": int(Rs.shape[0]),
          "resolution": args.resolution, "volume_m3": ws.volume, "volume_error_m3": ws.volume_error,
          "truncated": bool(ws.truncated), "limiting_constraints": {k: v for k, v in limits}, "outputs": outputs}
@@ -788,25 +998,31 @@ def cmd_workspace(args):
 
 
 def cmd_design(args):
-    from pathlib import Path
-
     from .design import load_spec, optimise_design, summary_table, write_design_report
     from .executors import get_executor
 
-    spec = load_spec(args.spec)
-    out = args.output or _new_dir(spec.name, "design")
-    if Path(out).is_dir() and any(Path(out).iterdir()) and not args.overwrite:
-        raise CLIError(f"{out} is not empty; use --overwrite or another -o folder")  # before hours of work
-    bar = _Bar(f"design {spec.name}", sys.stderr.isatty() or os.environ.get("PARALLEL_ROBOTS_PROGRESS") == "1")
-    ex = get_executor(args.scheduler)
-    try:
-        res = optimise_design(spec, executor=ex, progress=bar)
-    finally:
-        ex.close()
-    try:
-        files = write_design_report(res, out, overwrite=args.overwrite)
-    except FileExistsError as e:
-        raise CLIError(str(e)) from None
+    spec = _load("design spec", args.spec, load_spec)
+    # before hours of work: the folder is usable, holds no earlier design (unless --overwrite), and is locked
+    of = _output_folder(args.output, default=lambda k: _new_dir(spec.name, "design", skip=k),
+                        names=("best.toml", "summary.json", "summary.txt", "pareto.png"),
+                        patterns=("pareto-*.toml",), overwrite=args.overwrite, marker="summary.json")
+    out = str(of.path)
+    with of:
+        bar = _Bar(f"design {spec.name}",
+                   sys.stderr.isatty() or os.environ.get("PARALLEL_ROBOTS_PROGRESS") == "1")
+        ex = get_executor(args.scheduler)
+        try:
+            res = optimise_design(spec, executor=ex, progress=bar)
+        except Exception as exc:
+            if args.scheduler and _dask_lost(exc):
+                raise CLIAborted(f"the Dask scheduler was lost; nothing was written to {out} (a design run does "
+                                 "not resume): run it again") from None
+            raise
+        finally:
+            _close_quietly(ex)
+        # into the staging folder, then moved into place at once (summary.json, which marks a complete set, last)
+        write_design_report(res, of.staging, overwrite=True)
+        files = of.commit()
     code = 0 if res.best.feasible else EXIT_FAILURE
     d = {"spec": spec.name, "n_evaluations": len(res.evaluations),
          "n_feasible": sum(e.feasible for e in res.evaluations), "best": res.best.to_dict(),
@@ -833,13 +1049,23 @@ def cmd_export(args):
     from .mujoco_io import export_mjcf
 
     robot = _robot(args.robot)
+    if _arch(robot) is not None or robot.limb.actuation != "prismatic":
+        kind = getattr(robot, "architecture", None) or f"{robot.limb_type} legs"
+        raise CLIError(f"export mjcf: {args.robot} is a {kind} robot; only Stewart-Gough robots with prismatic "
+                       "(UPS/SPS) legs can be exported to MuJoCo")
     if not (args.timestep > 0 and math.isfinite(args.timestep)):
         raise CLIError(f"--timestep must be a positive number of seconds; got {args.timestep!r}")
+    if args.output:
+        _check_output_file(args.output, args.overwrite)
     try:
         xml = export_mjcf(robot, args.output, timestep=args.timestep, integrator=args.integrator,
                           stroke_limits=not args.no_stroke_limits, overwrite=args.overwrite)
     except FileExistsError:
         raise CLIError(f"{args.output} exists; pass --overwrite to replace it") from None
+    except OSError as exc:  # the temporary file's name is no business of the user's
+        from ._files import OutputError
+
+        raise OutputError(f"cannot write {args.output}: {exc.strerror or type(exc).__name__}") from None
     if args.output:
         return f"MJCF of {robot.name!r} written to {args.output}"
     return xml.rstrip("\n")
@@ -886,18 +1112,22 @@ def _join_negative_values(argv: list[str]) -> list[str]:
 def main(argv=None) -> int:
     """Entry point of the ``parallel-robots`` console script."""
     parser = build_parser()
-    argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
+    argv = _join_negative_values([str(a) for a in (sys.argv[1:] if argv is None else argv)])
+    _ARGV[:] = argv
     try:
         args = parser.parse_args(argv)
         out = COMMANDS[args.command](args)
-        code = 0
+        code, msg = EXIT_OK, None
         if isinstance(out, tuple):
-            out, code = out
+            out, code, *rest = out
+            msg = rest[0] if rest else None
         if args.json:
             print(json.dumps(out, indent=2, allow_nan=False))
         else:
             print(out)
-        if code and args.command in ("ik", "analyze"):
+        if code and msg:
+            print(f"parallel-robots: error: {msg}", file=sys.stderr)
+        elif code and args.command in ("ik", "analyze"):
             print("parallel-robots: error: the pose is unreachable: " + "; ".join(out["violations"][:3] if
                   isinstance(out, dict) else _violations_of(args)), file=sys.stderr)
         elif code and args.command == "forces":
@@ -918,22 +1148,35 @@ def main(argv=None) -> int:
                   else "parallel-robots: error: some homotopy paths failed (the list may be incomplete)",
                   file=sys.stderr)
         elif code and args.command == "fk":
-            print("parallel-robots: error: forward kinematics did not converge from this guess", file=sys.stderr)
+            conv = out["converged"] if isinstance(out, dict) else "feasible: NO" in out
+            print("parallel-robots: error: " + ("the pose with these leg lengths is unreachable: " + "; ".join(
+                  (out["violations"] if isinstance(out, dict) else _fk_violations(out))[:3]) if conv else
+                  "forward kinematics did not converge from this guess"), file=sys.stderr)
         return code
     except CLIError as exc:
         print(f"parallel-robots: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except (ParallelRobotsError, ValueError, OSError) as exc:
-        if isinstance(exc, BrokenPipeError):
-            return 0
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        print(f"parallel-robots: error: {msg}", file=sys.stderr)
-        return EXIT_USAGE
+    except CLIAborted as exc:
+        print(f"parallel-robots: error: {exc}", file=sys.stderr)
+        return EXIT_ABORTED
     except BrokenPipeError:  # output piped into `head` etc.
         return 0
+    except (ParallelRobotsError, ValueError, OSError) as exc:
+        from ._files import OutputError
+
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        print(f"parallel-robots: error: {msg}", file=sys.stderr)
+        # an output that could not be written after the work was done: the run could not finish
+        return EXIT_ABORTED if isinstance(exc, OutputError) else EXIT_USAGE
     except KeyboardInterrupt:
         print("parallel-robots: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
+
+
+def _fk_violations(text: str) -> list[str]:
+    """The violation lines under "feasible: NO" of ``fk``'s text output."""
+    tail = text.split("feasible: NO", 1)[-1]
+    return [ln.strip() for ln in tail.splitlines() if ln.strip()]
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -96,7 +96,7 @@ def test_simulate_writes_report_html_unless_told_not_to(tmp_path, short_scenario
     # a second run without --overwrite refuses before simulating, and leaves the report alone
     before = (out / "report.html").stat().st_mtime_ns
     code, _, err = run(["simulate", short_scenario, "-o", out], capsys)
-    assert code == 2 and "report.html exists" in err
+    assert code == 2 and "report.html" in err and "exist" in err
     assert (out / "report.html").stat().st_mtime_ns == before
     out2 = tmp_path / "sim2"
     code, txt, _ = run(["simulate", short_scenario, "-o", out2, "--no-report", "--json"], capsys)

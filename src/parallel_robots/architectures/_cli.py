@@ -88,17 +88,21 @@ def fk(robot, args, q, guess):
         warnings.simplefilter("ignore")
         res = forward_kinematics(robot, q, guess=guess, tol=args.tol, max_iter=args.max_iter)
     ok = bool(res.converged)
-    d = {**(_pose_json(res.pose)), "converged": ok, "status": res.status.name, "iterations": res.iterations,
-         "residual": res.residual}
+    check = inverse_kinematics(robot, res.pose) if ok else None
+    feasible = bool(ok and check.within_limits)
+    d = {"pose": _pose_json(res.pose), "converged": ok, "status": res.status.name, "iterations": res.iterations,
+         "residual": res.residual, "feasible": feasible, "violations": list(check.violations) if ok else []}
+    code = 0 if feasible else 1  # like ik: an unreachable pose exits 1
     if isinstance(robot, PlanarRPR | SphericalRUS):
         from . import forward_kinematics_all
 
         d["all_assembly_modes"] = forward_kinematics_all(robot, q).tolist()
     if args.json:
-        return d, (0 if ok else 1)
+        return d, code
     txt = [f"status: {res.status.name} after {res.iterations} iteration(s), residual {res.residual:.2e}"]
     if ok:
         txt.append(f"pose: {_pose_json(res.pose)}")
+        txt.append("feasible: yes" if feasible else "feasible: NO\n  " + "\n  ".join(check.violations))
     if "all_assembly_modes" in d:
         what = "[x, y, φ]" if isinstance(robot, PlanarRPR) else "(rotation vectors, rad)"
         txt.append(f"all assembly modes {what} ({len(d['all_assembly_modes'])}):")
@@ -108,7 +112,7 @@ def fk(robot, args, q, guess):
             from ..spatial import so3
 
             txt += [f"  {np.round(so3.log(np.array(x)), 6).tolist()}" for x in d["all_assembly_modes"]]
-    return "\n".join(txt), (0 if ok else 1)
+    return "\n".join(txt), code
 
 
 def fk_all_rus(robot, args, q):
@@ -214,9 +218,7 @@ def _limit_names(robot, ws):
 
 def workspace(robot, args, pose, error):
     """``parallel-robots workspace`` for the 6-RUS (x-y-z grid) and the 3-RPR (x-y grid)."""
-    from pathlib import Path
-
-    from .._files import atomic_write
+    from .._files import OutputError, OutputFolder, atomic_write
     from . import constant_orientation_workspace
 
     if isinstance(robot, SphericalRUS):
@@ -224,7 +226,29 @@ def workspace(robot, args, pose, error):
                     "implemented); use analyze at given orientations")
     if not (2 <= args.resolution <= 400):
         raise error(f"--resolution must be between 2 and 400 cells per axis; got {args.resolution}")
+    for opt, given in (("--kind", args.kind != "constant"), ("--tilt", args.tilt), ("--torsion", args.torsion),
+                       ("--payload", args.payload is not None), ("--maps", args.maps),
+                       ("--scheduler", args.scheduler), ("--resume", args.resume),
+                       ("--chunk-size", args.chunk_size is not None)):
+        if given:
+            raise error(f"workspace {opt}: not available for the {robot.architecture} (only the constant-"
+                        "orientation workspace on one grid is)")
     planar = isinstance(robot, PlanarRPR)
+    of = None
+    if args.output:  # checked and locked before the sweep; written into a staging folder, moved in at the end
+        try:
+            of = OutputFolder(args.output, names=["workspace.npz", "workspace.png"], overwrite=args.overwrite,
+                              marker="workspace.npz").__enter__()
+        except OutputError as e:
+            raise error(str(e)) from None
+    try:
+        return _workspace(robot, args, pose, planar, of, atomic_write, constant_orientation_workspace)
+    finally:
+        if of is not None:
+            of.__exit__(None, None, None)
+
+
+def _workspace(robot, args, pose, planar, of, atomic_write, constant_orientation_workspace):
     orientation = float(pose[2]) if planar else pose[1]
     ws = constant_orientation_workspace(robot, orientation, resolution=args.resolution,
                                         singularity_margin=args.singularity_margin)
@@ -234,12 +258,9 @@ def workspace(robot, args, pose, error):
     size = ws.area if planar else ws.volume
     err = ws.area_error if planar else ws.volume_error
     outputs = []
-    if args.output:
-        out = Path(args.output)
-        out.mkdir(parents=True, exist_ok=True)
-        targets = [out / "workspace.npz", out / "workspace.png"]
-        if any(t.exists() for t in targets) and not args.overwrite:
-            raise error(f"{out}: workspace.npz/png exist; use --overwrite or another -o folder")
+    if of is not None:
+        out = of.path
+        targets = [of.staging / "workspace.npz", of.staging / "workspace.png"]
         names = ("x", "y", "z")
 
         def npz(fh):
@@ -282,7 +303,8 @@ def workspace(robot, args, pose, error):
         fig.tight_layout()
         atomic_write(targets[1], lambda fh: fig.savefig(fh, format="png", dpi=90))
         plt.close(fig)
-        outputs = [str(t) for t in targets]
+        of.commit()
+        outputs = [str(out / t.name) for t in targets]
     unit = "m²" if planar else "m³"
     d = {"robot": robot.name, "architecture": robot.architecture, "resolution": args.resolution,
          ("area_m2" if planar else "volume_m3"): size, ("area_error_m2" if planar else "volume_error_m3"): err,

@@ -30,11 +30,40 @@ from pathlib import Path
 
 import numpy as np
 
-from .._files import atomic_write
-from ..exceptions import InvalidInputError
+from .._files import atomic_write, is_temporary
+from ..exceptions import InvalidInputError, ParallelRobotsError
 from . import _kernels as K
 
-__all__ = ["GridTask", "run_grid_sweep", "auto_chunk_size", "SWEEP_FORMAT", "DEFAULT_CHUNK"]
+__all__ = ["GridTask", "run_grid_sweep", "auto_chunk_size", "SWEEP_FORMAT", "DEFAULT_CHUNK", "SweepInterruptedError"]
+
+
+class SweepInterruptedError(ParallelRobotsError, RuntimeError):
+    """The executor failed mid-sweep (a lost Dask scheduler or connection); says how many chunks are kept.
+
+    Attributes
+    ----------
+    done, n_chunks : int
+        Chunks finished (and, with an output directory, written) and chunks in all.
+    output_dir : pathlib.Path or None
+        Where the finished chunks are (``resume=True`` there continues the sweep).
+    """
+
+    def __init__(self, message: str, done: int, n_chunks: int, output_dir):
+        super().__init__(message)
+        self.done, self.n_chunks, self.output_dir = done, n_chunks, output_dir
+
+
+def _executor_lost(exc: BaseException) -> bool:
+    """Whether ``exc`` comes from the executor's machinery (cancelled futures, a closed connection), not a task."""
+    for _ in range(10):
+        if exc is None:
+            return False
+        text = f"{type(exc).__name__}: {exc}"
+        if any(k in text for k in ("CancelledError", "Cancelled", "CommClosedError", "StreamClosedError")) \
+                or isinstance(exc, ConnectionError | TimeoutError):
+            return True
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 #: Version tag of the manifest and chunk layout (part of the fingerprint).
 SWEEP_FORMAT = "parallel-robots-sweep/2"
@@ -268,7 +297,7 @@ def _prepare_dir(out: Path, manifest: dict, resume: bool) -> None:
     if out.exists():
         if not out.is_dir():
             raise InvalidInputError(f"output directory {out} is a file")
-        if any(out.iterdir()):
+        if any(not is_temporary(f.name) for f in out.iterdir()):  # a run killed while writing leaves only those
             raise InvalidInputError(f"output directory {out} is not empty and holds no sweep manifest; "
                                     "choose an empty or new directory")
     out.mkdir(parents=True, exist_ok=True)
@@ -395,18 +424,29 @@ def run_grid_sweep(task: GridTask, *, executor=None, chunk_size=None, output_dir
     if progress is not None:
         progress(done / len(parts))
     fn = partial(_run_chunk, task, ex.parallel_kernels, compact=ex.moves_results)
-    for j, res in ex.as_completed(fn, [parts[c] for c in todo]):
-        c = todo[j]
-        if isinstance(res, _Runs) and out is None:  # expanded straight into the grid arrays
-            start, _, group, step = parts[c]
-            K.place_runs(res.starts, res.n, *res.values, start, group, step, codes, index, orient)
-        else:
-            if isinstance(res, _Runs):
-                res = res.decode()
-            if out is not None:
-                _write_chunk(_chunk_path(out, c), c, parts[c], res)
-            lay.place((codes, index, orient), c, res)
-        done += 1
-        if progress is not None:
-            progress(done / len(parts))
+    try:
+        for item in ex.as_completed(fn, [parts[c] for c in todo]):
+            if isinstance(item, BaseException):  # distributed yields a cancelled future's error instead of a pair
+                raise item
+            j, res = item
+            c = todo[j]
+            if isinstance(res, _Runs) and out is None:  # expanded straight into the grid arrays
+                start, _, group, step = parts[c]
+                K.place_runs(res.starts, res.n, *res.values, start, group, step, codes, index, orient)
+            else:
+                if isinstance(res, _Runs):
+                    res = res.decode()
+                if out is not None:
+                    _write_chunk(_chunk_path(out, c), c, parts[c], res)
+                lay.place((codes, index, orient), c, res)
+            done += 1
+            if progress is not None:
+                progress(done / len(parts))
+    except Exception as exc:
+        if not _executor_lost(exc):
+            raise
+        kept = (f"the {done} finished chunks are kept in {out}" if out is not None else "nothing was kept "
+                "(no output directory)")
+        raise SweepInterruptedError(f"the executor was lost after {done} of {len(parts)} chunks "
+                                    f"({type(exc).__name__}); {kept}", done, len(parts), out) from exc
     return codes, index, orient, len(todo)
