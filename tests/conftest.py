@@ -182,7 +182,7 @@ def dask_client():
     for _ in range(3):
         try:
             cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                               dashboard_address=None)
+                                               dashboard_address=":0")
         except Exception as exc:  # noqa: BLE001 - retried, then re-raised
             last = exc
             continue

@@ -895,7 +895,8 @@ def cmd_workspace(args):
             of.__exit__(None, None, None)
             raise
     with of if of is not None else contextlib.nullcontext():
-        ws = _workspace_sweep(args, robot, Rs, load, out, position_workspace, get_executor)
+        with _quiet_dask_logs(bool(args.scheduler)):
+            ws = _workspace_sweep(args, robot, Rs, load, out, position_workspace, get_executor)
         return _workspace_outputs(args, robot, R, Rs, ws, load, of)
 
 
@@ -923,6 +924,29 @@ def _workspace_sweep(args, robot, Rs, load, out, position_workspace, get_executo
         raise
     finally:
         _close_quietly(ex)
+
+
+@contextlib.contextmanager
+def _quiet_dask_logs(active: bool):
+    """Keep distributed's and tornado's log records (tracebacks of a lost scheduler) off stderr: the CLI
+    reports what happened in one line."""
+    import logging
+
+    if active:
+        try:
+            import distributed  # noqa: F401 - its import configures the loggers (their levels are set below)
+        except ImportError:
+            active = False  # get_executor reports it
+    prefixes = ("distributed", "tornado", "asyncio")
+    names = [n for n in (*prefixes, *logging.root.manager.loggerDict) if n.split(".")[0] in prefixes] if active else []
+    old = {n: logging.getLogger(n).level for n in names}  # distributed's config gives child loggers own levels
+    for n in names:
+        logging.getLogger(n).setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for n, lvl in old.items():
+            logging.getLogger(n).setLevel(lvl)
 
 
 def _close_quietly(ex) -> None:
@@ -1010,16 +1034,17 @@ def cmd_design(args):
     with of:
         bar = _Bar(f"design {spec.name}",
                    sys.stderr.isatty() or os.environ.get("PARALLEL_ROBOTS_PROGRESS") == "1")
-        ex = get_executor(args.scheduler)
-        try:
-            res = optimise_design(spec, executor=ex, progress=bar)
-        except Exception as exc:
-            if args.scheduler and _dask_lost(exc):
-                raise CLIAborted(f"the Dask scheduler was lost; nothing was written to {out} (a design run does "
-                                 "not resume): run it again") from None
-            raise
-        finally:
-            _close_quietly(ex)
+        with _quiet_dask_logs(bool(args.scheduler)):
+            ex = get_executor(args.scheduler)
+            try:
+                res = optimise_design(spec, executor=ex, progress=bar)
+            except Exception as exc:
+                if args.scheduler and _dask_lost(exc):
+                    raise CLIAborted(f"the Dask scheduler was lost; nothing was written to {out} (a design run "
+                                     "does not resume): run it again") from None
+                raise
+            finally:
+                _close_quietly(ex)
         # into the staging folder, then moved into place at once (summary.json, which marks a complete set, last)
         write_design_report(res, of.staging, overwrite=True)
         files = of.commit()
