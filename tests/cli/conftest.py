@@ -32,7 +32,7 @@ def toml_of(d: dict) -> str:
 def spec_dict(**optimiser) -> dict:
     """The example design spec cut to a few dozen evaluations."""
     d = tomllib.loads((EXAMPLES / "design" / "small_positioner.toml").read_text(encoding="utf-8"))
-    d["optimiser"].update(maxiter=2, popsize=3, workspace_resolution=6, **optimiser)
+    d["optimiser"].update({"maxiter": 2, "popsize": 3, "workspace_resolution": 6, **optimiser})
     d["front"].update(levels=1, maxiter=1, popsize=2)
     return d
 
