@@ -26,6 +26,9 @@ from parallel_robots.cli import main
 
 REQUIRE = os.environ.get("PARALLEL_ROBOTS_REQUIRE_BROWSER") == "1"
 FRAMES = 40
+#: Every browser wait, explicit and generous (ms): Playwright's 30 s default failed on a busy machine, where the
+#: 6 MB report took 109 s to load.  A test that passes waits only as long as it needs.
+TIMEOUT_MS = 600_000
 #: The legs' colour in the 3D views (`report.figures._LEG`), RGB.
 LEG_RGB = np.array([0xE0, 0x7B, 0x00])
 
@@ -75,7 +78,10 @@ def _browser(chromium, report, profile, min_plots):
     pw, exe = chromium
     log = {"console": [], "page_errors": [], "requests": [], "blocked": []}
     ctx = pw.chromium.launch_persistent_context(str(profile), executable_path=exe, headless=True,
-                                                args=FLAGS, viewport={"width": 1280, "height": 900})
+                                                args=FLAGS, viewport={"width": 1280, "height": 900},
+                                                timeout=TIMEOUT_MS)
+    ctx.set_default_timeout(TIMEOUT_MS)  # clicks, screenshots, evaluations
+    ctx.set_default_navigation_timeout(TIMEOUT_MS)
 
     def route(r):
         if _local(r.request.url):
@@ -89,9 +95,9 @@ def _browser(chromium, report, profile, min_plots):
     pg = ctx.pages[0] if ctx.pages else ctx.new_page()
     pg.on("console", lambda m: log["console"].append((m.type, m.text)))
     pg.on("pageerror", lambda e: log["page_errors"].append(str(e)))
-    pg.goto(report.as_uri(), wait_until="load")
+    pg.goto(report.as_uri(), wait_until="load", timeout=TIMEOUT_MS)
     pg.wait_for_function(f"() => document.querySelectorAll('.js-plotly-plot').length >= {min_plots}",
-                         timeout=60000)
+                         timeout=TIMEOUT_MS)
     pg.wait_for_timeout(1500)  # let WebGL draw
     try:
         yield pg, log
@@ -123,7 +129,11 @@ def _legs(img) -> np.ndarray:
     return np.all(np.abs(img - LEG_RGB) <= 24, axis=-1)
 
 
+_LABEL = "document.querySelector('#fig-animation .slider-group > .slider-label')"
+
+
 def _goto_frame(pg, k: int) -> None:
+    # Plotly.animate returns a promise: evaluate waits for the frame to be drawn (however slow the machine)
     pg.evaluate("(k) => Plotly.animate('fig-animation', [String(k)], {mode: 'immediate', "
                 "frame: {duration: 0, redraw: true}, transition: {duration: 0}})", k)
     pg.wait_for_timeout(600)
@@ -164,6 +174,8 @@ def test_play_moves_the_robot(page):
     assert _current(pg) == "t = 0.00 s"
     pg.locator("#fig-animation .updatemenu-button", has_text="Play").click()
     pg.wait_for_timeout(2500)
+    # on a busy machine the first frames can take longer than that: wait until the animation has left frame 0
+    pg.wait_for_function(f"() => {_LABEL} && {_LABEL}.textContent !== 't = 0.00 s'", timeout=TIMEOUT_MS)
     pg.locator("#fig-animation .updatemenu-button", has_text="Pause").click()
     pg.wait_for_timeout(400)
     later = _shot(pg)
@@ -179,6 +191,7 @@ def test_slider_scrubs_and_camera_orbits(page):
     rail = pg.locator("#fig-animation .slider-rail-rect").bounding_box()
     pg.mouse.click(rail["x"] + 0.6 * rail["width"], rail["y"] + rail["height"] / 2)
     pg.wait_for_timeout(800)
+    pg.wait_for_function(f"() => {_LABEL} && {_LABEL}.textContent !== 't = 0.00 s'", timeout=TIMEOUT_MS)
     t = float(_current(pg).split("=")[1].split()[0])
     assert 0.9 < t < 1.5  # about 60 % of the 2 s run
     assert np.logical_xor(_legs(first), _legs(_shot(pg))).sum() > 200
