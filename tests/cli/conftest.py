@@ -43,8 +43,8 @@ def inputs(tmp_path_factory):
     d = tmp_path_factory.mktemp("cli-inputs")
     (d / "tiny.toml").write_text(TINY, encoding="utf-8")
     (d / "far.toml").write_text(FAR, encoding="utf-8")
-    (d / "spec.toml").write_text(toml_of(spec_dict()), encoding="utf-8")
-    hard = spec_dict()
+    (d / "spec.toml").write_text(toml_of(spec_dict(maxiter=1, popsize=2)), encoding="utf-8")  # ~50 designs
+    hard = spec_dict(maxiter=1, popsize=2)
     hard["requirements"]["min_dexterity"] = 0.99  # no hexapod is that isotropic everywhere
     (d / "hard.toml").write_text(toml_of(hard), encoding="utf-8")
     text = (EXAMPLES / "default_hexapod.toml").read_text(encoding="utf-8")

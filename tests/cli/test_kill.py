@@ -17,7 +17,7 @@ from parallel_robots._files import is_temporary
 from parallel_robots.cli import SIMULATE_FILES, main
 from parallel_robots.workspace import constant_orientation_workspace
 
-from .conftest import cli_env, spec_dict, toml_of
+from .conftest import cli_env
 
 KILLER = Path(__file__).with_name("_killer.py")
 
@@ -44,12 +44,9 @@ SIM_MOTION = [n for n in SIMULATE_FILES if not n.startswith(("force", "impedance
 
 
 @pytest.fixture(scope="module")
-def spec(tmp_path_factory):
+def spec(inputs):
     """A design spec of ~50 evaluations (seconds)."""
-    d = spec_dict(maxiter=1, popsize=2)
-    p = tmp_path_factory.mktemp("spec") / "spec.toml"
-    p.write_text(toml_of(d), encoding="utf-8")
-    return p
+    return inputs["spec_toml"]
 
 
 def test_simulate_killed_while_writing_leaves_no_folder_and_the_rerun_succeeds(inputs, tmp_path):
