@@ -2,7 +2,10 @@
 
 Every command takes an optional robot file (TOML, see `parallel_robots.model.io`);
 without one it uses the embedded default hexapod.  Tables by default, ``--json`` for
-scripts.  Bad input gives one line on stderr and exit status 2; no traceback.
+scripts.  Every error is one line on stderr, never a traceback; the exit statuses of every
+command are `EXIT_STATUS` (the README's table).  Output folders are `parallel_robots._files.
+OutputFolder`: checked and locked before any computation, written into a hidden sibling and
+moved into place at the end.
 """
 
 from __future__ import annotations
