@@ -272,7 +272,9 @@ class OutputFolder:
                 sweep_temporaries(p)
                 clash = self.existing_outputs()
                 if clash and not self.overwrite:
-                    raise OutputError(f"{p}: {', '.join(clash)} exist(s); use --overwrite or another -o folder")
+                    verb = "exists" if len(clash) == 1 else "exist"
+                    raise OutputError(f"{p}: {', '.join(clash)} {verb} (an earlier run's outputs); use --overwrite "
+                                      "or another -o folder")
         except BaseException:
             self._release(remove=True)
             raise
