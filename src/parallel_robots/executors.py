@@ -231,7 +231,14 @@ class DaskExecutor(Executor):
         self._held = futures  # the previous call's futures are released now, in the same batch (Notes)
         where = {f.key: i for i, f in enumerate(futures)}
         try:
-            for fut, res in self._distributed.as_completed(futures, with_results=True):
+            for item in self._distributed.as_completed(futures, with_results=True):
+                # a future cancelled because the scheduler was lost comes as its error alone, or paired
+                # with it as the "result": raise it (never yield an error object as a task's result)
+                if not isinstance(item, tuple):
+                    raise item if isinstance(item, BaseException) else RuntimeError(f"Dask returned {item!r}")
+                fut, res = item
+                if isinstance(res, BaseException) and fut.status != "finished":
+                    raise res
                 yield where[fut.key], res
         finally:
             pending = [f for f in futures if not f.done()]

@@ -58,3 +58,35 @@ def test_scheduler_killed_mid_sweep_is_one_line_and_resume_continues_locally(rob
     assert main([*argv, "--resume"]) == 0
     with np.load(out / "workspace.npz") as z:
         np.testing.assert_array_equal(z["codes"], constant_orientation_workspace(robot, resolution=40).codes)
+
+
+def test_scheduler_killed_mid_design_is_one_line_and_nothing_is_written(tmp_path):
+    # the example spec takes about a minute: the scheduler dies while its designs are being evaluated
+    from .conftest import EXAMPLES
+
+    env = cli_env()
+    cluster = subprocess.Popen([sys.executable, "-c", CLUSTER], env=env, stdout=subprocess.PIPE,
+                               stderr=subprocess.DEVNULL, text=True)
+    out = tmp_path / "d"
+    try:
+        addr = cluster.stdout.readline().strip()
+        assert addr.startswith("tcp://"), addr
+        design = subprocess.Popen([sys.executable, "-m", "parallel_robots.cli", "design",
+                                   str(EXAMPLES / "design" / "small_positioner.toml"), "-o", str(out), "--scheduler",
+                                   addr], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        owner = tmp_path / ".d.partial" / ".owner.json"
+        t0 = time.monotonic()
+        while not owner.exists() and design.poll() is None and time.monotonic() - t0 < 240:
+            time.sleep(0.02)
+        time.sleep(3)  # connected and evaluating
+        assert design.poll() is None, "the design finished before the scheduler was killed"
+        os.kill(cluster.pid, signal.SIGKILL)
+        _, err = design.communicate(timeout=240)
+    finally:
+        if cluster.poll() is None:
+            os.kill(cluster.pid, signal.SIGKILL)
+        cluster.wait()
+        cluster.stdout.close()
+    assert design.returncode == 3, err
+    assert err.count("\n") == 1 and err.startswith("parallel-robots: error: the Dask scheduler was lost"), err
+    assert list(tmp_path.iterdir()) == []  # nothing half-written, no staging folder
