@@ -123,7 +123,7 @@ def test_delta_kinematics_commands(tmp_path, capsys):
     q = json.loads(capsys.readouterr().out)["q"]
     assert main(["fk", robot, "--legs", ",".join(map(str, q)), "--json"]) == 0
     f = json.loads(capsys.readouterr().out)
-    np.testing.assert_allclose(f["position"], [0.05, 0.0, -0.7], atol=1e-10)
+    np.testing.assert_allclose(f["pose"]["position"], [0.05, 0.0, -0.7], atol=1e-10)
     assert any(np.allclose(m, [0.05, 0.0, -0.7], atol=1e-10) for m in f["all_assembly_modes"])
     assert main(["ik", robot, "--position", "0,0,-0.7", "--rotvec", "0,0,0.1"]) == 2  # a Delta only translates
     assert "only translates" in capsys.readouterr().err
