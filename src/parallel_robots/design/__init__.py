@@ -11,20 +11,27 @@ other) gives the Pareto front, e.g. workspace volume vs worst-case dexterity.
 Pareto plot.
 """
 
-from .optimise import (
-    DesignEvaluation,
-    DesignResult,
-    DesignRun,
-    build_robot,
-    evaluate_design,
-    objective_value,
-    optimise_design,
-    pareto_front,
-    required_poses,
-    summary_table,
-    write_design_report,
-)
-from .spec import DESIGN_QUANTITIES, OBJECTIVES, DesignSpec, load_spec, spec_from_dict
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from .._lazy import attach
+
+if TYPE_CHECKING:  # the names below are imported on first use (issue 15: `_lazy`)
+    from .optimise import (
+        DesignEvaluation,
+        DesignResult,
+        DesignRun,
+        build_robot,
+        evaluate_design,
+        objective_value,
+        optimise_design,
+        pareto_front,
+        required_poses,
+        summary_table,
+        write_design_report,
+    )
+    from .spec import DESIGN_QUANTITIES, OBJECTIVES, DesignSpec, load_spec, spec_from_dict
 
 __all__ = [
     "DESIGN_QUANTITIES",
@@ -44,3 +51,13 @@ __all__ = [
     "summary_table",
     "write_design_report",
 ]
+
+_LAZY = {
+    "DesignEvaluation": ".optimise", "DesignResult": ".optimise", "DesignRun": ".optimise",
+    "build_robot": ".optimise", "evaluate_design": ".optimise", "objective_value": ".optimise",
+    "optimise_design": ".optimise", "pareto_front": ".optimise", "required_poses": ".optimise",
+    "summary_table": ".optimise", "write_design_report": ".optimise",
+    "DESIGN_QUANTITIES": ".spec", "OBJECTIVES": ".spec", "DesignSpec": ".spec", "load_spec": ".spec",
+    "spec_from_dict": ".spec",
+}
+__getattr__, __dir__ = attach(__name__, _LAZY, ())

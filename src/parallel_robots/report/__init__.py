@@ -15,32 +15,39 @@ The CLI: ``parallel-robots report [ROBOT.toml] [SCENARIO.toml] -o report.html``;
 writes ``report.html`` next to its other outputs.  See ``docs/report.md``.
 """
 
-from .drawing import ANIMATION_WRITERS, DEFAULT_GIF_FRAMES, animate, draw_robot
-from .figures import (
-    DEFAULT_MAX_FRAMES,
-    DEFAULT_MAX_POINTS,
-    animation_figure,
-    decimate,
-    figure_size,
-    orientation_workspace_figure,
-    robot_figure,
-    time_series_figure,
-    workspace_maps_figure,
-    workspace_slice_figure,
-)
-from .geometry import RobotPoints, frame_indices, motion_samples, polygon_order, robot_points
-from .html import (
-    DEFAULT_SECTIONS,
-    FORCE_METRICS,
-    MAP_FORCE_DIRECTION,
-    MEASURED_WRENCH,
-    PLOTLY_CONFIG,
-    Report,
-    ReportContext,
-    Section,
-    build_report,
-    write_report,
-)
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from .._lazy import attach
+
+if TYPE_CHECKING:  # the names below are imported on first use (issue 15: `_lazy`)
+    from .drawing import ANIMATION_WRITERS, DEFAULT_GIF_FRAMES, animate, draw_robot
+    from .figures import (
+        DEFAULT_MAX_FRAMES,
+        DEFAULT_MAX_POINTS,
+        animation_figure,
+        decimate,
+        figure_size,
+        orientation_workspace_figure,
+        robot_figure,
+        time_series_figure,
+        workspace_maps_figure,
+        workspace_slice_figure,
+    )
+    from .geometry import RobotPoints, frame_indices, motion_samples, polygon_order, robot_points
+    from .html import (
+        DEFAULT_SECTIONS,
+        FORCE_METRICS,
+        MAP_FORCE_DIRECTION,
+        MEASURED_WRENCH,
+        PLOTLY_CONFIG,
+        Report,
+        ReportContext,
+        Section,
+        build_report,
+        write_report,
+    )
 
 __all__ = [
     "build_report",
@@ -73,3 +80,18 @@ __all__ = [
     "frame_indices",
     "motion_samples",
 ]
+
+_LAZY = {
+    "ANIMATION_WRITERS": ".drawing", "DEFAULT_GIF_FRAMES": ".drawing", "animate": ".drawing",
+    "draw_robot": ".drawing",
+    "DEFAULT_MAX_FRAMES": ".figures", "DEFAULT_MAX_POINTS": ".figures", "animation_figure": ".figures",
+    "decimate": ".figures", "figure_size": ".figures", "orientation_workspace_figure": ".figures",
+    "robot_figure": ".figures", "time_series_figure": ".figures", "workspace_maps_figure": ".figures",
+    "workspace_slice_figure": ".figures",
+    "RobotPoints": ".geometry", "frame_indices": ".geometry", "motion_samples": ".geometry",
+    "polygon_order": ".geometry", "robot_points": ".geometry",
+    "DEFAULT_SECTIONS": ".html", "FORCE_METRICS": ".html", "MAP_FORCE_DIRECTION": ".html",
+    "MEASURED_WRENCH": ".html", "PLOTLY_CONFIG": ".html", "Report": ".html", "ReportContext": ".html",
+    "Section": ".html", "build_report": ".html", "write_report": ".html",
+}
+__getattr__, __dir__ = attach(__name__, _LAZY, ())

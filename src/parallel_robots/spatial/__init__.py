@@ -26,45 +26,50 @@ _kernels
 
 from __future__ import annotations
 
-from .euler import euler_to_matrix, matrix_to_euler
-from .interop import from_scipy, from_scipy_transform, to_scipy, to_scipy_transform
-from .quaternion import matrix_from_quat, quat_conjugate, quat_from_matrix, quat_multiply, slerp
-from .se3 import (
-    ScrewDisplacement,
-    adjoint,
-    adjoint_wrench,
-    change_twist_point,
-    change_wrench_point,
-    compose,
-    inverse,
-    screw_to_transform,
-    se3_exp,
-    se3_log,
-    split,
-    swap_twist_order,
-    to_homogeneous,
-    transform,
-    transform_points,
-    transform_to_screw,
-    transform_vectors,
-)
-from .so3 import (
-    angle_between,
-    axis_angle,
-    exp,
-    from_axis_angle,
-    hat,
-    is_rotation,
-    left_jacobian,
-    left_jacobian_inverse,
-    log,
-    project_to_so3,
-    rodrigues_rotate,
-    rot_x,
-    rot_y,
-    rot_z,
-    vee,
-)
+from typing import TYPE_CHECKING
+
+from .._lazy import attach
+
+if TYPE_CHECKING:  # the names below are imported on first use (issue 15: `_lazy`)
+    from .euler import euler_to_matrix, matrix_to_euler
+    from .interop import from_scipy, from_scipy_transform, to_scipy, to_scipy_transform
+    from .quaternion import matrix_from_quat, quat_conjugate, quat_from_matrix, quat_multiply, slerp
+    from .se3 import (
+        ScrewDisplacement,
+        adjoint,
+        adjoint_wrench,
+        change_twist_point,
+        change_wrench_point,
+        compose,
+        inverse,
+        screw_to_transform,
+        se3_exp,
+        se3_log,
+        split,
+        swap_twist_order,
+        to_homogeneous,
+        transform,
+        transform_points,
+        transform_to_screw,
+        transform_vectors,
+    )
+    from .so3 import (
+        angle_between,
+        axis_angle,
+        exp,
+        from_axis_angle,
+        hat,
+        is_rotation,
+        left_jacobian,
+        left_jacobian_inverse,
+        log,
+        project_to_so3,
+        rodrigues_rotate,
+        rot_x,
+        rot_y,
+        rot_z,
+        vee,
+    )
 
 __all__ = [
     # so3
@@ -116,3 +121,20 @@ __all__ = [
     "to_scipy_transform",
     "from_scipy_transform",
 ]
+
+_LAZY = {
+    "euler_to_matrix": ".euler", "matrix_to_euler": ".euler",
+    "from_scipy": ".interop", "from_scipy_transform": ".interop", "to_scipy": ".interop",
+    "to_scipy_transform": ".interop",
+    "matrix_from_quat": ".quaternion", "quat_conjugate": ".quaternion", "quat_from_matrix": ".quaternion",
+    "quat_multiply": ".quaternion", "slerp": ".quaternion",
+    "ScrewDisplacement": ".se3", "adjoint": ".se3", "adjoint_wrench": ".se3", "change_twist_point": ".se3",
+    "change_wrench_point": ".se3", "compose": ".se3", "inverse": ".se3", "screw_to_transform": ".se3",
+    "se3_exp": ".se3", "se3_log": ".se3", "split": ".se3", "swap_twist_order": ".se3", "to_homogeneous": ".se3",
+    "transform": ".se3", "transform_points": ".se3", "transform_to_screw": ".se3", "transform_vectors": ".se3",
+    "angle_between": ".so3", "axis_angle": ".so3", "exp": ".so3", "from_axis_angle": ".so3", "hat": ".so3",
+    "is_rotation": ".so3", "left_jacobian": ".so3", "left_jacobian_inverse": ".so3", "log": ".so3",
+    "project_to_so3": ".so3", "rodrigues_rotate": ".so3", "rot_x": ".so3", "rot_y": ".so3", "rot_z": ".so3",
+    "vee": ".so3",
+}
+__getattr__, __dir__ = attach(__name__, _LAZY, ())
