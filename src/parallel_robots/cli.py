@@ -16,7 +16,7 @@ import warnings
 
 import numpy as np
 
-from . import __version__
+from . import __version__, _progress
 from .exceptions import ParallelRobotsError
 
 __all__ = ["main", "build_parser"]
@@ -73,6 +73,16 @@ def _controllers():
     return {**CONTROLLERS, **FORCE_CONTROLLERS}
 
 
+class _ControllerNames:
+    """``choices`` of --controller, read when an option is checked: building the parser imports no kernels."""
+
+    def __contains__(self, name):
+        return name in _controllers()
+
+    def __iter__(self):
+        return iter(sorted(_controllers()))
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
     ap = _Parser(prog="parallel-robots", description="Analyse parallel robots (Stewart-Gough hexapods).")
@@ -106,7 +116,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", nargs="?", metavar="SCENARIO.toml", help="scenario file (default: embedded scenario)")
     p.add_argument("-o", "--output", metavar="OUTDIR",
                    help="folder for the time series, summary and plots (default: a new ./sim-<name>[-N] folder)")
-    p.add_argument("--controller", choices=sorted(_controllers()), help="override the scenario's controller")
+    p.add_argument("--controller", choices=_ControllerNames(), metavar="NAME",
+                   help="override the scenario's controller (a name of control.CONTROLLERS or FORCE_CONTROLLERS)")
     p.add_argument("--overwrite", action="store_true", help="replace output files in OUTDIR")
     p.add_argument("--no-report", action="store_true", help="do not write report.html (the HTML report)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -117,7 +128,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "default: the embedded hexapod and scenario")
     p.add_argument("-o", "--output", default="report.html", metavar="report.html",
                    help="output file (default: report.html)")
-    p.add_argument("--controller", choices=sorted(_controllers()), help="override the scenario's controller")
+    p.add_argument("--controller", choices=_ControllerNames(), metavar="NAME",
+                   help="override the scenario's controller (a name of control.CONTROLLERS or FORCE_CONTROLLERS)")
     p.add_argument("--no-simulation", action="store_true", help="robot, analysis and workspace only")
     p.add_argument("--max-frames", type=int, default=None, metavar="N",
                    help="frames of the 3D animation at most (default 200)")
@@ -230,6 +242,10 @@ def _fmt_pose(p, R) -> str:
 # ---------------------------------------------------------------------------- commands
 def _arch(robot):
     """The architecture CLI handlers when ``robot`` is not a Stewart-Gough model (issue 8)."""
+    from .model import ParallelRobot
+
+    if isinstance(robot, ParallelRobot):  # a Stewart-Gough robot: the architectures need not be imported
+        return None
     from .architectures import is_architecture
 
     if not is_architecture(robot):
@@ -570,8 +586,10 @@ def cmd_simulate(args):
         sys.stderr.flush()
     res, settings = run_scenario(scn, controller=args.controller, progress=bar)
     try:
+        _progress.status(f"writing the time series, summary and plots into {outdir} ...")
         paths = write_outputs(res, settings, outdir, overwrite=args.overwrite)
         if report_path is not None:
+            _progress.status(f"building {report_path} (analysis at home, workspace slices, maps, 3D animation) ...")
             from .control.scenario import scenario_robot
             from .report import build_report, write_report
 
@@ -886,9 +904,11 @@ def _join_negative_values(argv: list[str]) -> list[str]:
 def main(argv=None) -> int:
     """Entry point of the ``parallel-robots`` console script."""
     parser = build_parser()
+    argv_given = argv
     argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
     try:
         args = parser.parse_args(argv)
+        _progress.install(console=argv_given is None)  # "compiling kernels (first run only) ..." on stderr
         out = COMMANDS[args.command](args)
         code = 0
         if isinstance(out, tuple):
