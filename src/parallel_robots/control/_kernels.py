@@ -22,8 +22,9 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba import types as nt
 
-from ..dynamics._kernels import LEG_STRIDE, P_LEGS, _rk4_core, _terms
+from ..dynamics._kernels import _RO1, _RO2, _W1, LEG_STRIDE, P_LEGS, _rk4_core, _terms
 from ..kinematics._kernels import _jacobian_dot_rows, _jacobian_rows, _solve_inplace, fk_newton
 from ..spatial._kernels import so3_exp_left_update_into, so3_log_into
 
@@ -55,7 +56,10 @@ def _pose_error(p, R, pd, Rd, e):
     e[5] = w[2]
 
 
-@njit(cache=True)
+# one explicit signature (issue 15): called with a literal or run-time ``kind`` and read-only or writable
+# model arrays, it used to compile twice (~5 s each); inputs read-only, ``tau`` writable, all C-contiguous
+@njit([(nt.int64, _RO2, _RO2, _RO1, _RO1, _RO2, _RO1, _RO1, _RO1, _RO1, _RO2, _RO1, _RO1, _RO2, _RO2, _RO1, _RO2,
+        nt.boolean, _W1)], cache=True)
 def control_law(kind, a, b, par, p, R, V, q, qdot, pd, Rd, Vd, Vdd, Kp, Kd, rob, Plow, friction_comp, tau):
     """Actuator forces τ (n,) of controller ``kind`` from the measured and desired states.
 

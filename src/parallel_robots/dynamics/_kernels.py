@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba import types as nt
 
 from ..kinematics._kernels import _jacobian_rows, _lu_inplace, _solve_inplace
 from ..spatial._kernels import so3_exp_left_update_into, so3_left_jacobian_inv_into
@@ -26,8 +27,18 @@ P_GRAV = 13  # 3 entries, {A}
 P_LEGS = 16  # then 6 entries per leg: m1, c1, m2, c2, Ixx, friction
 LEG_STRIDE = 6
 
+# Explicit signatures (issue 15): `_terms` is called from a dozen kernels with read-only or
+# writable arrays and literal or run-time flags; each combination used to be a separate
+# ~3 s compilation.  Inputs are typed read-only (a writable array converts to it), outputs
+# writable, all C-contiguous, so it compiles once, when this module is imported.
+_RO1 = nt.Array(nt.float64, 1, "C", readonly=True)
+_RO2 = nt.Array(nt.float64, 2, "C", readonly=True)
+_W1 = nt.float64[::1]
+_W2 = nt.float64[:, ::1]
+_TERMS_SIG = (_RO2, _RO2, _RO1, _RO1, _RO2, _RO1, _W2, _W1, _W2, _W1, nt.boolean, nt.boolean, _W1, _W2, _W1, _W1)
 
-@njit(cache=True)
+
+@njit([_TERMS_SIG], cache=True)
 def _terms(a, b, par, p, R, V, M, Cv, C, G, want_C, want_M, tau_fric, J, l, ldot):
     """Fill M (6,6), C V (6,) [and C (6,6)], G (6,), J (n,6), l, l̇ and the friction forces c l̇.
 
