@@ -20,7 +20,7 @@ import warnings
 
 import numpy as np
 
-from . import __version__
+from . import __version__, _progress
 from .exceptions import ParallelRobotsError
 
 __all__ = ["main", "build_parser"]
@@ -111,6 +111,16 @@ def _controllers():
     return {**CONTROLLERS, **FORCE_CONTROLLERS}
 
 
+class _ControllerNames:
+    """``choices`` of --controller, read when an option is checked: building the parser imports no kernels."""
+
+    def __contains__(self, name):
+        return name in _controllers()
+
+    def __iter__(self):
+        return iter(sorted(_controllers()))
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
     ap = _Parser(prog="parallel-robots", description="Analyse parallel robots (Stewart-Gough hexapods).")
@@ -146,7 +156,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "default scenario (a periodic motion sized to its workspace, task-space IDC)")
     p.add_argument("-o", "--output", metavar="OUTDIR",
                    help="folder for the time series, summary and plots (default: a new ./sim-<name>[-N] folder)")
-    p.add_argument("--controller", choices=sorted(_controllers()), help="override the scenario's controller")
+    p.add_argument("--controller", choices=_ControllerNames(), metavar="NAME",
+                   help="override the scenario's controller (a name of control.CONTROLLERS or FORCE_CONTROLLERS)")
     p.add_argument("--overwrite", action="store_true", help="replace output files in OUTDIR")
     p.add_argument("--no-report", action="store_true", help="do not write report.html (the HTML report)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -157,7 +168,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "default: the embedded hexapod and scenario")
     p.add_argument("-o", "--output", default="report.html", metavar="report.html",
                    help="output file (default: report.html)")
-    p.add_argument("--controller", choices=sorted(_controllers()), help="override the scenario's controller")
+    p.add_argument("--controller", choices=_ControllerNames(), metavar="NAME",
+                   help="override the scenario's controller (a name of control.CONTROLLERS or FORCE_CONTROLLERS)")
     p.add_argument("--no-simulation", action="store_true", help="robot, analysis and workspace only")
     p.add_argument("--max-frames", type=int, default=None, metavar="N",
                    help="frames of the 3D animation at most (default 200)")
@@ -313,6 +325,10 @@ def _fmt_pose(p, R) -> str:
 # ---------------------------------------------------------------------------- commands
 def _arch(robot):
     """The architecture CLI handlers when ``robot`` is not a Stewart-Gough model (issue 8)."""
+    from .model import ParallelRobot
+
+    if isinstance(robot, ParallelRobot):  # a Stewart-Gough robot: the architectures need not be imported
+        return None
     from .architectures import is_architecture
 
     if not is_architecture(robot):
@@ -777,8 +793,7 @@ def _simulate_robot_file(args):
     outdir = str(of.path)
 
     def say(text):
-        sys.stderr.write(f"parallel-robots: {text}\n")
-        sys.stderr.flush()
+        _progress.status(f"{text} ...")
 
     with of:
         res, settings = run_default(mech, controller=controller, progress=say)
@@ -822,8 +837,11 @@ def cmd_simulate(args):
             sys.stderr.flush()
         res, settings = run_scenario(scn, controller=args.controller, progress=bar)
         # written into the hidden staging folder, then moved into place at once (summary.json last)
+        _progress.status(f"writing the time series, summary and plots into {outdir} ...")
         paths = write_outputs(res, settings, of.staging, overwrite=True)
         if not args.no_report:
+            _progress.status(f"building {outdir}/report.html (analysis at home, workspace slices, maps, "
+                             "3D animation) ...")
             from .control.scenario import scenario_robot
             from .report import build_report, write_report
 
@@ -1308,10 +1326,12 @@ def _join_negative_values(argv: list[str]) -> list[str]:
 def main(argv=None) -> int:
     """Entry point of the ``parallel-robots`` console script."""
     parser = build_parser()
+    argv_given = argv
     argv = _join_negative_values([str(a) for a in (sys.argv[1:] if argv is None else argv)])
     _ARGV[:] = argv
     try:
         args = parser.parse_args(argv)
+        _progress.install(console=argv_given is None)  # "compiling kernels (first run only) ..." on stderr
         out = COMMANDS[args.command](args)
         code, msg = EXIT_OK, None
         if isinstance(out, tuple):
