@@ -53,7 +53,8 @@ CASES = [
     (2, "fk", ["fk", "--legs", "1,1"]),
     (2, "analyze", ["analyze", "--bogus"]),
     (2, "forces", ["forces", "{tiny_toml}", "{far_csv}"]),
-    (2, "simulate", ["simulate", str(EXAMPLES / "default_hexapod.toml")]),  # a robot file is not a scenario
+    # a robot file runs its default scenario (issue 14), with the protocol's controllers only
+    (2, "simulate", ["simulate", str(EXAMPLES / "planar_3rpr.toml"), "--controller", "task_robust_idc", "-o", "{out}"]),
     (2, "compare", ["compare", "missing.toml"]),
     (2, "report", ["report", "--no-simulation", "-o", "{out}.txt"]),
     (2, "workspace", ["workspace", "--kind", "dexterous"]),

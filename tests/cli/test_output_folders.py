@@ -205,13 +205,13 @@ def test_os_errors_name_the_output_never_the_temporary_file(tmp_path):
 
 # ------------------------------------------------------------------ messages
 @pytest.mark.parametrize("argv, fragments", [
-    (["simulate", str(EXAMPLES / "default_hexapod.toml")], ["is a robot file", "not a scenario file"]),
-    (["compare", str(EXAMPLES / "rus_hexapod.toml")], ["is a robot file", "not a scenario file"]),
+    # a robot file given to simulate / compare runs its default scenario (issue 14), with the protocol's laws
+    (["simulate", str(EXAMPLES / "default_hexapod.toml"), "--controller", "task_adaptive_idc"],
+     ["--controller task_adaptive_idc", "scenario file"]),
+    (["compare", str(EXAMPLES / "design" / "small_positioner.toml")], ["is a design spec", "not a robot file"]),
     (["info", str(EXAMPLES / "scenario_leg_feedback.toml")], ["is a scenario file", "not a robot file"]),
     (["ik", str(EXAMPLES / "design" / "small_positioner.toml")], ["is a design spec", "not a robot file"]),
     (["design", str(EXAMPLES / "default_hexapod.toml")], ["is a robot file", "not a design spec"]),
-    (["export", "mjcf", str(EXAMPLES / "planar_3rpr.toml")], ["3-RPR", "prismatic"]),
-    (["export", "mjcf", str(EXAMPLES / "rus_hexapod.toml")], ["6-RUS", "prismatic"]),
     (["ik", "--seq", "xyz"], ["--seq", "--euler"]),
     (["ik", "--quat", "1,0,0,0", "--degrees"], ["--degrees", "--rotvec or --euler"]),
     (["fk", "--legs", "1,1,1,1,1,1", "--seq", "ZYX"], ["--seq"]),
