@@ -59,7 +59,7 @@ CASES = [
     (2, "report", ["report", "--no-simulation", "-o", "{out}.txt"]),
     (2, "workspace", ["workspace", "--kind", "dexterous"]),
     (2, "design", ["design", "{tiny_toml}"]),
-    (2, "export", ["export", "mjcf", str(EXAMPLES / "planar_3rpr.toml")]),
+    (2, "export", ["export", "mjcf", str(EXAMPLES / "planar_3rpr.toml"), "--timestep", "-1"]),
 ]
 
 

@@ -495,8 +495,9 @@ def test_result_is_frozen_and_save_round_trips(tmp_path):
 
 def test_failed_save_leaves_no_partial_file(tmp_path):
     res = DiagramResult(np.arange(3.0), {"a": np.zeros(3)})
-    with pytest.raises(FileNotFoundError):
+    with pytest.raises(OSError, match=r"cannot write .*x\.csv: No such file") as e:  # names the output
         res.save_csv(tmp_path / "missing_dir" / "x.csv")
+    assert ".tmp" not in str(e.value)
     assert os.listdir(tmp_path) == []
     with pytest.raises(DimensionError, match="signal 'b'"):
         DiagramResult(np.arange(3.0), {"b": np.zeros(4)})
