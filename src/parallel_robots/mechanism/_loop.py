@@ -20,6 +20,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from ..dynamics._kernels import _chol_solve
 from ..kinematics._kernels import _lu_inplace, _solve_inplace
 from ..spatial._kernels import so3_exp_left_update_into, so3_left_jacobian_inv_into, so3_log_into
 from ._compiled import mech_dynamics, mech_ik, mech_jacobians, mech_law
@@ -104,34 +105,6 @@ def task_to_joint(desc, p, R, F, tau):
 
 
 @njit(cache=True)
-def _chol(A, x, n):
-    for j in range(n):
-        s = A[j, j]
-        for k in range(j):
-            s -= A[j, k] * A[j, k]
-        if not s > 0.0:
-            return False
-        d = np.sqrt(s)
-        A[j, j] = d
-        for i in range(j + 1, n):
-            t = A[i, j]
-            for k in range(j):
-                t -= A[i, k] * A[j, k]
-            A[i, j] = t / d
-    for i in range(n):
-        t = x[i]
-        for k in range(i):
-            t -= A[i, k] * x[k]
-        x[i] = t / A[i, i]
-    for i in range(n - 1, -1, -1):
-        t = x[i]
-        for k in range(i + 1, n):
-            t -= A[k, i] * x[k]
-        x[i] = t / A[i, i]
-    return True
-
-
-@njit(cache=True)
 def accel_work(desc, p, R, V, tau, F, out, q, Jx, Jq, M, h, W, y, have_joints):
     """`accel` with scratch W (n, n), y (n,); with ``have_joints`` q, J_x, J_q are already those of (p, R)."""
     n = q.shape[0]
@@ -154,7 +127,7 @@ def accel_work(desc, p, R, V, tau, F, out, q, Jx, Jq, M, h, W, y, have_joints):
         for i in range(n):
             s += Jx[i, c] * y[i]
         out[c] = s
-    if not _chol(M, out, m):
+    if not _chol_solve(M, out, m):
         return ST_MASS
     return ST_OK
 
