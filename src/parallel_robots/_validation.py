@@ -22,7 +22,29 @@ __all__ = [
     "as_gain",
     "gain_problem",
     "GAIN_DEFINITENESS",
+    "check_bounded",
+    "MAX_POSITION",
+    "MAX_TWIST",
+    "MAX_ACCELERATION",
+    "MAX_WRENCH",
+    "MAX_SAMPLES",
 ]
+
+# Magnitude bounds at the public boundary (issue 16, item 3).  Finite inputs beyond these
+# overflow float64 inside the model (squared lengths, ω×ω terms, ...) and used to come back
+# as silent inf/NaN; they are far beyond any physical robot, so they are rejected instead.
+
+#: Largest accepted |coordinate| of a position or a leg length, m (1e9 m: squares stay ≤ 1e18).
+MAX_POSITION = 1e9
+#: Largest accepted |component| of a twist V = [v; ω], m/s and rad/s.
+MAX_TWIST = 1e6
+#: Largest accepted |component| of an acceleration twist V̇, m/s² and rad/s².
+MAX_ACCELERATION = 1e12
+#: Largest accepted |component| of a wrench or of leg forces, N and N·m.
+MAX_WRENCH = 1e15
+#: Largest number of time samples a simulation may allocate (1e8 samples of a 6-DOF state
+#: are ~10 GB of output arrays).
+MAX_SAMPLES = 100_000_000
 
 #: Tolerance on ``‖RᵀR − I‖_max`` and ``|det R − 1|`` for a matrix to count as a rotation.
 #: 1e-9 accepts matrices built from float64 products (errors ~1e-15) and from data files
@@ -81,6 +103,16 @@ def check_finite(arr: np.ndarray, name: str) -> np.ndarray:
         bad = np.argwhere(~np.isfinite(arr))
         where = tuple(int(i) for i in bad[0]) if arr.ndim else ()
         raise InvalidInputError(f"{name} must be finite; found {arr[where] if arr.ndim else arr} at index {where}")
+    return arr
+
+
+def check_bounded(arr: np.ndarray, name: str, bound: float, unit: str) -> np.ndarray:
+    """Raise `InvalidInputError` if some |entry| of a finite ``arr`` exceeds ``bound``."""
+    if arr.size == 0:
+        return arr
+    m = float(np.max(np.abs(arr)))
+    if not m <= bound:
+        raise InvalidInputError(f"{name} must have every |component| ≤ {bound:g} {unit}; got {m:.6g}")
     return arr
 
 

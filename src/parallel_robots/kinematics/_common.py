@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import as_matrices, as_rotations, as_vectors, broadcast_batch
+from .._validation import MAX_POSITION, as_matrices, as_rotations, as_vectors, broadcast_batch, check_bounded
 from ..exceptions import InvalidInputError
 from ..model.robot import ParallelRobot
 
@@ -20,12 +20,14 @@ def check_robot(robot) -> ParallelRobot:
 def flat_poses(robot, p, R, *extra, check: bool = True):
     """Validate poses (and extra ``(array, core_ndim, name)`` items); flatten the batch.
 
+    With ``check``: p finite with |pᵢ| ≤ `MAX_POSITION` (1e9 m), R a rotation.
+
     Returns ``(batch_shape, p (N,3), R (N,3,3), [extras (N, ...)])`` as C-contiguous
     float64 arrays.
     """
     check_robot(robot)
     if check:
-        p = as_vectors(p, "p")
+        p = check_bounded(as_vectors(p, "p"), "p", MAX_POSITION, "m")
         R = as_rotations(R, "R")
     else:
         p = as_matrices(p, "p", (3,), finite=False)

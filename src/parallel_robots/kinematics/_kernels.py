@@ -20,6 +20,10 @@ ST_SINGULAR = 2
 ST_STALLED = 3
 ST_BAD_LEGS = 4
 ST_BAD_GUESS = 5
+ST_NONFINITE = 6
+
+# Magnitude bound on positions and leg lengths, m (mirrors `_validation.MAX_POSITION`).
+MAX_POSITION = 1e9
 
 
 @njit(cache=True, inline="always", fastmath={"contract"})
@@ -62,7 +66,7 @@ def leg_lengths_batch(a, b, p, R, out):
 def leg_lengths_checked_batch(a, b, p, R, out, tol):
     """`leg_lengths_batch` fused with the input check of the public API.
 
-    Returns the index of the first pose whose p is not finite or whose R is not a
+    Returns the index of the first pose whose p is not finite (or beyond MAX_POSITION) or whose R is not a
     rotation (max|RᵀR − I| or |det R − 1| above ``tol``; NaN/inf fail both), or −1.
     Checking here, with R already in registers, costs ~5-7 ns per pose instead of the
     ~15 ns of a separate pass over the input (measured in ``benchmarks/``).
@@ -86,8 +90,8 @@ def leg_lengths_checked_batch(a, b, p, R, out, tol):
                 abs(r02 * r02 + r12 * r12 + r22 * r22 - 1.0), abs(r00 * r01 + r10 * r11 + r20 * r21),
                 abs(r00 * r02 + r10 * r12 + r20 * r22), abs(r01 * r02 + r11 * r12 + r21 * r22))
         det = r00 * (r11 * r22 - r12 * r21) - r01 * (r10 * r22 - r12 * r20) + r02 * (r10 * r21 - r11 * r20)
-        # NaN/inf in R makes det NaN/inf; in p, the sum below is not finite
-        if not (e <= tol and abs(det - 1.0) <= tol and abs(px) + abs(py) + abs(pz) < np.inf):
+        # NaN/inf in R makes det NaN/inf; NaN/inf or |pᵢ| > MAX_POSITION in p fails the bound
+        if not (e <= tol and abs(det - 1.0) <= tol and max(abs(px), abs(py), abs(pz)) <= MAX_POSITION):
             return k
         _lengths_of_pose(a, b, px, py, pz, r00, r01, r02, r10, r11, r12, r20, r21, r22, out[k])
     return -1
@@ -247,7 +251,9 @@ def _rel_residual(l_meas, l, n):
     m = 0.0
     for i in range(n):
         v = abs(l_meas[i] - l[i]) / l_meas[i]
-        if v > m:
+        if not (v <= m):
+            if not (v < np.inf):  # NaN or inf leg length (non-finite pose): never "converged"
+                return np.inf
             m = v
     return m
 
@@ -255,10 +261,10 @@ def _rel_residual(l_meas, l, n):
 @njit(cache=True, inline="always")
 def _check_inputs(l_meas, p0, R0, n):
     for i in range(n):
-        if not (np.isfinite(l_meas[i]) and l_meas[i] > 0.0):
+        if not (l_meas[i] > 0.0 and l_meas[i] <= MAX_POSITION):
             return ST_BAD_LEGS
     for i in range(3):
-        if not np.isfinite(p0[i]):
+        if not (abs(p0[i]) <= MAX_POSITION):
             return ST_BAD_GUESS
     # orthonormality of the guess (1e-9, as `_validation.ROTATION_TOL`)
     for i in range(3):
@@ -333,6 +339,10 @@ def fk_newton(a, b, l_meas, p0, R0, tol, max_iter, p_out, R_out, J, l, dx, Rtmp,
         for i in range(n):
             l[i] = ltmp[i]
         res = new_res
+    for i in range(3):  # belt and braces: a non-finite pose is never reported converged
+        if not (np.isfinite(p_out[i]) and np.isfinite(R_out[i, 0]) and np.isfinite(R_out[i, 1])
+                and np.isfinite(R_out[i, 2])):
+            return ST_NONFINITE, it, np.inf, piv
     return ST_CONVERGED, it, res, piv
 
 

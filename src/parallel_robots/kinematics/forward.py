@@ -33,6 +33,8 @@ class SolveStatus(enum.IntEnum):
     STALLED = K.ST_STALLED
     INVALID_LEGS = K.ST_BAD_LEGS
     INVALID_GUESS = K.ST_BAD_GUESS
+    #: The iterate left float64 (inf/NaN pose or residual): never reported as converged.
+    NON_FINITE = K.ST_NONFINITE
 
 
 _STATUS = tuple(SolveStatus(i) for i in range(len(SolveStatus)))
@@ -151,9 +153,10 @@ def _tol_iter(tol, max_iter):
 
 def _raise_bad(st, l, p0, R0):
     if st == K.ST_BAD_LEGS:
-        bad = [float(x) for x in np.ravel(l) if not (np.isfinite(x) and x > 0)]
-        raise InvalidInputError(f"l must hold finite, positive leg lengths (m); got {bad[0]!r}")
-    raise InvalidInputError("the initial guess (p0, R0) must be finite with R0 a rotation matrix")
+        bad = [float(x) for x in np.ravel(l) if not (0 < x <= K.MAX_POSITION)]
+        raise InvalidInputError(f"l must hold finite, positive leg lengths ≤ {K.MAX_POSITION:g} m; got {bad[0]!r}")
+    raise InvalidInputError(f"the initial guess (p0, R0) must be finite, with |p0ᵢ| ≤ {K.MAX_POSITION:g} m "
+                            "and R0 a rotation matrix")
 
 
 def forward_kinematics(robot, l, *, p0=None, R0=None, tol=1e-12, max_iter=50, raise_on_failure=False) -> FKResult:
@@ -167,9 +170,9 @@ def forward_kinematics(robot, l, *, p0=None, R0=None, tol=1e-12, max_iter=50, ra
     ----------
     robot : ParallelRobot
     l : array_like, shape (..., n)
-        Measured leg lengths, m.
+        Measured leg lengths, m: finite, > 0 and ≤ 1e9 m (`InvalidInputError` otherwise).
     p0 : array_like (..., 3), optional, keyword-only
-        Initial guess of O_B in {A}; default the robot's home position.
+        Initial guess of O_B in {A}; default the robot's home position.  |p0ᵢ| ≤ 1e9 m.
     R0 : array_like (..., 3, 3), optional, keyword-only
         Initial guess of ᴬR_B; default the home rotation.
     tol : float
@@ -192,7 +195,8 @@ def forward_kinematics(robot, l, *, p0=None, R0=None, tol=1e-12, max_iter=50, ra
     Notes
     -----
     The solution found is the assembly mode the iteration is attracted to from the
-    guess; ``status`` is ``CONVERGED`` only if the residual meets ``tol``.  The single
+    guess; ``status`` is ``CONVERGED`` only if the residual meets ``tol`` at a finite
+    pose (an iterate that overflows ends as ``NON_FINITE``, or ``STALLED``).  The single
     pose path is one compiled call: ~1-3 µs with a warm start (see ``benchmarks/``).
 
     References
@@ -219,7 +223,7 @@ def forward_kinematics(robot, l, *, p0=None, R0=None, tol=1e-12, max_iter=50, ra
         pg = robot.home_position if p0 is None else p0
         Rg = robot.home_rotation if R0 is None else R0
         X, st, it, res, pv = K.fk_single(robot._kernel_ab, l, pg, Rg, tol, max_iter)
-        if st >= K.ST_BAD_LEGS:
+        if K.ST_BAD_LEGS <= st <= K.ST_BAD_GUESS:
             _raise_bad(st, l, pg, Rg)
         out = FKResult._packed(X, _STATUS[st], it, res, pv)
         if st != K.ST_CONVERGED:
@@ -235,7 +239,7 @@ def forward_kinematics(robot, l, *, p0=None, R0=None, tol=1e-12, max_iter=50, ra
         if pg.shape == (3,) and Rg.shape == (3, 3):
             X, st, it, res, pv = K.fk_single(robot._kernel_ab, np.ascontiguousarray(lf),
                                              np.ascontiguousarray(pg), np.ascontiguousarray(Rg), tol, max_iter)
-            if st >= K.ST_BAD_LEGS:
+            if K.ST_BAD_LEGS <= st <= K.ST_BAD_GUESS:
                 _raise_bad(st, lf, pg, Rg)
             out = FKResult._packed(X, _STATUS[st], it, res, pv)
             if st != K.ST_CONVERGED:
@@ -257,8 +261,9 @@ def forward_kinematics(robot, l, *, p0=None, R0=None, tol=1e-12, max_iter=50, ra
     res = np.empty(N)
     pv = np.empty(N)
     K.fk_newton_batch(robot.a_A, robot.b_B, Lf, P0, RR0, tol, max_iter, P, RR, st, it, res, pv)
-    if np.any(st >= K.ST_BAD_LEGS):
-        k = int(np.argmax(st >= K.ST_BAD_LEGS))
+    bad_in = (st >= K.ST_BAD_LEGS) & (st <= K.ST_BAD_GUESS)
+    if np.any(bad_in):
+        k = int(np.argmax(bad_in))
         _raise_bad(int(st[k]), Lf[k], P0[k], RR0[k])
     out = FKResult(P.reshape(batch + (3,)), RR.reshape(batch + (3, 3)), st.reshape(batch), it.reshape(batch),
                    res.reshape(batch), pv.reshape(batch))
@@ -357,8 +362,8 @@ def track_forward_kinematics(robot, L, *, p0=None, R0=None, tol=1e-12, max_iter=
     Lf = as_vectors(L, "L", n)
     if Lf.ndim != 2:
         raise InvalidInputError(f"L must have shape (T, {n}); got shape {Lf.shape}")
-    if np.any(Lf <= 0):
-        raise InvalidInputError("L must hold positive leg lengths (m)")
+    if not np.all((Lf > 0) & (Lf <= K.MAX_POSITION)):
+        raise InvalidInputError(f"L must hold positive leg lengths ≤ {K.MAX_POSITION:g} m")
     pg, Rg = _guess(robot, p0, R0)
     if pg.shape != (3,) or Rg.shape != (3, 3):
         raise InvalidInputError("p0 and R0 must be a single pose, shapes (3,) and (3, 3)")

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import ROTATION_TOL, as_rotations, as_vectors
+from .._validation import MAX_POSITION, ROTATION_TOL, as_rotations, as_vectors, check_bounded
 from ..exceptions import DimensionError, InvalidInputError, UnreachablePoseError
 from . import _kernels as K
 from ._common import flat_poses, unflatten
@@ -49,7 +49,8 @@ def leg_lengths(robot, p, R, *, out=None, check=True) -> np.ndarray:
     ----------
     robot : ParallelRobot
     p : array_like, shape (..., 3)
-        Position of O_B in {A}, m.
+        Position of O_B in {A}, m: finite, every |pᵢ| ≤ 1e9 m (`InvalidInputError`
+        otherwise: beyond it the squared lengths overflow toward inf).
     R : array_like, shape (..., 3, 3)
         Rotation ᴬR_B.
     out : ndarray, shape (N, n), optional, keyword-only
@@ -93,7 +94,7 @@ def leg_lengths(robot, p, R, *, out=None, check=True) -> np.ndarray:
     if check:
         bad = K.leg_lengths_checked_batch(robot.a_A, robot.b_B, pf, Rf, out, ROTATION_TOL)
         if bad >= 0:  # error path: the full validators produce the standard messages
-            as_vectors(p, "p")
+            check_bounded(as_vectors(p, "p"), "p", MAX_POSITION, "m")
             as_rotations(R, "R")
             raise InvalidInputError(f"invalid pose at flat batch index {bad}")  # pragma: no cover
     else:
