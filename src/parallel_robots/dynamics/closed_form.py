@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import as_vectors
+from .._validation import MAX_ACCELERATION, MAX_TWIST, MAX_WRENCH, as_vectors, check_bounded
 from ..exceptions import InvalidInputError, SingularityError, SingularityWarning
 from ..kinematics._common import check_robot, flat_poses, unflatten
 from . import _kernels as K
@@ -83,7 +83,7 @@ class DynamicsTerms:
 
 
 def _state(robot, p, R, V, *extra):
-    V = as_vectors(V, "V", 6)
+    V = check_bounded(as_vectors(V, "V", 6), "V", MAX_TWIST, "m/s or rad/s")
     return flat_poses(robot, p, R, (V, 1, "V"), *extra)
 
 
@@ -95,11 +95,12 @@ def dynamics_terms(robot, p, R, V) -> DynamicsTerms:
     robot : ParallelRobot
         With ``platform_inertia`` (and optionally ``leg_inertia``).
     p : array_like (..., 3)
-        O_B in {A}, m.
+        O_B in {A}, m; |pᵢ| ≤ 1e9 m.
     R : array_like (..., 3, 3)
         ᴬR_B.
     V : array_like (..., 6)
-        Twist [v; ω] of O_B in {A} (m/s, rad/s).
+        Twist [v; ω] of O_B in {A} (m/s, rad/s); every |Vᵢ| ≤ 1e6 (`_validation.MAX_TWIST`:
+        beyond it the ω×ω terms overflow), else `InvalidInputError`.
 
     Returns
     -------
@@ -137,7 +138,7 @@ def dynamics_terms(robot, p, R, V) -> DynamicsTerms:
 
 
 def _wrench(F_d, name="F_d"):
-    return np.zeros(6) if F_d is None else as_vectors(F_d, name, 6)
+    return np.zeros(6) if F_d is None else check_bounded(as_vectors(F_d, name, 6), name, MAX_WRENCH, "N or N·m")
 
 
 def inverse_dynamics(robot, p, R, V, V_dot, F_d=None) -> np.ndarray:
@@ -147,15 +148,16 @@ def inverse_dynamics(robot, p, R, V, V_dot, F_d=None) -> np.ndarray:
     ----------
     robot : ParallelRobot
     p : array_like (..., 3)
-        O_B in {A}, m.
+        O_B in {A}, m; |pᵢ| ≤ 1e9 m.
     R : array_like (..., 3, 3)
         ᴬR_B.
     V : array_like (..., 6)
-        Twist [v; ω] (m/s, rad/s).
+        Twist [v; ω] (m/s, rad/s); every |Vᵢ| ≤ 1e6 (`_validation.MAX_TWIST`), else `InvalidInputError`.
     V_dot : array_like (..., 6)
-        Twist derivative [a_p; ω̇] (m/s², rad/s²).
+        Twist derivative [a_p; ω̇] (m/s², rad/s²); every |V̇ᵢ| ≤ 1e12 (`MAX_ACCELERATION`).
     F_d : array_like (..., 6), optional
-        Disturbance wrench acting on the platform, [f; n about O_B], N and N·m.
+        Disturbance wrench acting on the platform, [f; n about O_B], N and N·m; every
+        |component| ≤ 1e15 (`MAX_WRENCH`).
 
     Returns
     -------
@@ -177,7 +179,7 @@ def inverse_dynamics(robot, p, R, V, V_dot, F_d=None) -> np.ndarray:
     Taghirad §5.3b, eq. (101); errata 5.27, C-10.
     """
     par = pack_parameters(robot)
-    Vd = as_vectors(V_dot, "V_dot", 6)
+    Vd = check_bounded(as_vectors(V_dot, "V_dot", 6), "V_dot", MAX_ACCELERATION, "m/s² or rad/s²")
     Fd = _wrench(F_d)
     batch, pf, Rf, (Vf, Vdf, Fdf) = _state(robot, p, R, V, (Vd, 1, "V_dot"), (Fd, 1, "F_d"))
     N = pf.shape[0]
@@ -200,7 +202,7 @@ def forward_dynamics(robot, p, R, V, tau, F_d=None) -> np.ndarray:
     ----------
     robot : ParallelRobot
     p : array_like (..., 3)
-        O_B in {A}, m.
+        O_B in {A}, m; |pᵢ| ≤ 1e9 m.
     R : array_like (..., 3, 3)
         ᴬR_B.
     V : array_like (..., 6)
@@ -220,7 +222,7 @@ def forward_dynamics(robot, p, R, V, tau, F_d=None) -> np.ndarray:
     Taghirad §5.3b (forward dynamics, eq. 100); errata 5.28 (C7: Cholesky, never M⁻¹).
     """
     par = pack_parameters(robot)
-    t = as_vectors(tau, "tau", robot.n_legs)
+    t = check_bounded(as_vectors(tau, "tau", robot.n_legs), "tau", MAX_WRENCH, "N")
     Fd = _wrench(F_d)
     batch, pf, Rf, (Vf, tf, Fdf) = _state(robot, p, R, V, (t, 1, "tau"), (Fd, 1, "F_d"))
     N = pf.shape[0]
@@ -240,7 +242,7 @@ def mechanical_energy(robot, p, R, V) -> tuple[np.ndarray, np.ndarray]:
     ----------
     robot : ParallelRobot
     p : array_like (..., 3)
-        O_B in {A}, m.
+        O_B in {A}, m; |pᵢ| ≤ 1e9 m.
     R : array_like (..., 3, 3)
         ᴬR_B.
     V : array_like (..., 6)
