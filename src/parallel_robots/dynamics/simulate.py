@@ -24,7 +24,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import as_positive_scalar, as_rotations, as_vectors
+from .._validation import (
+    MAX_POSITION,
+    MAX_SAMPLES,
+    MAX_TWIST,
+    as_positive_scalar,
+    as_rotations,
+    as_vectors,
+    check_bounded,
+)
 from ..exceptions import InvalidInputError
 from ..kinematics._common import check_robot
 from . import _kernels as K
@@ -123,11 +131,13 @@ def simulate(robot, duration, *, dt=1e-3, p0=None, R0=None, V0=None, tau=None, F
         s; rounded up to a whole number of steps ``dt`` (both methods return the samples
         k·dt, k = 0 … ⌈duration/dt⌉).
     dt : float, keyword-only
-        Step (``rkmk4``) or output interval (``scipy``), s.
+        Step (``rkmk4``) or output interval (``scipy``), s.  ``duration / dt`` must be at
+        most 1e8 − 1 steps (`_validation.MAX_SAMPLES`), checked before anything is
+        allocated (`InvalidInputError`).
     p0, R0 : array_like (3,), (3, 3), optional
-        Initial pose; default home.
+        Initial pose; default home.  |p0ᵢ| ≤ 1e9 m.
     V0 : array_like (6,), optional
-        Initial twist; default zero.
+        Initial twist; default zero.  |V0ᵢ| ≤ 1e6 m/s or rad/s (`MAX_TWIST`).
     tau : None, array_like (n,) or (K, n), or callable
         Actuator forces (N): constant, sampled per step (``tau[k]`` on [k dt, (k+1) dt)),
         or ``tau(t, p, R, V) -> (n,)``.
@@ -139,7 +149,9 @@ def simulate(robot, duration, *, dt=1e-3, p0=None, R0=None, V0=None, tau=None, F
     rtol, atol : float
         Tolerances for ``method="scipy"``.
     check_limits : bool
-        Stop at stroke or joint-cone limits.
+        Stop at stroke or joint-cone limits.  Both methods check the start pose too: an
+        infeasible start ends at once (one sample) with ``STROKE_LIMIT`` or
+        ``JOINT_ANGLE_LIMIT``.
     progress : callable, optional
         ``progress(fraction_done)`` called now and then (the CLI draws a bar with it).
 
@@ -155,10 +167,18 @@ def simulate(robot, duration, *, dt=1e-3, p0=None, R0=None, V0=None, tau=None, F
     par = pack_parameters(robot)
     duration = as_positive_scalar(duration, "duration")
     dt = as_positive_scalar(dt, "dt")
-    n_steps = int(math.ceil(duration / dt - 1e-9))
-    p0 = np.array(robot.home_position if p0 is None else as_vectors(p0, "p0"), dtype=float)
+    ratio = duration / dt
+    if not ratio <= MAX_SAMPLES - 1:  # before any allocation (also catches an inf ratio)
+        raise InvalidInputError(
+            f"duration / dt must be at most {MAX_SAMPLES - 1:g} steps (MAX_SAMPLES = {MAX_SAMPLES:g} samples); "
+            f"got duration = {duration:g} s, dt = {dt:g} s, i.e. {ratio:.3g} steps: use a larger dt or a "
+            "shorter duration")
+    n_steps = int(math.ceil(ratio - 1e-9))
+    p0 = np.array(robot.home_position if p0 is None else
+                  check_bounded(as_vectors(p0, "p0"), "p0", MAX_POSITION, "m"), dtype=float)
     R0 = np.array(robot.home_rotation if R0 is None else as_rotations(R0, "R0"), dtype=float)
-    V0 = np.zeros(6) if V0 is None else np.array(as_vectors(V0, "V0", 6), dtype=float)
+    V0 = np.zeros(6) if V0 is None else np.array(
+        check_bounded(as_vectors(V0, "V0", 6), "V0", MAX_TWIST, "m/s or rad/s"), dtype=float)
     if p0.shape != (3,) or R0.shape != (3, 3) or V0.shape != (6,):
         raise InvalidInputError("p0, R0 and V0 must describe one state: shapes (3,), (3, 3), (6,)")
     n = robot.n_legs
@@ -318,6 +338,21 @@ def _run_scipy(robot, par, p0, R0, V0, tau_arr, tau_fn, Fd_arr, Fd_fn, dt, durat
         ev_joint.terminal = True
         events.append(ev_joint)
 
+    if check_limits:  # the start pose, as the RKMK4 path checks it (it stops at its first step)
+        rep = feasibility(robot, p0, R0)
+        start = None
+        if np.max(rep.stroke_excess) > 0:
+            start = SimulationStatus.STROKE_LIMIT
+        elif max(np.max(rep.base_joint_excess), np.max(rep.platform_joint_excess)) > 0:
+            start = SimulationStatus.JOINT_ANGLE_LIMIT
+        if start is not None:
+            tk, fk = forces(0.0, p0, R0, V0)
+            ok = K._accel(a, b, par, np.ascontiguousarray(p0), np.ascontiguousarray(R0), np.ascontiguousarray(V0),
+                          tk, fk, acc, M, Cv, G, J, l, ld, tf)
+            if not ok:
+                start = SimulationStatus.MASS_MATRIX
+            return _result(np.zeros(1), p0[None], R0[None], V0[None], acc[None].copy() if ok else np.zeros((1, 6)),
+                           tk[None].copy(), start)
     y0 = np.concatenate([p0, quat_from_matrix(R0, scalar_first=True), V0])
     # the same sample times as the fixed-step method: k dt for k = 0..ceil(duration/dt)
     t_eval = np.arange(int(math.ceil(duration / dt - 1e-9)) + 1) * dt
