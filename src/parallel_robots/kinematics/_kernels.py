@@ -91,7 +91,8 @@ def leg_lengths_checked_batch(a, b, p, R, out, tol):
                 abs(r00 * r02 + r10 * r12 + r20 * r22), abs(r01 * r02 + r11 * r12 + r21 * r22))
         det = r00 * (r11 * r22 - r12 * r21) - r01 * (r10 * r22 - r12 * r20) + r02 * (r10 * r21 - r11 * r20)
         # NaN/inf in R makes det NaN/inf; NaN/inf or |pᵢ| > MAX_POSITION in p fails the bound
-        if not (e <= tol and abs(det - 1.0) <= tol and max(abs(px), abs(py), abs(pz)) <= MAX_POSITION):
+        if not (e <= tol and abs(det - 1.0) <= tol and abs(px) <= MAX_POSITION and abs(py) <= MAX_POSITION
+                and abs(pz) <= MAX_POSITION):
             return k
         _lengths_of_pose(a, b, px, py, pz, r00, r01, r02, r10, r11, r12, r20, r21, r22, out[k])
     return -1
