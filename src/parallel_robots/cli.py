@@ -518,6 +518,8 @@ def cmd_analyze(args):
     dirs = {"+x": [1, 0, 0, 0, 0, 0], "+y": [0, 1, 0, 0, 0, 0], "+z": [0, 0, 1, 0, 0, 0],
             "-z": [0, 0, -1, 0, 0, 0], "+mx": [0, 0, 0, 1, 0, 0], "+mz": [0, 0, 0, 0, 0, 1]}
     singular = bool(sm.near_singular)
+    # a (near-)singular pose has a zero-stiffness direction: K⁻¹ is rounding noise there
+    stiff_singular = singular or bool(st.singular)
     caps = {}
     if not singular and np.all(np.isfinite(robot.force_max)):
         for k, v in dirs.items():
@@ -539,7 +541,8 @@ def cmd_analyze(args):
         "stiffness_eigenvalues": st.eigenvalues.tolist(),
         "translational_stiffness": st.translational.tolist(),
         "rotational_stiffness": st.rotational.tolist(),
-        "min_translational_stiffness": float(st.min_translational),
+        "min_translational_stiffness": 0.0 if stiff_singular else float(st.min_translational),
+        "stiffness_singular": stiff_singular,
         "velocity_ellipsoid_semi_axes": [_num(x) for x in ve.semi_axes],
         "wrench_capacity": caps,
     }
@@ -561,7 +564,9 @@ def cmd_analyze(args):
            "stiffness (unloaded, K = Jᵀ𝒦J):",
            f"  translational [N/µm]: {np.array2string(st.translational / 1e6, precision=3)}",
            f"  rotational [N·m/µrad]: {np.array2string(st.rotational / 1e6, precision=3)}",
-           f"  min. translational, rotation free [N/µm]: {float(st.min_translational) / 1e6:.4g}", ""]
+           ("  min. translational, rotation free [N/µm]: 0 (singular pose: K has a zero-stiffness direction)"
+            if stiff_singular else
+            f"  min. translational, rotation free [N/µm]: {float(st.min_translational) / 1e6:.4g}"), ""]
     if caps:
         txt.append("wrench capacity within actuator force limits:")
         for k, v in caps.items():

@@ -268,7 +268,9 @@ def section_analysis(ctx: ReportContext) -> Section:
                 ("L_c [m]", f"{sm.length_scale:.4g}")])
     stiff = _kv([("translational eigen-stiffness [N/µm]", np.array2string(st.translational / 1e6, precision=3)),
                  ("rotational eigen-stiffness [N·m/µrad]", np.array2string(st.rotational / 1e6, precision=3)),
-                 ("min. translational, rotation free [N/µm]", f"{float(st.min_translational) / 1e6:.4g}")])
+                 ("min. translational, rotation free [N/µm]",
+                  "0 (singular pose)" if (bool(st.singular) or bool(sm.near_singular))
+                  else f"{float(st.min_translational) / 1e6:.4g}")])
     body = (f"<p>Home pose: {ok}. Row i of J is [ŝᵢ, bᵢ × ŝᵢ] (l̇ = J Ẋ, eq. 32).</p>{legs}"
             f"<h3>Conditioning (§4.5, §4.8b; J scaled by L_c, errata 4.10)</h3>{cond}"
             f"<h3>Stiffness K = Jᵀ𝒦J (§4.8, eq. 45)</h3>{stiff}")

@@ -22,6 +22,11 @@ __all__ = ["stiffness_matrix", "compliance_matrix", "stiffness_analysis", "Stiff
            "force_ellipsoid", "Ellipsoid", "dexterity"]
 
 
+#: `StiffnessAnalysis.singular` when min |λ(S K S)| ≤ this × max |λ(S K S)|: inverting K
+#: then loses ≥ 12 of the 16 digits of float64 (for equal leg stiffnesses, κ(J_s) ≳ 1e6).
+SINGULAR_STIFFNESS_RATIO = 1e-12
+
+
 def _skew(v):
     z = np.zeros(v.shape[:-1])
     return np.stack([np.stack([z, -v[..., 2], v[..., 1]], -1), np.stack([v[..., 2], z, -v[..., 0]], -1),
@@ -156,7 +161,14 @@ class StiffnessAnalysis:
     rotational_directions : ndarray (..., 3, 3)
     min_translational : ndarray (...)
         Smallest translational stiffness *with rotation free*: 1/λ_max(C_pp), N/m
-        (what a force at O_B sees).
+        (what a force at O_B sees).  0 where ``singular``.
+    singular : ndarray of bool (...)
+        K is singular to working precision: the smallest |eigenvalue| of the scaled
+        S K S (S = diag(1, 1, 1, 1/L_c, 1/L_c, 1/L_c)) is ≤ `SINGULAR_STIFFNESS_RATIO`
+        (1e-12) times the largest, e.g. at a forward singularity where the platform gains
+        a zero-stiffness direction.  The compliance K⁻¹ does not exist there (it would
+        lose all 16 digits), so ``min_translational`` is reported as 0, not a number
+        made of rounding errors.
     """
 
     K: np.ndarray
@@ -167,6 +179,7 @@ class StiffnessAnalysis:
     rotational: np.ndarray
     rotational_directions: np.ndarray
     min_translational: np.ndarray
+    singular: np.ndarray = False
 
 
 def stiffness_analysis(robot, p, R, *, tau=None) -> StiffnessAnalysis:
@@ -188,6 +201,7 @@ def stiffness_analysis(robot, p, R, *, tau=None) -> StiffnessAnalysis:
     -----
     The eigenvalues of the 6×6 K mix N/m and N·m/rad (the book's §4.8c reading); the
     translational and rotational blocks and ``min_translational`` are unit-consistent.
+    At a singular K (``singular``, e.g. a forward singularity) ``min_translational`` is 0.
     With equal kᵢ = k, λ_max(K) = k σ_max(J)² and κ(K) = κ(J)² (errata 4.11).
 
     References
@@ -199,14 +213,20 @@ def stiffness_analysis(robot, p, R, *, tau=None) -> StiffnessAnalysis:
     w, v = np.linalg.eigh(Ks)
     wt, vt = np.linalg.eigh(Ks[..., :3, :3])
     wr, vr = np.linalg.eigh(Ks[..., 3:, 3:])
+    S = np.r_[np.ones(3), np.full(3, 1.0 / float(robot.characteristic_length))]
+    ws = np.abs(np.linalg.eigvalsh(Ks * S[:, None] * S[None, :]))
+    singular = ~(ws.min(axis=-1) > SINGULAR_STIFFNESS_RATIO * ws.max(axis=-1))  # NaN counts as singular
     try:
-        C = np.linalg.inv(Ks)
-        cpp = np.linalg.eigvalsh(C[..., :3, :3])[..., -1]
-        with np.errstate(divide="ignore"):
-            kmin = np.where(cpp > 0, 1.0 / cpp, 0.0)
+        with np.errstate(all="ignore"):  # a singular K gives garbage here; replaced by 0 below
+            C = np.linalg.inv(Ks)
+            cpp = np.linalg.eigvalsh(np.where(np.isfinite(C), C, 0.0)[..., :3, :3])[..., -1]
+            kmin = np.where(cpp > 0, 1.0 / np.where(cpp > 0, cpp, 1.0), 0.0)
     except np.linalg.LinAlgError:
         kmin = np.zeros(Kx.shape[:-2])
-    return StiffnessAnalysis(Kx, w, v, wt, vt, wr, vr, kmin)
+    kmin = np.where(singular, 0.0, kmin)
+    if np.ndim(singular) == 0:
+        singular = bool(singular)
+    return StiffnessAnalysis(Kx, w, v, wt, vt, wr, vr, kmin, singular)
 
 
 @dataclass(frozen=True)
