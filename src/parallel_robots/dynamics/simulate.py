@@ -170,7 +170,7 @@ def simulate(robot, duration, *, dt=1e-3, p0=None, R0=None, V0=None, tau=None, F
     ratio = duration / dt
     if not ratio <= MAX_SAMPLES - 1:  # before any allocation (also catches an inf ratio)
         raise InvalidInputError(
-            f"duration / dt must be at most {MAX_SAMPLES - 1:g} steps (MAX_SAMPLES = {MAX_SAMPLES:g} samples); "
+            f"duration / dt must be at most {MAX_SAMPLES - 1} steps (MAX_SAMPLES = {MAX_SAMPLES:g} samples); "
             f"got duration = {duration:g} s, dt = {dt:g} s, i.e. {ratio:.3g} steps: use a larger dt or a "
             "shorter duration")
     n_steps = int(math.ceil(ratio - 1e-9))

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import as_positive_scalar, as_vectors
+from .._validation import MAX_WRENCH, as_positive_scalar, as_vectors, check_bounded
 from ..differential.singularity import DEFAULT_SINGULARITY_THRESHOLD, check_conditioning
 from ..kinematics import _kernels as K
 from ..kinematics._common import check_robot, flat_poses, unflatten
@@ -52,11 +52,12 @@ def stiffness_matrix(robot, p, R, *, tau=None) -> np.ndarray:
     robot : ParallelRobot
         Leg stiffnesses kᵢ = ``robot.stiffness`` (N/m, eq. 40).
     p : array_like (..., 3)
-        O_B in {A}, m.
+        O_B in {A}, m; |pᵢ| ≤ 1e9 m.
     R : array_like (..., 3, 3)
         ᴬR_B.
     tau : array_like (..., n), optional, keyword-only
-        Leg forces (N, > 0 pushes = compression) carried at this pose.  ``None``: the
+        Leg forces (N, > 0 pushes = compression) carried at this pose, every |τᵢ| ≤ 1e15 N
+        (`_validation.MAX_WRENCH`; `InvalidInputError` otherwise).  ``None``: the
         unloaded stiffness of the book, Jᵀ𝒦J.
 
     Returns
@@ -88,7 +89,8 @@ def stiffness_matrix(robot, p, R, *, tau=None) -> np.ndarray:
     if tau is None:
         batch, pf, Rf, _ = flat_poses(robot, p, R)
     else:
-        batch, pf, Rf, (tf,) = flat_poses(robot, p, R, (as_vectors(tau, "tau", robot.n_legs), 1, "tau"))
+        batch, pf, Rf, (tf,) = flat_poses(robot, p, R, (check_bounded(as_vectors(tau, "tau", robot.n_legs), "tau",
+                                                                         MAX_WRENCH, "N"), 1, "tau"))
     J, l, s, bA = _legs(robot, pf, Rf)
     Kx = np.einsum("kia,i,kib->kab", J, robot.stiffness, J)
     if tau is not None:
