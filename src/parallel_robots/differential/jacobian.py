@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import as_vectors
+from .._validation import MAX_ACCELERATION, MAX_TWIST, as_vectors, check_bounded
 from ..kinematics import _kernels as K
 from ..kinematics._common import check_robot, flat_poses, unflatten
 from .singularity import DEFAULT_SINGULARITY_THRESHOLD, check_conditioning
@@ -98,7 +98,7 @@ def jacobian_split(robot, p, R) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _twists(robot, p, R, V, name="V"):
-    V = as_vectors(V, name, 6)
+    V = check_bounded(as_vectors(V, name, 6), name, MAX_TWIST, "m/s or rad/s")  # |Vᵢ| ≤ 1e6: no overflow
     return flat_poses(robot, p, R, (V, 1, name))
 
 
@@ -116,7 +116,7 @@ def jacobian_derivative(robot, p, R, V) -> np.ndarray:
     R : array_like (..., 3, 3)
         ᴬR_B.
     V : array_like (..., 6)
-        Twist [v; ω] in {A} (m/s, rad/s).
+        Twist [v; ω] in {A} (m/s, rad/s); every |Vᵢ| ≤ 1e6 (`_validation.MAX_TWIST`), else `InvalidInputError`.
 
     Returns
     -------
@@ -147,7 +147,7 @@ def leg_rates(robot, p, R, V) -> np.ndarray:
     R : array_like (..., 3, 3)
         ᴬR_B.
     V : array_like (..., 6)
-        Twist [v; ω] in {A}.
+        Twist [v; ω] in {A}; every |Vᵢ| ≤ 1e6 m/s or rad/s (`MAX_TWIST`), else `InvalidInputError`.
 
     Returns
     -------
@@ -173,9 +173,10 @@ def leg_accelerations(robot, p, R, V, V_dot) -> np.ndarray:
     p : array_like (..., 3)
     R : array_like (..., 3, 3)
     V : array_like (..., 6)
-        Twist [v; ω].
+        Twist [v; ω]; every |Vᵢ| ≤ 1e6 m/s or rad/s (`_validation.MAX_TWIST`).
     V_dot : array_like (..., 6)
-        Twist derivative [a_p; ω̇] (errata C-5: not a second derivative of coordinates).
+        Twist derivative [a_p; ω̇] (errata C-5: not a second derivative of coordinates);
+        every |V̇ᵢ| ≤ 1e12 (`MAX_ACCELERATION`).  Beyond either bound `InvalidInputError`.
 
     Returns
     -------
@@ -186,8 +187,9 @@ def leg_accelerations(robot, p, R, V, V_dot) -> np.ndarray:
     ----------
     Taghirad §6.5a; errata 4.6.
     """
-    V_dot = as_vectors(V_dot, "V_dot", 6)
-    batch, pf, Rf, (Vf, Adf) = flat_poses(robot, p, R, (as_vectors(V, "V", 6), 1, "V"), (V_dot, 1, "V_dot"))
+    V_dot = check_bounded(as_vectors(V_dot, "V_dot", 6), "V_dot", MAX_ACCELERATION, "m/s² or rad/s²")
+    V = check_bounded(as_vectors(V, "V", 6), "V", MAX_TWIST, "m/s or rad/s")
+    batch, pf, Rf, (Vf, Adf) = flat_poses(robot, p, R, (V, 1, "V"), (V_dot, 1, "V_dot"))
     N, n = pf.shape[0], robot.n_legs
     J = np.empty((N, n, 6))
     Jd = np.empty((N, n, 6))
@@ -208,7 +210,7 @@ def twist_from_leg_rates(robot, p, R, l_dot, *, on_singular="warn",
     R : array_like (..., 3, 3)
         ᴬR_B.
     l_dot : array_like (..., n)
-        Leg rates, m/s.
+        Leg rates, m/s; every |l̇ᵢ| ≤ 1e6 m/s (`_validation.MAX_TWIST`), else `InvalidInputError`.
     on_singular : {"warn", "raise", "ignore"}
         What to do when 1/κ(J_s) < ``singular_threshold`` (see `singularity`).
     singular_threshold : float
@@ -233,7 +235,7 @@ def twist_from_leg_rates(robot, p, R, l_dot, *, on_singular="warn",
     Taghirad §3.2 (forward kinematics at the velocity level), §4.6a eq. (32).
     """
     check_robot(robot)
-    l_dot = as_vectors(l_dot, "l_dot", robot.n_legs)
+    l_dot = check_bounded(as_vectors(l_dot, "l_dot", robot.n_legs), "l_dot", MAX_TWIST, "m/s")
     batch, pf, Rf, (ldf,) = flat_poses(robot, p, R, (l_dot, 1, "l_dot"))
     J = np.empty((pf.shape[0], robot.n_legs, 6))
     K.jacobian_batch(robot.a_A, robot.b_B, pf, Rf, J)
