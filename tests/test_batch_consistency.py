@@ -70,7 +70,7 @@ CASES = {
     "stiffness_analysis": (lambda p, R: pr.stiffness_analysis(ROBOT, p, R), [],
                            {"K": (6, 6), "eigenvalues": (6,), "eigenvectors": (6, 6), "translational": (3,),
                             "translational_directions": (3, 3), "rotational": (3,), "rotational_directions": (3, 3),
-                            "min_translational": ()}),
+                            "min_translational": (), "singular": ()}),
     "velocity_ellipsoid": (lambda p, R: pr.velocity_ellipsoid(ROBOT, p, R), [],
                            {"semi_axes": (6,), "directions": (6, 6)}),
     "force_ellipsoid": (lambda p, R: pr.force_ellipsoid(ROBOT, p, R), [], {"semi_axes": (6,), "directions": (6, 6)}),
