@@ -13,13 +13,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import as_positive_scalar, as_vectors
+from .._validation import MAX_WRENCH, as_positive_scalar, as_vectors, check_bounded
 from ..differential.singularity import DEFAULT_SINGULARITY_THRESHOLD, check_conditioning
 from ..kinematics import _kernels as K
 from ..kinematics._common import check_robot, flat_poses, unflatten
 
 __all__ = ["stiffness_matrix", "compliance_matrix", "stiffness_analysis", "StiffnessAnalysis", "velocity_ellipsoid",
            "force_ellipsoid", "Ellipsoid", "dexterity"]
+
+
+#: `StiffnessAnalysis.singular` when min |λ(S K S)| ≤ this × max |λ(S K S)|: inverting K
+#: then loses ≥ 12 of the 16 digits of float64 (for equal leg stiffnesses, κ(J_s) ≳ 1e6).
+SINGULAR_STIFFNESS_RATIO = 1e-12
 
 
 def _skew(v):
@@ -47,11 +52,12 @@ def stiffness_matrix(robot, p, R, *, tau=None) -> np.ndarray:
     robot : ParallelRobot
         Leg stiffnesses kᵢ = ``robot.stiffness`` (N/m, eq. 40).
     p : array_like (..., 3)
-        O_B in {A}, m.
+        O_B in {A}, m; |pᵢ| ≤ 1e9 m.
     R : array_like (..., 3, 3)
         ᴬR_B.
     tau : array_like (..., n), optional, keyword-only
-        Leg forces (N, > 0 pushes = compression) carried at this pose.  ``None``: the
+        Leg forces (N, > 0 pushes = compression) carried at this pose, every |τᵢ| ≤ 1e15 N
+        (`_validation.MAX_WRENCH`; `InvalidInputError` otherwise).  ``None``: the
         unloaded stiffness of the book, Jᵀ𝒦J.
 
     Returns
@@ -83,7 +89,8 @@ def stiffness_matrix(robot, p, R, *, tau=None) -> np.ndarray:
     if tau is None:
         batch, pf, Rf, _ = flat_poses(robot, p, R)
     else:
-        batch, pf, Rf, (tf,) = flat_poses(robot, p, R, (as_vectors(tau, "tau", robot.n_legs), 1, "tau"))
+        batch, pf, Rf, (tf,) = flat_poses(robot, p, R, (check_bounded(as_vectors(tau, "tau", robot.n_legs), "tau",
+                                                                         MAX_WRENCH, "N"), 1, "tau"))
     J, l, s, bA = _legs(robot, pf, Rf)
     Kx = np.einsum("kia,i,kib->kab", J, robot.stiffness, J)
     if tau is not None:
@@ -156,7 +163,14 @@ class StiffnessAnalysis:
     rotational_directions : ndarray (..., 3, 3)
     min_translational : ndarray (...)
         Smallest translational stiffness *with rotation free*: 1/λ_max(C_pp), N/m
-        (what a force at O_B sees).
+        (what a force at O_B sees).  0 where ``singular``.
+    singular : ndarray of bool (...)
+        K is singular to working precision: the smallest |eigenvalue| of the scaled
+        S K S (S = diag(1, 1, 1, 1/L_c, 1/L_c, 1/L_c)) is ≤ `SINGULAR_STIFFNESS_RATIO`
+        (1e-12) times the largest, e.g. at a forward singularity where the platform gains
+        a zero-stiffness direction.  The compliance K⁻¹ does not exist there (it would
+        lose all 16 digits), so ``min_translational`` is reported as 0, not a number
+        made of rounding errors.
     """
 
     K: np.ndarray
@@ -167,6 +181,7 @@ class StiffnessAnalysis:
     rotational: np.ndarray
     rotational_directions: np.ndarray
     min_translational: np.ndarray
+    singular: np.ndarray = False
 
 
 def stiffness_analysis(robot, p, R, *, tau=None) -> StiffnessAnalysis:
@@ -188,6 +203,7 @@ def stiffness_analysis(robot, p, R, *, tau=None) -> StiffnessAnalysis:
     -----
     The eigenvalues of the 6×6 K mix N/m and N·m/rad (the book's §4.8c reading); the
     translational and rotational blocks and ``min_translational`` are unit-consistent.
+    At a singular K (``singular``, e.g. a forward singularity) ``min_translational`` is 0.
     With equal kᵢ = k, λ_max(K) = k σ_max(J)² and κ(K) = κ(J)² (errata 4.11).
 
     References
@@ -199,14 +215,20 @@ def stiffness_analysis(robot, p, R, *, tau=None) -> StiffnessAnalysis:
     w, v = np.linalg.eigh(Ks)
     wt, vt = np.linalg.eigh(Ks[..., :3, :3])
     wr, vr = np.linalg.eigh(Ks[..., 3:, 3:])
+    S = np.r_[np.ones(3), np.full(3, 1.0 / float(robot.characteristic_length))]
+    ws = np.abs(np.linalg.eigvalsh(Ks * S[:, None] * S[None, :]))
+    singular = ~(ws.min(axis=-1) > SINGULAR_STIFFNESS_RATIO * ws.max(axis=-1))  # NaN counts as singular
     try:
-        C = np.linalg.inv(Ks)
-        cpp = np.linalg.eigvalsh(C[..., :3, :3])[..., -1]
-        with np.errstate(divide="ignore"):
-            kmin = np.where(cpp > 0, 1.0 / cpp, 0.0)
+        with np.errstate(all="ignore"):  # a singular K gives garbage here; replaced by 0 below
+            C = np.linalg.inv(Ks)
+            cpp = np.linalg.eigvalsh(np.where(np.isfinite(C), C, 0.0)[..., :3, :3])[..., -1]
+            kmin = np.where(cpp > 0, 1.0 / np.where(cpp > 0, cpp, 1.0), 0.0)
     except np.linalg.LinAlgError:
         kmin = np.zeros(Kx.shape[:-2])
-    return StiffnessAnalysis(Kx, w, v, wt, vt, wr, vr, kmin)
+    kmin = np.where(singular, 0.0, kmin)
+    if np.ndim(singular) == 0:
+        singular = bool(singular)
+    return StiffnessAnalysis(Kx, w, v, wt, vt, wr, vr, kmin, singular)
 
 
 @dataclass(frozen=True)
