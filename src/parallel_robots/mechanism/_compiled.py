@@ -89,17 +89,17 @@ def _impl(desc, what):
 
 def mech_ik(desc, p, R, q_out):  # pragma: no cover - resolved by numba
     """Compiled: actuated joints of the family of ``desc`` (see the module docstring)."""
-    raise NotImplementedError("mech_ik is only callable from compiled code")
+    raise TypeError("mech_ik is only callable from compiled code")
 
 
 def mech_jacobians(desc, p, R, q, Jx_out, Jq_out):  # pragma: no cover - resolved by numba
     """Compiled: J_x and J_q of the family of ``desc``."""
-    raise NotImplementedError("mech_jacobians is only callable from compiled code")
+    raise TypeError("mech_jacobians is only callable from compiled code")
 
 
 def mech_dynamics(desc, p, R, V, M_out, h_out):  # pragma: no cover - resolved by numba
     """Compiled: M and h of the family of ``desc``."""
-    raise NotImplementedError("mech_dynamics is only callable from compiled code")
+    raise TypeError("mech_dynamics is only callable from compiled code")
 
 
 @overload(mech_ik)
@@ -140,7 +140,7 @@ def register_law(gains_class, law) -> None:
 
 def mech_law(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out):  # pragma: no cover - resolved by numba
     """Compiled: the control law selected by the type of ``gains``."""
-    raise NotImplementedError("mech_law is only callable from compiled code")
+    raise TypeError("mech_law is only callable from compiled code")
 
 
 @overload(mech_law)

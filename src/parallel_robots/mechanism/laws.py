@@ -111,6 +111,22 @@ def _pd_force(Kp, Kd, e, ed, F):
 
 
 @njit(cache=True)
+def _inverse_dynamics(desc, p, R, V, A, F):
+    """F = M(X) A + h(X, V) (§5.5): the task-space force that gives V̇ = A; False if a limb cannot close."""
+    m = V.shape[0]
+    M = np.empty((m, m))
+    h = np.empty(m)
+    if not mech_dynamics(desc, p, R, V, M, h):
+        return False
+    for i in range(m):
+        s = h[i]
+        for j in range(m):
+            s += M[i, j] * A[j]
+        F[i] = s
+    return True
+
+
+@njit(cache=True)
 def task_pd(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out):
     """F = K_p e + K_d ė; τ = J_qᵀ J_x⁻ᵀ F (§6.3a)."""
     F = np.empty(e.shape[0])
@@ -124,15 +140,11 @@ def task_pd_ff(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out):
     m = e.shape[0]
     F = np.empty(m)
     _pd_force(gains.Kp, gains.Kd, e, ed, F)
-    M = np.empty((m, m))
-    h = np.empty(m)
-    if not mech_dynamics(desc, pd, Rd, Vd, M, h):
+    ff = np.empty(m)
+    if not _inverse_dynamics(desc, pd, Rd, Vd, Ad, ff):
         return 0.0
     for i in range(m):
-        s = h[i]
-        for j in range(m):
-            s += M[i, j] * Ad[j]
-        F[i] += s
+        F[i] += ff[i]
     return task_to_joint(desc, p, R, F, tau_out)
 
 
@@ -144,16 +156,9 @@ def task_idc(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out):
     _pd_force(gains.Kp, gains.Kd, e, ed, a)
     for i in range(m):
         a[i] += Ad[i]
-    M = np.empty((m, m))
-    h = np.empty(m)
-    if not mech_dynamics(desc, p, R, V, M, h):
-        return 0.0
     F = np.empty(m)
-    for i in range(m):
-        s = h[i]
-        for j in range(m):
-            s += M[i, j] * a[j]
-        F[i] = s
+    if not _inverse_dynamics(desc, p, R, V, a, F):
+        return 0.0
     return task_to_joint(desc, p, R, F, tau_out)
 
 
@@ -211,16 +216,9 @@ def joint_pd_ff(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out):
     eqd = np.empty(n)
     if _joint_errors(desc, p, R, V, pd, Rd, Vd, eq, eqd) == 0.0:
         return 0.0
-    M = np.empty((m, m))
-    h = np.empty(m)
-    if not mech_dynamics(desc, pd, Rd, Vd, M, h):
-        return 0.0
     F = np.empty(m)
-    for i in range(m):
-        s = h[i]
-        for j in range(m):
-            s += M[i, j] * Ad[j]
-        F[i] = s
+    if not _inverse_dynamics(desc, pd, Rd, Vd, Ad, F):
+        return 0.0
     piv = task_to_joint(desc, pd, Rd, F, tau_out)
     fb = np.empty(n)
     _pd_force(gains.Kp, gains.Kd, eq, eqd, fb)

@@ -21,6 +21,7 @@ gets them without edits elsewhere.  See docs/architecture.md.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from functools import cached_property
 
 import numpy as np
@@ -32,13 +33,14 @@ from .pose_space import PoseSpace
 __all__ = ["Mechanism"]
 
 
-class Mechanism:
+class Mechanism(ABC):
     """Base adapter of the protocol; a family subclasses it and fills the class attributes.
 
     Subclasses set ``architecture`` (str), ``pose_space`` (`PoseSpace`), ``actuator_kind``
-    ("prismatic" | "revolute") and implement `kernel_description`, `q_limits`, `effort_limits`,
-    `_native_ik`, `_native_jacobians`, `_native_fk` (and `forward_kinematics_all` where the
-    family has it).  Everything else is generic.
+    ("prismatic" | "revolute") and implement the abstract members: `kernel_description`,
+    `n_actuators`, `q_limits`, `effort_limits`, `inverse_kinematics`, `jacobians`,
+    `forward_kinematics` (and override `forward_kinematics_all`, `rate_limits`, `limb_points`
+    where the family has them).  Everything else is generic.
 
     Parameters
     ----------
@@ -57,24 +59,24 @@ class Mechanism:
         return f"<{type(self).__name__} {self.architecture} '{getattr(self.model, 'name', '')}'>"
 
     # ------------------------------------------------------------------ declared by the family
+    @abstractmethod
     def kernel_description(self):
         """The compiled description (a registered named tuple of C-contiguous arrays)."""
-        raise NotImplementedError
 
     @property
+    @abstractmethod
     def n_actuators(self) -> int:
         """Number n of actuated joints."""
-        raise NotImplementedError
 
     @property
+    @abstractmethod
     def q_limits(self) -> np.ndarray:
         """(n, 2) range of each actuated joint (m or rad)."""
-        raise NotImplementedError
 
     @property
+    @abstractmethod
     def effort_limits(self) -> np.ndarray:
         """(n, 2) actuator force/torque range (N or N·m)."""
-        raise NotImplementedError
 
     @property
     def rate_limits(self) -> np.ndarray:
@@ -96,17 +98,17 @@ class Mechanism:
         """A characteristic length (m) that makes angular and linear errors comparable."""
         return float(getattr(self.model, "characteristic_length", 1.0) or 1.0)
 
+    @abstractmethod
     def inverse_kinematics(self, pose):
         """Family IK at a native pose; returns an object with ``q``, ``reachable`` and ``within_limits``."""
-        raise NotImplementedError
 
+    @abstractmethod
     def jacobians(self, pose):
         """(J_x (n, m), J_q (n, n)) at a native pose (eq. 25)."""
-        raise NotImplementedError
 
+    @abstractmethod
     def forward_kinematics(self, q, guess=None):
         """Newton FK from actuated joints q (n,); returns a result with ``pose`` and ``status``."""
-        raise NotImplementedError
 
     def forward_kinematics_all(self, q):
         """All assembly modes at q (where the family has a complete solver)."""
