@@ -272,7 +272,6 @@ def check_motion(mech, ref: MotionReference, *, singularity_margin=1e-3, efforts
 
 def _axis_reach(mech, j, sign, hi):
     """Largest offset ≤ hi along pose-space axis j (sign ±1) that stays feasible (bisection)."""
-    idx = mech.pose_space.indices
     lo_ok, hi_bad = 0.0, hi
     t = np.zeros(1)
     for _ in range(30):
@@ -287,7 +286,6 @@ def _axis_reach(mech, j, sign, hi):
             hi_bad = mid
         if hi_bad - lo_ok < 1e-3 * hi:
             break
-    del idx
     return lo_ok
 
 
