@@ -1097,7 +1097,8 @@ def delta_from_dict(data: dict, source: str = "<dict>") -> DeltaRobot:
     ----------
     Taghirad §3.1 (architectures); the Delta is beyond the book (Clavel 1988).
     """
-    from ..model.io import SCHEMA_VERSION, _Ctx
+    from .._robotfile import SCHEMA_VERSION
+    from .._robotfile import RobotFileContext as _Ctx
 
     c = _Ctx(source)
     if not isinstance(data, dict):
@@ -1192,7 +1193,7 @@ def delta_to_dict(model: DeltaRobot) -> dict:
     ----------
     Taghirad §3.1; the Delta is beyond the book (Clavel 1988).
     """
-    from ..model.io import SCHEMA_VERSION
+    from .._robotfile import SCHEMA_VERSION
 
     if not isinstance(model, DeltaRobot):
         raise InvalidInputError(f"model must be a DeltaRobot; got {type(model).__name__}")
@@ -1238,7 +1239,8 @@ def delta_to_toml(model: DeltaRobot) -> str:
     ----------
     Taghirad §3.1; the Delta is beyond the book (Clavel 1988).
     """
-    from ..model.io import SCHEMA_VERSION, _toml_text
+    from .._robotfile import SCHEMA_VERSION
+    from .._robotfile import toml_text as _toml_text
 
     return _toml_text(delta_to_dict(model), _COMMENTS,
                       f"# parallel-robots robot file (schema {SCHEMA_VERSION}, architecture Delta)")

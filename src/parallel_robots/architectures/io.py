@@ -78,9 +78,12 @@ import math
 
 import numpy as np
 
+from .._robotfile import SCHEMA_VERSION
+from .._robotfile import RobotFileContext as _Ctx
+from .._robotfile import compact as _compact
+from .._robotfile import toml_text as _toml_text
 from ..exceptions import GeometryError, RobotFileError
 from ..model.inertia import PlatformInertia
-from ..model.io import SCHEMA_VERSION, _compact, _Ctx, _toml_text
 from .planar import PlanarRPR, PlanarRPRInertia
 from .rus import RUSHexapod, RUSInertia, RUSLimbs, SphericalRUS, rus_hexapod, spherical_rus
 

@@ -61,8 +61,6 @@ a ``_deg`` suffix, in degrees; every key not listed here is an error)::
 
 from __future__ import annotations
 
-import difflib
-import json
 import math
 import tomllib
 from pathlib import Path
@@ -70,14 +68,13 @@ from pathlib import Path
 import numpy as np
 
 from .._files import atomic_write
+from .._robotfile import SCHEMA_VERSION, RobotFileContext, compact, toml_text
 from ..exceptions import GeometryError, RobotFileError
 from .inertia import LegInertia, PlatformInertia
 from .presets import symmetric_points
 from .robot import Actuators, Limits, ParallelRobot
 
 __all__ = ["load_robot", "save_robot", "robot_from_dict", "robot_to_dict", "robot_to_toml", "SCHEMA_VERSION"]
-
-SCHEMA_VERSION = 1
 
 _TOP = {"schema", "name", "limb_type", "geometry", "home", "limits", "actuators", "analysis", "inertia"}
 _INERTIA = {"platform", "legs", "gravity"}
@@ -93,62 +90,6 @@ _LIMITS = {"leg_length", "base_joint_max_angle", "base_joint_max_angle_deg", "pl
            "platform_joint_max_angle_deg", "base_joint_axis", "platform_joint_axis", "leg_diameter"}
 _ACT = {"stiffness", "force", "max_speed"}
 _ANALYSIS = {"characteristic_length"}
-
-
-class _Ctx:
-    def __init__(self, source: str):
-        self.source = source
-
-    def err(self, key: str, msg: str) -> RobotFileError:
-        return RobotFileError(f"{self.source}: {key}: {msg}")
-
-    def table(self, d, key: str, allowed: set[str], required: bool = False) -> dict:
-        if not isinstance(d, dict):
-            raise self.err(key, f"must be a table; got {type(d).__name__}")
-        unknown = sorted(set(d) - allowed)
-        if unknown:
-            k = unknown[0]
-            hint = difflib.get_close_matches(k, allowed, n=1)
-            sug = f" (did you mean {hint[0]!r}?)" if hint else ""
-            where = f"[{key}]" if key else "the top level"
-            raise self.err(f"{key}.{k}" if key else k,
-                           f"unknown key in {where}{sug}; allowed: {', '.join(sorted(allowed))}")
-        return d
-
-    def number(self, v, key: str) -> float:
-        if isinstance(v, bool) or not isinstance(v, int | float):
-            raise self.err(key, f"must be a number; got {v!r}")
-        return float(v)
-
-    def array(self, v, key: str, shapes: list[tuple[int, ...]], what: str) -> np.ndarray:
-        try:
-            arr = np.array(v, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise self.err(key, f"must be {what}; got {v!r}") from None
-        if arr.dtype == object or arr.shape not in shapes or not _all_numbers(v):
-            raise self.err(key, f"must be {what}; got {v!r}")
-        return arr
-
-    def angle(self, t: dict, base: str, key_prefix: str, shapes, what, default=None):
-        rad, deg = base, base + "_deg"
-        if rad in t and deg in t:
-            raise self.err(f"{key_prefix}.{deg}", f"give either {rad} (rad) or {deg} (degrees), not both")
-        if deg in t:
-            return np.radians(self.array(t[deg], f"{key_prefix}.{deg}", shapes, what))
-        if rad in t:
-            return self.array(t[rad], f"{key_prefix}.{rad}", shapes, what)
-        if default is None:
-            raise self.err(f"{key_prefix}.{deg}", f"is required ({what})")
-        return default
-
-
-def _all_numbers(v) -> bool:
-    """True if every leaf of a (nested) list is an int or float (not a bool, not a string)."""
-    if isinstance(v, list | tuple):
-        return all(_all_numbers(x) for x in v)
-    if isinstance(v, np.ndarray):
-        return v.dtype.kind in "fiu"
-    return isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool)
 
 
 def robot_from_dict(d: dict, *, source: str = "<dict>") -> ParallelRobot:
@@ -172,7 +113,7 @@ def robot_from_dict(d: dict, *, source: str = "<dict>") -> ParallelRobot:
         key and what is allowed.  Geometry errors are re-raised as `RobotFileError` with
         the file name.
     """
-    c = _Ctx(source)
+    c = RobotFileContext(source)
     c.table(d, "", _TOP)
     if "schema" in d and (isinstance(d["schema"], bool) or d["schema"] != SCHEMA_VERSION):
         raise c.err("schema", f"unsupported schema version {d['schema']!r}; this version reads {SCHEMA_VERSION}")
@@ -359,17 +300,17 @@ def robot_to_dict(robot: ParallelRobot) -> dict:
         "geometry": {"base_points": robot.a_A.tolist(), "platform_points": robot.b_B.tolist()},
         "home": {"position": robot.home_position.tolist(), "rotation": robot.home_rotation.tolist()},
         "limits": {
-            "leg_length": _compact(np.stack([robot.l_min, robot.l_max], axis=1)),
-            "base_joint_max_angle": _compact(robot.base_joint_max_angle),
-            "platform_joint_max_angle": _compact(robot.platform_joint_max_angle),
+            "leg_length": compact(np.stack([robot.l_min, robot.l_max], axis=1)),
+            "base_joint_max_angle": compact(robot.base_joint_max_angle),
+            "platform_joint_max_angle": compact(robot.platform_joint_max_angle),
             "base_joint_axis": robot.base_joint_axis_A.tolist(),
             "platform_joint_axis": robot.platform_joint_axis_B.tolist(),
             "leg_diameter": robot.leg_diameter,
         },
         "actuators": {
-            "stiffness": _compact(robot.stiffness),
-            "force": _compact(np.stack([robot.force_min, robot.force_max], axis=1)),
-            "max_speed": _compact(robot.max_speed),
+            "stiffness": compact(robot.stiffness),
+            "force": compact(np.stack([robot.force_min, robot.force_max], axis=1)),
+            "max_speed": compact(robot.max_speed),
         },
         "analysis": {"characteristic_length": robot.characteristic_length},
     }
@@ -378,35 +319,9 @@ def robot_to_dict(robot: ParallelRobot) -> dict:
         pi = robot.platform_inertia
         inertia["platform"] = {"mass": float(pi.mass), "com": pi.com.tolist(), "inertia": pi.inertia.tolist()}
     li = robot.leg_inertia
-    inertia["legs"] = {f: _compact(getattr(li, f)) for f in li.__dataclass_fields__}
+    inertia["legs"] = {f: compact(getattr(li, f)) for f in li.__dataclass_fields__}
     d["inertia"] = inertia
     return d
-
-
-def _compact(arr: np.ndarray):
-    """One entry when all legs agree, else the per-leg list."""
-    if np.all(arr == arr[0]):
-        return arr[0].tolist() if arr.ndim > 1 else float(arr[0])
-    return arr.tolist()
-
-
-def _fmt(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        # a JSON string is a TOML basic string, except that TOML also wants DEL escaped
-        return json.dumps(v, ensure_ascii=False).replace("\x7f", "\\u007f")
-    if isinstance(v, list):
-        return "[" + ", ".join(_fmt(x) for x in v) + "]"
-    raise TypeError(f"cannot write {type(v).__name__} to TOML")
 
 
 _COMMENTS = {
@@ -423,34 +338,7 @@ _COMMENTS = {
 
 def robot_to_toml(robot: ParallelRobot) -> str:
     """TOML text of ``robot`` (explicit points; loads back to an equal robot)."""
-    return _toml_text(robot_to_dict(robot), _COMMENTS, f"# parallel-robots robot file (schema {SCHEMA_VERSION})")
-
-
-def _toml_text(d: dict, comments: dict, header: str) -> str:
-    """TOML text of a nested dict of numbers, strings and lists (tables after the top-level keys)."""
-    lines = [header]
-    for k, v in d.items():
-        if not isinstance(v, dict):
-            lines.append(f"{k} = {_fmt(v)}")
-
-    def table(prefix, t):
-        lines.append("")
-        if prefix in comments:
-            lines.append(comments[prefix])
-        lines.append(f"[{prefix}]")
-        subs = []
-        for kk, vv in t.items():
-            if isinstance(vv, dict):
-                subs.append((kk, vv))
-            else:
-                lines.append(f"{kk} = {_fmt(vv)}")
-        for kk, vv in subs:
-            table(f"{prefix}.{kk}", vv)
-
-    for k, v in d.items():
-        if isinstance(v, dict):
-            table(k, v)
-    return "\n".join(lines) + "\n"
+    return toml_text(robot_to_dict(robot), _COMMENTS, f"# parallel-robots robot file (schema {SCHEMA_VERSION})")
 
 
 def save_robot(robot: ParallelRobot, path, *, overwrite: bool = False) -> Path:

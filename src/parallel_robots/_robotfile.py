@@ -1,0 +1,130 @@
+"""Shared reading and writing of robot files (TOML), for `model.io` and `architectures.io`.
+
+Root infrastructure (like `_validation`): the checks of a parsed robot file, whose errors name
+the file and the dotted key (`RobotFileContext`), and the TOML writer of the robot files
+(`toml_text`).  It lives below both readers so that neither imports the other's private names
+(issue 14: no import cycles, no private names across packages).
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import math
+
+import numpy as np
+
+from .exceptions import RobotFileError
+
+__all__ = ["SCHEMA_VERSION", "RobotFileContext", "all_numbers", "compact", "toml_value", "toml_text"]
+
+SCHEMA_VERSION = 1
+
+
+class RobotFileContext:
+    def __init__(self, source: str):
+        self.source = source
+
+    def err(self, key: str, msg: str) -> RobotFileError:
+        return RobotFileError(f"{self.source}: {key}: {msg}")
+
+    def table(self, d, key: str, allowed: set[str], required: bool = False) -> dict:
+        if not isinstance(d, dict):
+            raise self.err(key, f"must be a table; got {type(d).__name__}")
+        unknown = sorted(set(d) - allowed)
+        if unknown:
+            k = unknown[0]
+            hint = difflib.get_close_matches(k, allowed, n=1)
+            sug = f" (did you mean {hint[0]!r}?)" if hint else ""
+            where = f"[{key}]" if key else "the top level"
+            raise self.err(f"{key}.{k}" if key else k,
+                           f"unknown key in {where}{sug}; allowed: {', '.join(sorted(allowed))}")
+        return d
+
+    def number(self, v, key: str) -> float:
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise self.err(key, f"must be a number; got {v!r}")
+        return float(v)
+
+    def array(self, v, key: str, shapes: list[tuple[int, ...]], what: str) -> np.ndarray:
+        try:
+            arr = np.array(v, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise self.err(key, f"must be {what}; got {v!r}") from None
+        if arr.dtype == object or arr.shape not in shapes or not all_numbers(v):
+            raise self.err(key, f"must be {what}; got {v!r}")
+        return arr
+
+    def angle(self, t: dict, base: str, key_prefix: str, shapes, what, default=None):
+        rad, deg = base, base + "_deg"
+        if rad in t and deg in t:
+            raise self.err(f"{key_prefix}.{deg}", f"give either {rad} (rad) or {deg} (degrees), not both")
+        if deg in t:
+            return np.radians(self.array(t[deg], f"{key_prefix}.{deg}", shapes, what))
+        if rad in t:
+            return self.array(t[rad], f"{key_prefix}.{rad}", shapes, what)
+        if default is None:
+            raise self.err(f"{key_prefix}.{deg}", f"is required ({what})")
+        return default
+
+
+def all_numbers(v) -> bool:
+    """True if every leaf of a (nested) list is an int or float (not a bool, not a string)."""
+    if isinstance(v, list | tuple):
+        return all(all_numbers(x) for x in v)
+    if isinstance(v, np.ndarray):
+        return v.dtype.kind in "fiu"
+    return isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool)
+
+
+def compact(arr: np.ndarray):
+    """One entry when all legs agree, else the per-leg list."""
+    if np.all(arr == arr[0]):
+        return arr[0].tolist() if arr.ndim > 1 else float(arr[0])
+    return arr.tolist()
+
+
+def toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, str):
+        # a JSON string is a TOML basic string, except that TOML also wants DEL escaped
+        return json.dumps(v, ensure_ascii=False).replace("\x7f", "\\u007f")
+    if isinstance(v, list):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+
+
+def toml_text(d: dict, comments: dict, header: str) -> str:
+    """TOML text of a nested dict of numbers, strings and lists (tables after the top-level keys)."""
+    lines = [header]
+    for k, v in d.items():
+        if not isinstance(v, dict):
+            lines.append(f"{k} = {toml_value(v)}")
+
+    def table(prefix, t):
+        lines.append("")
+        if prefix in comments:
+            lines.append(comments[prefix])
+        lines.append(f"[{prefix}]")
+        subs = []
+        for kk, vv in t.items():
+            if isinstance(vv, dict):
+                subs.append((kk, vv))
+            else:
+                lines.append(f"{kk} = {toml_value(vv)}")
+        for kk, vv in subs:
+            table(f"{prefix}.{kk}", vv)
+
+    for k, v in d.items():
+        if isinstance(v, dict):
+            table(k, v)
+    return "\n".join(lines) + "\n"
