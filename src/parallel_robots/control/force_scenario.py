@@ -69,6 +69,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._scenario_base import MAX_MAGNITUDE, ScenarioError, _render_table
 from .force import FORCE_CONTROLLERS, ForceControlResult, run_force_control
 
 __all__ = ["FORCE_KEYS", "force_trajectory", "run_force_scenario", "write_force_outputs", "force_summary_table"]
@@ -116,8 +117,6 @@ def validate_force_sections(f, merged, given):
     ----------
     Taghirad §7.1-7.2 (environments, wrench sensors, force controllers).
     """
-    from .scenario import MAX_MAGNITUDE
-
     def coords(v, key, n, unit):
         out = f.vector(v, key, n, unit=unit)
         if np.any(np.abs(out) > MAX_MAGNITUDE):
@@ -167,8 +166,6 @@ def validate_force_sections(f, merged, given):
 
 def _check_other_force_sections(f, merged, name, coords):
     """[tool], [force], [impedance], [wrench_sensors] and [actuators] of a force scenario."""
-    from .scenario import MAX_MAGNITUDE
-
     tl = merged.get("tool", {})
     if "offset" in tl:
         coords(tl["offset"], "tool.offset", 3, "m, in {B}")
@@ -209,8 +206,6 @@ def _check_other_force_sections(f, merged, name, coords):
 
 
 def _err(scn, msg):
-    from .scenario import ScenarioError
-
     return ScenarioError(f"{scn.source}: {msg}")
 
 
@@ -423,8 +418,6 @@ def force_summary_table(rows):
                      f"{100 * m.get('force_overshoot', np.nan):.2f}", f"{m.get('peak_contact_force', np.nan):.2f}",
                      f"{m.get('force_oscillation', np.nan):.2e}", f"{m.get('first_contact', np.nan):.3f}",
                      f"{1e3 * m.get('max_position', np.nan):.3f}", f"{m.get('peak_force', np.nan):.1f}"])
-    from .scenario import _render_table
-
     return _render_table(hdr, body)
 
 

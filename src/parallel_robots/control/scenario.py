@@ -68,6 +68,7 @@ import numpy as np
 
 from .._files import atomic_write
 from ..exceptions import InvalidInputError, RobotFileError
+from ._scenario_base import MAX_MAGNITUDE, ScenarioError, _render_table
 from .force import FORCE_CONTROLLERS
 from .force_scenario import FORCE_KEYS, force_summary_table, force_trajectory, run_force_scenario, write_force_outputs
 from .motion import CONTROLLERS, MotionControlResult, SensorNoise, run_motion_control
@@ -104,10 +105,6 @@ for _k, _v in FORCE_KEYS.items():
     SCENARIO_KEYS[_k] = SCENARIO_KEYS.get(_k, set()) | _v
 
 
-class ScenarioError(InvalidInputError):
-    """A scenario file is malformed (names the file and the key)."""
-
-
 @dataclass(frozen=True)
 class Scenario:
     """A validated scenario (see the module docstring for the schema)."""
@@ -126,9 +123,6 @@ class Scenario:
 MAX_CONTROL_SAMPLES = 1_000_000
 #: At most this many plant steps per control period (controller.period / plant.dt).
 MAX_SUBSTEPS = 10_000
-#: Bound on the magnitude of positions (m), angles (rad) and wrenches (N, N·m) in a scenario: beyond it
-#: nothing is physical and the arithmetic of the run would overflow.
-MAX_MAGNITUDE = 1e9
 
 #: The keys each trajectory kind uses (any other key of [trajectory] is an error).
 TRAJECTORY_KIND_KEYS = {
@@ -649,14 +643,6 @@ def summary_table(rows: list[tuple[str, dict]]) -> str:
                      f"{m.get('peak_speed', np.nan):.4f}", f"{m.get('peak_power', np.nan):.1f}",
                      f"{m.get('time_in_saturation', np.nan):.3f}"])
     return _render_table(hdr, body)
-
-
-def _render_table(hdr, body) -> str:
-    """Right-aligned text table with a dashed rule under the header."""
-    w = [max(len(str(r[i])) for r in [hdr] + body) for i in range(len(hdr))]
-    lines = ["  ".join(str(c).rjust(w[i]) for i, c in enumerate(hdr)), "  ".join("-" * x for x in w)]
-    lines += ["  ".join(str(c).rjust(w[i]) for i, c in enumerate(r)) for r in body]
-    return "\n".join(lines)
 
 
 def _atomic(path: Path, write):
