@@ -333,7 +333,7 @@ def _arch(robot):
 
     if not is_architecture(robot):
         return None
-    from .architectures import _cli
+    from .architectures import cli as _cli
 
     return _cli
 

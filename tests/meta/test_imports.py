@@ -54,13 +54,23 @@ PKG = "parallel_robots"
 
 @dataclass(frozen=True)
 class Import:
-    """One resolved import: ``source`` loads ``target``; ``names`` are the names read from it."""
+    """One resolved import: ``source`` loads ``target``, reading ``names`` from module ``origin``.
+
+    ``origin`` is the module written in the statement; it differs from ``target`` for a name read
+    from a lazy package's namespace (``from ..mechanism import register_kernels``): the graph
+    follows ``target``, privacy is judged on ``origin`` (the package's public namespace).
+    """
 
     source: str
     target: str
     names: tuple[str, ...]
     lazy: bool
     line: int
+    origin: str = ""
+
+    @property
+    def via(self) -> str:
+        return self.origin or self.target
 
 
 def _module_name(path: Path) -> str:
@@ -129,7 +139,7 @@ def _walk(module: str, body, lazy: bool, out: list[Import], aliases: dict[str, s
                     out.append(Import(module, sub, (), lazy, node.lineno))
                     aliases[a.asname or a.name] = sub
                 elif a.name in LAZY.get(base, {}):
-                    out.append(Import(module, LAZY[base][a.name], (a.name,), lazy, node.lineno))
+                    out.append(Import(module, LAZY[base][a.name], (a.name,), lazy, node.lineno, base))
                 else:
                     out.append(Import(module, base, (a.name,), lazy, node.lineno))
         elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)):
@@ -183,11 +193,11 @@ def private_imports() -> list[str]:
     """Every private name or private module used outside its own top-level subpackage."""
     bad = []
     for imp in IMPORTS:
-        if _shared(imp.source, imp.target):
+        if _shared(imp.source, imp.via):
             continue
         names = [n for n in imp.names if _is_private(n)]
-        if _private_path(imp.target) or names:
-            what = f"{imp.target}" + (f" import {', '.join(names)}" if names else "")
+        if _private_path(imp.via) or names:
+            what = f"{imp.via}" + (f" import {', '.join(names)}" if names else "")
             bad.append(f"{imp.source}:{imp.line} uses {what}")
     for module, tree in TREES.items():
         alias = ALIASES[module]

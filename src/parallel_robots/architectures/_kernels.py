@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..kinematics._kernels import _solve_inplace
+from ..kinematics._kernels import solve_inplace as _solve_inplace
 from ..spatial._kernels import so3_exp_left_update_into
 
 # status codes (mirrored by `base.ArchStatus`)
@@ -793,3 +793,9 @@ def rpr_simulate_rk4(a, b, par, g, y0, tau_seq, F_seq, dt, Y_out):
         y = y + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         Y_out[s + 1] = y
     return tau_seq.shape[0]
+
+
+# The compiled API of the RUS limbs for the mechanism families' kernels (issue 14: no private names across
+# packages); the underscore names stay for this module's own use.
+rus_leg_theta = _rus_leg_theta  # crank angle of one RUS limb (closed-form IK, one branch)
+rus_geometry = _rus_geometry  # crank tip, rod vector and ∂C/∂θ of limb i

@@ -1424,7 +1424,7 @@ def _make_adapter():
     mechanism layer and the layer's registry entry ``architectures.delta.DeltaMechanism``
     resolves when it is present.
     """
-    from ..mechanism._compiled import register_kernels, registered
+    from ..mechanism.dispatch import register_kernels, registered
     from ..mechanism.pose_space import PoseSpace
     from ..mechanism.protocol import Mechanism
 

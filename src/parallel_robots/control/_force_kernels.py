@@ -51,8 +51,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..dynamics._kernels import LEG_STRIDE, P_LEGS, _rk4_core, _terms
-from ..kinematics._kernels import _jacobian_rows, _solve_inplace
+from ..dynamics._kernels import LEG_STRIDE, P_LEGS
+from ..dynamics._kernels import rk4_core as _rk4_core
+from ..dynamics._kernels import terms as _terms
+from ..kinematics._kernels import jacobian_rows as _jacobian_rows
+from ..kinematics._kernels import solve_inplace as _solve_inplace
 from ..spatial._kernels import so3_exp_left_update_into, so3_log_into
 from . import _kernels as MK
 

@@ -24,8 +24,16 @@ import numpy as np
 from numba import njit
 from numba import types as nt
 
-from ..dynamics._kernels import _RO1, _RO2, _W1, LEG_STRIDE, P_LEGS, _rk4_core, _terms
-from ..kinematics._kernels import _jacobian_dot_rows, _jacobian_rows, _solve_inplace, fk_newton
+from ..dynamics._kernels import LEG_STRIDE, P_LEGS
+from ..dynamics._kernels import RO1 as _RO1
+from ..dynamics._kernels import RO2 as _RO2
+from ..dynamics._kernels import W1 as _W1
+from ..dynamics._kernels import rk4_core as _rk4_core
+from ..dynamics._kernels import terms as _terms
+from ..kinematics._kernels import fk_newton
+from ..kinematics._kernels import jacobian_dot_rows as _jacobian_dot_rows
+from ..kinematics._kernels import jacobian_rows as _jacobian_rows
+from ..kinematics._kernels import solve_inplace as _solve_inplace
 from ..spatial._kernels import so3_exp_left_update_into, so3_log_into
 
 TASK_PD = 0

@@ -33,10 +33,10 @@ import numpy as np
 
 from .._validation import as_gain, as_positive_scalar
 from ..dynamics.closed_form import pack_parameters
-from ..dynamics.simulate import SimulationStatus, _limits
+from ..dynamics.simulate import SimulationStatus, joint_cone_cosines
 from ..dynamics.trajectory import Trajectory
 from ..exceptions import InvalidInputError
-from ..kinematics._common import check_robot
+from ..kinematics.checks import check_robot
 from . import _force_kernels as FK
 from . import _kernels as MK
 from .environments import (
@@ -47,7 +47,7 @@ from .environments import (
     WrenchSensors,
     _as_env,
 )
-from .motion import _check_noise, _initial_state, _noise_sequences, _sampling
+from .motion import _as_wrench_seq, _check_noise, _initial_state, _noise_sequences, _sampling
 
 __all__ = ["FORCE_CONTROLLERS", "FIGURES", "ForceControlResult", "run_force_control", "default_force_gains",
            "stiffness_steady_state", "single_dof_stiffness", "step_response_metrics"]
@@ -194,22 +194,6 @@ class ForceControlResult:
     metrics: dict
 
 
-def _as_wrench_seq(x, K, name):
-    if x is None:
-        return np.zeros((K, 6))
-    try:
-        a = np.asarray(x, float)
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"{name} must be a wrench: 6 numbers or ({K}, 6) numbers; got {x!r}"[:200]) from None
-    try:
-        a = np.ascontiguousarray(np.broadcast_to(a, (K, 6)))
-    except ValueError:
-        raise InvalidInputError(f"{name} must have shape (6,) or ({K}, 6); got {a.shape}") from None
-    if not np.all(np.isfinite(a)):
-        raise InvalidInputError(f"{name} must be finite")
-    return a
-
-
 def run_force_control(robot, traj, *, controller="direct_force", environment=None, tool=None, F_desired=None,
                       Kp=None, Kd=None, Kfp=None, Kfi=None, M_d=None, C_d=None, K_d=None, model=None, period=1e-3,
                       dt=None, noise=None, sensors=None, actuator_time_constant=0.0, saturate=True, F_d=None,
@@ -328,7 +312,7 @@ def run_force_control(robot, traj, *, controller="direct_force", environment=Non
     carry[12 + n:12 + 2 * n] = tau0
     carry[12 + 2 * n:15 + 2 * n] = p0
     carry[15 + 2 * n:24 + 2 * n] = R0.ravel()
-    cb, cp = _limits(robot)
+    cb, cp = joint_cone_cosines(robot)
     P = np.empty((Kq + 1, 3))
     RR = np.empty((Kq + 1, 3, 3))
     V = np.empty((Kq + 1, 6))

@@ -23,10 +23,10 @@ import numpy as np
 
 from ..dynamics import _kernels as DK
 from ..dynamics.closed_form import inverse_dynamics, pack_parameters
-from ..dynamics.simulate import _limits
+from ..dynamics.simulate import joint_cone_cosines
 from ..exceptions import InvalidInputError
 from ..kinematics import _kernels as KK
-from ..kinematics._common import check_robot
+from ..kinematics.checks import check_robot
 from . import _force_kernels as FK
 from .blocks import Block, PortSpec
 from .diagram import DiagramBuilder
@@ -130,7 +130,7 @@ class ContactPlant(Block):
         tau0 = np.asarray(inverse_dynamics(robot, p0, R0, V0, np.zeros(6)), float).reshape(n)
         x0 = np.concatenate([p0.ravel(), R0.ravel(), V0.ravel(), tau0])
         x0.setflags(write=False)
-        cb, cp = _limits(robot)
+        cb, cp = joint_cone_cosines(robot)
         outs = dict(_X_PORTS) | {"l": PortSpec((n,), "m"), "l_dot": PortSpec((n,), "m/s"),
                                  "tau_act": PortSpec((n,), "N")}
         ta = float(actuator_time_constant)
@@ -143,7 +143,7 @@ class ContactPlant(Block):
         p, R, V = xd[:3], xd[3:12].reshape(3, 3), xd[12:18]
         J = np.empty((n, 6))
         l = np.empty(n)
-        KK._jacobian_rows(self.robot.a_A, self.robot.b_B, _c(p), _c(R), J, l)
+        KK.jacobian_rows(self.robot.a_A, self.robot.b_B, _c(p), _c(R), J, l)
         return {"p": p, "R": R, "V": V, "l": l, "l_dot": J @ V, "tau_act": xd[18:18 + n]}
 
     def update(self, t, x, xd, u):

@@ -21,7 +21,7 @@ import numpy as np
 from .._validation import as_rotations
 from ..dynamics.closed_form import forward_dynamics, pack_parameters
 from ..exceptions import InvalidInputError
-from ..kinematics._common import check_robot
+from ..kinematics.checks import check_robot
 from . import _force_kernels as FK
 from .motion import _gain
 
@@ -181,7 +181,7 @@ def closed_loop_impedance(robot, omega, *, controller="impedance", p=None, R=Non
         RR = so3.exp(dth) @ R0
         J = np.empty((n, 6))
         lq = np.empty(n)
-        from ..kinematics._kernels import _jacobian_rows
+        from ..kinematics._kernels import jacobian_rows as _jacobian_rows
 
         _jacobian_rows(robot.a_A, robot.b_B, np.ascontiguousarray(pp), np.ascontiguousarray(RR), J, lq)
         tau = np.empty(n)

@@ -28,10 +28,10 @@ import numpy as np
 
 from .._validation import as_gain, as_positive_scalar, as_rotations, as_vectors
 from ..dynamics.closed_form import pack_parameters
-from ..dynamics.simulate import SimulationStatus, _limits
+from ..dynamics.simulate import SimulationStatus, joint_cone_cosines
 from ..dynamics.trajectory import Trajectory
 from ..exceptions import InvalidInputError
-from ..kinematics._common import check_robot
+from ..kinematics.checks import check_robot
 from . import _kernels as K
 
 __all__ = ["CONTROLLERS", "SensorNoise", "MotionControlResult", "run_motion_control", "robust_lyapunov"]
@@ -201,6 +201,22 @@ def _gain(x, name, n):
 
 
 _NOISE_FIELDS = ("position", "orientation", "twist", "leg_length", "leg_rate", "quantization")
+
+
+def _as_wrench_seq(x, K, name):
+    if x is None:
+        return np.zeros((K, 6))
+    try:
+        a = np.asarray(x, float)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name} must be a wrench: 6 numbers or ({K}, 6) numbers; got {x!r}"[:200]) from None
+    try:
+        a = np.ascontiguousarray(np.broadcast_to(a, (K, 6)))
+    except ValueError:
+        raise InvalidInputError(f"{name} must have shape (6,) or ({K}, 6); got {a.shape}") from None
+    if not np.all(np.isfinite(a)):
+        raise InvalidInputError(f"{name} must be finite")
+    return a
 
 
 def _check_noise(noise, name="noise"):
@@ -396,14 +412,12 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
         Plow = np.ascontiguousarray(P[6:, :])
         rob = np.array([rp["alpha"], rp["phi"], rp["boundary"], np.linalg.norm(np.hstack([Kp, Kd]), 2)])
     Kq = len(traj.t)
-    from .force import _as_wrench_seq
-
     Fd = _as_wrench_seq(F_d, Kq, "F_d")
     npos, nth, nv, nl, nld = _noise_sequences(ns, Kq, n)
     p0 = traj.p[0] if p0 is None else np.asarray(p0, float)
     R0 = traj.R[0] if R0 is None else np.asarray(R0, float)
     V0 = traj.V[0] if V0 is None else np.asarray(V0, float)
-    cb, cp = _limits(robot)
+    cb, cp = joint_cone_cosines(robot)
     P = np.empty((Kq + 1, 3))
     RR = np.empty((Kq + 1, 3, 3))
     V = np.empty((Kq + 1, 6))

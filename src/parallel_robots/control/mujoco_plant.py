@@ -37,7 +37,7 @@ from .._validation import as_positive_scalar
 from ..dynamics.closed_form import pack_parameters
 from ..dynamics.trajectory import Trajectory
 from ..exceptions import InvalidInputError
-from ..kinematics._common import check_robot
+from ..kinematics.checks import check_robot
 from . import _kernels as K
 from .blocks import Block, PortSpec
 from .motion import CONTROLLERS, _gain, _metrics

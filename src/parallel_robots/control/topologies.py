@@ -23,13 +23,14 @@ import numpy as np
 
 from ..dynamics import _kernels as DK
 from ..dynamics.closed_form import pack_parameters
+from ..dynamics.simulate import joint_cone_cosines
 from ..exceptions import InvalidInputError
 from ..kinematics import _kernels as KK
-from ..kinematics._common import check_robot
+from ..kinematics.checks import check_robot
 from . import _kernels as CK
 from .blocks import Block, PortSpec
 from .diagram import DiagramBuilder
-from .motion import CONTROLLERS, _gain, _limits
+from .motion import CONTROLLERS, _gain
 
 __all__ = ["TrajectorySource", "StewartPlant", "TaskSpaceController", "ForceDistribution", "InverseKinematicsBlock",
            "JointSpacePD", "OnlineForwardKinematics", "task_space_loop", "joint_space_loop"]
@@ -104,7 +105,7 @@ class StewartPlant(Block):
                              np.asarray(robot.home_rotation if R0 is None else R0, float).ravel(),
                              np.zeros(6) if V0 is None else np.asarray(V0, float).ravel()])
         x0.setflags(write=False)
-        cb, cp = _limits(robot)
+        cb, cp = joint_cone_cosines(robot)
         outs = dict(_X_PORTS)
         outs["l"] = PortSpec((robot.n_legs,), "m")
         outs["l_dot"] = PortSpec((robot.n_legs,), "m/s")
@@ -115,7 +116,7 @@ class StewartPlant(Block):
         p, R, V = xd[:3], xd[3:12].reshape(3, 3), xd[12:18]
         J = np.empty((self.robot.n_legs, 6))
         l = np.empty(self.robot.n_legs)
-        KK._jacobian_rows(self.robot.a_A, self.robot.b_B, np.ascontiguousarray(p), np.ascontiguousarray(R), J, l)
+        KK.jacobian_rows(self.robot.a_A, self.robot.b_B, np.ascontiguousarray(p), np.ascontiguousarray(R), J, l)
         return {"p": p, "R": R, "V": V, "l": l, "l_dot": J @ V}
 
     def update(self, t, x, xd, u):
@@ -189,7 +190,7 @@ class OnlineForwardKinematics(Block):
         p, R = X[0].copy(), X[1:].copy()
         J = np.empty((n, 6))
         lj = np.empty(n)
-        KK._jacobian_rows(self.model.a_A, self.model.b_B, p, R, J, lj)
+        KK.jacobian_rows(self.model.a_A, self.model.b_B, p, R, J, lj)
         return p, R, J
 
     def output(self, t, x, xd, u):
@@ -249,7 +250,7 @@ class TaskSpaceController(Block):
         p, R, V = c(u["p"], dtype=float), c(u["R"], dtype=float), c(u["V"], dtype=float)
         J = np.empty((6, 6))
         l = np.empty(6)
-        KK._jacobian_rows(self._a, self._b, p, R, J, l)
+        KK.jacobian_rows(self._a, self._b, p, R, J, l)
         ld = J @ V
         tau = np.empty(6)
         CK.control_law(self.kind, self._a, self._b, self._par, p, R, V, l, ld, c(u["p_d"], dtype=float),
@@ -284,7 +285,7 @@ class ForceDistribution(Block):
     def output(self, t, x, xd, u):
         J = np.empty((6, 6))
         l = np.empty(6)
-        KK._jacobian_rows(self.model.a_A, self.model.b_B, np.ascontiguousarray(u["p"], dtype=float),
+        KK.jacobian_rows(self.model.a_A, self.model.b_B, np.ascontiguousarray(u["p"], dtype=float),
                           np.ascontiguousarray(u["R"], dtype=float), J, l)
         return {"tau": np.linalg.solve(J.T, np.asarray(u["F"], float))}
 
@@ -318,9 +319,9 @@ class InverseKinematicsBlock(Block):
                                                                                                       dtype=float)
         J = np.empty((6, 6))
         l = np.empty(6)
-        KK._jacobian_rows(self.model.a_A, self.model.b_B, p, R, J, l)
+        KK.jacobian_rows(self.model.a_A, self.model.b_B, p, R, J, l)
         Jd = np.empty((6, 6))
-        KK._jacobian_dot_rows(self.model.a_A, self.model.b_B, p, R, V, Jd)
+        KK.jacobian_dot_rows(self.model.a_A, self.model.b_B, p, R, V, Jd)
         return {"q_d": l, "q_dot_d": J @ V, "q_ddot_d": Jd @ V + J @ Vd}
 
 

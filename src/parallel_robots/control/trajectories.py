@@ -770,7 +770,7 @@ def check_trajectory(robot, traj, *, singularity_margin=1e-3, check_forces=True,
     from ..differential.jacobian import leg_rates
     from ..differential.singularity import DEFAULT_SINGULARITY_THRESHOLD, singularity_measures
     from ..dynamics.closed_form import inverse_dynamics
-    from ..kinematics._common import check_robot
+    from ..kinematics.checks import check_robot
     from ..kinematics.inverse import feasibility
 
     check_robot(robot)

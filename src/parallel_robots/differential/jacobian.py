@@ -11,7 +11,7 @@ import numpy as np
 
 from .._validation import MAX_ACCELERATION, MAX_TWIST, as_vectors, check_bounded
 from ..kinematics import _kernels as K
-from ..kinematics._common import check_robot, flat_poses, unflatten
+from ..kinematics.checks import check_robot, flat_poses, unflatten
 from .conditioning import DEFAULT_SINGULARITY_THRESHOLD, check_conditioning
 
 __all__ = [

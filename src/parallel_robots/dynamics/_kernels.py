@@ -16,7 +16,9 @@ import numpy as np
 from numba import njit
 from numba import types as nt
 
-from ..kinematics._kernels import _jacobian_rows, _lu_inplace, _solve_inplace
+from ..kinematics._kernels import jacobian_rows as _jacobian_rows
+from ..kinematics._kernels import lu_inplace as _lu_inplace
+from ..kinematics._kernels import solve_inplace as _solve_inplace
 from ..spatial._kernels import so3_exp_left_update_into, so3_left_jacobian_inv_into
 
 # layout of the packed parameter array
@@ -506,3 +508,12 @@ def _rk4_core(a, b, par, p0, R0, V0, tau_seq, Fd_seq, dt, n_steps, l_min, l_max,
                 if cb < cos_base[i] or cp < cos_plat[i]:
                     return SIM_JOINT_ANGLE, k + 1
     return SIM_OK, n_steps
+
+
+# The compiled API of dynamics for the kernels of other packages (issue 14: no private names across
+# packages): control's closed loops and the mechanism families call these; the underscore names stay for
+# this module's own use.
+RO1, RO2, W1, W2 = _RO1, _RO2, _W1, _W2  # numba array types of explicit signatures (read-only / writable)
+terms = _terms  # task-space M, C·V (and C), G at one state (eq. 5.105), the kernel of `dynamics_terms`
+rk4_core = _rk4_core  # the RKMK4 forward-dynamics integrator of `simulate` (errata 5.28)
+chol_solve = _chol_solve  # A y = x for symmetric positive definite A, in place; False if not SPD

@@ -18,7 +18,7 @@ import numpy as np
 
 from .._validation import MAX_ACCELERATION, MAX_TWIST, MAX_WRENCH, as_vectors, check_bounded
 from ..exceptions import InvalidInputError, SingularityError, SingularityWarning
-from ..kinematics._common import check_robot, flat_poses, unflatten
+from ..kinematics.checks import check_robot, flat_poses, unflatten
 from . import _kernels as K
 
 __all__ = ["DynamicsTerms", "dynamics_terms", "inverse_dynamics", "forward_dynamics", "pack_parameters",

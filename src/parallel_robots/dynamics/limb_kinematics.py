@@ -18,7 +18,7 @@ import numpy as np
 
 from .._validation import as_vectors
 from ..kinematics import _kernels as KK
-from ..kinematics._common import check_robot, flat_poses, unflatten
+from ..kinematics.checks import check_robot, flat_poses, unflatten
 
 __all__ = ["LimbMotion", "limb_motion"]
 

@@ -34,11 +34,11 @@ from .._validation import (
     check_bounded,
 )
 from ..exceptions import InvalidInputError
-from ..kinematics._common import check_robot
+from ..kinematics.checks import check_robot
 from . import _kernels as K
 from .closed_form import pack_parameters
 
-__all__ = ["SimulationStatus", "SimulationResult", "simulate"]
+__all__ = ["SimulationStatus", "SimulationResult", "simulate", "joint_cone_cosines"]
 
 
 class SimulationStatus(enum.IntEnum):
@@ -201,7 +201,23 @@ def simulate(robot, duration, *, dt=1e-3, p0=None, R0=None, V0=None, tau=None, F
 _SCIPY_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 
-def _limits(robot):
+def joint_cone_cosines(robot) -> tuple[np.ndarray, np.ndarray]:
+    """Cosines of the passive joints' cone half-angles, as the compiled joint-limit checks read them.
+
+    Parameters
+    ----------
+    robot : ParallelRobot
+
+    Returns
+    -------
+    cos_base, cos_platform : numpy.ndarray, shape (6,)
+        cos of ``base_joint_max_angle`` and ``platform_joint_max_angle`` (angles above π are
+        clipped to π); −2 for an unlimited (infinite) angle, so that every cosine passes.
+
+    References
+    ----------
+    Taghirad §3.4 (workspace: passive-joint limits); shared by `simulate` and the control loops.
+    """
     cb = np.where(np.isinf(robot.base_joint_max_angle), -2.0, np.cos(np.minimum(robot.base_joint_max_angle, np.pi)))
     cp = np.where(np.isinf(robot.platform_joint_max_angle), -2.0,
                   np.cos(np.minimum(robot.platform_joint_max_angle, np.pi)))
@@ -221,7 +237,7 @@ def _expand(arr, n_steps):
 
 
 def _run_rkmk4(robot, par, p0, R0, V0, tau_arr, tau_fn, Fd_arr, Fd_fn, dt, n_steps, check_limits, progress):
-    cb, cp = _limits(robot)
+    cb, cp = joint_cone_cosines(robot)
     N1 = n_steps + 1
     P = np.empty((N1, 3))
     RR = np.empty((N1, 3, 3))

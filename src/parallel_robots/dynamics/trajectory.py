@@ -32,7 +32,7 @@ import numpy as np
 
 from .._validation import as_vectors
 from ..exceptions import InvalidInputError
-from ..kinematics._common import check_robot
+from ..kinematics.checks import check_robot
 
 __all__ = ["Trajectory", "trajectory_from_samples", "load_trajectory_csv", "ActuatorReport", "actuator_forces",
            "write_actuator_csv"]

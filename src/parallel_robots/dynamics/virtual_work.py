@@ -24,7 +24,7 @@ from .._validation import as_vectors
 from ..differential.singularity import DEFAULT_SINGULARITY_THRESHOLD, check_conditioning
 from ..exceptions import InvalidInputError, SingularityError
 from ..kinematics import inverse_kinematics
-from ..kinematics._common import flat_poses, unflatten
+from ..kinematics.checks import flat_poses, unflatten
 
 __all__ = ["virtual_work_inverse_dynamics"]
 

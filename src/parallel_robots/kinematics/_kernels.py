@@ -595,3 +595,12 @@ def fk_single(ab, l_meas, p0, R0, tol, max_iter):
     ltmp = np.empty(n)
     st, it, r, pv = fk_newton(a, b, l_meas, p0, R0, tol, max_iter, X[0], X[1:], J, l, dx, Rtmp, ptmp, ltmp)
     return X, st, it, r, pv
+
+
+# The compiled API of kinematics for the kernels of other packages (issue 14: no private names across
+# packages).  Numba inlines a compiled helper only into compiled code, so the kernels of dynamics, control,
+# mechanism and architectures call these by name; the underscore names stay for this module's own use.
+jacobian_rows = _jacobian_rows  # rows of J (6, 6) and the leg lengths at one pose (eq. 4.32)
+jacobian_dot_rows = _jacobian_dot_rows  # J̇ (6, 6) at one pose and twist
+solve_inplace = _solve_inplace  # A x = b by Gaussian elimination with partial pivoting; False if singular
+lu_inplace = _lu_inplace  # LU factors with partial pivoting, in place; False if singular

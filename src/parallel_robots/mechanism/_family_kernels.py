@@ -13,9 +13,11 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from ..architectures._kernels import _rus_geometry, _rus_leg_theta, rpr_dynamics, rus_dynamics
-from ..dynamics._kernels import _terms
-from ..kinematics._kernels import _jacobian_rows
+from ..architectures._kernels import rpr_dynamics, rus_dynamics
+from ..architectures._kernels import rus_geometry as _rus_geometry
+from ..architectures._kernels import rus_leg_theta as _rus_leg_theta
+from ..dynamics._kernels import terms as _terms
+from ..kinematics._kernels import jacobian_rows as _jacobian_rows
 from ._compiled import register_kernels
 
 __all__ = ["SGDesc", "RUSDesc", "SphericalDesc", "PlanarDesc"]

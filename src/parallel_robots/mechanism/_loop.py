@@ -20,8 +20,9 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from ..dynamics._kernels import _chol_solve
-from ..kinematics._kernels import _lu_inplace, _solve_inplace
+from ..dynamics._kernels import chol_solve as _chol_solve
+from ..kinematics._kernels import lu_inplace as _lu_inplace
+from ..kinematics._kernels import solve_inplace as _solve_inplace
 from ..spatial._kernels import so3_exp_left_update_into, so3_left_jacobian_inv_into, so3_log_into
 from ._compiled import mech_dynamics, mech_ik, mech_jacobians, mech_law
 

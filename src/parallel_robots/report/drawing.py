@@ -17,7 +17,7 @@ import numpy as np
 
 from .._files import atomic_write
 from ..exceptions import InvalidInputError
-from ..kinematics._common import check_robot
+from ..kinematics.checks import check_robot
 from .geometry import frame_indices, motion_samples, robot_points
 
 __all__ = ["draw_robot", "animate", "DEFAULT_GIF_FRAMES", "ANIMATION_WRITERS"]

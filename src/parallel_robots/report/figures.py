@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..kinematics._common import check_robot
+from ..kinematics.checks import check_robot
 from .geometry import frame_indices, motion_samples, robot_points
 
 __all__ = ["DEFAULT_MAX_FRAMES", "DEFAULT_MAX_POINTS", "robot_figure", "animation_figure", "time_series_figure",

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kinematics import inverse_kinematics
-from ..kinematics._common import check_robot
+from ..kinematics.checks import check_robot
 
 __all__ = ["RobotPoints", "robot_points", "polygon_order", "frame_indices", "motion_samples"]
 

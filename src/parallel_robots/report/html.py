@@ -42,7 +42,7 @@ import numpy as np
 from .. import __version__
 from .._files import atomic_write
 from ..exceptions import InvalidInputError
-from ..kinematics._common import check_robot
+from ..kinematics.checks import check_robot
 from . import figures as F
 
 __all__ = ["Section", "ReportContext", "Report", "build_report", "write_report", "DEFAULT_SECTIONS", "FORCE_METRICS",

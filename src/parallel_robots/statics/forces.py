@@ -16,7 +16,7 @@ from .._validation import as_vectors
 from ..differential.singularity import DEFAULT_SINGULARITY_THRESHOLD, check_conditioning
 from ..exceptions import InvalidInputError
 from ..kinematics import _kernels as K
-from ..kinematics._common import check_robot, flat_poses, unflatten
+from ..kinematics.checks import check_robot, flat_poses, unflatten
 
 __all__ = ["wrench_from_forces", "force_distribution", "check_force_limits", "ForceLimitReport", "max_wrench",
            "MaxWrench"]

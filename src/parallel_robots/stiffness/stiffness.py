@@ -16,7 +16,7 @@ import numpy as np
 from .._validation import MAX_WRENCH, as_positive_scalar, as_vectors, check_bounded
 from ..differential.singularity import DEFAULT_SINGULARITY_THRESHOLD, check_conditioning
 from ..kinematics import _kernels as K
-from ..kinematics._common import check_robot, flat_poses, unflatten
+from ..kinematics.checks import check_robot, flat_poses, unflatten
 
 __all__ = ["stiffness_matrix", "compliance_matrix", "stiffness_analysis", "StiffnessAnalysis", "velocity_ellipsoid",
            "force_ellipsoid", "Ellipsoid", "dexterity"]

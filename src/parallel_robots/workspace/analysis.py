@@ -22,7 +22,7 @@ import numpy as np
 
 from .._validation import as_float_array, as_positive_scalar, as_rotations, as_vectors
 from ..exceptions import DimensionError, InvalidInputError, UnreachablePoseError
-from ..kinematics._common import check_robot, flat_poses, unflatten
+from ..kinematics.checks import check_robot, flat_poses, unflatten
 from . import _kernels as K
 
 __all__ = [

@@ -21,7 +21,7 @@ import numpy as np
 from .._files import atomic_write
 from .._validation import as_rotations, as_vectors
 from ..exceptions import DimensionError, InvalidInputError
-from ..kinematics._common import check_robot
+from ..kinematics.checks import check_robot
 from .analysis import StaticLoad, _cell_centres, _check_bounds, _resolution, limit_codes
 
 __all__ = ["WorkspaceMaps", "workspace_maps", "holding_forces", "save_maps"]
