@@ -85,6 +85,8 @@ CASES = [
     _c("rodrigues_rotate", [("p", "vec3"), ("axis", "vec3"), ("angle", "angle")]),
     _c("left_jacobian", [("w", "vec3")]),
     _c("left_jacobian_inverse", [("w", "small3")]),
+    _c("left_jacobian_dot", [("w", "vec3"), ("w_dot", "vec3")]),
+    _c("angular_motion", [("w", "vec3"), ("w_dot", "vec3"), ("w_ddot", "vec3")]),
     _c("is_rotation", [("R", "rot")]),
     _c("project_to_so3", [("M", "mat")]),
     _c("angle_between", [("R1", "rot"), ("R2", "rot")]),
@@ -101,6 +103,7 @@ CASES = [
     _c("matrix_from_quat", [("q", "quat")], lambda q: sp.matrix_from_quat(q, scalar_first=False)),
     _c("quat_multiply", [("q1", "quat"), ("q2", "quat")], lambda a, b: sp.quat_multiply(a, b, scalar_first=True)),
     _c("quat_conjugate", [("q", "quat")], lambda q: sp.quat_conjugate(q, scalar_first=True)),
+    _c("rotvec_from_quat", [("q", "quat")], lambda q: sp.rotvec_from_quat(q, scalar_first=False)),
     _c("slerp", [("q0", "quat"), ("q1", "quat"), ("t", "angle")]),
     _c("transform", [("p", "vec3"), ("R", "rot")]),
     _c("split", [("T", "T")]),
@@ -128,5 +131,5 @@ CASES = [
     ),
 ]
 
-#: public names covered by other tests only (objects, not array functions)
-NOT_BATCHED = {"ScrewDisplacement", "from_scipy", "from_scipy_transform"}
+#: public names covered by other tests only (objects, not array functions; `unwrap_rotvec` acts along a path)
+NOT_BATCHED = {"ScrewDisplacement", "from_scipy", "from_scipy_transform", "unwrap_rotvec"}

@@ -48,5 +48,6 @@ def test_empty_batch(rng):
 def test_registry_covers_public_api():
     covered = {c.public for c in CASES} | {"ScrewDisplacement"}
     covered |= {"from_scipy", "from_scipy_transform"}  # exercised through the to_* round trips
+    covered |= {"unwrap_rotvec"}  # acts along a path, not per element: test_rotvec_motion.py
     assert set(sp.__all__) - covered == set()
     assert NOT_BATCHED <= set(sp.__all__)

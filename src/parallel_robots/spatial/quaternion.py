@@ -10,7 +10,7 @@ Quaternions follow the Hamilton convention: ``q = [cos(θ/2), sin(θ/2) ŝ]`` fo
 
 Functions
 ---------
-quat_from_matrix, matrix_from_quat, quat_multiply, quat_conjugate, slerp.
+quat_from_matrix, matrix_from_quat, quat_multiply, quat_conjugate, rotvec_from_quat, slerp.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from .._validation import as_rotations, as_vectors, broadcast_batch
 from ..exceptions import ConventionError, InvalidInputError
 from ._common import as_angles
 
-__all__ = ["quat_from_matrix", "matrix_from_quat", "quat_multiply", "quat_conjugate", "slerp"]
+__all__ = ["quat_from_matrix", "matrix_from_quat", "quat_multiply", "quat_conjugate", "rotvec_from_quat", "slerp"]
 
 
 def _check_order(scalar_first) -> bool:
@@ -272,6 +272,51 @@ def quat_conjugate(q, *, scalar_first):
     else:
         q[..., :3] *= -1.0
     return q
+
+
+def rotvec_from_quat(q, *, scalar_first):
+    """Rotation vector θŝ of a quaternion (its logarithm, doubled).
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Non-zero quaternion (it need not be normalised: the result depends on its direction only).
+    scalar_first : bool
+        Component order of ``q`` (see the module docstring).
+
+    Returns
+    -------
+    w : ndarray, shape (..., 3)
+        ``2 atan2(‖q_v‖, |q_w|) sign(q_w) q_v / ‖q_v‖`` (q and −q give the same θ, ‖θ‖ ≤ π), rad;
+        zero for ``q_v = 0``.  ``so3.exp(w)`` is ``matrix_from_quat(q)``.
+
+    Raises
+    ------
+    DimensionError
+        If ``q`` does not have shape (..., 4).
+    InvalidInputError
+        If ``q`` holds NaN/inf or is zero.
+    ConventionError
+        If ``scalar_first`` is not a bool.
+
+    References
+    ----------
+    Taghirad §2.1b (screw-axis representation and Euler parameters); errata C-8 (rotation vector θŝ).
+
+    Examples
+    --------
+    >>> rotvec_from_quat([0.0, 0.0, 1.0, 0.0], scalar_first=True).tolist()   # half turn about y
+    [0.0, 3.141592653589793, 0.0]
+    """
+    sf = _check_order(scalar_first)
+    q = _to_wxyz(as_vectors(q, "q", 4), sf)
+    if np.any(np.max(np.abs(q), axis=-1) == 0.0):
+        raise InvalidInputError("q must be a non-zero quaternion; got a zero quaternion")
+    q = np.where((q[..., :1] < 0.0), -q, q)
+    qv = q[..., 1:]
+    n = np.linalg.norm(qv, axis=-1)
+    safe = np.where(n == 0.0, 1.0, n)
+    return np.where((n == 0.0)[..., None], 0.0, (2.0 * np.arctan2(n, q[..., 0]) / safe)[..., None] * qv)
 
 
 def slerp(q0, q1, t):

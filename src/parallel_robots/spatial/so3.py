@@ -8,7 +8,8 @@ representation with the angle folded into the axis (errata C-8).
 Functions
 ---------
 hat, vee, rot_x, rot_y, rot_z, exp, log, axis_angle, from_axis_angle, rodrigues_rotate, left_jacobian,
-left_jacobian_inverse, is_rotation, project_to_so3, angle_between.
+left_jacobian_inverse, left_jacobian_dot, angular_motion (ω, ω̇ of a rotation-vector motion), unwrap_rotvec,
+is_rotation, project_to_so3, angle_between.
 
 ``exp`` / ``log`` / ``left_jacobian`` call the numba kernels of `parallel_robots.spatial._kernels`, the single
 implementation of these maps in the package.
@@ -26,7 +27,7 @@ from .._validation import (
     as_vectors,
     broadcast_batch,
 )
-from ..exceptions import InvalidInputError
+from ..exceptions import DimensionError, InvalidInputError
 from . import _kernels
 from ._common import as_angles as _as_angles
 from ._common import elementary as _elementary
@@ -45,6 +46,9 @@ __all__ = [
     "rodrigues_rotate",
     "left_jacobian",
     "left_jacobian_inverse",
+    "left_jacobian_dot",
+    "angular_motion",
+    "unwrap_rotvec",
     "is_rotation",
     "project_to_so3",
     "angle_between",
@@ -709,3 +713,198 @@ def angle_between(R1, R2):
     a = 0.5 * np.stack([D[..., 2, 1] - D[..., 1, 2], D[..., 0, 2] - D[..., 2, 0], D[..., 1, 0] - D[..., 0, 1]], -1)
     c = 0.5 * (np.trace(D, axis1=-2, axis2=-1) - 1.0)
     return np.arctan2(np.linalg.norm(a, axis=-1), c)
+
+
+def _skew(w):
+    """[w]× for (..., 3) arrays, without validation (internal)."""
+    W = np.zeros(w.shape[:-1] + (3, 3))
+    W[..., 0, 1], W[..., 0, 2], W[..., 1, 2] = -w[..., 2], w[..., 1], -w[..., 0]
+    W[..., 1, 0], W[..., 2, 0], W[..., 2, 1] = w[..., 2], -w[..., 1], w[..., 0]
+    return W
+
+
+def _left_jacobian_coefficients(x):
+    """a, b of J_l = I + a [θ]× + b [θ]×² and a'(x)/x, b'(x)/x, for x = ‖θ‖ (series below 0.2 rad)."""
+    small = x < 0.2
+    xs = np.where(small, 1.0, x)
+    x2 = x * x
+    c, s = np.cos(xs), np.sin(xs)
+    a = np.where(small, 1 / 2 - x2 * (1 / 24 - x2 * (1 / 720 - x2 * (1 / 40320 - x2 * (1 / 3628800 - x2 / 479001600)))),
+                 (1.0 - c) / xs**2)
+    b = np.where(small, 1 / 6 - x2 * (1 / 120 - x2 * (1 / 5040 - x2 * (1 / 362880 - x2 * (1 / 39916800
+                                                                                         - x2 / 6227020800)))),
+                 (xs - s) / xs**3)
+    # a'(x)/x and b'(x)/x; series Σ_{k≥1} (−1)^k 2k x^{2k−2}/(2k+2)! and /(2k+3)!
+    a1 = np.where(small, -1 / 12 + x2 * (1 / 180 - x2 * (1 / 6720 - x2 * (1 / 453600 - x2 / 47900160))),
+                  (xs * s - 2.0 * (1.0 - c)) / xs**4)
+    b1 = np.where(small, -1 / 60 + x2 * (1 / 1260 - x2 * (1 / 60480 - x2 * (1 / 4989600 - x2 / 622702080))),
+                  (3.0 * s - 2.0 * xs - xs * c) / xs**5)
+    return a, b, a1, b1
+
+
+def left_jacobian_dot(w, w_dot):
+    """Time derivative of the left Jacobian along a rotation-vector path, d/dt J_l(θ(t)).
+
+    Parameters
+    ----------
+    w : array_like, shape (..., 3)
+        Rotation vector θ, rad.
+    w_dot : array_like, shape (..., 3)
+        Its rate θ̇, rad/s (batch broadcast against ``w``).
+
+    Returns
+    -------
+    J_l_dot : ndarray, shape (..., 3, 3)
+        ``ȧ[θ]× + a[θ̇]× + ḃ[θ]×² + b([θ̇]×[θ]× + [θ]×[θ̇]×)`` with ``J_l = I + a[θ]× + b[θ]×²``,
+        ``a = (1 − cos x)/x²``, ``b = (x − sin x)/x³``, ``x = ‖θ‖``, ``ȧ = (a'/x)(θ·θ̇)`` and
+        ``ḃ = (b'/x)(θ·θ̇)``; 1/s.
+
+    Raises
+    ------
+    DimensionError
+        On wrong shapes or non-broadcasting batches.
+    InvalidInputError
+        If an input holds NaN or inf.
+
+    Notes
+    -----
+    Analytic; Taylor series of a, b, a'/x, b'/x below x = 0.2 rad (truncation < 1e-16 relative).
+    It gives the angular acceleration of a rotation-vector motion (`angular_motion`).
+
+    References
+    ----------
+    Taghirad §2.1b (screw-axis representation); errata C-8, item 5.25 (ω = J_l(θ) θ̇, so
+    ω̇ = J_l θ̈ + (d/dt J_l) θ̇).
+
+    Examples
+    --------
+    >>> left_jacobian_dot([0.0, 0.0, 0.0], [0.0, 0.0, 2.0])  # = ½ [θ̇]× at θ = 0
+    array([[ 0., -1.,  0.],
+           [ 1.,  0.,  0.],
+           [ 0.,  0.,  0.]])
+
+    See Also
+    --------
+    left_jacobian, angular_motion
+    """
+    theta = as_vectors(w, "w")
+    theta_dot = as_vectors(w_dot, "w_dot")
+    _, (theta, theta_dot) = broadcast_batch((theta, 1, "w"), (theta_dot, 1, "w_dot"))
+    x = np.linalg.norm(theta, axis=-1)
+    a, b, a1, b1 = _left_jacobian_coefficients(x)
+    xd = np.sum(theta * theta_dot, axis=-1)
+    W, Wd = _skew(theta), _skew(theta_dot)
+    e = (..., None, None)
+    return (a1 * xd)[e] * W + a[e] * Wd + (b1 * xd)[e] * (W @ W) + b[e] * (Wd @ W + W @ Wd)
+
+
+def angular_motion(w, w_dot, w_ddot):
+    """Spatial angular velocity and acceleration of a motion given by its rotation vector.
+
+    For ``R(t) = exp([θ(t)]×)`` (or ``exp([θ(t)]×) R_ref`` with a constant ``R_ref``), ``Ṙ Rᵀ = [ω]×``
+    with ω in {A}.
+
+    Parameters
+    ----------
+    w : array_like, shape (..., 3)
+        Rotation vector θ, rad.
+    w_dot : array_like, shape (..., 3)
+        θ̇, rad/s.
+    w_ddot : array_like, shape (..., 3)
+        θ̈, rad/s² (the three batches broadcast).
+
+    Returns
+    -------
+    omega : ndarray, shape (..., 3)
+        ``ω = J_l(θ) θ̇``, rad/s.
+    omega_dot : ndarray, shape (..., 3)
+        ``ω̇ = J_l(θ) θ̈ + (d/dt J_l(θ)) θ̇``, rad/s².
+
+    Raises
+    ------
+    DimensionError
+        On wrong shapes or non-broadcasting batches.
+    InvalidInputError
+        If an input holds NaN or inf.
+
+    Notes
+    -----
+    θ̇ ≠ ω unless θ̇ is parallel to θ; the trajectory generators use this to give exact twists.
+
+    References
+    ----------
+    Taghirad §2.1b; errata C-8, item 5.25 (correction of eq. (94): ω = J_l(θ) θ̇).
+
+    Examples
+    --------
+    >>> om, om_dot = angular_motion([0.0, 0.0, 0.5], [0.0, 0.0, 2.0], [0.0, 0.0, 0.0])
+    >>> om.tolist(), om_dot.tolist()  # θ̇ parallel to θ: ω = θ̇
+    ([0.0, 0.0, 2.0], [0.0, 0.0, 0.0])
+
+    See Also
+    --------
+    left_jacobian, left_jacobian_dot
+    """
+    th = as_vectors(w, "w")
+    thd = as_vectors(w_dot, "w_dot")
+    thdd = as_vectors(w_ddot, "w_ddot")
+    batch, (th, thd, thdd) = broadcast_batch((th, 1, "w"), (thd, 1, "w_dot"), (thdd, 1, "w_ddot"))
+    th, thd, thdd = (np.ascontiguousarray(x.reshape(-1, 3)) for x in (th, thd, thdd))
+    Jl = left_jacobian(th)
+    om = np.einsum("kij,kj->ki", Jl, thd)
+    om_dot = np.einsum("kij,kj->ki", Jl, thdd) + np.einsum("kij,kj->ki", left_jacobian_dot(th, thd), thd)
+    return om.reshape(batch + (3,)), om_dot.reshape(batch + (3,))
+
+
+def unwrap_rotvec(w):
+    """A sequence of rotation vectors made continuous, each rotation unchanged.
+
+    θ and θ + 2πj θ̂ (j integer) are the same rotation; each θ_k (k ≥ 1) is replaced by the
+    candidate with j ∈ {−2, …, 2} closest to the already unwrapped θ_{k−1}, so that a path that
+    crosses the ±π wrap of `log` stays smooth (and can be interpolated or differentiated).
+
+    Parameters
+    ----------
+    w : ndarray or nested list, shape (N, 3)
+        Rotation vectors along a path, rad (N ≥ 1, in path order).
+
+    Returns
+    -------
+    w_unwrapped : ndarray, shape (N, 3)
+        ``exp(w_unwrapped[k]) == exp(w[k])`` for every k; the first row is unchanged, and rows of
+        norm below 1e-12 rad are kept as they are.
+
+    Raises
+    ------
+    DimensionError
+        If ``w`` does not have shape (N, 3).
+    InvalidInputError
+        If ``w`` holds NaN or inf.
+
+    References
+    ----------
+    Taghirad §2.1b (screw-axis representation, θ ∈ [0, π]); errata C-8 (rotation vector θŝ).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> w = np.array([[0.0, 0.0, 3.1], [0.0, 0.0, -3.1]])   # just past the wrap at π
+    >>> unwrap_rotvec(w)[1].round(4).tolist()
+    [0.0, 0.0, 3.1832]
+
+    See Also
+    --------
+    log, exp
+    """
+    theta = as_vectors(w, "w")
+    if theta.ndim != 2:
+        raise DimensionError(f"w must have shape (N, 3); got shape {theta.shape}")
+    out = theta.copy()
+    for k in range(1, out.shape[0]):
+        n = np.linalg.norm(out[k])
+        if n < 1e-12:
+            continue
+        u = out[k] / n
+        cands = out[k] + 2.0 * np.pi * np.arange(-2, 3)[:, None] * u
+        out[k] = cands[np.argmin(np.linalg.norm(cands - out[k - 1], axis=1))]
+    return out
