@@ -351,16 +351,6 @@ def test_via_points_hold_after_the_last_via_time(vias):
     assert nat.t[-1] == pytest.approx(1.8)
 
 
-def test_left_jacobian_dot_matches_finite_differences(rng):
-    h = 1e-6
-    for scale in (1e-4, 0.05, 0.19, 0.21, 1.0, 3.0, 6.0):
-        th = rng.normal(size=(20, 3))
-        th *= scale / np.linalg.norm(th, axis=1, keepdims=True)
-        thd = rng.normal(size=(20, 3))
-        fd = (pr.spatial.left_jacobian(th + h * thd) - pr.spatial.left_jacobian(th - h * thd)) / (2 * h)
-        np.testing.assert_allclose(tj._left_jacobian_dot(th, thd), fd, atol=1e-8)
-
-
 def test_via_points_reject_bad_inputs(vias):
     times, pos, R = vias
     with pytest.raises(InvalidInputError, match="times"):
@@ -539,3 +529,12 @@ def test_check_trajectory_rejects_bad_arguments(robot, home):
         check_trajectory(None, tr)
     with pytest.raises(InvalidInputError, match="singularity_margin"):
         check_trajectory(robot, tr, singularity_margin=-1.0)
+
+
+def test_control_trajectories_is_the_dynamics_trajectory_module():
+    # issue 14: one trajectory module; the old import path gives the very same objects
+    from parallel_robots.dynamics import trajectory as dt
+
+    for name in tj.__all__:
+        assert getattr(tj, name) is getattr(dt, name), name
+    assert set(tj.__all__) <= set(dt.__all__)

@@ -28,7 +28,7 @@ Rules checked:
    (``control._kernels`` by ``control.motion``), with two exceptions:
 
    * modules at the package root (``parallel_robots._validation``, ``_files``, ``_progress``,
-     ``_schema``, ``_lazy``, ``_linalg``, ``_toml``) and the root package itself: they are the shared
+     ``_schema``, ``_lazy``, ``_robotfile``) and the root package itself: they are the shared
      infrastructure of every layer, private to the distribution but not to one subpackage;
    * **compiled-kernel modules** (``_kernels``, ``_force_kernels``, ``_family_kernels``, ...: a private
      module whose name ends in ``kernels``) are the compiled layer of their subpackage.  A numba kernel

@@ -32,10 +32,14 @@ def _path(rng, n):
 
 
 def test_left_jacobian_dot_is_the_derivative_of_left_jacobian(rng):
-    th, thd, _, path = _path(rng, 8)
+    # on both sides of the 0.2 rad switch to the series, and past π and 2π
     h = 1e-6
-    fd = (left_jacobian(path(h)) - left_jacobian(path(-h))) / (2 * h)
-    np.testing.assert_allclose(left_jacobian_dot(th, thd), fd, rtol=0, atol=1e-8)
+    for scale in (1e-4, 0.05, 0.19, 0.21, 1.0, 3.0, 6.0):
+        th = rng.normal(size=(20, 3))
+        th *= scale / np.linalg.norm(th, axis=1, keepdims=True)
+        thd = rng.normal(size=(20, 3))
+        fd = (left_jacobian(th + h * thd) - left_jacobian(th - h * thd)) / (2 * h)
+        np.testing.assert_allclose(left_jacobian_dot(th, thd), fd, rtol=0, atol=1e-8)
 
 
 def test_left_jacobian_dot_series_joins_the_closed_form():

@@ -316,7 +316,7 @@ def rotvec_from_quat(q, *, scalar_first):
     qv = q[..., 1:]
     n = np.linalg.norm(qv, axis=-1)
     safe = np.where(n == 0.0, 1.0, n)
-    return np.where((n == 0.0)[..., None], 0.0, (2.0 * np.arctan2(n, q[..., 0]) / safe)[..., None] * qv)
+    return np.where((n == 0.0)[..., None], 0.0, (2.0 * np.arctan2(n, q[..., 0]))[..., None] * qv / safe[..., None])
 
 
 def slerp(q0, q1, t):
