@@ -15,6 +15,8 @@ quat_from_matrix, matrix_from_quat, quat_multiply, quat_conjugate, rotvec_from_q
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .._validation import as_rotations, as_vectors, broadcast_batch
@@ -316,7 +318,11 @@ def rotvec_from_quat(q, *, scalar_first):
     qv = q[..., 1:]
     n = np.linalg.norm(qv, axis=-1)
     safe = np.where(n == 0.0, 1.0, n)
-    return np.where((n == 0.0)[..., None], 0.0, (2.0 * np.arctan2(n, q[..., 0]))[..., None] * qv / safe[..., None])
+    # the C library's atan2 per element: numpy's vectorised arctan2 differs from it by 1 ulp in about 5 % of
+    # cases, and the trajectory generators' slerp twists were computed with it
+    ang = np.array([math.atan2(a, b) for a, b in zip(n.ravel().tolist(), q[..., 0].ravel().tolist(), strict=True)],
+                   dtype=np.float64).reshape(n.shape)
+    return np.where((n == 0.0)[..., None], 0.0, (2.0 * ang)[..., None] * qv / safe[..., None])
 
 
 def slerp(q0, q1, t):
