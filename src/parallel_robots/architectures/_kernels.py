@@ -24,7 +24,7 @@ from numba import njit
 from ..kinematics._kernels import solve_inplace as _solve_inplace
 from ..spatial._kernels import so3_exp_left_update_into
 
-# status codes (mirrored by `base.ArchStatus`)
+# status codes: those of `kinematics.SolveStatus` (`base.ArchStatus` is that enum)
 ST_OK = 0
 ST_MAX_ITER = 1
 ST_SINGULAR = 2

@@ -18,14 +18,13 @@ validated description with the same analysis methods; the free functions of
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass
 
 import numpy as np
 
 from .._validation import as_positive_scalar
 from ..exceptions import InvalidInputError, SingularityError
-from . import _kernels as K
+from ..kinematics.forward import SolveStatus
 
 __all__ = ["ArchStatus", "ArchIK", "ArchFKResult", "ArchFKTrack", "SingularityReport", "singularity_report",
            "wrench_from_efforts", "efforts_from_wrench", "stiffness_from_jacobians", "SINGULARITY_TOL"]
@@ -37,13 +36,11 @@ __all__ = ["ArchStatus", "ArchIK", "ArchFKResult", "ArchFKTrack", "SingularityRe
 SINGULARITY_TOL = 1e-6
 
 
-class ArchStatus(enum.IntEnum):
-    """Outcome of an iterative forward-kinematics solve.  Only ``CONVERGED`` is a solution."""
-
-    CONVERGED = K.ST_OK
-    MAX_ITERATIONS = K.ST_MAX_ITER
-    SINGULAR_JACOBIAN = K.ST_SINGULAR
-    STALLED = K.ST_STALLED
+#: Outcome of an iterative forward-kinematics solve; only ``CONVERGED`` is a solution.  It is the
+#: library's one solve status, `kinematics.SolveStatus` (issue 14: one result and status vocabulary);
+#: the old name stays.  The codes the kernels of `architectures._kernels` return (``ST_OK`` …
+#: ``ST_STALLED``) are its CONVERGED, MAX_ITERATIONS, SINGULAR_JACOBIAN and STALLED.
+ArchStatus = SolveStatus
 
 
 @dataclass(frozen=True)
@@ -77,7 +74,7 @@ class ArchFKResult:
     ----------
     pose : tuple or ndarray
         The pose in the architecture's coordinates (``(p, R)``, ``X = [x, y, φ]`` or ``R``).
-    status : ArchStatus or ndarray of int
+    status : SolveStatus (alias ArchStatus) or ndarray of int
     iterations, residual
         Newton iterations and max |f_i| / ρ_i² (relative constraint residual) at the pose.
     """
