@@ -31,7 +31,7 @@ Rules checked:
      ``_schema``, ``_lazy``, ``_robotfile``) and the root package itself: they are the shared
      infrastructure of every layer, private to the distribution but not to one subpackage;
    * **compiled-kernel modules** (``_kernels``, ``_force_kernels``, ``_family_kernels``, ...: a private
-     module whose name ends in ``kernels``) are the compiled layer of their subpackage.  A numba kernel
+     module that imports numba at module level) are the compiled layer of their subpackage.  A numba kernel
      can call only other compiled functions, so the kernels of a higher layer must import those of a
      lower one: the *public* names of a kernel module (``spatial._kernels.so3_log_into``) are its
      subpackage's compiled API and may be imported anywhere; its underscore names may not.
@@ -179,9 +179,23 @@ def _is_private(name: str) -> bool:
     return name.startswith("_") and not name.startswith("__")
 
 
+def _is_kernel_module(module: str) -> bool:
+    """A compiled-kernel module: it imports numba at module level (``from numba import njit``)."""
+    for node in TREES.get(module, ast.Module(body=[])).body:
+        if isinstance(node, ast.Import) and any(a.name.split(".")[0] == "numba" for a in node.names):
+            return True
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and (node.module or "").split(".")[0] == "numba":
+            return True
+    return False
+
+
 def _private_path(module: str) -> bool:
     """A private module other subpackages may not import (kernel modules are their package's compiled API)."""
-    return any(_is_private(p) and not p.endswith("kernels") for p in module.split(".")[1:])
+    parts = module.split(".")[1:]
+    private = [i for i, p in enumerate(parts) if _is_private(p)]
+    if not private:
+        return False
+    return not (private == [len(parts) - 1] and _is_kernel_module(module))
 
 
 def _shared(source: str, target: str) -> bool:
@@ -292,6 +306,7 @@ def test_cycle_finder_finds_a_known_cycle():
 
 def test_privacy_rule():
     assert _private_path(f"{PKG}.kinematics._common") and not _private_path(f"{PKG}.spatial._kernels")
+    assert _is_kernel_module(f"{PKG}.dynamics._kernels") and not _is_kernel_module(f"{PKG}.kinematics._common")
     assert _shared(f"{PKG}.control.motion", f"{PKG}.control._kernels")
     assert _shared(f"{PKG}.report.html", f"{PKG}._validation") and _shared(f"{PKG}.cli", PKG)
     assert not _shared(f"{PKG}.control.motion", f"{PKG}.dynamics.simulate")
