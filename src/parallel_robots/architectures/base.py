@@ -70,23 +70,57 @@ class ArchIK:
 class ArchFKResult:
     """One forward-kinematics solution (batched arrays or scalars for one pose).
 
+    It carries the fields of the Stewart–Gough `kinematics.FKResult` too (issue 14: one FK result
+    vocabulary): ``position`` and ``rotation`` of the embedded pose, ``status``, ``iterations``,
+    ``residual`` and ``converged``.
+
     Attributes
     ----------
     pose : tuple or ndarray
-        The pose in the architecture's coordinates (``(p, R)``, ``X = [x, y, φ]`` or ``R``).
+        The pose in the architecture's coordinates (``(p, R)``, ``X = [x, y, φ]``, ``R`` or ``p``).
     status : SolveStatus (alias ArchStatus) or ndarray of int
     iterations, residual
         Newton iterations and max |f_i| / ρ_i² (relative constraint residual) at the pose.
+    pose_space : str
+        Name of the pose space (``"SE3"``, ``"SO3"``, ``"SE2"``, ``"R3"``, see
+        `mechanism.PoseSpace`); ``""`` infers SE(3) from a tuple and SO(3) from a 3×3 matrix.
+    position : ndarray (3,)
+        O_B in {A} of the embedded pose, m (``[x, y, 0]`` for SE(2), 0 for SO(3)).
+    rotation : ndarray (3, 3)
+        ᴬR_B of the embedded pose (``R_z(φ)`` for SE(2), I for R³).
     """
 
     pose: object
     status: object
     iterations: object
     residual: object
+    pose_space: str = ""
 
     @property
     def converged(self):
         return np.asarray(self.status) == ArchStatus.CONVERGED
+
+    def _embedded(self):
+        from ..mechanism.pose_space import PoseSpace  # the protocol's embedding (§4.3), on first use
+
+        name = self.pose_space
+        if not name:
+            if isinstance(self.pose, tuple):
+                name = "SE3"
+            elif np.shape(self.pose)[-2:] == (3, 3):
+                name = "SO3"
+            else:
+                raise InvalidInputError("this FK result does not name its pose space; position and rotation are "
+                                        "undefined for a pose of shape " + str(np.shape(self.pose)))
+        return PoseSpace[name].to_embedded(self.pose)
+
+    @property
+    def position(self) -> np.ndarray:
+        return self._embedded()[0]
+
+    @property
+    def rotation(self) -> np.ndarray:
+        return self._embedded()[1]
 
 
 @dataclass(frozen=True)

@@ -564,7 +564,7 @@ class DeltaRobot:
         if st != DK.ST_OK:
             _fk_fail(f"forward kinematics did not converge ({ArchStatus(st).name}, residual {res:.3g})",
                      raise_on_failure)
-        return ArchFKResult(p, ArchStatus(st), int(it), float(res))
+        return ArchFKResult(p, ArchStatus(st), int(it), float(res), "R3")
 
     def track_forward_kinematics(self, Q, *, guess=None, tol=1e-12, max_iter=50,
                                  raise_on_failure=False) -> ArchFKTrack:

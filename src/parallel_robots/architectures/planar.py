@@ -279,7 +279,7 @@ class PlanarRPR:
         if st != K.ST_OK:
             _fk_fail(f"forward kinematics did not converge ({ArchStatus(st).name}, residual {res:.3g})",
                      raise_on_failure)
-        return ArchFKResult(X, ArchStatus(st), int(it), float(res))
+        return ArchFKResult(X, ArchStatus(st), int(it), float(res), "SE2")
 
     def track_forward_kinematics(self, Q, *, guess=None, tol=1e-12, max_iter=50,
                                  raise_on_failure=False) -> ArchFKTrack:
