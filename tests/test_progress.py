@@ -74,3 +74,26 @@ def test_silent_without_compilation_and_when_disabled(monkeypatch):
     with _progress.compile_progress(stream=s, console=False) as on:
         assert on
     assert s.getvalue() == ""
+
+
+def test_listener_waits_for_numba(tmp_path):
+    """Installed before numba is imported, progress imports no numba itself, and still reports the compile."""
+    import subprocess
+    import sys
+
+    script = (
+        "import sys\n"
+        "from parallel_robots import _progress\n"
+        "assert _progress.install(console=True)\n"
+        "assert 'numba' not in sys.modules, 'install imported numba'\n"
+        "from numba import njit\n"
+        "@njit\n"
+        "def f(x):\n"
+        "    return x + 1\n"
+        "assert f(1) == 2\n"
+    )
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120,
+                       env={**__import__("os").environ, _progress.ENV: ""})
+    assert r.returncode == 0, r.stderr
+    assert "parallel-robots: compiling numerical kernels (first run only" in r.stderr
+    assert "compiled 1 kernel in " in r.stderr

@@ -32,7 +32,7 @@ PREFIX = "parallel-robots: "
 ENV = "PARALLEL_ROBOTS_PROGRESS"
 
 _lock = threading.Lock()
-_active = None  # the installed listener (its class is built on install: it needs numba)
+_active = None  # the installed `_Progress` (its numba listener is registered once numba is imported)
 
 
 def _want(console: bool) -> bool:
@@ -54,87 +54,145 @@ def status(message: str) -> None:
         p.message(message)
 
 
-def _listener_class():
+class _Progress:
+    """The progress printer: numba's compile events (forwarded by `_listener`) and `status` lines."""
+
+    def __init__(self, stream, tty, interval):
+        self.stream = stream
+        self.tty = tty
+        self.interval = interval
+        self.depth = 0
+        self.done = 0
+        self.t0 = None
+        self.last = -1e9
+        self.current = ""
+        self.open_line = False  # a TTY line without its newline yet
+        self.listener = None  # the numba event listener, once numba is imported
+
+    # numba calls these (through the listener) under its compiler lock, from the thread that compiles
+    def on_start(self, ev):
+        name = _name(ev.data.get("dispatcher"))
+        now = time.perf_counter()
+        with _lock:
+            if self.t0 is None:
+                self.t0 = self.last = now
+                self._write("compiling numerical kernels (first run only; later runs load them from the cache) "
+                            "...", newline=True)
+            if self.depth == 0 and name is not None:
+                self.current = name
+            self.depth += 1
+            self._tick(now)
+
+    def on_end(self, ev):
+        name = _name(ev.data.get("dispatcher"))
+        now = time.perf_counter()
+        with _lock:
+            self.depth = max(0, self.depth - 1)
+            if name is not None:
+                self.done += 1
+            self._tick(now)
+
+    def _tick(self, now):
+        if now - self.last < self.interval:
+            return
+        self.last = now
+        self._write(f"compiling kernels (first run only) ... {self.done} done, {now - self.t0:.0f} s"
+                    + (f" [{self.current}]" if self.current else ""), newline=not self.tty)
+
+    def _write(self, text, newline):
+        try:
+            if self.tty:
+                self.stream.write("\r\033[K" + PREFIX + text + ("\n" if newline else ""))
+                self.open_line = not newline
+            else:
+                self.stream.write(PREFIX + text + "\n")
+            self.stream.flush()
+        except (OSError, ValueError):  # closed pipe or stream: progress is best effort
+            pass
+
+    def message(self, text):
+        with _lock:
+            self._close_line()
+            self._write(text, newline=True)
+
+    def _close_line(self):
+        if self.open_line:
+            try:
+                self.stream.write("\n")
+            except (OSError, ValueError):
+                pass
+            self.open_line = False
+
+    def finish(self):
+        with _lock:
+            if self.t0 is not None and self.done:
+                self.last = -1e9
+                self._close_line()
+                n = self.done
+                self._write(f"compiled {n} kernel{'s' if n != 1 else ''} in {time.perf_counter() - self.t0:.0f} s; "
+                            "later runs load them from the cache", newline=True)
+                self.t0 = None
+                self.done = 0
+
+
+def _listen(progress: _Progress) -> None:
+    """Register ``progress`` for numba's ``numba:compile`` event (numba.core.event is imported)."""
     from numba.core import event
 
-    class _CompileProgress(event.Listener):
-        def __init__(self, stream, tty, interval):
-            self.stream = stream
-            self.tty = tty
-            self.interval = interval
-            self.depth = 0
-            self.done = 0
-            self.t0 = None
-            self.last = -1e9
-            self.current = ""
-            self.open_line = False  # a TTY line without its newline yet
-
-        # numba calls these under its compiler lock, from the thread that compiles
+    class _Listener(event.Listener):
         def on_start(self, ev):
-            name = _name(ev.data.get("dispatcher"))
-            now = time.perf_counter()
-            with _lock:
-                if self.t0 is None:
-                    self.t0 = self.last = now
-                    self._write("compiling numerical kernels (first run only; later runs load them from the cache) "
-                                "...", newline=True)
-                if self.depth == 0 and name is not None:
-                    self.current = name
-                self.depth += 1
-                self._tick(now)
+            progress.on_start(ev)
 
         def on_end(self, ev):
-            name = _name(ev.data.get("dispatcher"))
-            now = time.perf_counter()
-            with _lock:
-                self.depth = max(0, self.depth - 1)
-                if name is not None:
-                    self.done += 1
-                self._tick(now)
+            progress.on_end(ev)
 
-        def _tick(self, now):
-            if now - self.last < self.interval:
-                return
-            self.last = now
-            self._write(f"compiling kernels (first run only) ... {self.done} done, {now - self.t0:.0f} s"
-                        + (f" [{self.current}]" if self.current else ""), newline=not self.tty)
+    progress.listener = _Listener()
+    event.register("numba:compile", progress.listener)
 
-        def _write(self, text, newline):
-            try:
-                if self.tty:
-                    self.stream.write("\r\033[K" + PREFIX + text + ("\n" if newline else ""))
-                    self.open_line = not newline
-                else:
-                    self.stream.write(PREFIX + text + "\n")
-                self.stream.flush()
-            except (OSError, ValueError):  # closed pipe or stream: progress is best effort
-                pass
 
-        def message(self, text):
-            with _lock:
-                self._close_line()
-                self._write(text, newline=True)
+class _NumbaEventHook:
+    """A `sys.meta_path` finder that registers the listener right after ``numba.core.event`` loads.
 
-        def _close_line(self):
-            if self.open_line:
-                try:
-                    self.stream.write("\n")
-                except (OSError, ValueError):
-                    pass
-                self.open_line = False
+    So a command that never touches a kernel (``info``) never imports numba (~0.3 s) just to
+    listen for compilations that cannot happen.
+    """
 
-        def finish(self):
-            with _lock:
-                if self.t0 is not None and self.done:
-                    self.last = -1e9
-                    self._close_line()
-                    n = self.done
-                    self._write(f"compiled {n} kernel{'s' if n != 1 else ''} in {time.perf_counter() - self.t0:.0f} s; "
-                                "later runs load them from the cache", newline=True)
-                    self.t0 = None
-                    self.done = 0
+    NAME = "numba.core.event"
 
-    return _CompileProgress
+    def find_spec(self, fullname, path, target=None):
+        if fullname != self.NAME:
+            return None
+        import importlib.machinery
+
+        spec = importlib.machinery.PathFinder.find_spec(fullname, path, target)
+        if spec is None or spec.loader is None or not hasattr(spec.loader, "exec_module"):
+            return spec
+        loader = spec.loader
+
+        class _Loader:
+            def create_module(self, spec):
+                return loader.create_module(spec)
+
+            def exec_module(self, module):
+                loader.exec_module(module)
+                _remove_hook()
+                p = _active
+                if p is not None and p.listener is None:
+                    _listen(p)
+
+        spec.loader = _Loader()
+        return spec
+
+
+_hook = None
+
+
+def _remove_hook() -> None:
+    global _hook
+    if _hook is not None:
+        with contextlib.suppress(ValueError):
+            sys.meta_path.remove(_hook)
+        _hook = None
 
 
 def _name(dispatcher) -> str | None:
@@ -159,8 +217,7 @@ def install(*, console: bool = True, stream=None, interval: float | None = None)
         return False
     if _active is not None:
         return True
-    from numba.core import event
-
+    global _hook
     stream = sys.stderr if stream is None else stream
     try:
         tty = bool(stream.isatty())
@@ -168,8 +225,12 @@ def install(*, console: bool = True, stream=None, interval: float | None = None)
         tty = False
     if interval is None:
         interval = 0.1 if tty else 1.0
-    _active = _listener_class()(stream, tty, interval)
-    event.register("numba:compile", _active)
+    _active = _Progress(stream, tty, interval)
+    if "numba.core.event" in sys.modules:
+        _listen(_active)
+    else:  # register when numba is first imported (never, for a command without kernels)
+        _hook = _NumbaEventHook()
+        sys.meta_path.insert(0, _hook)
     atexit.register(uninstall)
     return True
 
@@ -180,12 +241,14 @@ def uninstall() -> None:
     p = _active
     if p is None:
         return
-    from numba.core import event
-
     _active = None
+    _remove_hook()
     p.finish()
-    with contextlib.suppress(ValueError):
-        event.unregister("numba:compile", p)
+    if p.listener is not None:
+        from numba.core import event
+
+        with contextlib.suppress(ValueError):
+            event.unregister("numba:compile", p.listener)
 
 
 @contextlib.contextmanager
