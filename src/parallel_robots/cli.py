@@ -43,6 +43,8 @@ EXIT_STATUS = (
     (EXIT_FAILURE, "`simulate`, `report`", "the simulation stopped early (the outputs are still written and say why)"),
     (EXIT_FAILURE, "`compare`", "no controller completed the run"),
     (EXIT_FAILURE, "`design`", "no evaluated design meets the spec (the outputs are still written)"),
+    (EXIT_FAILURE, "`workspace`", "no pose of the grid is feasible: the workspace is empty (the outputs are still "
+                                  "written)"),
     (EXIT_USAGE, "every command", "bad input: an option, an input file, or an output file or folder that cannot be "
                                   "used or is locked by another run; found before any computation, nothing written"),
     (EXIT_ABORTED, "`simulate`, `workspace`, `design`, `forces`, `report`, `export`",
@@ -1066,7 +1068,15 @@ def cmd_workspace(args):
     with of if of is not None else contextlib.nullcontext():
         with _quiet_dask_logs(bool(args.scheduler)):
             ws = _workspace_sweep(args, robot, Rs, load, out, position_workspace, get_executor)
-        return _workspace_outputs(args, robot, R, Rs, ws, load, of)
+        return _workspace_exit(_workspace_outputs(args, robot, R, Rs, ws, load, of), bool(np.any(ws.feasible)))
+
+
+def _workspace_exit(out, any_feasible: bool):
+    """``workspace`` exits 1 when no pose of the grid is feasible (the outputs are still written)."""
+    if any_feasible:
+        return out
+    return out, EXIT_FAILURE, ("workspace: no pose of the grid is feasible (empty workspace at this orientation "
+                               "set); the limiting constraints above say which limit excludes it")
 
 
 def _workspace_sweep(args, robot, Rs, load, out, position_workspace, get_executor):
@@ -1183,7 +1193,8 @@ def _workspace_outputs(args, robot, R, Rs, ws, load, of):
             "dexterous": f"dexterous ({Rs.shape[0]} orientations)"}[ws.kind]
     txt = [f"robot: {robot.name}; {what} workspace on a {args.resolution}³ grid",
            f"volume: {ws.volume:.5g} ± {ws.volume_error:.2g} m³" + (" (the box may cut it)" if ws.truncated else ""),
-           "", "limiting constraints on the boundary:"]
+           "", ("limiting constraints on the boundary:" if np.any(ws.feasible) else
+            "limiting constraints (the workspace is empty: over every cell):")]
     txt += [f"  {100 * v:5.1f} %  {k}" for k, v in limits[:10]]
     if outputs:
         txt.append(f"\noutputs: {', '.join(outputs)}")

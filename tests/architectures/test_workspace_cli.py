@@ -93,7 +93,7 @@ def test_rus_workspace_cli(tmp_path, capsys):
 
 
 def test_workspace_cli_refuses_what_it_cannot_do(capsys):
-    assert main(["workspace", str(EX / "spherical_3rus.toml")]) == 2
+    assert main(["workspace", str(EX / "spherical_3rus.toml"), "--payload", "1"]) == 2
     assert "spherical" in capsys.readouterr().err
     assert main(["workspace", str(EX / "planar_3rpr.toml"), "--rotvec", "0.1,0,0"]) == 2
     assert main(["workspace", str(EX / "rus_hexapod.toml"), "--resolution", "1"]) == 2

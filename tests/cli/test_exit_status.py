@@ -48,6 +48,8 @@ CASES = [
     (1, "report", ["report", "{far_toml}", "-o", "{out}.html", "--max-frames", "3"]),
     (1, "compare", ["compare", "{far_toml}"]),
     (1, "design", ["design", "{hard_toml}", "-o", "{out}"]),
+    (1, "workspace", ["workspace", "--rotvec", "0,80,0", "--degrees", "--resolution", "6"]),  # empty workspace
+    (1, "workspace", ["workspace", str(EXAMPLES / "delta.toml"), "--resolution", "6", "--singularity-margin", "0.99"]),
     (2, "info", ["info", "{tiny_toml}"]),  # a scenario is not a robot file
     (2, "ik", ["ik", "--seq", "xyz"]),
     (2, "fk", ["fk", "--legs", "1,1"]),

@@ -37,6 +37,7 @@ from .base import (
 from .planar import PlanarRPR, PlanarRPRInertia, PlanarWorkspace, planar_3rpr
 from .rus import (
     ArchSimulation,
+    OrientationWorkspace,
     RUSHexapod,
     RUSInertia,
     RUSLimbs,
@@ -51,7 +52,7 @@ __all__ = [
     "RUSLimbs", "RUSInertia", "RUSHexapod", "SphericalRUS", "PlanarRPR", "PlanarRPRInertia",
     "ArchIK", "ArchFKResult", "ArchFKTrack", "ArchStatus", "ArchSimulation", "SingularityReport", "PlanarWorkspace",
     "RUSAssemblyModes",
-    "SpatialWorkspace", "constant_orientation_workspace",
+    "SpatialWorkspace", "OrientationWorkspace", "constant_orientation_workspace",
     "rus_hexapod", "spherical_rus", "planar_3rpr", "six_three",
     "inverse_kinematics", "jacobians", "classify_singularity", "forward_kinematics", "track_forward_kinematics",
     "forward_kinematics_all", "platform_wrench", "actuator_efforts", "stiffness", "dynamics_terms", "energy",

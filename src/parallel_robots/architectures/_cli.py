@@ -213,7 +213,8 @@ _SPATIAL_LIMITS = {1: "rod cannot reach the crank circle", 2: "crank angle range
 
 
 def _limit_names(robot, ws):
-    """Names of the first violated limit of the infeasible cells next to a feasible one (the boundary)."""
+    """Names of the first violated limit of the infeasible cells next to a feasible one (the boundary; all cells
+    when none is feasible), with their fractions."""
     feas = ws.feasible
     pad = np.pad(feas, 1, constant_values=False)
     near = np.zeros_like(feas)
@@ -223,6 +224,8 @@ def _limit_names(robot, ws):
             sl[ax] = slice(sh, sh + feas.shape[ax])
             near |= pad[tuple(sl)]
     edge = near & ~feas
+    if not feas.any():  # an empty workspace has no boundary: what excludes every cell
+        edge = ~feas
     names = []
     if isinstance(robot, PlanarRPR):
         for c in ws.codes[edge]:
@@ -232,7 +235,8 @@ def _limit_names(robot, ws):
     else:
         for c, i in zip(ws.codes[edge], ws.limb[edge], strict=True):
             c = int(c)
-            names.append("singularity margin" if c == 5 else f"limb {int(i) + 1}: {_SPATIAL_LIMITS[c]}")
+            names.append("singularity margin" if c == 5 else "rotation beyond π" if c == 6 else
+                         f"limb {int(i) + 1}: {_SPATIAL_LIMITS[c]}")
     counts: dict[str, int] = {}
     for nm in names:
         counts[nm] = counts.get(nm, 0) + 1
@@ -241,22 +245,26 @@ def _limit_names(robot, ws):
 
 
 def workspace(robot, args, pose, error):
-    """``parallel-robots workspace`` for the 6-RUS (x-y-z grid) and the 3-RPR (x-y grid)."""
+    """``parallel-robots workspace`` for the 6-RUS and the Delta (x-y-z grid), the 3-RPR (x-y grid) and the
+    spherical 3-RUS (its orientation workspace, a grid of rotation vectors)."""
     from .._files import OutputError, OutputFolder, atomic_write
     from . import constant_orientation_workspace
 
-    if isinstance(robot, SphericalRUS):
-        raise error("workspace: a spherical robot has no translational workspace (its orientation set is not "
-                    "implemented); use analyze at given orientations")
     if not (2 <= args.resolution <= 400):
         raise error(f"--resolution must be between 2 and 400 cells per axis; got {args.resolution}")
+    spherical = isinstance(robot, SphericalRUS)
+    if spherical:
+        for opt in ("rotvec", "euler", "quat", "matrix"):
+            if getattr(args, opt, None) is not None:
+                raise error(f"workspace --{opt}: a spherical robot's workspace is its set of orientations (a grid "
+                            "of rotation vectors about home); no orientation is given")
     for opt, given in (("--kind", args.kind != "constant"), ("--tilt", args.tilt), ("--torsion", args.torsion),
                        ("--payload", args.payload is not None), ("--maps", args.maps),
                        ("--scheduler", args.scheduler), ("--resume", args.resume),
                        ("--chunk-size", args.chunk_size is not None)):
         if given:
-            raise error(f"workspace {opt}: not available for the {robot.architecture} (only the constant-"
-                        "orientation workspace on one grid is)")
+            raise error(f"workspace {opt}: not available for the {robot.architecture} (only the "
+                        + ("orientation" if spherical else "constant-orientation") + " workspace on one grid is)")
     planar = _mech(robot).pose_space.label == "SE(2)"
     of = None
     if args.output:  # checked and locked before the sweep; written into a staging folder, moved in at the end
@@ -266,10 +274,117 @@ def workspace(robot, args, pose, error):
         except OutputError as e:
             raise error(str(e)) from None
     try:
-        return _workspace(robot, args, pose, planar, of, atomic_write, constant_orientation_workspace)
+        if spherical:
+            out, any_feasible = _orientation_workspace(robot, args, of, atomic_write)
+        else:
+            out, any_feasible = _workspace(robot, args, pose, planar, of, atomic_write,
+                                           constant_orientation_workspace)
     finally:
         if of is not None:
             of.__exit__(None, None, None)
+            of = None
+    if any_feasible:
+        return out
+    return out, 1, ("workspace: no pose of the grid is feasible (empty workspace at this orientation); the limiting "
+                    "constraints above say which limit excludes it")
+
+
+_ORIENT_LIMITS = {**_SPATIAL_LIMITS, 5: "singularity margin", 6: "beyond π (outside SO(3)'s ball)"}
+
+
+def _legend(ax, codes, names, cmap, vmax):
+    """A legend naming the colour of every code present (0 = feasible)."""
+    from matplotlib.patches import Patch
+
+    cm = matplotlib_cmap(cmap)
+    present = sorted(int(c) for c in np.unique(codes))
+    handles = [Patch(color=cm(c / vmax), label=names.get(c, f"code {c}")) for c in present]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False)
+
+
+def matplotlib_cmap(name):
+    import matplotlib
+
+    return matplotlib.colormaps[name]
+
+
+def _orientation_workspace(robot, args, of, atomic_write):
+    """The spherical robot's orientation workspace (`SphericalRUS.workspace`): size, limits, two slices."""
+    import math
+
+    ws = robot.workspace(resolution=args.resolution, singularity_margin=args.singularity_margin)
+    limits = _limit_names(robot, ws)
+    feas = ws.feasible
+    outputs = []
+    if of is not None:
+        targets = [of.staging / "workspace.npz", of.staging / "workspace.png"]
+
+        def npz(fh):
+            np.savez(fh, rx=ws.axes[0], ry=ws.axes[1], rz=ws.axes[2], feasible=feas, codes=ws.codes, limb=ws.limb,
+                     R=ws.R, volume=ws.volume, volume_error=ws.volume_error, fraction=ws.fraction,
+                     fraction_error=ws.fraction_error, dexterous_angle=ws.dexterous_angle)
+
+        atomic_write(targets[0], npz)
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        ax_d = np.degrees(ws.axes[0])
+        h = ax_d[1] - ax_d[0]
+        ext = [ax_d[0] - h / 2, ax_d[-1] + h / 2, ax_d[0] - h / 2, ax_d[-1] + h / 2]
+        k0 = int(np.argmin(np.abs(ws.axes[2])))
+        j0 = int(np.argmin(np.abs(ws.axes[1])))
+        names = {0: "feasible", **{c: f"{nm}" for c, nm in _ORIENT_LIMITS.items()}}
+        fig, axs = plt.subplots(1, 2, figsize=(11, 4.5))
+        axs[0].imshow(ws.codes[:, :, k0].T, origin="lower", extent=ext, cmap="tab10", vmin=0, vmax=9)
+        axs[0].set_title(f"tilt slice r_z = {np.degrees(ws.axes[2][k0]):.1f}° (colour = first limit)")
+        axs[0].set_xlabel("r_x [°]")
+        axs[0].set_ylabel("r_y [°]")
+        axs[1].imshow(ws.codes[:, j0, :].T, origin="lower", extent=ext, cmap="tab10", vmin=0, vmax=9)
+        axs[1].set_title(f"slice r_y = {np.degrees(ws.axes[1][j0]):.1f}°")
+        axs[1].set_xlabel("r_x [°]")
+        axs[1].set_ylabel("r_z (torsion) [°]")
+        if feas.any():  # zoom on the feasible set (the grid covers the whole ball ‖r‖ ≤ π)
+            idx = np.nonzero(feas)
+            lo = min(ax_d[i.min()] for i in idx) - 3 * h
+            hi = max(ax_d[i.max()] for i in idx) + 3 * h
+            lim = max(abs(lo), abs(hi))
+        else:
+            lim = ext[1]
+        for a in axs:
+            a.add_patch(plt.Circle((0, 0), math.degrees(ws.dexterous_angle), fill=False, ls="--", color="k"))
+            a.set_xlim(-lim, lim)
+            a.set_ylim(-lim, lim)
+        _legend(axs[1], np.concatenate([ws.codes[:, :, k0].ravel(), ws.codes[:, j0, :].ravel()]), names, "tab10", 9)
+        fig.suptitle(f"{robot.name}: orientation workspace, R = exp([r]×) R_home; dashed: dexterous angle "
+                     f"{math.degrees(ws.dexterous_angle):.2f}°", fontsize=10)
+        fig.tight_layout()
+        atomic_write(targets[1], lambda fh: fig.savefig(fh, format="png", dpi=90, bbox_inches="tight"))
+        plt.close(fig)
+        of.commit()
+        outputs = [str(of.path / t.name) for t in targets]
+    d = {"robot": robot.name, "architecture": robot.architecture, "resolution": args.resolution,
+         "volume_rad3": ws.volume, "volume_error_rad3": ws.volume_error, "fraction_of_SO3": ws.fraction,
+         "fraction_error": ws.fraction_error, "dexterous_angle_deg": math.degrees(ws.dexterous_angle),
+         "limiting_constraints": {k: v for k, v in limits}, "outputs": outputs,
+         "rotation": np.asarray(ws.R).tolist()}
+    any_feasible = bool(np.any(feas))
+    if args.json:
+        return d, any_feasible
+    g = args.resolution
+    txt = [f"robot: {robot.name} ({robot.architecture}); orientation workspace on a {g}³ grid of rotation vectors "
+           "about home",
+           f"fraction of SO(3) (Haar measure): {100 * ws.fraction:.4g} ± {100 * ws.fraction_error:.2g} %",
+           f"volume in exponential coordinates: {ws.volume:.5g} ± {ws.volume_error:.2g} rad³",
+           f"dexterous angle: every rotation about any axis up to {math.degrees(ws.dexterous_angle):.3f}° from home "
+           "is feasible", "",
+           ("limiting constraints on the boundary:" if any_feasible else
+            "limiting constraints (the workspace is empty: over every cell):")]
+    txt += [f"  {100 * v:5.1f} %  {k}" for k, v in limits[:10]]
+    if outputs:
+        txt.append(f"\noutputs: {', '.join(outputs)}")
+    return "\n".join(txt), any_feasible
 
 
 def _workspace(robot, args, pose, planar, of, atomic_write, constant_orientation_workspace):
@@ -312,14 +427,17 @@ def _workspace(robot, args, pose, planar, of, atomic_write, constant_orientation
             fig, axs = plt.subplots(1, 1, figsize=(5.5, 4.5))
             axs = [axs]
             axs[0].imshow(ws.codes.T, origin="lower", extent=extent(0, 1), cmap="tab10", vmin=0, vmax=vmax)
-            axs[0].set_title(f"φ = {ws.phi:.4g} rad (0 = feasible, colour = first limit)")
+            axs[0].set_title(f"φ = {ws.phi:.4g} rad (colour = first limit)")
             axs[0].set_xlabel("x [m]")
             axs[0].set_ylabel("y [m]")
+            names = {0: "feasible", 7: "singularity margin",
+                     **{c: f"leg {(c - 1) % 3 + 1} {'minimum' if c <= 3 else 'maximum'} length" for c in range(1, 7)}}
+            _legend(axs[0], ws.codes, names, "tab10", vmax)
         else:
             fig, axs = plt.subplots(1, 2, figsize=(10, 4.5))
             kz = int(np.argmax(feas.sum(axis=(0, 1))))
             axs[0].imshow(ws.codes[:, :, kz].T, origin="lower", extent=extent(0, 1), cmap="tab10", vmin=0, vmax=vmax)
-            axs[0].set_title(f"slice z = {ws.axes[2][kz]:.3f} m (0 = feasible, colour = first limit)")
+            axs[0].set_title(f"slice z = {ws.axes[2][kz]:.3f} m (colour = first limit)")
             axs[0].set_xlabel("x [m]")
             axs[0].set_ylabel("y [m]")
             ky = int(np.argmax(feas.sum(axis=(0, 2))))
@@ -327,8 +445,11 @@ def _workspace(robot, args, pose, planar, of, atomic_write, constant_orientation
             axs[1].set_title(f"slice y = {ws.axes[1][ky]:.3f} m")
             axs[1].set_xlabel("x [m]")
             axs[1].set_ylabel("z [m]")
+            names = {0: "feasible", 5: "singularity margin", **_SPATIAL_LIMITS}
+            _legend(axs[1], np.concatenate([ws.codes[:, :, kz].ravel(), ws.codes[:, ky, :].ravel()]), names,
+                    "tab10", vmax)
         fig.tight_layout()
-        atomic_write(targets[1], lambda fh: fig.savefig(fh, format="png", dpi=90))
+        atomic_write(targets[1], lambda fh: fig.savefig(fh, format="png", dpi=90, bbox_inches="tight"))
         plt.close(fig)
         of.commit()
         outputs = [str(out / t.name) for t in targets]
@@ -340,13 +461,16 @@ def _workspace(robot, args, pose, planar, of, atomic_write, constant_orientation
         d["phi"] = ws.phi
     else:
         d["rotation"] = np.asarray(ws.R).tolist()
+    any_feasible = bool(np.any(feas))
     if args.json:
-        return d
+        return d, any_feasible
     grid = f"{args.resolution}²" if planar else f"{args.resolution}³"
     txt = [f"robot: {robot.name} ({robot.architecture}); constant-orientation workspace on a {grid} grid",
            f"{'area' if planar else 'volume'}: {size:.5g} ± {err:.2g} {unit}"
-           + (" (the box may cut it)" if truncated else ""), "", "limiting constraints on the boundary:"]
+           + (" (the box may cut it)" if truncated else ""), "",
+           ("limiting constraints on the boundary:" if np.any(ws.feasible) else
+            "limiting constraints (the workspace is empty: over every cell):")]
     txt += [f"  {100 * v:5.1f} %  {k}" for k, v in limits[:10]]
     if outputs:
         txt.append(f"\noutputs: {', '.join(outputs)}")
-    return "\n".join(txt)
+    return "\n".join(txt), any_feasible

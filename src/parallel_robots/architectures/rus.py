@@ -49,7 +49,7 @@ from .base import (
 )
 
 __all__ = ["RUSLimbs", "RUSInertia", "RUSHexapod", "SphericalRUS", "rus_hexapod", "spherical_rus",
-           "ArchSimulation", "SpatialWorkspace"]
+           "ArchSimulation", "SpatialWorkspace", "OrientationWorkspace"]
 
 _TOL_GEOM = 1e-9
 
@@ -274,6 +274,114 @@ class SpatialWorkspace:
     volume: float
     volume_error: float
     R: np.ndarray
+
+
+@dataclass(frozen=True)
+class OrientationWorkspace:
+    """Orientation workspace of a spherical robot on a grid of rotation vectors about home.
+
+    A cell r (rad, in {A}) is the orientation R = exp([r]×) R_home.
+
+    Attributes
+    ----------
+    axes : tuple of 3 ndarray
+        Cell centres of r_x, r_y, r_z, rad.
+    feasible, codes, limb : ndarray (n, n, n)
+        As `SpatialWorkspace` (codes 1-4 the limb limits, 5 singular); cells with ‖r‖ > π
+        (outside the ball that covers SO(3) once) are code 6 and never feasible.
+    volume, volume_error : float
+        Measure of the feasible set in exponential coordinates, rad³; the error is half the
+        measure of the boundary cells.
+    fraction, fraction_error : float
+        Fraction of SO(3) by its Haar (uniform) measure, dμ = 2(1 − cos‖r‖)/‖r‖² d³r over
+        the total 8π², in [0, 1]: the frame-independent size of an orientation workspace.
+    dexterous_angle : float
+        rad: every rotation exp([θ u]×) R_home with θ below it, about any of 400 axes u spread
+        evenly on the sphere, is feasible (a radial scan per axis, 0.5° steps refined by
+        bisection to 1e-6 rad; ≤ max_angle).
+    R : ndarray (3, 3)
+        The home orientation R_home.
+    """
+
+    axes: tuple
+    feasible: np.ndarray
+    codes: np.ndarray
+    limb: np.ndarray
+    volume: float
+    volume_error: float
+    fraction: float
+    fraction_error: float
+    dexterous_angle: float
+    R: np.ndarray
+
+
+def _limit_codes(robot, P, RR, margin):
+    """First failing limit per pose (0 feasible; 1-4 the limb limits; 5 singular) and its limb (−1 none)."""
+    L = robot.limbs
+    th, ok, cc, cp = robot._ik_kernel(P, RR, np.ascontiguousarray(L.branch))
+    cmin_c = -np.inf if L.crank_joint_max_angle >= math.pi else math.cos(L.crank_joint_max_angle)
+    cmin_p = -np.inf if L.platform_joint_max_angle >= math.pi else math.cos(L.platform_joint_max_angle)
+    fails = np.stack([~ok, ok & ((th < L.crank_range[:, 0] - 1e-12) | (th > L.crank_range[:, 1] + 1e-12)),
+                      ok & ~(cc >= cmin_c), ok & ~(cp >= cmin_p)], axis=1)  # (N, 4, n)
+    any_kind = fails.any(axis=2)
+    first_kind = np.argmax(any_kind, axis=1)
+    bad = any_kind.any(axis=1)
+    codes = np.where(bad, first_kind + 1, 0)
+    limb = np.where(bad, np.argmax(fails[np.arange(P.shape[0]), first_kind], axis=1), -1)
+    if margin > 0 and np.any(~bad):
+        idx = np.nonzero(~bad)[0]
+        rep = robot.classify_singularity(RR[idx] if robot.spherical else (P[idx], RR[idx]))
+        sing = np.minimum(rep.forward_measure, rep.inverse_measure) < margin
+        codes[idx[sing]] = 5
+    return codes, limb
+
+
+def _dexterous_angle(robot, margin, a, n_axes=400, step=0.5 * math.pi / 180.0):
+    """Smallest first-infeasible rotation angle about ``n_axes`` Fibonacci-sphere axes, ≤ ``a`` (rad)."""
+    from ..spatial import exp
+
+    k = np.arange(n_axes) + 0.5
+    z = 1.0 - 2.0 * k / n_axes
+    phi = math.pi * (1.0 + math.sqrt(5.0)) * k
+    u = np.stack([np.sqrt(1.0 - z * z) * np.cos(phi), np.sqrt(1.0 - z * z) * np.sin(phi), z], axis=1)
+    R0 = np.asarray(robot.home_rotation)
+
+    def ok(theta):  # (n_axes,) angles -> (n_axes,) feasible
+        RR = np.ascontiguousarray(exp(u * theta[:, None]) @ R0)
+        return _limit_codes(robot, np.zeros((n_axes, 3)), RR, margin)[0] == 0
+
+    if not ok(np.zeros(1).repeat(n_axes))[0]:
+        return 0.0
+    steps = np.arange(step, a + step, step)
+    steps[-1] = a
+    lo = np.zeros(n_axes)
+    hi = np.full(n_axes, np.inf)
+    for t in steps:  # radial scan: the first infeasible angle per axis
+        live = ~np.isfinite(hi)
+        if not live.any():
+            break
+        good = ok(np.full(n_axes, t))
+        newly = live & ~good
+        hi[newly] = t
+        lo[live & good] = t
+    found = np.isfinite(hi)
+    if not found.any():
+        return float(a)
+    lo_f, hi_f = lo[found], hi[found]
+    for _ in range(int(math.ceil(math.log2(step / 1e-6)))):
+        mid = 0.5 * (lo_f + hi_f)
+        th = np.zeros(n_axes)
+        th[found] = mid
+        good = ok(th)[found]
+        lo_f = np.where(good, mid, lo_f)
+        hi_f = np.where(good, hi_f, mid)
+    return float(np.min(lo_f))
+
+
+def _interior(feas):
+    pad = np.pad(feas, 1, constant_values=False)
+    return (feas & pad[:-2, 1:-1, 1:-1] & pad[2:, 1:-1, 1:-1] & pad[1:-1, :-2, 1:-1] & pad[1:-1, 2:, 1:-1]
+            & pad[1:-1, 1:-1, :-2] & pad[1:-1, 1:-1, 2:])
 
 
 class _RUSRobot:
@@ -723,26 +831,10 @@ class RUSHexapod(_RUSRobot):
         axes = tuple(bounds[k, 0] + (np.arange(n) + 0.5) * hs[k] for k in range(3))
         P = np.ascontiguousarray(np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3))
         RR = np.ascontiguousarray(np.broadcast_to(R, (P.shape[0], 3, 3)))
-        th, ok, cc, cp = self._ik_kernel(P, RR, np.ascontiguousarray(L.branch))
-        cmin_c = -np.inf if L.crank_joint_max_angle >= math.pi else math.cos(L.crank_joint_max_angle)
-        cmin_p = -np.inf if L.platform_joint_max_angle >= math.pi else math.cos(L.platform_joint_max_angle)
-        fails = np.stack([~ok, ok & ((th < L.crank_range[:, 0] - 1e-12) | (th > L.crank_range[:, 1] + 1e-12)),
-                          ok & ~(cc >= cmin_c), ok & ~(cp >= cmin_p)], axis=1)  # (N, 4, n)
-        any_kind = fails.any(axis=2)
-        first_kind = np.argmax(any_kind, axis=1)
-        bad = any_kind.any(axis=1)
-        codes = np.where(bad, first_kind + 1, 0)
-        limb = np.where(bad, np.argmax(fails[np.arange(P.shape[0]), first_kind], axis=1), -1)
-        if margin > 0 and np.any(~bad):
-            idx = np.nonzero(~bad)[0]
-            rep = self.classify_singularity((P[idx], RR[idx]))
-            sing = np.minimum(rep.forward_measure, rep.inverse_measure) < margin
-            codes[idx[sing]] = 5
+        codes, limb = _limit_codes(self, P, RR, margin)
         codes = codes.reshape(n, n, n)
         feas = codes == 0
-        pad = np.pad(feas, 1, constant_values=False)
-        interior = (feas & pad[:-2, 1:-1, 1:-1] & pad[2:, 1:-1, 1:-1] & pad[1:-1, :-2, 1:-1] & pad[1:-1, 2:, 1:-1]
-                    & pad[1:-1, 1:-1, :-2] & pad[1:-1, 1:-1, 2:])
+        interior = _interior(feas)
         cell = float(np.prod(hs))
         return SpatialWorkspace(axes, feas, codes, limb.reshape(n, n, n), float(np.sum(feas) * cell),
                                 float(0.5 * np.sum(feas & ~interior) * cell), R)
@@ -893,6 +985,61 @@ class SphericalRUS(_RUSRobot):
             raise InvalidInputError("q must have shape (3,)")
         tol = as_positive_scalar(tol, "tol")
         return spherical_fk_all(self, th, tol)
+
+    def workspace(self, *, resolution=30, max_angle=None, singularity_margin=0.0) -> OrientationWorkspace:
+        """Orientation workspace: the feasible rotations about home on a grid of rotation vectors.
+
+        The orientation counterpart of the constant-orientation workspace (Taghirad §3.1, the
+        orientation workspace; §4.5a, inverse singularities bound it): cell r is the pose
+        R = exp([r]×) R_home, feasible when every limb closes and every limit holds (crank
+        range, rod joint cones), and optionally when both singularity measures are at least
+        ``singularity_margin``.  Its size is given in exponential coordinates (rad³) and as a
+        fraction of SO(3) by the Haar measure, which does not depend on the frame.
+
+        Parameters
+        ----------
+        resolution : int
+            Cells per axis, 2-400 (default 30).
+        max_angle : float, optional
+            Half-width of the grid, rad, in (0, π] (default π: the whole ball ‖r‖ ≤ π covers SO(3)).
+        singularity_margin : float
+            ≥ 0.
+
+        Returns
+        -------
+        OrientationWorkspace
+        """
+        if isinstance(resolution, bool) or not isinstance(resolution, int) or not 2 <= resolution <= 400:
+            raise InvalidInputError(f"resolution must be an integer in [2, 400]; got {resolution!r}")
+        margin = as_positive_scalar(singularity_margin, "singularity_margin", allow_zero=True)
+        a = math.pi if max_angle is None else as_positive_scalar(max_angle, "max_angle")
+        if not a <= math.pi:
+            raise InvalidInputError(f"max_angle must be in (0, π] rad; got {a!r}")
+        from ..spatial import exp
+
+        n = resolution
+        h = 2.0 * a / n
+        ax = -a + (np.arange(n) + 0.5) * h
+        r = np.ascontiguousarray(np.stack(np.meshgrid(ax, ax, ax, indexing="ij"), -1).reshape(-1, 3))
+        ang = np.linalg.norm(r, axis=1)
+        inside = ang <= math.pi
+        RR = np.ascontiguousarray(exp(r) @ np.asarray(self.home_rotation))
+        codes = np.full(r.shape[0], 6, dtype=np.int64)
+        limb = np.full(r.shape[0], -1, dtype=np.int64)
+        if np.any(inside):
+            c_in, l_in = _limit_codes(self, np.zeros((int(inside.sum()), 3)), RR[inside], margin)
+            codes[inside], limb[inside] = c_in, l_in
+        codes, limb = codes.reshape(n, n, n), limb.reshape(n, n, n)
+        feas = codes == 0
+        edge = feas & ~_interior(feas)
+        cell = h ** 3
+        with np.errstate(invalid="ignore", divide="ignore"):
+            dens = np.where(ang > 1e-12, 2.0 * (1.0 - np.cos(ang)) / np.maximum(ang, 1e-300) ** 2, 1.0)
+        dens = dens.reshape(n, n, n) * cell / (8.0 * math.pi ** 2)
+        dex = _dexterous_angle(self, margin, a)
+        return OrientationWorkspace((ax, ax.copy(), ax.copy()), feas, codes, limb, float(np.sum(feas) * cell),
+                                    float(0.5 * np.sum(edge) * cell), float(np.sum(dens[feas])),
+                                    float(0.5 * np.sum(dens[edge])), dex, np.array(self.home_rotation))
 
     def __post_init__(self) -> None:
         if not isinstance(self.limbs, RUSLimbs):

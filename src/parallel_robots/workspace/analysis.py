@@ -407,6 +407,8 @@ class WorkspaceResult:
     def boundary_constraints(self, robot=None):
         """Limiting constraints on the boundary: ``{name: number of infeasible boundary cells}``.
 
+        When no cell is feasible (an empty workspace has no boundary), every cell counts.
+
         Parameters
         ----------
         robot : ParallelRobot, optional
@@ -418,6 +420,8 @@ class WorkspaceResult:
             Sorted by decreasing count.
         """
         sel = self.boundary & ~self.feasible
+        if not self.feasible.any():  # an empty workspace has no boundary: what excludes every cell
+            sel = ~self.feasible
         names = limiting_constraint_names(self.codes[sel], self.index[sel], robot)
         u, cnt = np.unique(np.asarray(names, dtype=str), return_counts=True)
         order = np.argsort(-cnt, kind="stable")
