@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import as_positive_scalar
+from .._validation import MAX_POSITION, MAX_TWIST, MAX_WRENCH, as_positive_scalar, as_vectors, check_bounded
 from ..exceptions import InvalidInputError, SingularityError
 from . import _kernels as K
 
@@ -44,6 +44,18 @@ class ArchStatus(enum.IntEnum):
     MAX_ITERATIONS = K.ST_MAX_ITER
     SINGULAR_JACOBIAN = K.ST_SINGULAR
     STALLED = K.ST_STALLED
+
+
+#: Magnitude bounds of the architectures' inputs (`_validation`, issue 16 item 3), by kind.
+_BOUNDS = {"pose": (MAX_POSITION, "m or rad"), "twist": (MAX_TWIST, "m/s or rad/s"),
+           "effort": (MAX_WRENCH, "N or N·m")}
+
+
+def _bounded(x, name, n=3, *, kind):
+    """``as_vectors(x, name, n)`` with every component within the bound of ``kind`` ("pose", "twist",
+    "effort"): beyond it float64 overflows inside the model, so it is a named error, not an inf."""
+    bound, unit = _BOUNDS[kind]
+    return check_bounded(as_vectors(x, name, n), name, bound, unit)
 
 
 @dataclass(frozen=True)

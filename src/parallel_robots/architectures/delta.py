@@ -40,7 +40,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import as_matrices, as_positive_scalar, as_vectors, broadcast_batch
+from .._validation import (
+    as_matrices,
+    as_positive_scalar,
+    broadcast_batch,
+)
 from ..exceptions import GeometryError, InvalidInputError, RobotFileError, SingularityError, UnreachablePoseError
 from . import _delta_kernels as DK
 from .base import (
@@ -48,6 +52,7 @@ from .base import (
     ArchFKTrack,
     ArchIK,
     ArchStatus,
+    _bounded,
     _check_regular,
     efforts_from_wrench,
     singularity_report,
@@ -354,7 +359,7 @@ class DeltaRobot:
         return np.array(self.home)
 
     def _flat(self, X, name="X"):
-        Xa = as_vectors(X, name, 3)
+        Xa = _bounded(X, name, 3, kind="pose")
         batch = Xa.shape[:-1]
         N = int(np.prod(batch)) if batch else 1
         return batch, _c(Xa.reshape(N, 3))
@@ -463,7 +468,7 @@ class DeltaRobot:
                 raise UnreachablePoseError("the Jacobians need a reachable position: some forearm cannot close "
                                            "(see inverse_kinematics(...).violations)")
             return Q
-        qa = as_vectors(q, "q", 3)
+        qa = _bounded(q, "q", 3, kind="pose")
         try:
             return _c(np.broadcast_to(qa, batch + (3,)).reshape(N, 3))
         except ValueError:
@@ -556,7 +561,7 @@ class DeltaRobot:
         th = _check_q(q)
         tol = as_positive_scalar(tol, "tol")
         max_iter = _check_iter(max_iter)
-        p0 = self.home_pose if guess is None else as_vectors(guess, "guess", 3)
+        p0 = self.home_pose if guess is None else _bounded(guess, "guess", 3, kind="pose")
         if p0.shape != (3,):
             raise InvalidInputError(f"guess must be one position, shape (3,); got {p0.shape}")
         p = np.empty(3)
@@ -589,13 +594,13 @@ class DeltaRobot:
         ----------
         Taghirad §3.3d, §4.5b.
         """
-        Qa = as_vectors(Q, "Q", 3)
+        Qa = _bounded(Q, "Q", 3, kind="pose")
         if Qa.ndim != 2:
             raise InvalidInputError(f"Q must have shape (T, 3); got {Qa.shape}")
         Qa = _c(Qa)
         tol = as_positive_scalar(tol, "tol")
         max_iter = _check_iter(max_iter)
-        p0 = self.home_pose if guess is None else as_vectors(guess, "guess", 3)
+        p0 = self.home_pose if guess is None else _bounded(guess, "guess", 3, kind="pose")
         if p0.shape != (3,):
             raise InvalidInputError(f"guess must be one position, shape (3,); got {p0.shape}")
         T = Qa.shape[0]
@@ -702,7 +707,7 @@ class DeltaRobot:
         Taghirad §4.7a, eqs. (34)-(35); errata 4.3.
         """
         Jx, Jq = self.jacobians(X)
-        return wrench_from_efforts(Jx, Jq, as_vectors(tau, "tau", 3))
+        return wrench_from_efforts(Jx, Jq, _bounded(tau, "tau", 3, kind="effort"))
 
     def actuator_efforts(self, X, F, *, on_singular="raise"):
         """Crank torques that produce a platform force, τ = J_qᵀ J_x⁻ᵀ F (§4.7a, eq. 35).
@@ -731,7 +736,7 @@ class DeltaRobot:
         """
         Jx, Jq = self.jacobians(X)
         _check_regular(Jx, Jq, 3, self.characteristic_length, self._jq_scale, on_singular)
-        return efforts_from_wrench(Jx, Jq, as_vectors(F, "F", 3))
+        return efforts_from_wrench(Jx, Jq, _bounded(F, "F", 3, kind="effort"))
 
     def stiffness(self, X, *, tau=None):
         """Task-space stiffness K = Jᵀ diag(k) J − Σ τ_i ∂J_iᵀ/∂X (§4.8a, eq. 45; errata 4.8).
@@ -757,7 +762,7 @@ class DeltaRobot:
         if tau is None:
             return K_x
         batch, P = self._flat(X)
-        t_ = as_vectors(tau, "tau", 3)
+        t_ = _bounded(tau, "tau", 3, kind="effort")
         try:
             tb = np.broadcast_to(t_, batch + (3,)).reshape(-1, 3)
         except ValueError:
@@ -852,8 +857,8 @@ class DeltaRobot:
             raise InvalidInputError("this robot has no inertia data (DeltaInertia); the dynamics need it")
 
     def _state(self, X, V):
-        Xa = as_vectors(X, "X", 3)
-        Va = as_vectors(V, "V", 3)
+        Xa = _bounded(X, "X", 3, kind="pose")
+        Va = _bounded(V, "V", 3, kind="twist")
         batch, (Xb, Vb) = broadcast_batch((Xa, 1, "X"), (Va, 1, "V"))
         N = int(np.prod(batch)) if batch else 1
         return batch, _c(Xb.reshape(N, 3)), _c(Vb.reshape(N, 3))
@@ -967,8 +972,8 @@ class DeltaRobot:
         n_steps = int(round(duration / dt))
         if n_steps < 1:
             raise InvalidInputError(f"duration ({duration:g} s) must be at least one step dt ({dt:g} s)")
-        p0 = self.home_pose if pose0 is None else as_vectors(pose0, "pose0", 3)
-        V = np.zeros(3) if V0 is None else as_vectors(V0, "V0", 3)
+        p0 = self.home_pose if pose0 is None else _bounded(pose0, "pose0", 3, kind="pose")
+        V = np.zeros(3) if V0 is None else _bounded(V0, "V0", 3, kind="twist")
         if p0.shape != (3,) or V.shape != (3,):
             raise InvalidInputError("pose0 and V0 must have shape (3,)")
         y0 = np.concatenate([p0, V])
@@ -980,7 +985,7 @@ class DeltaRobot:
 
 
 def _check_q(q):
-    th = _c(as_vectors(q, "q", 3))
+    th = _c(_bounded(q, "q", 3, kind="pose"))
     if th.shape != (3,):
         raise InvalidInputError(f"q must have shape (3,) (one crank-angle vector, rad); got shape {th.shape}")
     return th

@@ -25,7 +25,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import as_matrices, as_positive_scalar, as_vectors, broadcast_batch
+from .._validation import (
+    as_matrices,
+    as_positive_scalar,
+    broadcast_batch,
+)
 from ..exceptions import ConvergenceError, GeometryError, InvalidInputError, UnreachablePoseError
 from . import _kernels as K
 from .base import (
@@ -33,6 +37,7 @@ from .base import (
     ArchFKTrack,
     ArchIK,
     ArchStatus,
+    _bounded,
     _check_regular,
     efforts_from_wrench,
     singularity_report,
@@ -214,7 +219,7 @@ class PlanarRPR:
         return np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
 
     def _flat(self, X, name="X"):
-        Xa = as_vectors(X, name, 3)
+        Xa = _bounded(X, name, 3, kind="pose")
         batch = Xa.shape[:-1]
         N = int(np.prod(batch)) if batch else 1
         return batch, np.ascontiguousarray(Xa.reshape(N, 3))
@@ -247,7 +252,7 @@ class PlanarRPR:
             Q = np.empty((N, 3))
             K.rpr_ik_batch(np.ascontiguousarray(self.base_points), np.ascontiguousarray(self.platform_points), Xf, Q)
         else:
-            Q = np.ascontiguousarray(np.broadcast_to(as_vectors(q, "q", 3), batch + (3,)).reshape(N, 3))
+            Q = np.ascontiguousarray(np.broadcast_to(_bounded(q, "q", 3, kind="pose"), batch + (3,)).reshape(N, 3))
         Jx = np.empty((N, 3, 3))
         jq = np.empty((N, 3))
         K.rpr_jacobians_batch(np.ascontiguousarray(self.base_points), np.ascontiguousarray(self.platform_points), Xf,
@@ -269,7 +274,7 @@ class PlanarRPR:
         rho = _check_rho(q)
         tol = as_positive_scalar(tol, "tol")
         max_iter = _check_iter(max_iter)
-        X0 = self.home_pose if guess is None else as_vectors(guess, "guess", 3)
+        X0 = self.home_pose if guess is None else _bounded(guess, "guess", 3, kind="pose")
         if X0.shape != (3,):
             raise InvalidInputError("guess must be one pose [x, y, φ]")
         X = np.empty(3)
@@ -284,12 +289,12 @@ class PlanarRPR:
     def track_forward_kinematics(self, Q, *, guess=None, tol=1e-12, max_iter=50,
                                  raise_on_failure=False) -> ArchFKTrack:
         """Warm-started FK along a sequence (see `architectures.track_forward_kinematics`)."""
-        Qa = as_vectors(Q, "Q", 3)
+        Qa = _bounded(Q, "Q", 3, kind="pose")
         if Qa.ndim != 2 or np.any(Qa <= 0):
             raise InvalidInputError(f"Q must have shape (T, 3) with positive leg lengths; got shape {Qa.shape}")
         tol = as_positive_scalar(tol, "tol")
         max_iter = _check_iter(max_iter)
-        X0 = self.home_pose if guess is None else as_vectors(guess, "guess", 3)
+        X0 = self.home_pose if guess is None else _bounded(guess, "guess", 3, kind="pose")
         T = Qa.shape[0]
         X = np.empty((T, 3))
         st = np.empty(T, dtype=np.int64)
@@ -317,13 +322,13 @@ class PlanarRPR:
     def platform_wrench(self, X, tau):
         """F = J_xᵀ J_q⁻ᵀ τ (see `architectures.platform_wrench`)."""
         Jx, Jq = self.jacobians(X)
-        return wrench_from_efforts(Jx, Jq, as_vectors(tau, "tau", 3))
+        return wrench_from_efforts(Jx, Jq, _bounded(tau, "tau", 3, kind="effort"))
 
     def actuator_efforts(self, X, F, *, on_singular="raise"):
         """τ = J_qᵀ J_x⁻ᵀ F (see `architectures.actuator_efforts`)."""
         Jx, Jq = self.jacobians(X)
         _check_regular(Jx, Jq, 2, self.characteristic_length, self.l_max, on_singular)
-        return efforts_from_wrench(Jx, Jq, as_vectors(F, "F", 3))
+        return efforts_from_wrench(Jx, Jq, _bounded(F, "F", 3, kind="effort"))
 
     def stiffness(self, X, *, tau=None):
         """K = Jᵀ diag(k) J − Σ τ_i H_i (see `architectures.stiffness`)."""
@@ -331,8 +336,8 @@ class PlanarRPR:
         K_x = stiffness_from_jacobians(Jx, Jq, self.stiffness_q)
         if tau is None:
             return K_x
-        Xa = as_vectors(X, "X", 3)
-        t = as_vectors(tau, "tau", 3)
+        Xa = _bounded(X, "X", 3, kind="pose")
+        t = _bounded(tau, "tau", 3, kind="effort")
         c, s_ = np.cos(Xa[..., 2]), np.sin(Xa[..., 2])
         b = self.platform_points
         bx = c[..., None] * b[:, 0] - s_[..., None] * b[:, 1]  # (..., 3) rotated platform points
@@ -407,8 +412,8 @@ class PlanarRPR:
     def dynamics_terms(self, X, V):
         """M(X), h(X, V) of M Ẍ + h = Jᵀτ + F (see `architectures.dynamics_terms`)."""
         self._need_inertia()
-        Xa = as_vectors(X, "X", 3)
-        Va = as_vectors(V, "V", 3)
+        Xa = _bounded(X, "X", 3, kind="pose")
+        Va = _bounded(V, "V", 3, kind="twist")
         batch, (Xb, Vb) = broadcast_batch((Xa, 1, "X"), (Va, 1, "V"))
         N = int(np.prod(batch)) if batch else 1
         M = np.empty((N, 3, 3))
@@ -452,8 +457,8 @@ class PlanarRPR:
         n_steps = int(round(duration / dt))
         if n_steps < 1:
             raise InvalidInputError(f"duration ({duration:g} s) must be at least one step dt ({dt:g} s)")
-        X0 = self.home_pose if pose0 is None else as_vectors(pose0, "pose0", 3)
-        V = np.zeros(3) if V0 is None else as_vectors(V0, "V0", 3)
+        X0 = self.home_pose if pose0 is None else _bounded(pose0, "pose0", 3, kind="pose")
+        V = np.zeros(3) if V0 is None else _bounded(V0, "V0", 3, kind="twist")
         y0 = np.concatenate([X0, V])
         Y = np.full((n_steps + 1, 6), np.nan)
         done = K.rpr_simulate_rk4(np.ascontiguousarray(self.base_points), np.ascontiguousarray(self.platform_points),
@@ -464,7 +469,7 @@ class PlanarRPR:
 
 
 def _check_rho(q):
-    rho = np.ascontiguousarray(as_vectors(q, "q", 3))
+    rho = np.ascontiguousarray(_bounded(q, "q", 3, kind="pose"))
     if rho.ndim != 1:
         raise InvalidInputError("q must have shape (3,) (use track_forward_kinematics for sequences)")
     if np.any(rho <= 0):

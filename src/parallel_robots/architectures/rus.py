@@ -31,7 +31,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import as_matrices, as_positive_scalar, as_rotations, as_vectors, broadcast_batch
+from .._validation import (
+    as_matrices,
+    as_positive_scalar,
+    as_rotations,
+    broadcast_batch,
+)
 from ..exceptions import ConvergenceError, ConvergenceWarning, GeometryError, InvalidInputError, UnreachablePoseError
 from ..model.inertia import PlatformInertia, validate_platform_inertia
 from ..model.presets import symmetric_points
@@ -41,6 +46,7 @@ from .base import (
     ArchFKTrack,
     ArchIK,
     ArchStatus,
+    _bounded,
     _check_regular,
     efforts_from_wrench,
     singularity_report,
@@ -399,7 +405,7 @@ class _RUSRobot:
             return batch, np.zeros((N, 3)), np.ascontiguousarray(R.reshape(N, 3, 3))
         if not isinstance(pose, tuple | list) or len(pose) != 2:
             raise InvalidInputError(f"{name} must be a pair (p, R) with p (..., 3) and R (..., 3, 3)")
-        p = as_vectors(pose[0], "p")
+        p = _bounded(pose[0], "p", kind="pose")
         R = as_rotations(pose[1], "R")
         batch, (pb, Rb) = broadcast_batch((p, 1, "p"), (R, 2, "R"))
         N = int(np.prod(batch)) if batch else 1
@@ -471,7 +477,7 @@ class _RUSRobot:
                 raise UnreachablePoseError("the Jacobians need a reachable pose: some rod cannot reach its crank "
                                            "circle (see inverse_kinematics(...).violations)")
             return th
-        qa = as_vectors(q, "q", L.n)
+        qa = _bounded(q, "q", L.n, kind="pose")
         return np.ascontiguousarray(np.broadcast_to(qa, batch + (L.n,)).reshape(N, L.n))
 
     def jacobians(self, pose, *, q=None):
@@ -504,9 +510,9 @@ class _RUSRobot:
         else:
             if not isinstance(pose, tuple | list) or len(pose) != 2:
                 raise InvalidInputError("pose must be a pair (p, R) with p (..., 3) and R (..., 3, 3)")
-            p = as_vectors(pose[0], "p")
+            p = _bounded(pose[0], "p", kind="pose")
             R = as_rotations(pose[1], "R")
-        Vf = as_vectors(V, "V", nv)
+        Vf = _bounded(V, "V", nv, kind="twist")
         batch, (pb, Rb, Vb) = broadcast_batch((p, 1, "p"), (R, 2, "R"), (Vf, 1, "V"))
         N = int(np.prod(batch)) if batch else 1
         Vk = Vb.reshape(N, nv)
@@ -570,7 +576,7 @@ class _RUSRobot:
     def forward_kinematics(self, q, *, guess=None, tol=1e-12, max_iter=50, raise_on_failure=False) -> ArchFKResult:
         """One FK solution by Newton from ``guess`` (see `architectures.forward_kinematics`)."""
         L = self.limbs
-        th = np.ascontiguousarray(as_vectors(q, "q", L.n))
+        th = np.ascontiguousarray(_bounded(q, "q", L.n, kind="pose"))
         if th.ndim != 1:
             raise InvalidInputError(f"q must have shape ({L.n},) (use track_forward_kinematics for sequences)")
         tol = as_positive_scalar(tol, "tol")
@@ -592,7 +598,7 @@ class _RUSRobot:
                                  raise_on_failure=False) -> ArchFKTrack:
         """Warm-started FK along a sequence (see `architectures.track_forward_kinematics`)."""
         L = self.limbs
-        TH = np.ascontiguousarray(as_vectors(Q, "Q", L.n))
+        TH = np.ascontiguousarray(_bounded(Q, "Q", L.n, kind="pose"))
         if TH.ndim != 2:
             raise InvalidInputError(f"Q must have shape (T, {L.n}); got {TH.shape}")
         tol = as_positive_scalar(tol, "tol")
@@ -623,14 +629,14 @@ class _RUSRobot:
     def platform_wrench(self, pose, tau):
         """F = J_xᵀ J_q⁻ᵀ τ (see `architectures.platform_wrench`)."""
         Jx, Jq = self.jacobians(pose)
-        return wrench_from_efforts(Jx, Jq, as_vectors(tau, "tau", self.limbs.n))
+        return wrench_from_efforts(Jx, Jq, _bounded(tau, "tau", self.limbs.n, kind="effort"))
 
     def actuator_efforts(self, pose, F, *, on_singular="raise"):
         """τ = J_qᵀ J_x⁻ᵀ F (see `architectures.actuator_efforts`)."""
         Jx, Jq = self.jacobians(pose)
         _check_regular(Jx, Jq, 0 if self.spherical else 3, self.characteristic_length,
                        self.limbs.crank_length * self.limbs.rod_length, on_singular)
-        return efforts_from_wrench(Jx, Jq, as_vectors(F, "F", Jx.shape[-1]))
+        return efforts_from_wrench(Jx, Jq, _bounded(F, "F", Jx.shape[-1], kind="effort"))
 
     def stiffness(self, pose, *, tau=None):
         """K = Jᵀ diag(k) J − Σ τ_i ∂J_iᵀ/∂X (see `architectures.stiffness`)."""
@@ -639,7 +645,7 @@ class _RUSRobot:
         if tau is None:
             return K_x
         batch, P, RR = self._flat(pose)
-        t_ = as_vectors(tau, "tau", self.limbs.n)
+        t_ = _bounded(tau, "tau", self.limbs.n, kind="effort")
         tb = np.ascontiguousarray(np.broadcast_to(t_, batch + (self.limbs.n,)).reshape(-1, self.limbs.n))
         L = self.limbs
         th = self._q_for(P, RR, None, batch)
@@ -801,7 +807,7 @@ class RUSHexapod(_RUSRobot):
         """Every assembly mode at crank angles q (see `architectures.forward_kinematics_all`)."""
         from ._rus_fk_all import rus_fk_all
 
-        th = np.ascontiguousarray(as_vectors(q, "q", 6))
+        th = np.ascontiguousarray(_bounded(q, "q", 6, kind="pose"))
         if th.shape != (6,):
             raise InvalidInputError(f"q must have shape (6,) (one crank-angle vector, rad); got shape {th.shape}")
         tol = as_positive_scalar(tol, "tol")
@@ -893,7 +899,7 @@ def _simulate_rus(model, duration, dt, pose0, V0, tau, F):
     if P0.shape[0] != 1:
         raise InvalidInputError("pose0 must be a single pose")
     nv = 3 if model.spherical else 6
-    V = np.zeros(nv) if V0 is None else as_vectors(V0, "V0", nv)
+    V = np.zeros(nv) if V0 is None else _bounded(V0, "V0", nv, kind="twist")
     if V.shape != (nv,):
         raise InvalidInputError(f"V0 must have shape ({nv},)")
     tau_seq = _seq(tau, n_steps, model.limbs.n, "tau")
@@ -980,7 +986,7 @@ class SphericalRUS(_RUSRobot):
         """All orientations for given crank angles (see `architectures.forward_kinematics_all`)."""
         from ._spherical_fk import spherical_fk_all
 
-        th = np.ascontiguousarray(as_vectors(q, "q", 3))
+        th = np.ascontiguousarray(_bounded(q, "q", 3, kind="pose"))
         if th.ndim != 1:
             raise InvalidInputError("q must have shape (3,)")
         tol = as_positive_scalar(tol, "tol")
