@@ -41,7 +41,7 @@ from .laws import LAWS
 from .motion import ClosedLoopResult, MotionReference, _gain_matrix, _metrics, status_message
 from .registry import as_mechanism, family_of, hook
 
-__all__ = ["run_closed_loop_mujoco", "law_once", "mujoco_plant_model", "MujocoNotInstalledError"]
+__all__ = ["run_closed_loop_mujoco", "simulate_mujoco", "law_once", "mujoco_plant_model", "MujocoNotInstalledError"]
 
 #: The ``mujoco`` extra of the package.
 INSTALL_HINT = "pip install -e .[mujoco]   (or: pip install mujoco)"
@@ -347,6 +347,23 @@ class _Plant:
                     and np.isfinite(d.qvel).all())
 
 
+def _event(desc, n, det0, p, R, V, q, gap, loop_tol, check_limits, qlim):
+    """(status, detail) of a state read from MuJoCo, the compiled loop's events plus the loop-closure gap."""
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(R)) and np.all(np.isfinite(V))):
+        return SimulationStatus.NON_FINITE, ""
+    if gap > loop_tol:
+        return SimulationStatus.LIMB_OPEN, (f"MuJoCo's loop-closure gap reached {gap:.3g} m "
+                                            f"(loop_tolerance {loop_tol:g} m)")
+    det = _det_jx_at(desc, p, R, n)
+    if not np.isfinite(det):
+        return SimulationStatus.LIMB_OPEN, ""
+    if det == 0.0 or (det > 0.0) != (det0 > 0.0):
+        return SimulationStatus.SINGULARITY, ""
+    if check_limits and np.any((q < qlim[:, 0]) | (q > qlim[:, 1])):
+        return SimulationStatus.STROKE_LIMIT, ""
+    return SimulationStatus.COMPLETED, ""
+
+
 def _angle(R):
     """Rotation angle (rad) of R."""
     s = 0.5 * math.sqrt((R[2, 1] - R[1, 2]) ** 2 + (R[0, 2] - R[2, 0]) ** 2 + (R[1, 0] - R[0, 1]) ** 2)
@@ -512,19 +529,7 @@ def run_closed_loop_mujoco(mech, reference: MotionReference, *, controller="task
         P[k], RR[k], VV[k], Q[k] = p, R, V, q
         gap_max, off_max = max(gap_max, gap), max(off_max, off)
         if k > 0:  # events after the period [t_{k−1}, t_k] (the compiled loop's order)
-            if not (np.all(np.isfinite(p)) and np.all(np.isfinite(R)) and np.all(np.isfinite(V))):
-                status = SimulationStatus.NON_FINITE
-            elif gap > loop_tol:
-                status, why = SimulationStatus.LIMB_OPEN, (f"MuJoCo's loop-closure gap reached {gap:.3g} m "
-                                                           f"(loop_tolerance {loop_tol:g} m)")
-            else:
-                det = _det_jx_at(desc, p, R, n)
-                if not np.isfinite(det):
-                    status = SimulationStatus.LIMB_OPEN
-                elif det == 0.0 or (det > 0.0) != (det0 > 0.0):
-                    status = SimulationStatus.SINGULARITY
-                elif check_limits and np.any((q < qlim[:, 0]) | (q > qlim[:, 1])):
-                    status = SimulationStatus.STROKE_LIMIT
+            status, why = _event(desc, n, det0, p, R, V, q, gap, loop_tol, check_limits, qlim)
             if status != SimulationStatus.COMPLETED:
                 done = k - 1
                 break
@@ -553,10 +558,89 @@ def run_closed_loop_mujoco(mech, reference: MotionReference, *, controller="task
     metrics = _metrics(mech, err, tau_out, period)
     metrics.update(max_loop_gap=float(gap_max), max_off_space=float(off_max), plant="mujoco",
                    mujoco_timestep=float(step), substeps=int(sub))
-    msg = status_message(status, mech) + (f" ({why})" if why else "")
+    msg = why or status_message(status, mech)
     msg += "" if k == K else f" at t = {k * period:.3f} s"
     return ClosedLoopResult(reference.t[:k], P[:k], RR[:k], VV[:k], Q[:k], tau_out, err, reference, status, msg,
                             metrics, controller, mech.pose_space)
+
+
+def simulate_mujoco(mech, duration, *, dt=1e-3, substeps=4, pose0=None, V0=None, tau=None, check_limits=True,
+                    loop_tolerance=1e-4):
+    """Forward dynamics of the family's MuJoCo model under a sampled τ (the open-loop twin of `mechanism.simulate`).
+
+    τ_k is held over [t_k, t_{k+1}) (zero-order hold) while MuJoCo RK4 takes ``substeps`` steps
+    of dt/substeps; the state is read from the platform body at the samples, as in
+    `run_closed_loop_mujoco`.
+
+    Parameters
+    ----------
+    mech : model or Mechanism
+        With inertia data.
+    duration, dt : float
+        s (dt: the sample period of τ and of the output).
+    substeps : int
+        MuJoCo steps per sample.
+    pose0 : native pose, optional
+        Default home.
+    V0 : array_like (m,), optional
+        Pose-space twist (default 0).
+    tau : array_like (n,) or (K, n), optional
+        Actuator efforts (N or N·m), K = round(duration/dt); default 0.
+    check_limits : bool
+        Stop when an actuated joint leaves its range.
+    loop_tolerance : float
+        Largest loop-closure gap (m) before the run stops (LIMB_OPEN).
+
+    Returns
+    -------
+    ForwardSimulation
+        K + 1 samples up to the stopping event (``q``: MuJoCo's actuated joints).
+
+    References
+    ----------
+    Taghirad §5 (the dynamics MuJoCo integrates, M V̇ + h = J_xᵀ J_q⁻ᵀ τ); beyond the book: MuJoCo RK4.
+    """
+    from .motion import ForwardSimulation, _seq, _start
+
+    mj = _mujoco()
+    mech = as_mechanism(mech)
+    if not mech.has_dynamics:
+        raise InvalidInputError(f"the plant '{getattr(mech.model, 'name', '')}' has no inertia data")
+    duration = as_positive_scalar(duration, "duration")
+    dt = as_positive_scalar(dt, "dt")
+    K = int(round(duration / dt))
+    if K < 1:
+        raise InvalidInputError(f"duration ({duration:g} s) must be at least one step dt ({dt:g} s)")
+    step, sub = _substeps(dt, None, substeps)
+    loop_tol = as_positive_scalar(loop_tolerance, "loop_tolerance")
+    p0, R0, V0 = _start(mech, pose0, V0)
+    n, m = mech.n_actuators, mech.m
+    tau_seq = _seq(tau, K, n, "tau")
+    plant = _Plant(mj, mech, step)
+    plant.set_state(p0, R0, V0)
+    desc, qlim = mech._desc, mech.q_limits
+    det0 = _det_jx_at(desc, p0, R0, n)
+    P = np.full((K + 1, 3), np.nan)
+    RR = np.full((K + 1, 3, 3), np.nan)
+    VV = np.full((K + 1, m), np.nan)
+    Q = np.full((K + 1, n), np.nan)
+    status, why, last = SimulationStatus.COMPLETED, "", K
+    for k in range(K + 1):
+        p, R, V, q, gap, _ = plant.read()
+        P[k], RR[k], VV[k], Q[k] = p, R, V, q
+        if k > 0:
+            status, why = _event(desc, n, det0, p, R, V, q, gap, loop_tol, check_limits, qlim)
+            if status != SimulationStatus.COMPLETED:
+                last = k
+                break
+        if k == K:
+            break
+        if not plant.step(tau_seq[k], sub):
+            status, why, last = SimulationStatus.NON_FINITE, "MuJoCo flagged a non-finite or diverging state", k
+            break
+    msg = why or status_message(status, mech)
+    return ForwardSimulation(np.arange(last + 1) * dt, P[:last + 1], RR[:last + 1], VV[:last + 1], Q[:last + 1],
+                             status, msg, mech.pose_space)
 
 
 def _exp_left(th, R):
