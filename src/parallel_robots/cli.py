@@ -161,6 +161,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="replace output files in OUTDIR")
     p.add_argument("--no-report", action="store_true", help="do not write report.html (the HTML report)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--plant", choices=("protocol", "mujoco"), default=None,
+                   help="robot file: the plant of its default scenario, the compiled protocol dynamics (default) or "
+                        "its exported MuJoCo model (needs the mujoco extra: pip install -e .[mujoco])")
     p = sub.add_parser("report", help="self-contained offline HTML report: robot, analysis, workspace, simulation, "
                                       "3D animation")
     p.add_argument("files", nargs="*", metavar="[ROBOT.toml] [SCENARIO.toml]",
@@ -801,7 +804,7 @@ def _simulate_robot_file(args):
         _progress.status(f"{text} ...")
 
     with of:
-        res, settings = run_default(mech, controller=controller, progress=say)
+        res, settings = run_default(mech, controller=controller, progress=say, plant=args.plant or "protocol")
         say("writing the time series, plots" + ("" if args.no_report else " and report.html"))
         paths = write_run(res, settings, of.staging, mech=mech, overwrite=True, report=not args.no_report)
         of.commit()
@@ -813,7 +816,8 @@ def _simulate_robot_file(args):
         return d, code
     chk = settings["trajectory_check"]
     txt = [f"robot: {settings['robot']} ({settings['architecture']}, pose space {settings['pose_space']}); "
-           f"default scenario; controller: {controller}; control period {settings['period'] * 1e3:g} ms",
+           f"default scenario; controller: {controller}; control period {settings['period'] * 1e3:g} ms; "
+           f"plant: {settings['plant']}",
            "trajectory check: " + (f"ok (reach, joint ranges, 1/κ ≥ {chk['min_dexterity']:.3g} min, efforts "
                                    f"{chk['peak_effort_ratio']:.2f}× the limits)" if chk["ok"] else
                                    "PROBLEMS\n  " + "\n  ".join(chk["violations"])),
@@ -829,6 +833,9 @@ def cmd_simulate(args):
 
     if args.scenario is not None and not is_scenario_file(args.scenario):
         return _simulate_robot_file(args)
+    if args.plant is not None:
+        raise CLIError(f"--plant {args.plant}: chooses the plant of a robot file's default scenario; a scenario "
+                       "file runs the library's dynamics (give ROBOT.toml, or drop --plant)")
     scn = _scenario(args.scenario)
     # the output folder first: usable, nothing replaced without --overwrite, locked against a concurrent run
     of = _output_folder(args.output, default=lambda k: _new_dir(scn.name, skip=k), names=SIMULATE_FILES,

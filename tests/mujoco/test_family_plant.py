@@ -153,3 +153,20 @@ def test_bad_input_is_named(monkeypatch):
     monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco → ImportError
     with pytest.raises(mp.MujocoNotInstalledError, match=r"pip install -e \.\[mujoco\]"):
         mp.run_closed_loop_mujoco(mech, ref)
+
+
+def test_cli_plant_option(tmp_path, capsys, monkeypatch):
+    """`simulate ROBOT.toml --plant mujoco` selects this plant; a scenario file or a missing extra is a named error."""
+    from pathlib import Path
+
+    from parallel_robots.cli import main
+
+    examples = Path(__file__).resolve().parents[2] / "examples"
+    assert main(["simulate", str(examples / "scenario_payload_mismatch.toml"), "--plant", "mujoco",
+                 "-o", str(tmp_path / "a")]) == 2
+    assert "--plant mujoco" in capsys.readouterr().err
+    monkeypatch.setitem(sys.modules, "mujoco", None)
+    assert main(["simulate", str(examples / "delta.toml"), "--plant", "mujoco", "--no-report",
+                 "-o", str(tmp_path / "b")]) == 2
+    assert "pip install -e .[mujoco]" in capsys.readouterr().err
+    assert not (tmp_path / "b" / "summary.json").exists()

@@ -41,7 +41,8 @@ from .laws import LAWS
 from .motion import ClosedLoopResult, MotionReference, _gain_matrix, _metrics, status_message
 from .registry import as_mechanism, family_of, hook
 
-__all__ = ["run_closed_loop_mujoco", "simulate_mujoco", "law_once", "mujoco_plant_model", "MujocoNotInstalledError"]
+__all__ = ["run_closed_loop_mujoco", "simulate_mujoco", "law_once", "mujoco_plant_model", "require_mujoco",
+           "MujocoNotInstalledError", "INSTALL_HINT"]
 
 #: The ``mujoco`` extra of the package.
 INSTALL_HINT = "pip install -e .[mujoco]   (or: pip install mujoco)"
@@ -51,7 +52,8 @@ class MujocoNotInstalledError(InvalidInputError):
     """The MuJoCo plant was asked for but the ``mujoco`` package is not importable."""
 
 
-def _mujoco():
+def require_mujoco():
+    """The ``mujoco`` module, or `MujocoNotInstalledError` naming the install command (the ``mujoco`` extra)."""
     try:
         import mujoco
     except ImportError as exc:
@@ -230,7 +232,7 @@ def mujoco_plant_model(mech, timestep):
     InvalidInputError
         For a family without an MJCF export.
     """
-    mj = _mujoco()
+    mj = require_mujoco()
     from ..mujoco_io import DEFAULT_SOLIMP
 
     mech = as_mechanism(mech)
@@ -457,7 +459,7 @@ def run_closed_loop_mujoco(mech, reference: MotionReference, *, controller="task
     ----------
     Taghirad §6.2, Fig. 15; §6.3-6.5, eqs. (106)-(113); errata 6.2-6.15, C-11.
     """
-    mj = _mujoco()
+    mj = require_mujoco()
     mech = as_mechanism(mech)
     ctl = mech if model is None else as_mechanism(model)
     if type(ctl) is not type(mech):
@@ -602,7 +604,7 @@ def simulate_mujoco(mech, duration, *, dt=1e-3, substeps=4, pose0=None, V0=None,
     """
     from .motion import ForwardSimulation, _seq, _start
 
-    mj = _mujoco()
+    mj = require_mujoco()
     mech = as_mechanism(mech)
     if not mech.has_dynamics:
         raise InvalidInputError(f"the plant '{getattr(mech.model, 'name', '')}' has no inertia data")

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .._files import atomic_write
+from ..exceptions import InvalidInputError
 from . import _loop
 from .laws import LAWS
 from .motion import ClosedLoopResult, periodic_motion, run_closed_loop
@@ -27,7 +28,8 @@ OUTPUT_NAMES = ("timeseries.csv", "timeseries.npz", "summary.json", "tracking_er
                 "actuator_efforts.png", "report.html")
 
 
-def run_default(model, *, controller="task_idc", duration=10.0, period=1e-3, noise=None, progress=None):
+def run_default(model, *, controller="task_idc", duration=10.0, period=1e-3, noise=None, progress=None,
+                plant="protocol"):
     """Run a robot's default scenario (see the module docstring).
 
     Parameters
@@ -41,6 +43,9 @@ def run_default(model, *, controller="task_idc", duration=10.0, period=1e-3, noi
         Sensor noise (see `run_closed_loop`).
     progress : callable, optional
         ``progress(text)`` is called before each phase.
+    plant : {"protocol", "mujoco"}
+        The compiled protocol dynamics (`run_closed_loop`) or the family's MuJoCo model
+        (`mechanism.mujoco_plant.run_closed_loop_mujoco`, 4 RK4 steps per period).
 
     Returns
     -------
@@ -48,11 +53,22 @@ def run_default(model, *, controller="task_idc", duration=10.0, period=1e-3, noi
         The result and the settings (robot, family, pose space, controller, gains, motion, check).
     """
     mech = as_mechanism(model)
+    if plant not in ("protocol", "mujoco"):
+        raise InvalidInputError(f"plant must be 'protocol' or 'mujoco'; got {plant!r}")
+    if plant == "mujoco":  # before the sizing: a missing extra is named at once
+        from .mujoco_plant import require_mujoco
+
+        require_mujoco()
     say = progress or (lambda text: None)
     say("sizing the default motion to the workspace")
     ref, chk = periodic_motion(mech, duration=duration, period=period)
-    say(f"running {controller} on the {mech.architecture}")
-    res = run_closed_loop(mech, ref, controller=controller, noise=noise)
+    say(f"running {controller} on the {mech.architecture}" + (" (MuJoCo plant)" if plant == "mujoco" else ""))
+    if plant == "mujoco":
+        from .mujoco_plant import run_closed_loop_mujoco
+
+        res = run_closed_loop_mujoco(mech, ref, controller=controller, noise=noise)
+    else:
+        res = run_closed_loop(mech, ref, controller=controller, noise=noise)
     settings = {
         "robot": str(getattr(mech.model, "name", "")),
         "architecture": mech.architecture,
@@ -61,7 +77,8 @@ def run_default(model, *, controller="task_idc", duration=10.0, period=1e-3, noi
         "controller": controller,
         "controller_reference": LAWS[controller].reference,
         "period": float(period),
-        "dt": float(period),
+        "dt": float(period) / (4 if plant == "mujoco" else 1),
+        "plant": "MuJoCo (RK4, exported MJCF model)" if plant == "mujoco" else "protocol (compiled RKMK4)",
         "duration": float(duration),
         "motion": "default periodic motion: x_j = a_j sin(2π f_j t) r(t) about home, f_j = 0.2 + 0.05 j Hz, "
                   "r a quintic ramp over 1 s; amplitudes sized to the workspace",
