@@ -170,3 +170,20 @@ def test_cli_plant_option(tmp_path, capsys, monkeypatch):
                  "-o", str(tmp_path / "b")]) == 2
     assert "pip install -e .[mujoco]" in capsys.readouterr().err
     assert not (tmp_path / "b" / "summary.json").exists()
+
+
+def test_noise_delay_and_start_follow_the_compiled_loop():
+    """Same seed → the same sensor-noise draws; delay = one sample of latency; pose0/V0 start off the reference."""
+    mech, ref, _, _ = _case("Delta")
+    K = 300
+    short = mm.MotionReference(ref.t[:K], ref.p[:K], ref.R[:K], ref.V[:K], ref.A[:K])
+    kw = dict(noise={"position": 2e-5, "twist": 1e-3}, delay=True, seed=7, pose0=ref.p[0] + [1e-3, 0.0, -1e-3],
+              V0=np.array([0.0, 0.01, 0.0]))
+    ours, theirs = mm.run_closed_loop(mech, short, **kw), mp.run_closed_loop_mujoco(mech, short, **kw)
+    assert ours.status == theirs.status == SimulationStatus.COMPLETED
+    np.testing.assert_array_equal(theirs.tau[0], 0.0)  # the delayed loop applies τ = 0 over the first period
+    np.testing.assert_allclose(theirs.p[0], ref.p[0] + [1e-3, 0.0, -1e-3], rtol=0, atol=1e-15)
+    assert np.abs(theirs.error).max() > 5e-4  # the start offset is seen (1.1e-3 m) ...
+    assert np.linalg.norm(theirs.p - ours.p, axis=1).max() <= 1e-7  # ... and the plants agree (3.2e-10 m)
+    other = mp.run_closed_loop_mujoco(mech, short, **{**kw, "seed": 8})
+    assert np.linalg.norm(other.p - ours.p, axis=1).max() > 1e-6  # another seed: another run (1.3e-5 m)

@@ -13,12 +13,15 @@ desired motion at t_k with the controller's model (one compiled call, `law_once`
 saturated to the effort limits; (4) MuJoCo advances ``substeps`` steps of ``period/substeps``
 with τ_k held (zero-order hold; τ_{k−1} with ``delay``).
 
-The integrator is MuJoCo's RK4: like the protocol's RKMK4 it is fourth order, so at 1 kHz with 4
-substeps the two plants integrate the same ODE to ~1e-10 over 1 s; what remains is the yield of
-MuJoCo's soft loop-closure constraints (solref (2·timestep, 1), ∝ timestep², measured 4e-8 m
-over 1 s of the 6-RUS open loop at 0.25 ms, tests/mujoco/test_arch_mjcf.py).  The implicit
-integrators are first order in the step (their damping is meant for stiff actuators and
-contacts, absent here) and would cost ~1e-4 m over the same run.  MuJoCo's own joint ranges
+The integrator is MuJoCo's RK4: like the protocol's RKMK4 it is fourth order, so the two plants
+integrate the same ODE and what separates them is the yield of MuJoCo's soft loop-closure
+constraints (solref (2·timestep, 1)), whose gap falls as timestep².  Measured on the 6-RUS, 1 s
+of task-space IDC on its default motion at 1 kHz, against `run_closed_loop`: with 1, 2, 4, 8 RK4
+substeps the trajectories differ by 7.7e-9, 2.2e-9, 8.0e-10, 3.8e-10 m (8.4e-9 ... 6.0e-10 rad)
+and the efforts by 5.8e-6 ... 1.5e-7 of their peak (loop gap 4.9e-8 ... 7.6e-10 m).  MuJoCo's
+Euler, implicit and implicitfast integrators are first order in the step (their damping serves
+stiff actuators and contacts, absent here): at 4 substeps 2.4e-6 m, 1.2e-5 rad and 1.4e-4 of the
+peak effort.  Hence RK4 and 4 substeps by default.  MuJoCo's own joint ranges
 and control clamps are switched off: the loop checks the actuated joints' ranges itself and
 stops (as the compiled loop does) and saturation is the loop's ``saturate``.
 
