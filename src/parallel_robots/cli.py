@@ -833,7 +833,7 @@ def cmd_simulate(args):
 
     if args.scenario is not None and not is_scenario_file(args.scenario):
         return _simulate_robot_file(args)
-    if args.plant is not None:
+    if args.plant == "mujoco":
         raise CLIError(f"--plant {args.plant}: chooses the plant of a robot file's default scenario; a scenario "
                        "file runs the library's dynamics (give ROBOT.toml, or drop --plant)")
     scn = _scenario(args.scenario)
