@@ -54,7 +54,7 @@ from .base import (
     stiffness_from_jacobians,
     wrench_from_efforts,
 )
-from .rus import ArchSimulation, SpatialWorkspace, _check_iter, _fk_fail, _ro, _seq
+from .rus import ArchSimulation, DesignQuantity, SpatialWorkspace, _check_iter, _fk_fail, _ro, _seq, merge_design_values
 
 __all__ = ["DeltaInertia", "DeltaRobot", "delta_robot", "delta_from_dict", "delta_to_dict", "delta_to_toml",
            "delta_to_mjcf", "delta_mjcf_layout"]
@@ -306,6 +306,89 @@ class DeltaRobot:
         if rep.kind != "regular":
             raise GeometryError(f"the home position is a {rep.kind} singularity (inverse measure "
                                 f"{float(rep.inverse_measure):.2e}, forward {float(rep.forward_measure):.2e})")
+
+
+    # ---------------------------------------------------------------- design hooks (design specs)
+    @classmethod
+    def design_quantities(cls):
+        """The design quantities of the Delta (a tuple of `rus.DesignQuantity`; read by design specs).
+
+        Base radius R_b, platform radius r_p, arm length L_a and forearm length L_b (m) are
+        required; the home crank angle, limits, actuators and masses default to the numbers of
+        the `delta_robot` preset.
+
+        References
+        ----------
+        Beyond the book (Clavel's Delta); Taghirad §3.1 (workspace requirements of a design).
+        """
+        return _DELTA_DESIGN
+
+    @classmethod
+    def from_design(cls, values, fixed=None, *, name="Delta-design"):
+        """The Delta of one design (the ``from_design`` hook of design specs).
+
+        Parameters
+        ----------
+        values, fixed : dict
+            Design quantity → value (`design_quantities`; m, degrees, kg, N·m): the design
+            variables and the fixed quantities (disjoint); the others take their defaults.
+        name : str, keyword-only
+
+        Returns
+        -------
+        DeltaRobot
+            Home p = (0, 0, z₀) with every crank at ``home_crank_deg`` below the horizontal:
+            z₀ = −L_a sin θ₀ − √(L_b² − h²), h = R_b + L_a cos θ₀ − r_p (eq. 24 on the axis), on
+            the branch σ_i = sign(J_q,ii) of that configuration; no payload in the inertia (a
+            design spec applies its payload as an external load); crank inertia m L_a²/3 + rotor,
+            CoM at mid-arm.
+
+        Raises
+        ------
+        InvalidInputError
+            Unknown, duplicated, missing or out-of-range quantities.
+        GeometryError
+            The forearm cannot reach the axis (L_b ≤ |h|), or the home is outside the limits or
+            singular.
+
+        References
+        ----------
+        Taghirad §3.2 eq. (24), §4.3 eq. (26) (the branch); the Delta is beyond the book.
+        """
+        v = merge_design_values(_DELTA_DESIGN, values, fixed, "Delta")
+        th0 = math.radians(v["home_crank_deg"])
+        La, Lb = v["arm_length"], v["forearm_length"]
+        h = v["base_radius"] + La * math.cos(th0) - v["platform_radius"]
+        if not Lb > abs(h):
+            raise GeometryError(f"the home position is unreachable: a forearm of {Lb:.4g} m cannot reach the axis "
+                                f"from an elbow {abs(h):.4g} m away (home crank angle {v['home_crank_deg']:g}°)")
+        z0 = -La * math.sin(th0) - math.sqrt(Lb * Lb - h * h)
+        # J_q,ii = 2 d·t with d = p + e − C = −h r̂ + (z0 + L_a sin θ0) ẑ and t = L_a(−sin θ0 r̂ − cos θ0 ẑ)
+        jq = 2.0 * La * (h * math.sin(th0) - (z0 + La * math.sin(th0)) * math.cos(th0))
+        m = v["crank_mass"]
+        t = v["torque_max"]
+        return cls(v["base_radius"], v["platform_radius"], La, Lb, (0.0, 0.0, z0), forearm_width=v["forearm_width"],
+                   branch=(1.0 if jq >= 0 else -1.0,) * 3,
+                   crank_range=(math.radians(v["crank_min_deg"]), math.radians(v["crank_max_deg"])),
+                   joint_max_angle=math.radians(v["joint_max_angle_deg"]), actuator_stiffness=v["stiffness"],
+                   torque=(-t, t), speed_limit=v["speed_limit"],
+                   inertia=DeltaInertia(platform_mass=v["platform_mass"], payload_mass=0.0,
+                                        crank_inertia=m * La * La / 3.0 + v["crank_rotor_inertia"], crank_mass=m,
+                                        crank_com=0.5 * La, rod_mass=v["rod_mass"]),
+                   name=name)
+
+    @classmethod
+    def design_infeasibility(cls, values, fixed=None) -> float:
+        """How far a design is from a reachable home: max(0, |h|/L_b − 1 + 10⁻⁹) (0: reachable; see `from_design`).
+
+        References
+        ----------
+        Taghirad §3.2 eq. (24).
+        """
+        v = merge_design_values(_DELTA_DESIGN, values, fixed, "Delta")
+        h = v["base_radius"] + v["arm_length"] * math.cos(math.radians(v["home_crank_deg"])) - v["platform_radius"]
+        gap = abs(h) / v["forearm_length"] - 1.0
+        return max(0.0, gap + 1e-9) if gap >= 0 else 0.0
 
     # ---------------------------------------------------------------- compiled description
     def _build_desc(self, branch):
@@ -977,6 +1060,29 @@ class DeltaRobot:
                                      _c(_seq(F, n_steps, 3, "F")), float(dt), Y)
         Y = Y[: done + 1]
         return ArchSimulation(np.arange(done + 1) * dt, Y[:, :3], Y[:, 3:], bool(done == n_steps))
+
+
+
+_M = (0.0, 1e3, True, False)
+#: The Delta's design quantities (`DeltaRobot.design_quantities`); defaults from `delta_robot`.
+_DELTA_DESIGN = (
+    DesignQuantity("base_radius", "m", *_M, None, "R_b: crank pivots from the base centre"),
+    DesignQuantity("platform_radius", "m", 0.0, 1e3, False, False, None, "r_p: forearm joints from the centre"),
+    DesignQuantity("arm_length", "m", *_M, None, "L_a: crank pivot to elbow"),
+    DesignQuantity("forearm_length", "m", *_M, None, "L_b: forearm rods, ball centre to ball centre"),
+    DesignQuantity("home_crank_deg", "deg", -90.0, 90.0, True, True, 20.0, "crank angle below horizontal at home"),
+    DesignQuantity("crank_min_deg", "deg", -180.0, 180.0, False, False, -45.0, "crank range, lower end"),
+    DesignQuantity("crank_max_deg", "deg", -180.0, 180.0, False, False, 90.0, "crank range, upper end"),
+    DesignQuantity("joint_max_angle_deg", "deg", 0.0, 180.0, True, False, 45.0, "ball-joint cones"),
+    DesignQuantity("torque_max", "N·m", 0.0, 1e9, True, False, 50.0, "crank torque limits ±torque_max"),
+    DesignQuantity("stiffness", "N·m/rad", 0.0, 1e12, True, False, 2.0e4, "crank torsional stiffness"),
+    DesignQuantity("speed_limit", "rad/s", 0.0, 1e6, True, False, 15.0, "crank speed limit"),
+    DesignQuantity("platform_mass", "kg", 0.0, 1e9, True, False, 0.3, "travelling plate (without payload)"),
+    DesignQuantity("crank_mass", "kg", 0.0, 1e9, False, False, 0.3, "arm: a uniform bar about its pivot"),
+    DesignQuantity("crank_rotor_inertia", "kg·m²", 0.0, 1e9, False, False, 0.011, "servo rotor, reflected"),
+    DesignQuantity("rod_mass", "kg", 0.0, 1e9, False, False, 0.05, "each of the two rods of a forearm"),
+    DesignQuantity("forearm_width", "m", *_M, 0.05, "distance of the two rods of a parallelogram (MJCF only)"),
+)
 
 
 def _check_q(q):

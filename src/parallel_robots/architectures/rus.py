@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections import namedtuple
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -49,7 +50,7 @@ from .base import (
 )
 
 __all__ = ["RUSLimbs", "RUSInertia", "RUSHexapod", "SphericalRUS", "rus_hexapod", "spherical_rus",
-           "ArchSimulation", "SpatialWorkspace"]
+           "ArchSimulation", "SpatialWorkspace", "DesignQuantity", "merge_design_values"]
 
 _TOL_GEOM = 1e-9
 
@@ -699,6 +700,66 @@ class RUSHexapod(_RUSRobot):
         tol = as_positive_scalar(tol, "tol")
         return rus_fk_all(self, th, tol, seed, max_attempts, bool(warn))  # max_attempts checked by the 6-6 solver
 
+    # ---------------------------------------------------------------- design hooks (design specs)
+    @classmethod
+    def design_quantities(cls):
+        """The design quantities of the 6-RUS (a tuple of `DesignQuantity`; read by design specs).
+
+        Geometry of `from_design`: pivot pairs on two circles (as `rus_hexapod`: crank axes radial,
+        cranks tangential at θ = 0), crank and rod lengths, home height; limits, actuators and
+        masses default to the `rus_hexapod` motion-platform numbers.  Lengths m, angles degrees.
+
+        References
+        ----------
+        Taghirad §3.1 (workspace requirements of a design), §3.2 eq. (11) (RUS loop closure).
+        """
+        return _RUS_DESIGN
+
+    @classmethod
+    def from_design(cls, values, fixed=None, *, name="6-RUS-design"):
+        """The 6-RUS of one design (the ``from_design`` hook of design specs).
+
+        Parameters
+        ----------
+        values, fixed : dict
+            Design quantity → value (`design_quantities`; m, degrees, kg, N·m): the design
+            variables and the fixed quantities (disjoint); the others take their defaults.
+        name : str, keyword-only
+
+        Returns
+        -------
+        RUSHexapod
+            Home p0 = (0, 0, home_height), R = I.  Each limb's home crank angle is the root of
+            its closure A cos θ + B sin θ = C nearest θ = 0, and its branch σ_i = sign(J_q,ii)
+            there.  Platform inertia: a uniform disc (m r_p²/4, m r_p²/4, m r_p²/2) about O_B;
+            crank inertia m r²/3 + rotor, CoM at mid-crank.
+
+        Raises
+        ------
+        InvalidInputError
+            Unknown, duplicated, missing or out-of-range quantities.
+        GeometryError
+            The home pose is unreachable, outside the crank range, or singular.
+
+        References
+        ----------
+        Taghirad §3.2 eq. (11), §4.3 (J_q,ii and the branch), §4.5 (singular home).
+        """
+        return _rus_from_design(cls, values, fixed, name=name)
+
+    @classmethod
+    def design_infeasibility(cls, values, fixed=None) -> float:
+        """How far a design is from a reachable home pose: max(0, max_i |C_i|/√(A_i² + B_i²) − 1) (0: reachable).
+
+        Design specs grade the designs that cannot be built with it (`from_design` for the
+        closure; raises `InvalidInputError` like it).
+
+        References
+        ----------
+        Taghirad §3.2 eq. (11).
+        """
+        return _rus_design_infeasibility(values, fixed)
+
     # ---------------------------------------------------------------- workspace
     def workspace(self, R=None, *, resolution=40, bounds=None, singularity_margin=0.0) -> SpatialWorkspace:
         """Constant-orientation workspace (see `architectures.constant_orientation_workspace`)."""
@@ -1053,3 +1114,137 @@ def spherical_rus(base_radius=0.3, platform_radius=0.2, base_height=-0.25, crank
         inertia = None
     return SphericalRUS(limbs, None, actuator_stiffness=stiffness, torque=torque, inertia=inertia, name=name)
 
+
+# ----------------------------------------------------------------------------- design hooks
+#: One design quantity of a family (the ``design_quantities()`` hook read by `parallel_robots.design`):
+#: ``name``; ``unit``; allowed values ``lo`` .. ``hi`` (``lo_open`` / ``hi_open``: bound excluded);
+#: ``default`` (None: the quantity must be a design variable or fixed by the spec); ``doc``.
+DesignQuantity = namedtuple("DesignQuantity", ["name", "unit", "lo", "hi", "lo_open", "hi_open", "default", "doc"])
+
+
+def merge_design_values(quantities, values, fixed, family):
+    """All design quantities of a family from the variables' ``values`` and the ``fixed`` ones (defaults filled).
+
+    Parameters
+    ----------
+    quantities : tuple of DesignQuantity
+    values, fixed : dict
+        Quantity name → number (the units of `DesignQuantity.unit`); disjoint.
+    family : str
+        Named in the errors.
+
+    Returns
+    -------
+    dict
+        Every quantity, in the order of ``quantities``.
+
+    Raises
+    ------
+    InvalidInputError
+        An unknown name, a name in both dicts, a required quantity missing, a value that is
+        not a number in its allowed range.
+    """
+    known = {q.name: q for q in quantities}
+    fixed = {} if fixed is None else dict(fixed)
+    for k in list(values) + list(fixed):
+        if k not in known:
+            raise InvalidInputError(f"{family} design: unknown quantity {k!r}; allowed: {', '.join(known)}")
+    both = sorted(set(values) & set(fixed))
+    if both:
+        raise InvalidInputError(f"{family} design: {both[0]!r} is both a variable and fixed; give it once")
+    out = {}
+    for q in quantities:
+        v = values.get(q.name, fixed.get(q.name, q.default))
+        if v is None:
+            raise InvalidInputError(f"{family} design: {q.name!r} ({q.unit}) is required: a variable or a fixed value")
+        try:
+            x = float(v)
+        except (TypeError, ValueError):
+            raise InvalidInputError(f"{family} design: {q.name} must be a number ({q.unit}); got {v!r}") from None
+        ok = (x > q.lo if q.lo_open else x >= q.lo) and (x < q.hi if q.hi_open else x <= q.hi)
+        if not ok:
+            raise InvalidInputError(f"{family} design: {q.name} must be in {'(' if q.lo_open else '['}{q.lo:g}, "
+                                    f"{q.hi:g}{')' if q.hi_open else ']'} ({q.unit}); got {v!r}")
+        out[q.name] = x
+    return out
+
+
+_M, _DEG = (0.0, 1e3, True, False), (0.0, 60.0, False, True)
+_RUS_DESIGN = (
+    DesignQuantity("base_radius", "m", *_M, None, "radius of the crank-pivot circle (z = 0 of {A})"),
+    DesignQuantity("platform_radius", "m", *_M, None, "radius of the platform-joint circle (z = 0 of {B})"),
+    DesignQuantity("base_half_angle_deg", "deg", *_DEG, None, "half the angular spread of a crank-pivot pair"),
+    DesignQuantity("platform_half_angle_deg", "deg", *_DEG, None, "half the spread of a platform-joint pair"),
+    DesignQuantity("crank_length", "m", *_M, None, "crank (servo horn) length r"),
+    DesignQuantity("rod_length", "m", *_M, None, "rod length ρ, ball centre to ball centre"),
+    DesignQuantity("home_height", "m", *_M, None, "home O_B = (0, 0, home_height), R = I"),
+    DesignQuantity("crank_min_deg", "deg", -180.0, 180.0, False, False, -80.0, "crank range, lower end"),
+    DesignQuantity("crank_max_deg", "deg", -180.0, 180.0, False, False, 80.0, "crank range, upper end"),
+    DesignQuantity("joint_max_angle_deg", "deg", 0.0, 180.0, True, False, 60.0, "cone of both rod joints"),
+    DesignQuantity("torque_max", "N·m", 0.0, 1e9, True, False, 250.0, "crank torque limits ±torque_max"),
+    DesignQuantity("stiffness", "N·m/rad", 0.0, 1e12, True, False, 5.0e4, "crank torsional stiffness"),
+    DesignQuantity("platform_mass", "kg", 0.0, 1e9, True, False, 60.0,
+                   "platform (without payload): a uniform disc of the platform radius, CoM at O_B"),
+    DesignQuantity("crank_mass", "kg", 0.0, 1e9, False, False, 1.2, "crank: a uniform bar about its pivot"),
+    DesignQuantity("crank_rotor_inertia", "kg·m²", 0.0, 1e9, False, False, 0.044,
+                   "servo rotor inertia reflected to the crank axis"),
+    DesignQuantity("rod_mass", "kg", 0.0, 1e9, False, False, 0.8, "each rod (uniform slender rod)"),
+)
+
+
+def _rus_design_home(v):
+    """(a, u, e, b, p0, θ_home, gap) of a 6-RUS design: the home crank angle of each limb by closed form.
+
+    Limb i closes at θ when A cos θ + B sin θ = C with d = p0 + b − a, A = 2r d·e, B = 2r d·w,
+    C = ‖d‖² + r² − ρ² (§3.2 eq. 11); of the two roots the one nearest the horizontal
+    crank (θ = 0) is taken.  ``gap`` = max(0, max_i |C|/√(A² + B²) − 1): 0 iff every rod
+    reaches its crank circle at home.
+    """
+    a, u, e, b = _ring_limbs(3, v["base_radius"], v["platform_radius"], math.radians(v["base_half_angle_deg"]),
+                             math.radians(v["platform_half_angle_deg"]), None, None, 0.0, None)
+    r, rho = v["crank_length"], v["rod_length"]
+    w = np.cross(u, e)
+    p0 = np.array([0.0, 0.0, v["home_height"]])
+    d = p0 + b - a
+    A = 2.0 * r * np.sum(d * e, axis=1)
+    B = 2.0 * r * np.sum(d * w, axis=1)
+    C = np.sum(d * d, axis=1) + r * r - rho * rho
+    c = C / np.hypot(A, B)
+    gap = float(max(0.0, np.max(np.abs(c)) - 1.0))
+    phi = np.arctan2(B, A)
+    ac = np.arccos(np.clip(c, -1.0, 1.0))
+    roots = np.angle(np.exp(1j * np.stack([phi + ac, phi - ac])))  # wrapped to (−π, π]
+    th = roots[np.argmin(np.abs(roots), axis=0), np.arange(6)]
+    return a, u, e, b, p0, th, gap
+
+
+def _rus_from_design(cls, values, fixed=None, *, name="6-RUS-design"):
+    v = merge_design_values(_RUS_DESIGN, values, fixed, "6-RUS")
+    a, u, e, b, p0, th, gap = _rus_design_home(v)
+    if gap > 0:
+        raise GeometryError(f"the home pose is unreachable: a rod of {v['rod_length']:.4g} m cannot reach its crank "
+                            f"circle at home height {v['home_height']:.4g} m")
+    r = v["crank_length"]
+    w = np.cross(u, e)
+    C = a + r * (np.cos(th)[:, None] * e + np.sin(th)[:, None] * w)
+    jq = np.sum((p0 + b - C) * (r * (-np.sin(th)[:, None] * e + np.cos(th)[:, None] * w)), axis=1)
+    if np.any(np.abs(jq) < 1e-9 * v["rod_length"] * r):
+        raise GeometryError("the home configuration is an inverse singularity (rod along a crank)")
+    lo, hi = math.radians(v["crank_min_deg"]), math.radians(v["crank_max_deg"])
+    if not lo < hi:
+        raise GeometryError(f"crank_min_deg must be < crank_max_deg; got {v['crank_min_deg']:g}, "
+                            f"{v['crank_max_deg']:g}")
+    cone = math.radians(v["joint_max_angle_deg"])
+    limbs = RUSLimbs(a, u, e, r, v["rod_length"], b, np.sign(jq), crank_range=(lo, hi),
+                     crank_joint_max_angle=cone, platform_joint_max_angle=cone)
+    mp, rp, mc = v["platform_mass"], v["platform_radius"], v["crank_mass"]
+    inertia = RUSInertia(PlatformInertia(mp, (0.0, 0.0, 0.0), np.diag([mp * rp * rp / 4, mp * rp * rp / 4,
+                                                                        mp * rp * rp / 2])),
+                         crank_inertia=mc * r * r / 3 + v["crank_rotor_inertia"], crank_mass=mc, crank_com=0.5 * r,
+                         rod_mass=v["rod_mass"])
+    t = v["torque_max"]
+    return cls(limbs, p0, None, actuator_stiffness=v["stiffness"], torque=(-t, t), inertia=inertia, name=name)
+
+
+def _rus_design_infeasibility(values, fixed=None) -> float:
+    return _rus_design_home(merge_design_values(_RUS_DESIGN, values, fixed, "6-RUS"))[-1]

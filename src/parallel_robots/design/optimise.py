@@ -75,9 +75,10 @@ import numpy as np
 
 from .._files import atomic_write
 from ..exceptions import GeometryError, InvalidInputError
-from .spec import DESIGN_QUANTITIES, OBJECTIVES, DesignSpec
+from .spec import DESIGN_QUANTITIES, OBJECTIVES, SG_FAMILY, DesignSpec, design_family
 
-__all__ = ["DesignEvaluation", "DesignRun", "DesignResult", "build_robot", "required_poses", "evaluate_design",
+__all__ = ["DesignEvaluation", "DesignRun", "DesignResult", "PoseChecks", "build_robot", "required_poses",
+           "pose_checks", "evaluate_design",
            "objective_value", "optimise_design", "pareto_front", "summary_table", "write_design_report"]
 
 
@@ -110,6 +111,10 @@ class DesignEvaluation:
         Why the design is infeasible ("" if feasible).
     run : str
         Label of the optimisation run that evaluated it first (`DesignRun.label`).
+    effort_ratio : float
+        Families other than the Stewart–Gough: the worst actuator effort holding the payload
+        over the required poses, as a fraction of its limit (≤ 1 where feasible; NaN for the
+        Stewart–Gough, whose force limits enter ``infeasible_fraction``).
     """
 
     values: dict
@@ -123,12 +128,14 @@ class DesignEvaluation:
     objective: float
     message: str = ""
     run: str = ""
+    effort_ratio: float = math.nan
 
     def to_dict(self) -> dict:
         return {"values": self.values, "built": self.built, "feasible": self.feasible, "violation": self.violation,
                 "infeasible_fraction": self.infeasible_fraction, "worst_dexterity": self.worst_dexterity,
                 "worst_stiffness_N_per_m": self.worst_stiffness, "volume_m3": self.volume,
-                "objective": self.objective, "message": self.message, "run": self.run}
+                "worst_effort_ratio": self.effort_ratio, "objective": self.objective, "message": self.message,
+                "run": self.run}
 
 
 @dataclass(frozen=True)
@@ -205,6 +212,12 @@ class DesignResult:
 
 
 def _values(spec: DesignSpec, x) -> dict:
+    if spec.family != SG_FAMILY:
+        from ..architectures.rus import merge_design_values
+
+        cls = design_family(spec.family)[1]
+        var = dict(zip(spec.variable_names, (float(v) for v in np.asarray(x, dtype=float)), strict=True))
+        return merge_design_values(cls.design_quantities(), var, spec.fixed, spec.family)
     vals = {k: float(spec.fixed[k]) for k in DESIGN_QUANTITIES if k in spec.fixed}
     for k, xi in zip(spec.variable_names, np.asarray(x, dtype=float), strict=True):
         vals[k] = float(xi)
@@ -219,16 +232,19 @@ def build_robot(spec: DesignSpec, values: dict):
     spec : DesignSpec
         Fixed parameters, force budget and name.
     values : dict
-        The seven design quantities (m and degrees).
+        The seven design quantities (m and degrees), or every design quantity of the spec's
+        family (its model's ``design_quantities()``).
 
     Returns
     -------
-    ParallelRobot
+    ParallelRobot, or the family's model (``from_design``: `RUSHexapod`, `DeltaRobot`, ...)
 
     References
     ----------
-    Taghirad §3.3 (symmetric 6-6 geometry, Fig. 6).
+    Taghirad §3.3 (symmetric 6-6 geometry, Fig. 6); the families' ``from_design`` hooks.
     """
+    if spec.family != SG_FAMILY:
+        return design_family(spec.family)[1].from_design(dict(values), name=f"{spec.name}-design")
     from ..model.inertia import PlatformInertia
     from ..model.presets import symmetric_6_6
 
@@ -269,6 +285,8 @@ def required_poses(spec: DesignSpec):
 
     axes = [np.linspace(spec.box[d, 0], spec.box[d, 1], spec.resolution) for d in range(3)]
     P = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    if spec.tilt_max == 0 and spec.torsion_range == (0.0, 0.0):  # positions only (always so for R3 families)
+        return P, np.broadcast_to(np.eye(3), (P.shape[0], 3, 3)).copy()
     lo, hi = spec.torsion_range
     tilt = spec.tilt_max > 0
     Rs = orientation_set(spec.tilt_max, (lo, hi), n_azimuth=8 if tilt else 1, n_tilt=2 if tilt else 1,
@@ -294,6 +312,16 @@ def evaluate_design(spec: DesignSpec, x, parallel_kernels: bool = False) -> Desi
     DesignEvaluation
         ``volume`` is NaN unless the design meets the spec.
 
+    Notes
+    -----
+    A spec of another family (``spec.family``) is evaluated on the mechanism protocol
+    (`pose_checks`): the design's model is built by its ``from_design`` hook; the required
+    poses must all be feasible (every limb closes, the family's joint limits and q limits,
+    not singular, the efforts that hold the payload within the limits); the dexterity is the
+    worst 1/κ₂ of the scaled J = J_q⁻¹ J_x; the volume counts the feasible cell centres of a
+    ``workspace_resolution``³ grid of ``spec.search_box`` at the home orientation.  A design
+    that cannot be built gets the violation 10 + the family's ``design_infeasibility``.
+
     References
     ----------
     Taghirad §3.1, §4.5, §4.7, §4.8 eqs. (45), (48); errata 4.10.
@@ -304,6 +332,8 @@ def evaluate_design(spec: DesignSpec, x, parallel_kernels: bool = False) -> Desi
     from ..stiffness.stiffness import stiffness_matrix
     from ..workspace import StaticLoad, constant_orientation_workspace, limit_codes
 
+    if spec.family != SG_FAMILY:
+        return _evaluate_family(spec, x)
     vals = _values(spec, x)
     msgs = []
     v = 0.0
@@ -349,6 +379,178 @@ def evaluate_design(spec: DesignSpec, x, parallel_kernels: bool = False) -> Desi
                                              executor=LocalExecutor(parallel_kernels=parallel_kernels)).volume
     ev = DesignEvaluation(vals, True, feasible, v, frac, dex, kmin, vol, 0.0, "; ".join(msgs))
     return replace(ev, objective=_scalar(ev, spec.objective))
+
+
+@dataclass(frozen=True)
+class PoseChecks:
+    """Per-pose checks of a mechanism on the protocol (`pose_checks`).
+
+    Attributes
+    ----------
+    feasible : ndarray (N,) of bool
+        Reachable, within the joint and q limits, regular (dexterity > 1e-8) and the holding
+        efforts within ``effort_limits``.
+    reachable, within_limits : ndarray (N,) of bool
+        Every limb closes; the family's IK limits (q range, passive-joint cones) hold.
+    dexterity : ndarray (N,)
+        1/κ₂(J D) with J = J_q⁻¹ J_x and D = 1 on the linear and 1/L (L = `Mechanism.length_scale`)
+        on the angular twist components (errata 4.10); 0 where unreachable or singular.
+    tau : ndarray (N, n)
+        Actuator efforts that hold the platform, limbs and payload at rest, N or N·m (NaN
+        where unreachable or singular).
+    effort_ratio : ndarray (N,)
+        max_i |τ_i / τ_max,i| (τ_i ≥ 0) or |τ_i / τ_min,i| (τ_i < 0): ≤ 1 within the limits
+        [τ_min, τ_max]; inf outside them, where unreachable or singular; 0 with unlimited efforts.
+    """
+
+    feasible: np.ndarray
+    reachable: np.ndarray
+    within_limits: np.ndarray
+    dexterity: np.ndarray
+    tau: np.ndarray
+    effort_ratio: np.ndarray
+
+
+#: Below this 1/κ₂ a pose counts as singular in `pose_checks` (as `DEFAULT_SINGULARITY_THRESHOLD`).
+_SINGULAR = 1e-8
+
+
+def pose_checks(mechanism, p, R, payload_mass=0.0, payload_com=(0.0, 0.0, 0.0)) -> PoseChecks:
+    """Feasibility, dexterity and holding efforts of a mechanism at embedded poses, on the protocol.
+
+    Parameters
+    ----------
+    mechanism : Mechanism or a registered model
+    p : array_like (N, 3)
+        O_B in {A}, m.
+    R : array_like (N, 3, 3)
+        ᴬR_B (ignored by R3 families, which must be given R = I).
+    payload_mass : float
+        kg, carried by the platform with its CoM at ``payload_com`` (m, in {B}).
+    payload_com : array_like (3,)
+
+    Returns
+    -------
+    PoseChecks
+
+    Notes
+    -----
+    IK from `Mechanism.inverse_kinematics`, (J_x, J_q) from `Mechanism.jacobians` (eq. 25).
+    At rest M V̇ + h = J_xᵀ J_q⁻ᵀ τ + F (§5) gives J_xᵀ J_q⁻ᵀ τ = G(X) − W with G = h(X, 0)
+    (`Mechanism.dynamics_at`; 0 without inertia data) and W = Sᵀ [m g; (R c) × m g] the payload's
+    weight on the platform, so τ = J_qᵀ J_x⁻ᵀ (G − W) (§4.7 eq. 35).
+
+    References
+    ----------
+    Taghirad §4.3 eq. (25), §4.5, §4.7a eq. (35), §4.8b eq. (48); errata 4.3, 4.10.
+    """
+    from ..mechanism.registry import as_mechanism
+
+    mech = as_mechanism(mechanism)
+    p = np.ascontiguousarray(p, dtype=float).reshape(-1, 3)
+    R = np.ascontiguousarray(R, dtype=float).reshape(-1, 3, 3)
+    N, n, m = p.shape[0], mech.n_actuators, mech.m
+    space = mech.pose_space
+    ik = mech.inverse_kinematics(space.from_embedded(p, R))
+    reach = np.all(np.asarray(ik.reachable).reshape(N, -1), axis=1)
+    within = np.asarray(ik.within_limits).reshape(N) & reach
+    dex = np.zeros(N)
+    tau = np.full((N, n), np.nan)
+    ratio = np.full(N, np.inf)
+    idx = np.nonzero(reach)[0]
+    if idx.size:
+        Jx, Jq = mech.jacobians(space.from_embedded(p[idx], R[idx]))
+        Jx = np.asarray(Jx).reshape(-1, n, m)
+        Jq = np.asarray(Jq).reshape(-1, n, n)
+        sq = np.linalg.svd(Jq, compute_uv=False)
+        sx = np.linalg.svd(Jx, compute_uv=False)
+        regular = (sq[:, -1] > 1e-12 * sq[:, 0]) & (sx[:, -1] > 1e-12 * sx[:, 0])
+        idx, Jx, Jq = idx[regular], Jx[regular], Jq[regular]
+    if idx.size:
+        scale = np.array([1.0 if i < 3 else 1.0 / mech.length_scale for i in space.indices])
+        J = np.linalg.solve(Jq, Jx) * scale
+        s = np.linalg.svd(J, compute_uv=False)
+        dex[idx] = s[:, -1] / s[:, 0]
+        g = np.asarray(getattr(mech.model, "gravity", (0.0, 0.0, -9.81)), dtype=float)
+        f = payload_mass * g
+        W6 = np.concatenate([np.broadcast_to(f, (idx.size, 3)),
+                             np.cross(R[idx] @ np.asarray(payload_com, dtype=float), f)], axis=1)
+        w = -space.twist_from_spatial(W6)
+        if mech.has_dynamics:
+            zero = np.zeros(m)
+            for j, k in enumerate(idx):
+                Mh = mech.dynamics_at(p[k], R[k], zero)
+                w[j] += np.nan if Mh is None else Mh[1]
+        t = np.einsum("nji,nj->ni", Jq, np.linalg.solve(np.swapaxes(Jx, 1, 2), w[..., None])[..., 0])
+        tau[idx] = t
+        lim = np.asarray(mech.effort_limits, dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = np.abs(np.where(t >= 0, t / lim[:, 1], t / lim[:, 0]))
+        r = np.where(np.isfinite(t) & (t >= lim[:, 0]) & (t <= lim[:, 1]), np.nan_to_num(r, nan=0.0), np.inf)
+        ratio[idx] = np.max(r, axis=1)
+    feasible = within & (dex > _SINGULAR) & (ratio <= 1.0)
+    return PoseChecks(feasible, reach, within, dex, tau, ratio)
+
+
+def _evaluate_family(spec: DesignSpec, x) -> DesignEvaluation:
+    """`evaluate_design` of a family other than the Stewart–Gough (see its Notes)."""
+    cls = design_family(spec.family)[1]
+    vals = _values(spec, x)
+    try:
+        model = build_robot(spec, vals)
+    except GeometryError as e:
+        gap = float(cls.design_infeasibility(vals)) if hasattr(cls, "design_infeasibility") else 0.0
+        v = 10.0 + gap
+        return DesignEvaluation(vals, False, False, v, 1.0, math.nan, math.nan, math.nan, 1.0 + v,
+                                f"invalid geometry: {e}")
+    msgs = []
+    v = 0.0
+    p, R = required_poses(spec)
+    chk = pose_checks(model, p, R, spec.payload_mass, spec.payload_com)
+    frac = float(np.mean(~chk.feasible))
+    if frac > 0:
+        v += frac
+        why = [f"{int(np.sum(~chk.reachable))} unreachable",
+               f"{int(np.sum(chk.reachable & ~chk.within_limits))} outside the joint limits",
+               f"{int(np.sum(chk.within_limits & (chk.dexterity <= _SINGULAR)))} singular",
+               f"{int(np.sum(chk.within_limits & (chk.dexterity > _SINGULAR) & (chk.effort_ratio > 1)))} "
+               "over the effort limits"]
+        msgs.append(f"{100 * frac:.1f} % of the required poses are infeasible ({', '.join(why)})")
+    dex = float(np.min(chk.dexterity))
+    if spec.min_dexterity > 0 and dex < spec.min_dexterity:
+        v += (spec.min_dexterity - dex) / spec.min_dexterity
+        msgs.append(f"worst dexterity {dex:.3g} < {spec.min_dexterity:.3g}")
+    ratio = float(np.max(chk.effort_ratio))
+    feasible = v == 0.0
+    vol = math.nan
+    if feasible:
+        vol = family_volume(spec, model)
+    ev = DesignEvaluation(vals, True, feasible, v, frac, dex, math.nan, vol, 0.0, "; ".join(msgs),
+                          effort_ratio=ratio)
+    return replace(ev, objective=_scalar(ev, spec.objective))
+
+
+def family_volume(spec: DesignSpec, model) -> float:
+    """Workspace volume of a family's model over ``spec.search_box`` at its home orientation, m³.
+
+    The box is cut into ``spec.workspace_resolution``³ equal cells; the volume is the number of
+    cell centres where `pose_checks` (with the spec's payload) is feasible times the cell volume.
+
+    References
+    ----------
+    Taghirad §3.1 (constant-orientation workspace).
+    """
+    from ..mechanism.registry import as_mechanism
+
+    mech = as_mechanism(model)
+    n = spec.workspace_resolution
+    sb = spec.search_box
+    h = (sb[:, 1] - sb[:, 0]) / n
+    axes = [sb[d, 0] + h[d] * (np.arange(n) + 0.5) for d in range(3)]
+    P = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    R0 = mech.home_embedded[1]
+    chk = pose_checks(mech, P, np.broadcast_to(R0, (P.shape[0], 3, 3)), spec.payload_mass, spec.payload_com)
+    return float(np.sum(chk.feasible) * np.prod(h))
 
 
 _ATTR = {"dexterity": "worst_dexterity", "volume": "volume", "stiffness": "worst_stiffness"}
@@ -785,12 +987,14 @@ def summary_table(result: DesignResult) -> str:
     ----------
     Taghirad §3.1, §4.8b; Haimes, Lasdon & Wismer 1971 (ε-constraint front).
     """
-    cols = list(DESIGN_QUANTITIES)
-    head = ["design", "run", *cols, "volume_L", "worst_dex", "worst_k_MN/m"]
+    sg = result.spec.family == SG_FAMILY
+    cols = list(DESIGN_QUANTITIES) if sg else list(result.spec.variable_names)
+    head = ["design", "run", *cols, "volume_L", "worst_dex", "worst_k_MN/m" if sg else "max_effort/limit"]
     rows = []
     for name, e in [("best", result.best)] + [(f"pareto-{i + 1:02d}", e) for i, e in enumerate(result.pareto)]:
+        last = e.worst_stiffness / 1e6 if sg else e.effort_ratio
         rows.append([name, e.run, *(f"{e.values[c]:.4g}" for c in cols), f"{1e3 * e.volume:.4g}",
-                     f"{e.worst_dexterity:.4g}", f"{e.worst_stiffness / 1e6:.4g}"])
+                     f"{e.worst_dexterity:.4g}", f"{last:.4g}"])
     w = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
     lines = ["  ".join(h.ljust(w[i]) for i, h in enumerate(head))]
     lines += ["  ".join(c.ljust(w[i]) for i, c in enumerate(r)) for r in rows]

@@ -81,7 +81,8 @@ import numpy as np
 
 from ..exceptions import InvalidInputError
 
-__all__ = ["DesignSpec", "DESIGN_QUANTITIES", "OBJECTIVES", "spec_from_dict", "load_spec"]
+__all__ = ["DesignSpec", "DESIGN_QUANTITIES", "OBJECTIVES", "FAMILY_OBJECTIVES", "SG_FAMILY", "design_family",
+           "spec_from_dict", "load_spec"]
 
 #: The quantities a design is made of (variables or fixed values).
 DESIGN_QUANTITIES = ("base_radius", "platform_radius", "base_half_angle_deg", "platform_half_angle_deg",
@@ -96,6 +97,14 @@ _OPT_KEYS = {"seed", "maxiter", "popsize", "workspace_resolution", "objective"}
 _FRONT_KEYS = {"objectives", "levels", "maxiter", "popsize"}
 #: The design objectives (all maximised): worst dexterity, workspace volume, worst eigen-stiffness.
 OBJECTIVES = ("dexterity", "volume", "stiffness")
+#: The objectives of the other families (computed on the mechanism protocol: no stiffness model there).
+FAMILY_OBJECTIVES = ("dexterity", "volume")
+#: The default family of a spec (the symmetric 6-6 hexapod of `DESIGN_QUANTITIES`).
+SG_FAMILY = "stewart-gough"
+#: Spelling accepted for a registered family name in ``family = ...``.
+_ALIASES = {"3-RUS": "spherical-3-RUS", "Stewart-Gough": SG_FAMILY, "6-6": SG_FAMILY}
+_FAM_REQ_KEYS = {"box", "resolution", "tilt_max_deg", "torsion_range_deg", "payload_mass", "payload_com",
+                 "min_dexterity", "search_box"}
 
 
 @dataclass(frozen=True)
@@ -140,6 +149,14 @@ class DesignSpec:
     front_maxiter, front_popsize : int
         Budget of each ε run.
     source : str
+    family : str
+        Registered family (`mechanism.registry.FAMILIES`); ``"stewart-gough"`` is the 6-6 hexapod
+        of `DESIGN_QUANTITIES`, any other is built by its model's ``from_design`` hook.
+    quantities : tuple of str
+        The family's design quantities, in order (`DESIGN_QUANTITIES` for the Stewart–Gough).
+    search_box : ndarray (3, 2) or None
+        Box of positions [lo, hi] (m) over which a family's workspace volume is counted
+        (None for the Stewart–Gough, whose volume is `workspace.constant_orientation_workspace`).
     """
 
     name: str
@@ -165,10 +182,13 @@ class DesignSpec:
     front_maxiter: int = 20
     front_popsize: int = 10
     source: str = "<dict>"
+    family: str = SG_FAMILY
+    quantities: tuple = DESIGN_QUANTITIES
+    search_box: np.ndarray | None = None
 
     @property
     def variable_names(self) -> tuple:
-        return tuple(k for k in DESIGN_QUANTITIES if k in self.variables)
+        return tuple(k for k in self.quantities if k in self.variables)
 
     @property
     def bounds(self) -> list:
@@ -224,10 +244,15 @@ def spec_from_dict(d: dict, *, source: str = "<dict>") -> DesignSpec:
     from .._schema import Fields
 
     f = Fields(source, InvalidInputError)
-    f.table(d, "", {"name", "requirements", "budget", "robot", "variables", "optimiser", "front"})
+    f.table(d, "", {"name", "family", "requirements", "budget", "robot", "variables", "optimiser", "front"})
     name = f.string(d.get("name", "design"), "name")
+    family = SG_FAMILY
+    if "family" in d:
+        family, _cls = design_family(d["family"], f)
     if "requirements" not in d:
         raise f.err("requirements", "the [requirements] table with a 'box' of required positions is required")
+    if family != SG_FAMILY:
+        return _family_spec(f, d, name, family, _cls, source)
     req = f.table(d["requirements"], "requirements", _REQ_KEYS)
     bud = f.table(d.get("budget", {}), "budget", _BUDGET_KEYS)
     rob = f.table(d.get("robot", {}), "robot", _ROBOT_KEYS)
@@ -235,28 +260,7 @@ def spec_from_dict(d: dict, *, source: str = "<dict>") -> DesignSpec:
     opt = f.table(d.get("optimiser", {}), "optimiser", _OPT_KEYS)
     front = f.table(d.get("front", {}), "front", _FRONT_KEYS)
 
-    if "box" not in req:
-        raise f.err("requirements.box", "is required: [[x_lo, x_hi], [y_lo, y_hi], [z_lo, z_hi]] (m)")
-    box_what = (f"[[x_lo, x_hi], [y_lo, y_hi], [z_lo, z_hi]] (m, finite, |x| ≤ {MAX_LENGTH:g}) with lo ≤ hi")
-    box = f.matrix(req["box"], "requirements.box", 3, 2, what=box_what)
-    if np.any(box[:, 0] > box[:, 1]) or np.any(np.abs(box) > MAX_LENGTH):
-        raise f.err("requirements.box", f"must be {box_what}; got {req['box']!r}")
-    res = _count(f, req.get("resolution", 3), "requirements.resolution")
-    tilt = math.radians(f.number(req.get("tilt_max_deg", 0.0), "requirements.tilt_max_deg", lo=0, hi=90,
-                                 unit="degrees"))
-    tr = f.vector(req.get("torsion_range_deg", [0.0, 0.0]), "requirements.torsion_range_deg", 2,
-                  what="[lo, hi] in degrees, -180 ≤ lo ≤ hi ≤ 180")
-    if not (-180 <= tr[0] <= tr[1] <= 180):
-        raise f.err("requirements.torsion_range_deg", f"must be [lo, hi] in degrees, -180 ≤ lo ≤ hi ≤ 180; "
-                                                      f"got {req['torsion_range_deg']!r}")
-    tr = (math.radians(tr[0]), math.radians(tr[1]))
-    pm = f.number(req.get("payload_mass", 0.0), "requirements.payload_mass", lo=0, hi=MAX_MASS, unit="kg")
-    pc = f.vector(req.get("payload_com", [0.0, 0.0, 0.0]), "requirements.payload_com", 3, unit="m, in {B}")
-    if np.any(np.abs(pc) > MAX_LENGTH):
-        raise f.err("requirements.payload_com", f"must be 3 numbers of magnitude ≤ {MAX_LENGTH:g} (m, in {{B}}); "
-                                                f"got {req['payload_com']!r}")
-    mind = f.number(req.get("min_dexterity", 0.0), "requirements.min_dexterity", lo=0, hi=1, hi_open=True,
-                    what="a number in [0, 1) (the worst 1/κ₂ required; 0 = none)")
+    box, res, tilt, tr, pm, pc, mind = _requirements(f, req, None)
     mink = f.number(req.get("min_stiffness", 0.0), "requirements.min_stiffness", lo=0, unit="N/m")
 
     fmax = f.number(bud.get("force_max", math.inf), "budget.force_max", lo=0, lo_open=True, finite=False, unit="N")
@@ -312,19 +316,186 @@ def spec_from_dict(d: dict, *, source: str = "<dict>") -> DesignSpec:
     ints = {"seed": f.integer(opt.get("seed", 0), "optimiser.seed", lo=0)}
     for k, dflt in (("maxiter", 20), ("popsize", 10), ("workspace_resolution", 16)):
         ints[k] = _count(f, opt.get(k, dflt), f"optimiser.{k}")
+    fobj, levels, fmaxiter, fpopsize = _front(f, front, ints, OBJECTIVES)
+    return DesignSpec(name=name, box=box, resolution=res, tilt_max=tilt, torsion_range=tr,
+                      payload_mass=pm, payload_com=pc, min_dexterity=mind, min_stiffness=mink, force_max=fmax,
+                      stroke_max=smax, fixed=dict(rob), variables=variables, objective=objective,
+                      front_objectives=fobj, front_levels=levels, front_maxiter=fmaxiter,
+                      front_popsize=fpopsize, source=source, **ints)
+
+
+def design_family(name, f=None):
+    """(registered name, model class) of a spec's ``family``; the class has the design hooks.
+
+    Parameters
+    ----------
+    name : str
+        A registered family (`mechanism.registry.FAMILIES`) or an alias (``"3-RUS"``).
+    f : _schema.Fields, optional
+        For the one-line error (``"<file>: family: ..."``).
+
+    Returns
+    -------
+    (str, type or None)
+        None for ``"stewart-gough"`` (built by `optimise.build_robot`).
+
+    Raises
+    ------
+    InvalidInputError
+        Not a string, not a registered family, or a family whose model declares no
+        ``design_quantities`` / ``from_design`` (the allowed names are listed).
+    """
+    import importlib
+
+    from .._schema import Fields
+    from ..mechanism.registry import FAMILIES
+
+    f = f or Fields("<dict>", InvalidInputError)
+    with_design = [SG_FAMILY]
+    classes = {}
+    for k, entry in FAMILIES.items():
+        if k == SG_FAMILY:
+            continue
+        try:
+            cls = getattr(importlib.import_module(entry.module), entry.model)
+        except (ImportError, AttributeError):
+            continue
+        classes[k] = cls
+        if hasattr(cls, "design_quantities") and hasattr(cls, "from_design"):
+            with_design.append(k)
+    allowed = f"allowed: {', '.join(repr(k) for k in with_design)}"
+    if not isinstance(name, str):
+        raise f.err("family", f"must be a string; {allowed}; got {name!r}"[:300])
+    key = _ALIASES.get(name, name)
+    if key == SG_FAMILY:
+        return SG_FAMILY, None
+    if key not in classes:
+        raise f.err("family", f"unknown family {name!r}; {allowed}"[:300])
+    if key not in with_design:
+        raise f.err("family", f"the {key} family declares no design quantities (its model has no "
+                              f"design_quantities/from_design hooks); {allowed}")
+    return key, classes[key]
+
+
+def _requirements(f, req, pose_space):
+    """The requirement values shared by every family: box, resolution, orientations, payload, dexterity."""
+    if "box" not in req:
+        raise f.err("requirements.box", "is required: [[x_lo, x_hi], [y_lo, y_hi], [z_lo, z_hi]] (m)")
+    box = _box(f, req["box"], "requirements.box")
+    res = _count(f, req.get("resolution", 3), "requirements.resolution")
+    tilt = math.radians(f.number(req.get("tilt_max_deg", 0.0), "requirements.tilt_max_deg", lo=0, hi=90,
+                                 unit="degrees"))
+    tr = f.vector(req.get("torsion_range_deg", [0.0, 0.0]), "requirements.torsion_range_deg", 2,
+                  what="[lo, hi] in degrees, -180 ≤ lo ≤ hi ≤ 180")
+    if not (-180 <= tr[0] <= tr[1] <= 180):
+        raise f.err("requirements.torsion_range_deg", f"must be [lo, hi] in degrees, -180 ≤ lo ≤ hi ≤ 180; "
+                                                      f"got {req['torsion_range_deg']!r}")
+    tr = (math.radians(tr[0]), math.radians(tr[1]))
+    if pose_space is not None and not pose_space.has_rotation:
+        for k, bad in (("tilt_max_deg", tilt != 0.0), ("torsion_range_deg", tr != (0.0, 0.0))):
+            if bad:
+                raise f.err(f"requirements.{k}", f"must be absent or 0: the pose space {pose_space.label} has no "
+                                                 f"orientation; got {req[k]!r}")
+    pm = f.number(req.get("payload_mass", 0.0), "requirements.payload_mass", lo=0, hi=MAX_MASS, unit="kg")
+    pc = f.vector(req.get("payload_com", [0.0, 0.0, 0.0]), "requirements.payload_com", 3, unit="m, in {B}")
+    if np.any(np.abs(pc) > MAX_LENGTH):
+        raise f.err("requirements.payload_com", f"must be 3 numbers of magnitude ≤ {MAX_LENGTH:g} (m, in {{B}}); "
+                                                f"got {req['payload_com']!r}")
+    mind = f.number(req.get("min_dexterity", 0.0), "requirements.min_dexterity", lo=0, hi=1, hi_open=True,
+                    what="a number in [0, 1) (the worst 1/κ₂ required; 0 = none)")
+    return box, res, tilt, tr, pm, pc, mind
+
+
+def _box(f, v, key):
+    box_what = (f"[[x_lo, x_hi], [y_lo, y_hi], [z_lo, z_hi]] (m, finite, |x| ≤ {MAX_LENGTH:g}) with lo ≤ hi")
+    box = f.matrix(v, key, 3, 2, what=box_what)
+    if np.any(box[:, 0] > box[:, 1]) or np.any(np.abs(box) > MAX_LENGTH):
+        raise f.err(key, f"must be {box_what}; got {v!r}")
+    return box
+
+
+def _qrange_text(q):
+    lo = "(" if q.lo_open else "["
+    hi = ")" if q.hi_open else "]"
+    return f"a number in {lo}{q.lo:g}, {q.hi:g}{hi} ({q.unit}: {q.doc})"
+
+
+def _in_range(q, x):
+    return (x > q.lo if q.lo_open else x >= q.lo) and (x < q.hi if q.hi_open else x <= q.hi)
+
+
+def _family_spec(f, d, name, family, cls, source):
+    """`spec_from_dict` of a family other than the Stewart–Gough (its quantities from its model's hooks)."""
+    from ..mechanism.registry import FAMILIES
+
+    amod, acls = FAMILIES[family].adapter.rsplit(".", 1)
+    import importlib
+
+    pose_space = getattr(importlib.import_module(amod), acls).pose_space
+    if pose_space.label not in ("SE(3)", "R3"):
+        raise f.err("family", f"design specs cover the pose spaces SE(3) and R3; the {family} moves in "
+                              f"{pose_space.label}")
+    if "budget" in d:
+        raise f.err("budget", f"is for the stewart-gough family; the {family}'s actuator limits are [robot] "
+                              "quantities (e.g. torque_max)")
+    quantities = tuple(cls.design_quantities())
+    qs = {q.name: q for q in quantities}
+    req = f.table(d["requirements"], "requirements", _FAM_REQ_KEYS)
+    rob = f.table(d.get("robot", {}), "robot", set(qs))
+    var = f.table(d.get("variables", {}), "variables", set(qs))
+    opt = f.table(d.get("optimiser", {}), "optimiser", _OPT_KEYS)
+    front = f.table(d.get("front", {}), "front", _FRONT_KEYS)
+    box, res, tilt, tr, pm, pc, mind = _requirements(f, req, pose_space)
+    if "search_box" in req:
+        sbox = _box(f, req["search_box"], "requirements.search_box")
+    else:  # the required box grown on every side by its own extent (at least 5 cm)
+        grow = np.maximum(box[:, 1] - box[:, 0], 0.05)
+        sbox = np.column_stack([box[:, 0] - grow, box[:, 1] + grow])
+    if np.any(sbox[:, 1] <= sbox[:, 0]):
+        raise f.err("requirements.search_box", f"must have lo < hi on every axis (m); got {req['search_box']!r}")
+    fixed = {}
+    for k, v in rob.items():
+        fixed[k] = f.number(v, f"robot.{k}", what=_qrange_text(qs[k]))
+        if not _in_range(qs[k], fixed[k]):
+            raise f.err(f"robot.{k}", f"must be {_qrange_text(qs[k])}; got {v!r}")
+    variables = {}
+    for k, v in var.items():
+        what = f"[lower, upper] with lower < upper, each {_qrange_text(qs[k]).removeprefix('a ')}"
+        b = f.vector(v, f"variables.{k}", 2, what=what)
+        if not all(_in_range(qs[k], float(x)) for x in b):
+            raise f.err(f"variables.{k}", f"must be {what}; got {v!r}")
+        if not b[0] < b[1]:
+            raise f.err(f"variables.{k}", f"must have lower < upper; got {v!r}")
+        variables[k] = (float(b[0]), float(b[1]))
+    for q in quantities:
+        if q.name in variables and q.name in fixed:
+            raise f.err(q.name, "must be either a design variable ([variables]) or fixed ([robot]), not both")
+        if q.default is None and q.name not in variables and q.name not in fixed:
+            raise f.err(q.name, f"must be a design variable ([variables]) or fixed ([robot]) ({q.unit}: {q.doc})")
+    if not variables:
+        raise f.err("variables", f"is empty: nothing to optimise; {family} quantities: {', '.join(qs)}")
+    objective = f.string(opt.get("objective", "dexterity"), "optimiser.objective", FAMILY_OBJECTIVES)
+    ints = {"seed": f.integer(opt.get("seed", 0), "optimiser.seed", lo=0)}
+    for k, dflt in (("maxiter", 20), ("popsize", 10), ("workspace_resolution", 16)):
+        ints[k] = _count(f, opt.get(k, dflt), f"optimiser.{k}")
+    fobj, levels, fmaxiter, fpopsize = _front(f, front, ints, FAMILY_OBJECTIVES)
+    return DesignSpec(name=name, box=box, resolution=res, tilt_max=tilt, torsion_range=tr, payload_mass=pm,
+                      payload_com=pc, min_dexterity=mind, min_stiffness=0.0, force_max=math.inf,
+                      stroke_max=math.inf, fixed=fixed, variables=variables, objective=objective,
+                      front_objectives=fobj, front_levels=levels, front_maxiter=fmaxiter, front_popsize=fpopsize,
+                      source=source, family=family, quantities=tuple(qs), search_box=sbox, **ints)
+
+
+def _front(f, front, ints, objectives):
     fobj = front.get("objectives", ["volume", "dexterity"])
-    if (not isinstance(fobj, list) or len(fobj) != 2 or any(not isinstance(o, str) or o not in OBJECTIVES
+    if (not isinstance(fobj, list) or len(fobj) != 2 or any(not isinstance(o, str) or o not in objectives
                                                             for o in fobj) or fobj[0] == fobj[1]):
-        raise f.err("front.objectives", f"must be two different names of {', '.join(OBJECTIVES)} "
+        raise f.err("front.objectives", f"must be two different names of {', '.join(objectives)} "
                                         f"[maximised, floored]; got {fobj!r}")
     levels = _count(f, front.get("levels", 3), "front.levels")
     fmaxiter = _count(f, front.get("maxiter", ints["maxiter"]), "front.maxiter")
     fpopsize = _count(f, front.get("popsize", ints["popsize"]), "front.popsize")
-    return DesignSpec(name=name, box=box, resolution=res, tilt_max=tilt, torsion_range=tr,
-                      payload_mass=pm, payload_com=pc, min_dexterity=mind, min_stiffness=mink, force_max=fmax,
-                      stroke_max=smax, fixed=dict(rob), variables=variables, objective=objective,
-                      front_objectives=tuple(fobj), front_levels=levels, front_maxiter=fmaxiter,
-                      front_popsize=fpopsize, source=source, **ints)
+    return tuple(fobj), levels, fmaxiter, fpopsize
 
 
 def _count(f, v, key):
