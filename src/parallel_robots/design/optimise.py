@@ -78,7 +78,7 @@ from ..exceptions import GeometryError, InvalidInputError
 from .spec import DESIGN_QUANTITIES, OBJECTIVES, SG_FAMILY, DesignSpec, design_family
 
 __all__ = ["DesignEvaluation", "DesignRun", "DesignResult", "PoseChecks", "build_robot", "required_poses",
-           "pose_checks", "evaluate_design",
+           "pose_checks", "family_volume", "evaluate_design",
            "objective_value", "optimise_design", "pareto_front", "summary_table", "write_design_report"]
 
 

@@ -82,7 +82,7 @@ import numpy as np
 from ..exceptions import InvalidInputError
 
 __all__ = ["DesignSpec", "DESIGN_QUANTITIES", "OBJECTIVES", "FAMILY_OBJECTIVES", "SG_FAMILY", "design_family",
-           "spec_from_dict", "load_spec"]
+           "spec_from_dict", "spec_to_dict", "load_spec"]
 
 #: The quantities a design is made of (variables or fixed values).
 DESIGN_QUANTITIES = ("base_radius", "platform_radius", "base_half_angle_deg", "platform_half_angle_deg",
@@ -501,6 +501,45 @@ def _front(f, front, ints, objectives):
 def _count(f, v, key):
     lo, hi = LIMITS[key]
     return f.integer(v, key, lo=lo, hi=hi)
+
+
+def spec_to_dict(spec: DesignSpec) -> dict:
+    """The tables of a validated spec (the inverse of `spec_from_dict`, in the file's units: m, degrees).
+
+    Parameters
+    ----------
+    spec : DesignSpec
+
+    Returns
+    -------
+    dict
+        ``spec_from_dict(spec_to_dict(spec))`` is ``spec`` (up to the degree ↔ radian round-off);
+        infinite budgets and absent optional values are left out.
+
+    References
+    ----------
+    Taghirad §3.1, §4.8b.
+    """
+    req = {"box": spec.box.tolist(), "resolution": spec.resolution, "tilt_max_deg": math.degrees(spec.tilt_max),
+           "torsion_range_deg": [math.degrees(a) for a in spec.torsion_range], "payload_mass": spec.payload_mass,
+           "payload_com": [float(c) for c in spec.payload_com], "min_dexterity": spec.min_dexterity}
+    d = {"name": spec.name}
+    if spec.family != SG_FAMILY:
+        d["family"] = spec.family
+        req["search_box"] = spec.search_box.tolist()
+    else:
+        req["min_stiffness"] = spec.min_stiffness
+        bud = {k: v for k, v in (("force_max", spec.force_max), ("stroke_max", spec.stroke_max)) if math.isfinite(v)}
+        if bud:
+            d["budget"] = bud
+    d["requirements"] = req
+    d["robot"] = dict(spec.fixed)
+    d["variables"] = {k: list(v) for k, v in spec.variables.items()}
+    d["optimiser"] = {"seed": spec.seed, "maxiter": spec.maxiter, "popsize": spec.popsize,
+                      "workspace_resolution": spec.workspace_resolution, "objective": spec.objective}
+    d["front"] = {"objectives": list(spec.front_objectives), "levels": spec.front_levels,
+                  "maxiter": spec.front_maxiter, "popsize": spec.front_popsize}
+    return d
 
 
 def load_spec(path) -> DesignSpec:
