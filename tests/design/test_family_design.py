@@ -142,15 +142,22 @@ def test_cli_design_delta_writes_a_design_that_meets_the_spec(tmp_path):
     holding torque the spec asks for."""
     from parallel_robots.cli import main
 
+    text = DELTA_SPEC.read_text(encoding="utf-8")  # the example with a smaller budget (test time)
+    for old, new in (("maxiter = 6\npopsize = 6\nworkspace_resolution = 14", "maxiter = 3\npopsize = 4\n"
+                      "workspace_resolution = 8"), ("levels = 2\nmaxiter = 2", "levels = 1\nmaxiter = 1")):
+        assert old in text
+        text = text.replace(old, new)
+    small = tmp_path / "design_delta.toml"
+    small.write_text(text, encoding="utf-8")
     out = tmp_path / "d"
-    code = main(["design", str(DELTA_SPEC), "-o", str(out)])
+    code = main(["design", str(small), "-o", str(out)])
     assert code == 0
     for name in ("best.toml", "summary.json", "summary.txt", "pareto.png", "pareto-01.toml"):
         assert (out / name).is_file(), name
     summary = json.loads((out / "summary.json").read_text())
     robot = load_robot(out / "best.toml")
     assert isinstance(robot, DeltaRobot)
-    spec = load_spec(DELTA_SPEC)
+    spec = load_spec(small)
     vals = summary["best"]["values"]
     assert robot.arm_length == pytest.approx(vals["arm_length"], rel=1e-15)
     for k in spec.variable_names:

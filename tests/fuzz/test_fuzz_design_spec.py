@@ -6,7 +6,9 @@ name and names the key.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
+import math
 import re
 import tomllib
 from pathlib import Path
@@ -15,26 +17,40 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from parallel_robots.design import load_spec
+from parallel_robots.design import evaluate_design, load_spec
 from parallel_robots.design.optimise import required_poses
 from parallel_robots.exceptions import InvalidInputError
 
 from .mutations import check_message, mutate_bytes, mutate_doc, to_toml
 
 SPEC = Path(__file__).resolve().parents[2] / "examples" / "design" / "small_positioner.toml"
+#: The family design specs (issue 14): their `family`, [robot] and [variables] keys are the families' own.
+FAMILY_SPECS = [Path(__file__).resolve().parents[2] / "examples" / n for n in ("design_rus.toml", "design_delta.toml")]
 _case = itertools.count()
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(rnd=st.randoms(use_true_random=False), raw=st.booleans())
 def test_mutated_specs_load_or_fail_with_a_named_error(tmp_path_factory, rnd, raw):
+    _fuzz_one(SPEC, tmp_path_factory, rnd, raw)
+
+
+@pytest.mark.parametrize("spec", FAMILY_SPECS, ids=lambda p: p.stem)
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                 HealthCheck.function_scoped_fixture])
+@given(rnd=st.randoms(use_true_random=False), raw=st.booleans())
+def test_mutated_family_specs_load_or_fail_with_a_named_error(tmp_path_factory, spec, rnd, raw):
+    _fuzz_one(spec, tmp_path_factory, rnd, raw)
+
+
+def _fuzz_one(spec_path, tmp_path_factory, rnd, raw):
     raw = raw and rnd.random() < 0.4
     path = tmp_path_factory.mktemp("spec") / f"case{next(_case)}.toml"
     if raw:
-        data, what = mutate_bytes(SPEC.read_bytes(), rnd)
+        data, what = mutate_bytes(spec_path.read_bytes(), rnd)
         path.write_bytes(data)
     else:
-        doc, what = mutate_doc(tomllib.loads(SPEC.read_text(encoding="utf-8")), rnd)
+        doc, what = mutate_doc(tomllib.loads(spec_path.read_text(encoding="utf-8")), rnd)
         path.write_text(to_toml(doc), encoding="utf-8")
     try:
         spec = load_spec(path)
@@ -46,6 +62,10 @@ def test_mutated_specs_load_or_fail_with_a_named_error(tmp_path_factory, rnd, ra
         return
     p, R = required_poses(spec)  # the sizes it implies are bounded
     assert p.shape[0] <= 50**3 * 17
+    if spec.family != "stewart-gough":  # a family design that loads evaluates without an exception
+        small = dataclasses.replace(spec, resolution=2, workspace_resolution=4)
+        ev = evaluate_design(small, [0.5 * (lo + hi) for lo, hi in small.bounds])
+        assert math.isfinite(ev.objective) and ev.violation >= 0, f"{what}: {ev}"
 
 
 def _err(tmp_path, text, *fragments):
