@@ -10,8 +10,17 @@ import parallel_robots as pr
 from parallel_robots.control import load_scenario, run_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-ROBOTS = sorted(p for p in EXAMPLES.glob("*.toml") if not p.name.startswith("scenario"))
+ROBOTS = sorted(p for p in EXAMPLES.glob("*.toml") if not p.name.startswith(("scenario", "design_")))
 SCENARIOS = sorted(EXAMPLES.glob("scenario*.toml"))
+DESIGNS = sorted(EXAMPLES.glob("design_*.toml"))  # design specs of the families (issue 14)
+
+
+@pytest.mark.parametrize("path", DESIGNS, ids=lambda p: p.name)
+def test_design_spec_examples_load(path):
+    from parallel_robots.design import load_spec
+
+    spec = load_spec(path)
+    assert spec.family != "stewart-gough" and spec.variables
 
 
 @pytest.mark.parametrize("path", ROBOTS, ids=lambda p: p.name)
