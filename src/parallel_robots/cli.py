@@ -207,8 +207,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--chunk-size", type=int, default=None,
                    help="grid points per chunk (default 262144 locally, one chunk per worker thread with --scheduler, "
                         "the recorded size with --resume)")
-    p = sub.add_parser("design", help="optimise a hexapod design against a SPEC.toml (best designs, Pareto front)")
-    p.add_argument("spec", metavar="SPEC.toml", help="design specification (see examples/design/small_positioner.toml)")
+    p = sub.add_parser("design", help="optimise a robot design against a SPEC.toml (best designs, Pareto front); "
+                                      "family = \"6-RUS\" / \"Delta\" in the spec for those families")
+    p.add_argument("spec", metavar="SPEC.toml", help="design specification (see examples/design/small_positioner.toml, "
+                                                     "examples/design_rus.toml, examples/design_delta.toml)")
     p.add_argument("-o", "--output", metavar="OUTDIR", help="folder for the designs (default ./design-<name>[-N])")
     p.add_argument("--scheduler", metavar="ADDRESS", help="evaluate designs on this Dask scheduler (default: local)")
     p.add_argument("--overwrite", action="store_true", help="replace files in OUTDIR")
