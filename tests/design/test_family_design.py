@@ -225,3 +225,25 @@ def test_unbuildable_designs_are_graded():
     assert not any(e.built for e in evs)
     assert evs[0].violation > evs[1].violation > 10.0
     assert "unreachable" in evs[0].message
+
+
+def test_optimised_rus_design_meets_the_spec_by_direct_calls():
+    """The example servo rig with a tiny budget: the best design, rebuilt by `from_design`, reaches every
+    required pose (tilts and torsions included) within its limits, dexterity and servo torque (direct calls)."""
+    from parallel_robots.design import optimise_design
+
+    d = _doc(RUS_SPEC)
+    d["optimiser"].update(maxiter=3, popsize=3, workspace_resolution=6)
+    d["front"] = {"levels": 0}
+    spec = spec_from_dict(d, source="t")
+    best = optimise_design(spec).best
+    assert best.feasible, best.message
+    var = {k: best.values[k] for k in spec.variable_names}
+    model = RUSHexapod.from_design(var, spec.fixed)
+    p, R = required_poses(spec)
+    ok, dex, tau = _direct(model, p, (p, R), spec.payload_mass, np.asarray(spec.payload_com), R)
+    assert ok.all()
+    assert dex.min() >= spec.min_dexterity
+    assert np.max(np.abs(tau)) <= 3.0
+    assert best.effort_ratio == pytest.approx(np.max(np.abs(tau)) / 3.0, rel=1e-9)
+    assert best.volume > 0
