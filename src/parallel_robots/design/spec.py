@@ -1,4 +1,4 @@
-"""Design specification (SPEC.toml) of a symmetric 6-6 hexapod (Taghirad §3.1, §4.8b).
+"""Design specification (SPEC.toml) of a symmetric 6-6 hexapod or another family (Taghirad §3.1, §4.8b).
 
 A spec states what the robot must do and what may be chosen:
 
@@ -64,6 +64,15 @@ The seven design quantities are ``base_radius``, ``platform_radius``,
 ``base_half_angle_deg``, ``platform_half_angle_deg`` (joint separation: half the
 angular spread of each joint pair), ``home_height``, ``l_min`` and ``stroke``
 (l_max = l_min + stroke); each is either a variable with bounds or fixed in [robot].
+
+**Other families.**  A top-level ``family = "6-RUS"`` or ``"Delta"`` (a registered family,
+`mechanism.registry.FAMILIES`, whose model class has the ``design_quantities()`` and
+``from_design(values, fixed)`` hooks; ``"3-RUS"`` is accepted for ``"spherical-3-RUS"``) makes
+``[robot]`` and ``[variables]`` that family's quantities (`design_family`; docs/design.md).  Such a
+spec has no ``[budget]`` (the actuator limits are quantities, e.g. ``torque_max``) and no
+``min_stiffness``; its objectives are ``"dexterity"`` and ``"volume"`` (`FAMILY_OBJECTIVES`); an R3
+family (the Delta) takes no tilt or torsion; ``requirements.search_box`` ([[lo, hi]] × 3, m) bounds
+the grid of its volume (default: the box grown on every side by its extent, at least 5 cm).
 
 References
 ----------
