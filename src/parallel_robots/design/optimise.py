@@ -16,6 +16,12 @@ Each candidate design x (the spec's variables) is evaluated by `evaluate_design`
 The three *objectives*, all maximised, are the worst dexterity (``"dexterity"``), the
 volume (``"volume"``) and the worst eigen-stiffness (``"stiffness"``).
 
+**Other families** (``spec.family``, e.g. the 6-RUS or the Delta): step 1 is the model's
+``from_design`` hook, steps 2-4 run on the mechanism protocol (`pose_checks`: IK and its
+limits, J = J_q⁻¹ J_x scaled, holding efforts τ = J_qᵀ J_x⁻ᵀ (G − W) within the effort limits)
+and the volume counts feasible cells of ``spec.search_box`` (`family_volume`); there is no
+stiffness objective.  Everything below (violation, runs, front, executors) is shared.
+
 Constraints are handled explicitly, not by a tuned penalty (Deb's feasibility rules
 expressed as one number): the *violation* v ≥ 0 sums normalised shortfalls — the
 fraction of required poses that are infeasible, (min_dexterity − worst)/min_dexterity,
