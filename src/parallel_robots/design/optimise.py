@@ -542,6 +542,18 @@ def family_volume(spec: DesignSpec, model) -> float:
     The box is cut into ``spec.workspace_resolution``³ equal cells; the volume is the number of
     cell centres where `pose_checks` (with the spec's payload) is feasible times the cell volume.
 
+    Parameters
+    ----------
+    spec : DesignSpec
+        Of a family other than the Stewart–Gough (``search_box``, ``workspace_resolution``,
+        payload).
+    model : a registered model or Mechanism
+
+    Returns
+    -------
+    float
+        m³.
+
     References
     ----------
     Taghirad §3.1 (constant-orientation workspace).

@@ -353,6 +353,10 @@ def design_family(name, f=None):
     InvalidInputError
         Not a string, not a registered family, or a family whose model declares no
         ``design_quantities`` / ``from_design`` (the allowed names are listed).
+
+    References
+    ----------
+    Taghirad §3.1 (the architectures); the family registry of `mechanism.registry`.
     """
     import importlib
 
