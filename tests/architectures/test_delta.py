@@ -746,7 +746,14 @@ def test_mechanism_adapter_uses_the_same_kernels(robot):
         M, h = mech.dynamics_at(p, np.eye(3), V)
         M_r, h_r = robot.dynamics_terms(p, V)
         assert np.array_equal(M, M_r) and np.array_equal(h, h_r)
+    # the family's simulate is the protocol's one integrator; on R³ RKMK4 is RK4, so its global error
+    # falls as dt⁴ (an independent check of the order: halving dt cuts the gap to a fine run ~16×)
     low_g = delta_robot(gravity=(0.0, 0.0, -1.0))
-    gen = mm.simulate(mm.as_mechanism(low_g), 0.2, dt=1e-3, V0=np.array([0.2, -0.1, 0.3]))
-    own = low_g.simulate(0.2, dt=1e-3, V0=(0.2, -0.1, 0.3))
-    np.testing.assert_allclose(gen.p, own.pose, rtol=0, atol=1e-13)  # RKMK4 on R³ × SO(3) = RK4 on R³
+    V0 = (0.2, -0.1, 0.3)
+    own = low_g.simulate(0.2, dt=1e-3, V0=V0)
+    gen = mm.simulate(mm.as_mechanism(low_g), 0.2, dt=1e-3, V0=np.array(V0))
+    assert np.array_equal(gen.p, own.pose)
+    fine = low_g.simulate(0.2, dt=1.25e-3, V0=V0).pose[-1]
+    e1 = np.linalg.norm(low_g.simulate(0.2, dt=2e-2, V0=V0).pose[-1] - fine)
+    e2 = np.linalg.norm(low_g.simulate(0.2, dt=1e-2, V0=V0).pose[-1] - fine)
+    assert 10 < e1 / e2 < 22, (e1, e2)

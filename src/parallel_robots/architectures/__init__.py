@@ -477,7 +477,10 @@ def energy(model, pose, V):
 
 
 def simulate(model, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None) -> ArchSimulation:
-    """Forward dynamics by classical RK4 (quaternion orientation for the hexapod).
+    """Forward dynamics by the protocol's one integrator, RKMK4 on R³ × SO(3) (errata 5.28).
+
+    Every family runs `mechanism.motion.simulate` (the integrator of the closed loops too),
+    without joint-range stops.
 
     Parameters
     ----------
@@ -560,6 +563,11 @@ def constant_orientation_workspace(model, orientation=None, *, resolution=None, 
     checked explicitly).
     """
     m = _m(model)
+    if isinstance(m, SphericalRUS):
+        from ..exceptions import InvalidInputError
+
+        raise InvalidInputError("constant_orientation_workspace is not available for a spherical robot (it has no "
+                                "translations); its workspace is the set of orientations: SphericalRUS.workspace()")
     if isinstance(m, PlanarRPR):
         return m.workspace(orientation, resolution=100 if resolution is None else resolution, bounds=bounds,
                            singularity_margin=singularity_margin)

@@ -59,7 +59,16 @@ from .base import (
     stiffness_from_jacobians,
     wrench_from_efforts,
 )
-from .rus import ArchSimulation, DesignQuantity, SpatialWorkspace, _check_iter, _fk_fail, _ro, _seq, merge_design_values
+from .rus import (
+    ArchSimulation,
+    DesignQuantity,
+    SpatialWorkspace,
+    _check_iter,
+    _fk_fail,
+    _ro,
+    merge_design_values,
+    simulate_on_protocol,
+)
 
 __all__ = ["DeltaInertia", "DeltaRobot", "delta_robot", "delta_from_dict", "delta_to_dict", "delta_to_toml",
            "delta_to_mjcf", "delta_mjcf_layout"]
@@ -1024,7 +1033,7 @@ class DeltaRobot:
         return T.reshape(batch), U.reshape(batch)
 
     def simulate(self, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None) -> ArchSimulation:
-        """Forward dynamics M v̇ = J_xᵀ J_q⁻ᵀ τ + F − h by RK4 on [p, v] (§5; R³ is flat).
+        """Forward dynamics M v̇ = J_xᵀ J_q⁻ᵀ τ + F − h by the protocol's RKMK4 (§5; on R³ it is classical RK4).
 
         Parameters
         ----------
@@ -1049,22 +1058,7 @@ class DeltaRobot:
         ----------
         Taghirad §5.3-5.4 (task-space dynamics); errata C-10 (F_ext on the platform).
         """
-        self._need_inertia()
-        duration = as_positive_scalar(duration, "duration")
-        dt = as_positive_scalar(dt, "dt")
-        n_steps = int(round(duration / dt))
-        if n_steps < 1:
-            raise InvalidInputError(f"duration ({duration:g} s) must be at least one step dt ({dt:g} s)")
-        p0 = self.home_pose if pose0 is None else _bounded(pose0, "pose0", 3, kind="pose")
-        V = np.zeros(3) if V0 is None else _bounded(V0, "V0", 3, kind="twist")
-        if p0.shape != (3,) or V.shape != (3,):
-            raise InvalidInputError("pose0 and V0 must have shape (3,)")
-        y0 = np.concatenate([p0, V])
-        Y = np.full((n_steps + 1, 6), np.nan)
-        done = DK.delta_simulate_rk4(self._desc, _c(y0), _c(_seq(tau, n_steps, 3, "tau")),
-                                     _c(_seq(F, n_steps, 3, "F")), float(dt), Y)
-        Y = Y[: done + 1]
-        return ArchSimulation(np.arange(done + 1) * dt, Y[:, :3], Y[:, 3:], bool(done == n_steps))
+        return simulate_on_protocol(self, duration, dt, pose0, V0, tau, F)
 
 
 

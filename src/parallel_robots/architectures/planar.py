@@ -44,7 +44,7 @@ from .base import (
     stiffness_from_jacobians,
     wrench_from_efforts,
 )
-from .rus import ArchSimulation, _arr, _check_iter, _fk_fail, _ro, _seq
+from .rus import ArchSimulation, _arr, _check_iter, _fk_fail, _ro, simulate_on_protocol
 
 __all__ = ["PlanarRPR", "PlanarRPRInertia", "PlanarWorkspace", "planar_3rpr"]
 
@@ -450,22 +450,8 @@ class PlanarRPR:
         return T, U
 
     def simulate(self, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None) -> ArchSimulation:
-        """Forward dynamics by RK4 (see `architectures.simulate`)."""
-        self._need_inertia()
-        duration = as_positive_scalar(duration, "duration")
-        dt = as_positive_scalar(dt, "dt")
-        n_steps = int(round(duration / dt))
-        if n_steps < 1:
-            raise InvalidInputError(f"duration ({duration:g} s) must be at least one step dt ({dt:g} s)")
-        X0 = self.home_pose if pose0 is None else _bounded(pose0, "pose0", 3, kind="pose")
-        V = np.zeros(3) if V0 is None else _bounded(V0, "V0", 3, kind="twist")
-        y0 = np.concatenate([X0, V])
-        Y = np.full((n_steps + 1, 6), np.nan)
-        done = K.rpr_simulate_rk4(np.ascontiguousarray(self.base_points), np.ascontiguousarray(self.platform_points),
-                                  self._dyn_par, np.ascontiguousarray(self.gravity), y0, _seq(tau, n_steps, 3, "tau"),
-                                  _seq(F, n_steps, 3, "F"), dt, Y)
-        Y = Y[: done + 1]
-        return ArchSimulation(np.arange(done + 1) * dt, Y[:, :3], Y[:, 3:], bool(done == n_steps))
+        """Forward dynamics by the protocol's RKMK4 on SE(2) ⊂ R³ × SO(3) (see `architectures.simulate`)."""
+        return simulate_on_protocol(self, duration, dt, pose0, V0, tau, F)
 
 
 def _check_rho(q):

@@ -562,9 +562,8 @@ class _RUSRobot:
         return T, U.reshape(batch)
 
     def simulate(self, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None) -> ArchSimulation:
-        """Forward dynamics by RK4 (see `architectures.simulate`)."""
-        self._need_inertia()
-        return _simulate_rus(self, duration, dt, pose0, V0, tau, F)
+        """Forward dynamics by the protocol's RKMK4 (see `architectures.simulate`)."""
+        return simulate_on_protocol(self, duration, dt, pose0, V0, tau, F)
 
     def classify_singularity(self, pose, *, tol=None):
         """§4.5 classification at a pose (see `architectures.classify_singularity`)."""
@@ -950,49 +949,18 @@ def _dyn_par(ine: RUSInertia, n):
     return np.ascontiguousarray(par)
 
 
-def _simulate_rus(model, duration, dt, pose0, V0, tau, F):
-    duration = as_positive_scalar(duration, "duration")
-    dt = as_positive_scalar(dt, "dt")
-    n_steps = int(round(duration / dt))
-    if n_steps < 1:
-        raise InvalidInputError(f"duration ({duration:g} s) must be at least one step dt ({dt:g} s)")
-    _, P0, R0 = model._flat(model.home_pose if pose0 is None else pose0, "pose0")
-    if P0.shape[0] != 1:
-        raise InvalidInputError("pose0 must be a single pose")
-    nv = 3 if model.spherical else 6
-    V = np.zeros(nv) if V0 is None else _bounded(V0, "V0", nv, kind="twist")
-    if V.shape != (nv,):
-        raise InvalidInputError(f"V0 must have shape ({nv},)")
-    tau_seq = _seq(tau, n_steps, model.limbs.n, "tau")
-    F_seq = _seq(F, n_steps, nv, "F")
-    if model.spherical:
-        V = np.concatenate([np.zeros(3), V])
-        F_seq = np.ascontiguousarray(np.concatenate([np.zeros((n_steps, 3)), F_seq], axis=1))
-    from ..spatial import quaternion
+def simulate_on_protocol(model, duration, dt, pose0, V0, tau, F) -> ArchSimulation:
+    """Forward dynamics of any architecture by the protocol's one integrator (RKMK4 on R³ × SO(3)).
 
-    q0 = quaternion.quat_from_matrix(R0[0], scalar_first=True)
-    y0 = np.concatenate([P0[0], q0, V])
-    Y = np.full((n_steps + 1, 13), np.nan)
-    a, u, e, w, r, rho, b = model.limbs.kernel_args()
-    done = K.rus_simulate_rk4(a, u, e, w, r, rho, b, np.ascontiguousarray(model.limbs.branch), model._dyn_par,
-                              np.ascontiguousarray(model.gravity), y0, tau_seq, F_seq, dt, bool(model.spherical), Y)
-    Y = Y[: done + 1]
-    Rs = quaternion.matrix_from_quat(Y[:, 3:7], scalar_first=True)
-    t = np.arange(done + 1) * dt
-    if model.spherical:
-        return ArchSimulation(t, Rs, Y[:, 10:], bool(done == n_steps))
-    return ArchSimulation(t, (Y[:, :3], Rs), Y[:, 7:], bool(done == n_steps))
+    `mechanism.motion.simulate` without joint-range stops: the run ends early only when a
+    limb cannot close, M is singular or the state is not finite (``completed`` False).
+    Shapes and units are those of `architectures.simulate`.
+    """
+    from ..mechanism.motion import simulate
 
-
-def _seq(x, n_steps, n, name):
-    if x is None:
-        return np.zeros((n_steps, n))
-    arr = as_matrices(x, name, (n,))
-    if arr.ndim == 1:
-        return np.ascontiguousarray(np.broadcast_to(arr, (n_steps, n)))
-    if arr.shape != (n_steps, n):
-        raise InvalidInputError(f"{name} must have shape ({n},) or ({n_steps}, {n}) (one row per step)")
-    return np.ascontiguousarray(arr)
+    model._need_inertia()
+    sim = simulate(model, duration, dt=dt, pose0=pose0, V0=V0, tau=tau, F=F, check_limits=False)
+    return ArchSimulation(sim.t, sim.pose, sim.V, bool(sim.completed))
 
 
 @dataclass(frozen=True, eq=False)
