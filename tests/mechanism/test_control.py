@@ -180,7 +180,7 @@ def test_a_new_law_is_one_function_and_one_registry_entry():
     TaskPDGA = namedtuple("TaskPDGA", ["Kp", "Kd"])
 
     @njit(cache=False)
-    def task_pd_gravity_accel(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out):
+    def task_pd_gravity_accel(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, z, tau_out):
         m = e.shape[0]
         M = np.empty((m, m))
         G = np.empty(m)

@@ -70,8 +70,8 @@ def _fwd_dyn(f):
 
 
 def _fwd_law(f):
-    def call(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out):
-        return f(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out)
+    def call(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, z, tau_out):
+        return f(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, z, tau_out)
 
     return call
 
@@ -129,7 +129,8 @@ def register_law(gains_class, law) -> None:
     gains_class : type
         A `collections.namedtuple` class used by this law only (its fields are the law's gains).
     law : numba dispatcher with the signature
-        ``law(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out) -> float`` (see `mechanism.laws`).
+        ``law(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, z, tau_out) -> float`` (see `mechanism.laws`;
+        ``z`` is the law's state vector, updated in place, empty for a stateless law).
     """
     if not (isinstance(gains_class, type) and issubclass(gains_class, tuple) and hasattr(gains_class, "_fields")):
         raise TypeError("gains_class must be a namedtuple class")
@@ -138,13 +139,13 @@ def register_law(gains_class, law) -> None:
     _LAWS[gains_class] = _fwd_law(law)
 
 
-def mech_law(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out):  # pragma: no cover - resolved by numba
+def mech_law(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, z, tau_out):  # pragma: no cover - resolved by numba
     """Compiled: the control law selected by the type of ``gains``."""
     raise TypeError("mech_law is only callable from compiled code")
 
 
 @overload(mech_law)
-def _ov_law(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out):
+def _ov_law(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, z, tau_out):
     if isinstance(gains, types.BaseNamedTuple) and gains.instance_class in _LAWS:
         return _LAWS[gains.instance_class]
     return None

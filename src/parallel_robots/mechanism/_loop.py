@@ -41,8 +41,9 @@ LoopConfig = namedtuple("LoopConfig", ["idx", "dt", "substeps", "delay", "satura
 #: F (K, m) external wrench on the platform; noise_p (K, 3) m, noise_th (K, 3) rad, noise_v (K, m).
 Reference = namedtuple("Reference", ["P", "R", "V", "A", "F", "noise_p", "noise_th", "noise_v"])
 #: P (K+1, 3), R (K+1, 3, 3), V (K+1, m), q (K+1, n) true plant state; tau (K, n) applied;
-#: e (K, m) true error Sᵀ[p_d − p; log(R_d Rᵀ)]; piv (K,) pivot ratio of the J used by the law.
-LoopOutput = namedtuple("LoopOutput", ["P", "R", "V", "q", "tau", "e", "piv"])
+#: e (K, m) true error Sᵀ[p_d − p; log(R_d Rᵀ)]; piv (K,) pivot ratio of the J used by the law;
+#: Z (K, nz) the law's state after each sample (nz = 0 for a stateless law).
+LoopOutput = namedtuple("LoopOutput", ["P", "R", "V", "q", "tau", "e", "piv", "Z"])
 
 
 @njit(cache=True)
@@ -281,13 +282,15 @@ def simulate_kernel(desc, cfg, p0, R0, V0, tau_seq, F_seq, P_out, R_out, V_out, 
 
 
 @njit(cache=True)
-def closed_loop_kernel(plant, model, gains, cfg, ref, p0, R0, V0, out):
+def closed_loop_kernel(plant, model, gains, cfg, ref, p0, R0, V0, z, out):
     """Sampled-data closed loop (ZOH at ``cfg.substeps·cfg.dt``; plant by `rkmk4_step`).
 
     Per control sample k: (1) the pose and twist are sampled (with the noise of ``ref``);
     (2) the law of ``gains`` computes τ_k from them and the desired motion at t_k, using the
-    controller's ``model``; (3) τ is saturated to [τ_min, τ_max]; (4) the plant integrates
-    ``substeps`` steps with τ_k held (τ_{k−1} with ``cfg.delay``).  Returns (status, samples done).
+    controller's ``model``, and advances its state ``z`` (nz,) in place (recorded in ``out.Z[k]``);
+    (3) τ is saturated to [τ_min, τ_max]; (4) the plant integrates ``substeps`` steps with τ_k
+    held (τ_{k−1} with ``cfg.delay``).  Returns (status, samples done); ``z`` ends as the state
+    after the last sample done.
     """
     K = ref.P.shape[0]
     n = out.q.shape[1]
@@ -334,8 +337,10 @@ def closed_loop_kernel(plant, model, gains, cfg, ref, p0, R0, V0, out):
         pose_error(idx, pm, Rm, ref.P[k], ref.R[k], e)
         for i in range(m):
             ed[i] = ref.V[k, i] - Vm[i]
-        piv = mech_law(gains, model, pm, Rm, Vm, ref.P[k], ref.R[k], ref.V[k], ref.A[k], e, ed, tau)
+        piv = mech_law(gains, model, pm, Rm, Vm, ref.P[k], ref.R[k], ref.V[k], ref.A[k], e, ed, z, tau)
         out.piv[k] = piv
+        for i in range(z.shape[0]):
+            out.Z[k, i] = z[i]
         if cfg.saturate:
             for i in range(n):
                 tau[i] = min(cfg.tau_max[i], max(cfg.tau_min[i], tau[i]))

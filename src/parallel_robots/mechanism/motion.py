@@ -23,7 +23,7 @@ from .._validation import as_positive_scalar
 from ..dynamics.simulate import SimulationStatus
 from ..exceptions import InvalidInputError
 from . import _loop
-from .laws import LAWS
+from .laws import LAWS, prepare
 from .registry import as_mechanism
 
 __all__ = ["MotionReference", "MotionCheck", "ClosedLoopResult", "ForwardSimulation", "periodic_motion",
@@ -486,6 +486,9 @@ class ClosedLoopResult:
         ``max_orientation`` (rad) norms, ``peak_effort`` (N or N·m), ``peak_effort_ratio``
         (of the limits), ``time_in_saturation`` (s).
     controller : str
+    law_state : ndarray (K, nz)
+        The law's state after each sample (`mechanism.laws`): for ``task_adaptive`` columns 0-1
+        are the estimates [θ̂_M, θ̂_G]; nz = 0 for the stateless laws.
     """
 
     t: np.ndarray
@@ -501,31 +504,15 @@ class ClosedLoopResult:
     metrics: dict
     controller: str
     pose_space: object
+    law_state: np.ndarray = None
 
     @property
     def pose(self):
         return self.pose_space.from_embedded(self.p, self.R)
 
 
-def _gain_matrix(x, name, size):
-    a = np.asarray(x, dtype=float)
-    if a.ndim == 0:
-        a = np.full(size, float(a))
-    if a.shape == (size,):
-        a = np.diag(a)
-    if a.shape != (size, size):
-        raise InvalidInputError(f"{name} must be a number, {size} numbers or a {size}×{size} matrix; "
-                                f"got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise InvalidInputError(f"{name} must be finite")
-    sym = 0.5 * (a + a.T)
-    if np.linalg.eigvalsh(sym).min() < 0:
-        raise InvalidInputError(f"{name} must be positive semi-definite (gains ≥ 0)")
-    return np.ascontiguousarray(a)
-
-
-def run_closed_loop(mech, reference: MotionReference, *, controller="task_idc", Kp=None, Kd=None, model=None,
-                    dt=None, delay=False, saturate=True, noise=None, F=None, check_limits=True, pose0=None,
+def run_closed_loop(mech, reference: MotionReference, *, controller="task_idc", Kp=None, Kd=None, options=None,
+                    model=None, dt=None, delay=False, saturate=True, noise=None, F=None, check_limits=True, pose0=None,
                     V0=None, seed=0):
     """Simulate a registered control law on any family in a compiled closed loop (Taghirad §6.3-6.5).
 
@@ -542,6 +529,9 @@ def run_closed_loop(mech, reference: MotionReference, *, controller="task_idc", 
         IDC (K_p = 400 s⁻², K_d = 40 s⁻¹); for the PD laws the IDC gains scaled by the home
         mass matrix (task space) or by J⁻ᵀ M J⁻¹ (joint space), so every family gets a
         comparable bandwidth.
+    options : dict, optional
+        The law's own options (`mechanism.laws.prepare`): ``task_robust`` ``alpha``, ``phi``,
+        ``boundary``, ``Q``; ``task_adaptive`` ``gamma``, ``bounds``, ``theta0``, ``Q``.
     model : same family as ``mech``, optional
         The controller's model (default: the plant).
     dt : float, optional
@@ -573,7 +563,6 @@ def run_closed_loop(mech, reference: MotionReference, *, controller="task_idc", 
         raise InvalidInputError(f"reference must be a MotionReference; got {type(reference).__name__}")
     if not mech.has_dynamics:
         raise InvalidInputError(f"the plant '{getattr(mech.model, 'name', '')}' has no inertia data")
-    spec = LAWS[controller]
     K = reference.t.size
     if K < 2:
         raise InvalidInputError("reference needs at least 2 samples")
@@ -583,22 +572,7 @@ def run_closed_loop(mech, reference: MotionReference, *, controller="task_idc", 
     if sub < 1 or abs(sub * dt - period) > 1e-9 * period:
         raise InvalidInputError(f"the control period ({period:g} s) must be an integer multiple of dt ({dt:g} s)")
     n, m = mech.n_actuators, mech.m
-    size = m if spec.space == "task" else n
-    p_h, R_h = mech.home_embedded
-    if Kp is None or Kd is None:
-        wn = 20.0
-        if spec.idc_like:
-            kp0, kd0 = wn * wn * np.eye(size), 2 * wn * np.eye(size)
-        else:
-            M, _ = ctl.dynamics_at(p_h, R_h, np.zeros(m))
-            if spec.space == "joint":
-                Jx, Jq = ctl.jacobians_at(p_h, R_h)
-                Jinv = np.linalg.solve(Jx, Jq)  # J⁻¹ = J_x⁻¹ J_q
-                M = Jinv.T @ M @ Jinv
-            kp0, kd0 = wn * wn * M, 2 * wn * M
-        Kp = kp0 if Kp is None else Kp
-        Kd = kd0 if Kd is None else Kd
-    gains = spec.gains(_gain_matrix(Kp, "Kp", size), _gain_matrix(Kd, "Kd", size))
+    gains, z = prepare(ctl, controller, Kp=Kp, Kd=Kd, options=options, period=period)
     noise = dict(noise or {})
     unknown = set(noise) - {"position", "orientation", "twist"}
     if unknown:
@@ -620,9 +594,9 @@ def run_closed_loop(mech, reference: MotionReference, *, controller="task_idc", 
                                                                                                    reference.R[0]), V0)
     out = _loop.LoopOutput(np.full((K + 1, 3), np.nan), np.full((K + 1, 3, 3), np.nan), np.full((K + 1, m), np.nan),
                            np.full((K + 1, n), np.nan), np.full((K, n), np.nan), np.full((K, m), np.nan),
-                           np.zeros(K))
+                           np.zeros(K), np.full((K, z.size), np.nan))
     cfg = _config(mech, dt, sub, delay, saturate, check_limits)
-    st, done = _loop.closed_loop_kernel(mech._desc, ctl._desc, gains, cfg, ref, p0, R0, V0, out)
+    st, done = _loop.closed_loop_kernel(mech._desc, ctl._desc, gains, cfg, ref, p0, R0, V0, z, out)
     status = _STATUS[int(st)]
     k = int(done)
     res_t = reference.t[:k]
@@ -633,7 +607,7 @@ def run_closed_loop(mech, reference: MotionReference, *, controller="task_idc", 
         status = SimulationStatus.SINGULARITY
     return ClosedLoopResult(res_t, out.P[:k], out.R[:k], out.V[:k], out.q[:k], tau, err, reference, status,
                             status_message(status, mech) + ("" if k == K else f" at t = {k * period:.3f} s"),
-                            metrics, controller, mech.pose_space)
+                            metrics, controller, mech.pose_space, out.Z[:k])
 
 
 def _metrics(mech, err, tau, period):
