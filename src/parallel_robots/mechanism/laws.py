@@ -264,7 +264,7 @@ def _pair(options, key, default, what, *, positive):
 
 
 def _adaptive_setup(mech, Kp, Kd, options, period):
-    gamma = _pair(options, "gamma", (200.0, 200.0), "a number or 2 finite adaptation gains ≥ 0 ([θ_M, θ_G])",
+    gamma = _pair(options, "gamma", (1000.0, 1000.0), "a number or 2 finite adaptation gains ≥ 0 ([θ_M, θ_G])",
                   positive=False)
     if "bounds" in options:
         b = options["bounds"]
@@ -309,7 +309,7 @@ def prepare(mech, controller, *, Kp=None, Kd=None, options=None, period=1e-3):
     options : dict, optional
         The law's options (`LawSpec.options`): ``task_robust``: ``alpha`` [0, 1) (default 0.3),
         ``phi`` ≥ 0 (1.0 m/s²), ``boundary`` ϵ > 0 (1e-3), ``Q`` (2m, 2m) (blkdiag(10³I, I));
-        ``task_adaptive``: ``gamma`` Γ⁻¹ ≥ 0 (2,) (200, 200), ``bounds`` (lo, hi) ((0.2, 0.2),
+        ``task_adaptive``: ``gamma`` Γ⁻¹ ≥ 0 (2,) (1000, 1000), ``bounds`` (lo, hi) ((0.2, 0.2),
         (5, 5)), ``theta0`` (1, 1), ``Q``.
     period : float
         Control period, s (the adaptive law integrates its estimates over it).
