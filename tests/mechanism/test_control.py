@@ -33,16 +33,18 @@ def sg():
     return mm.as_mechanism(pr.default_hexapod())
 
 
-@pytest.mark.parametrize("controller", ["task_idc", "joint_pd_ff"])
-def test_generic_loop_equals_the_stewart_gough_loop(sg, controller):
-    """The protocol's loop on the Stewart-Gough family reproduces `control.run_motion_control` (1e-10)."""
+@pytest.mark.parametrize("controller,law", [("task_idc", "task_idc"), ("joint_pd_ff", "joint_pd_ff"),
+                                            ("task_robust_idc", "task_robust")])
+def test_generic_loop_equals_the_stewart_gough_loop(sg, controller, law):
+    """The protocol's loop on the Stewart-Gough family reproduces `control.run_motion_control` (1e-10);
+    the robust IDC with the same defaults (α = 0.3, φ = 1, ϵ = 1e-3, Q = blkdiag(10³I, I)) too."""
     ref, chk = mm.periodic_motion(sg, duration=2.0)
     assert chk.ok
     traj = Trajectory(ref.t, ref.p, ref.R, ref.V, ref.A)
     size = 6
-    Kp, Kd = (400.0, 40.0) if controller == "task_idc" else (2e5, 6e3)
+    Kp, Kd = (2e5, 6e3) if controller == "joint_pd_ff" else (400.0, 40.0)
     old = control.run_motion_control(sg.model, traj, controller=controller, Kp=Kp, Kd=Kd)
-    new = mm.run_closed_loop(sg, ref, controller=controller, Kp=Kp * np.eye(size), Kd=Kd * np.eye(size))
+    new = mm.run_closed_loop(sg, ref, controller=law, Kp=Kp * np.eye(size), Kd=Kd * np.eye(size))
     assert old.status == new.status == SimulationStatus.COMPLETED
     np.testing.assert_allclose(new.p, old.p, rtol=0, atol=1e-10)
     np.testing.assert_allclose(new.R, old.R, rtol=0, atol=1e-10)
