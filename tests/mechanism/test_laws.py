@@ -163,6 +163,7 @@ def test_one_law_called_once_from_python_equals_the_loop(rpr, rpr_motion):
     ("task_adaptive", dict(options=dict(gamma=-1.0)), r"options\['gamma'\] must be a number or 2 finite"),
     ("task_adaptive", dict(options=dict(gamma=[1.0, np.nan])), r"options\['gamma'\]"),
     ("task_adaptive", dict(options=dict(bounds=(2.0, 1.0))), r"options\['bounds'\] must be \(lo, hi\)"),
+    ("task_adaptive", dict(options=dict(bounds=([1.0, 2.0], 3.0))), r"options\['bounds'\] must be"),
     ("task_adaptive", dict(options=dict(theta0=9.0)), r"options\['theta0'\] .* must lie in the bounds"),
     ("task_adaptive", dict(options=dict(rho=1.0)), r"options\['rho'\] is not an option of task_adaptive"),
     ("task_adaptive", dict(Kp=-400.0), r"Kp must be positive semi-definite"),

@@ -8,7 +8,7 @@
 * `simulate_kernel`: forward dynamics under a sampled τ (zero-order hold).
 * `closed_loop_kernel`: sampled-data control with zero-order hold at ``substeps·dt`` and a
   plant integrated by `rkmk4_step` at ``dt``; the law is chosen by the type of its gains
-  (`mechanism._compiled.mech_law`).
+  (`mechanism._compiled.mech_law`) and carries its own state vector ``z`` from sample to sample.
 
 Arguments are grouped in named tuples (`LoopConfig`, `Reference`, `LoopOutput`).
 """

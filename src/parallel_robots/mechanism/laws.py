@@ -231,11 +231,20 @@ def _number(options, key, default, *, lo, lo_open=False, hi=None, what):
     return v
 
 
+def _float_array(x):
+    """x as a float array, or None if it is not numeric (strings, ragged lists, objects)."""
+    try:
+        a = np.asarray(x)
+    except (TypeError, ValueError):
+        return None
+    return a.astype(float) if a.dtype.kind in "fiu" else None
+
+
 def _lyapunov_option(options, Kp, Kd):
     m = Kp.shape[0]
     Q = options.get("Q")
     if Q is not None:
-        Q = np.asarray(Q, dtype=float) if np.asarray(Q).dtype.kind in "fiu" else None
+        Q = _float_array(Q)
         if Q is None or Q.shape != (2 * m, 2 * m) or not np.all(np.isfinite(Q)) or \
                 np.linalg.eigvalsh(0.5 * (Q + Q.T)).min() <= 0:
             raise InvalidInputError(f"options['Q'] must be a finite positive-definite {2 * m}×{2 * m} matrix")
@@ -255,7 +264,7 @@ def _pair(options, key, default, what, *, positive):
     if key not in options:
         return np.array(default, dtype=float)
     x = options[key]
-    a = np.asarray(x, dtype=float) if np.asarray(x).dtype.kind in "fiu" else None
+    a = _float_array(x)
     if a is not None and a.ndim == 0:
         a = np.full(2, float(a))
     if a is None or a.shape != (2,) or not np.all(np.isfinite(a)) or np.any(a <= 0 if positive else a < 0):
@@ -268,7 +277,7 @@ def _adaptive_setup(mech, Kp, Kd, options, period):
                   positive=False)
     if "bounds" in options:
         b = options["bounds"]
-        a = np.asarray(b, dtype=float) if np.asarray(b).dtype.kind in "fiu" else None
+        a = _float_array(b)
         if a is not None and a.shape == (2,):
             a = np.repeat(a[:, None], 2, axis=1)
         if a is None or a.shape != (2, 2) or not np.all(np.isfinite(a)) or np.any(a[0] <= 0) or np.any(a[0] > a[1]):
