@@ -43,6 +43,8 @@ EXIT_STATUS = (
     (EXIT_FAILURE, "`simulate`, `report`", "the simulation stopped early (the outputs are still written and say why)"),
     (EXIT_FAILURE, "`compare`", "no controller completed the run"),
     (EXIT_FAILURE, "`design`", "no evaluated design meets the spec (the outputs are still written)"),
+    (EXIT_FAILURE, "`workspace`", "no pose of the grid is feasible: the workspace is empty (the outputs are still "
+                                  "written)"),
     (EXIT_USAGE, "every command", "bad input: an option, an input file, or an output file or folder that cannot be "
                                   "used or is locked by another run; found before any computation, nothing written"),
     (EXIT_ABORTED, "`simulate`, `workspace`, `design`, `forces`, `report`, `export`",
@@ -161,6 +163,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="replace output files in OUTDIR")
     p.add_argument("--no-report", action="store_true", help="do not write report.html (the HTML report)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--plant", choices=("protocol", "mujoco"), default=None,
+                   help="robot file: the plant of its default scenario, the compiled protocol dynamics (default) or "
+                        "its exported MuJoCo model (needs the mujoco extra: pip install -e .[mujoco])")
     p = sub.add_parser("report", help="self-contained offline HTML report: robot, analysis, workspace, simulation, "
                                       "3D animation")
     p.add_argument("files", nargs="*", metavar="[ROBOT.toml] [SCENARIO.toml]",
@@ -207,8 +212,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--chunk-size", type=int, default=None,
                    help="grid points per chunk (default 262144 locally, one chunk per worker thread with --scheduler, "
                         "the recorded size with --resume)")
-    p = sub.add_parser("design", help="optimise a hexapod design against a SPEC.toml (best designs, Pareto front)")
-    p.add_argument("spec", metavar="SPEC.toml", help="design specification (see examples/design/small_positioner.toml)")
+    p = sub.add_parser("design", help="optimise a robot design against a SPEC.toml (best designs, Pareto front); "
+                                      "family = \"6-RUS\" / \"Delta\" in the spec for those families")
+    p.add_argument("spec", metavar="SPEC.toml", help="design specification (see examples/design/small_positioner.toml, "
+                                                     "examples/design_rus.toml, examples/design_delta.toml)")
     p.add_argument("-o", "--output", metavar="OUTDIR", help="folder for the designs (default ./design-<name>[-N])")
     p.add_argument("--scheduler", metavar="ADDRESS", help="evaluate designs on this Dask scheduler (default: local)")
     p.add_argument("--overwrite", action="store_true", help="replace files in OUTDIR")
@@ -801,7 +808,7 @@ def _simulate_robot_file(args):
         _progress.status(f"{text} ...")
 
     with of:
-        res, settings = run_default(mech, controller=controller, progress=say)
+        res, settings = run_default(mech, controller=controller, progress=say, plant=args.plant or "protocol")
         say("writing the time series, plots" + ("" if args.no_report else " and report.html"))
         paths = write_run(res, settings, of.staging, mech=mech, overwrite=True, report=not args.no_report)
         of.commit()
@@ -813,7 +820,8 @@ def _simulate_robot_file(args):
         return d, code
     chk = settings["trajectory_check"]
     txt = [f"robot: {settings['robot']} ({settings['architecture']}, pose space {settings['pose_space']}); "
-           f"default scenario; controller: {controller}; control period {settings['period'] * 1e3:g} ms",
+           f"default scenario; controller: {controller}; control period {settings['period'] * 1e3:g} ms; "
+           f"plant: {settings['plant']}",
            "trajectory check: " + (f"ok (reach, joint ranges, 1/κ ≥ {chk['min_dexterity']:.3g} min, efforts "
                                    f"{chk['peak_effort_ratio']:.2f}× the limits)" if chk["ok"] else
                                    "PROBLEMS\n  " + "\n  ".join(chk["violations"])),
@@ -829,6 +837,9 @@ def cmd_simulate(args):
 
     if args.scenario is not None and not is_scenario_file(args.scenario):
         return _simulate_robot_file(args)
+    if args.plant == "mujoco":
+        raise CLIError(f"--plant {args.plant}: chooses the plant of a robot file's default scenario; a scenario "
+                       "file runs the library's dynamics (give ROBOT.toml, or drop --plant)")
     scn = _scenario(args.scenario)
     # the output folder first: usable, nothing replaced without --overwrite, locked against a concurrent run
     of = _output_folder(args.output, default=lambda k: _new_dir(scn.name, skip=k), names=SIMULATE_FILES,
@@ -1066,7 +1077,15 @@ def cmd_workspace(args):
     with of if of is not None else contextlib.nullcontext():
         with _quiet_dask_logs(bool(args.scheduler)):
             ws = _workspace_sweep(args, robot, Rs, load, out, position_workspace, get_executor)
-        return _workspace_outputs(args, robot, R, Rs, ws, load, of)
+        return _workspace_exit(_workspace_outputs(args, robot, R, Rs, ws, load, of), bool(np.any(ws.feasible)))
+
+
+def _workspace_exit(out, any_feasible: bool):
+    """``workspace`` exits 1 when no pose of the grid is feasible (the outputs are still written)."""
+    if any_feasible:
+        return out
+    return out, EXIT_FAILURE, ("workspace: no pose of the grid is feasible (empty workspace at this orientation "
+                               "set); the limiting constraints above say which limit excludes it")
 
 
 def _workspace_sweep(args, robot, Rs, load, out, position_workspace, get_executor):
@@ -1183,7 +1202,8 @@ def _workspace_outputs(args, robot, R, Rs, ws, load, of):
             "dexterous": f"dexterous ({Rs.shape[0]} orientations)"}[ws.kind]
     txt = [f"robot: {robot.name}; {what} workspace on a {args.resolution}³ grid",
            f"volume: {ws.volume:.5g} ± {ws.volume_error:.2g} m³" + (" (the box may cut it)" if ws.truncated else ""),
-           "", "limiting constraints on the boundary:"]
+           "", ("limiting constraints on the boundary:" if np.any(ws.feasible) else
+            "limiting constraints (the workspace is empty: over every cell):")]
     txt += [f"  {100 * v:5.1f} %  {k}" for k, v in limits[:10]]
     if outputs:
         txt.append(f"\noutputs: {', '.join(outputs)}")
