@@ -40,8 +40,8 @@ from ..dynamics.simulate import SimulationStatus
 from ..exceptions import InvalidInputError
 from . import _loop
 from ._compiled import mech_ik, mech_jacobians, mech_law
-from .laws import LAWS
-from .motion import ClosedLoopResult, MotionReference, _gain_matrix, _metrics, status_message
+from .laws import LAWS, prepare
+from .motion import ClosedLoopResult, MotionReference, _metrics, status_message
 from .registry import as_mechanism, family_of, hook
 
 __all__ = ["run_closed_loop_mujoco", "simulate_mujoco", "law_once", "mujoco_plant_model", "require_mujoco",
@@ -67,7 +67,7 @@ def require_mujoco():
 
 # ----------------------------------------------------------------------------- compiled single calls
 @njit(cache=True)
-def law_once(gains, desc, idx, p, R, V, pd, Rd, Vd, Ad, tau_out):
+def law_once(gains, desc, idx, p, R, V, pd, Rd, Vd, Ad, z, tau_out):
     """One call of the law selected by ``gains`` (`mechanism._compiled.mech_law`), as the compiled loop makes it.
 
     Parameters
@@ -81,6 +81,8 @@ def law_once(gains, desc, idx, p, R, V, pd, Rd, Vd, Ad, tau_out):
     V : ndarray (m,)
         Measured pose-space twist (m/s, rad/s).
     pd, Rd, Vd, Ad : desired pose, twist and its derivative at the sample.
+    z : ndarray (nz,)
+        The law's state (`mechanism.laws.prepare`), advanced in place by one sample.
     tau_out : ndarray (n,)
         Actuator efforts written here (N or N·m), before saturation.
 
@@ -99,7 +101,7 @@ def law_once(gains, desc, idx, p, R, V, pd, Rd, Vd, Ad, tau_out):
     _loop.pose_error(idx, p, R, pd, Rd, e)
     for i in range(m):
         ed[i] = Vd[i] - V[i]
-    return mech_law(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out)
+    return mech_law(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, z, tau_out)
 
 
 @njit(cache=True)
@@ -377,20 +379,6 @@ def _angle(R):
 
 
 # ----------------------------------------------------------------------------- the closed loop
-def _default_gains(spec, ctl, size):
-    """The default gains of `run_closed_loop` (ω_n = 20 rad/s, ζ = 1; PD laws scaled by the home mass matrix)."""
-    wn = 20.0
-    if spec.idc_like:
-        return wn * wn * np.eye(size), 2 * wn * np.eye(size)
-    p_h, R_h = ctl.home_embedded
-    M, _ = ctl.dynamics_at(p_h, R_h, np.zeros(ctl.m))
-    if spec.space == "joint":
-        Jx, Jq = ctl.jacobians_at(p_h, R_h)
-        Jinv = np.linalg.solve(Jx, Jq)  # J⁻¹ = J_x⁻¹ J_q
-        M = Jinv.T @ M @ Jinv
-    return wn * wn * M, 2 * wn * M
-
-
 def _substeps(period, dt, substeps):
     if dt is None:
         sub = 4 if substeps is None else substeps
@@ -406,9 +394,9 @@ def _substeps(period, dt, substeps):
     return dt, sub
 
 
-def run_closed_loop_mujoco(mech, reference: MotionReference, *, controller="task_idc", Kp=None, Kd=None, model=None,
-                           dt=None, substeps=None, delay=False, saturate=True, noise=None, check_limits=True,
-                           loop_tolerance=1e-4, pose0=None, V0=None, seed=0):
+def run_closed_loop_mujoco(mech, reference: MotionReference, *, controller="task_idc", Kp=None, Kd=None,
+                           options=None, model=None, dt=None, substeps=None, delay=False, saturate=True, noise=None,
+                           check_limits=True, loop_tolerance=1e-4, pose0=None, V0=None, seed=0):
     """A registered control law on any family with MuJoCo as the plant (Taghirad §6.2 Fig. 15, §6.3-6.5).
 
     Same law, gains, sampling, saturation, delay and sensor noise as `mechanism.run_closed_loop`
@@ -425,6 +413,8 @@ def run_closed_loop_mujoco(mech, reference: MotionReference, *, controller="task
         A name of `mechanism.laws.LAWS`.
     Kp, Kd : float, (s,) or (s, s), optional
         Gains (s = m task space, n joint space); defaults those of `run_closed_loop`.
+    options : dict, optional
+        The law's own options, as `run_closed_loop` (`mechanism.laws.prepare`).
     model : same family as ``mech``, optional
         The controller's model (default: the plant).
     dt : float, optional
@@ -479,14 +469,8 @@ def run_closed_loop_mujoco(mech, reference: MotionReference, *, controller="task
     period = reference.period
     step, sub = _substeps(period, dt, substeps)
     loop_tol = as_positive_scalar(loop_tolerance, "loop_tolerance")
-    spec = LAWS[controller]
     n, m = mech.n_actuators, mech.m
-    size = m if spec.space == "task" else n
-    if Kp is None or Kd is None:
-        kp0, kd0 = _default_gains(spec, ctl, size)
-        Kp = kp0 if Kp is None else Kp
-        Kd = kd0 if Kd is None else Kd
-    gains = spec.gains(_gain_matrix(Kp, "Kp", size), _gain_matrix(Kd, "Kd", size))
+    gains, z = prepare(ctl, controller, Kp=Kp, Kd=Kd, options=options, period=period)
     noise = dict(noise or {})
     unknown = set(noise) - {"position", "orientation", "twist"}
     if unknown:
@@ -520,6 +504,7 @@ def run_closed_loop_mujoco(mech, reference: MotionReference, *, controller="task
     Q = np.full((K + 1, n), np.nan)
     TAU = np.full((K, n), np.nan)
     E = np.full((K, m), np.nan)
+    Z = np.full((K, z.size), np.nan)
     tau = np.zeros(n)
     tau_prev = np.zeros(n)
     e = np.empty(m)
@@ -544,7 +529,8 @@ def run_closed_loop_mujoco(mech, reference: MotionReference, *, controller="task
         Rm[:] = _exp_left(n_th[k], R)
         Vm = np.ascontiguousarray(V + n_v[k])
         piv = law_once(gains, cdesc, idx, pm, Rm, Vm, reference.p[k], reference.R[k], reference.V[k],
-                       reference.A[k], tau)
+                       reference.A[k], z, tau)
+        Z[k] = z
         singular_law = singular_law or piv == 0.0
         if saturate:
             np.clip(tau, tmin, tmax, out=tau)
@@ -566,7 +552,7 @@ def run_closed_loop_mujoco(mech, reference: MotionReference, *, controller="task
     msg = why or status_message(status, mech)
     msg += "" if k == K else f" at t = {k * period:.3f} s"
     return ClosedLoopResult(reference.t[:k], P[:k], RR[:k], VV[:k], Q[:k], tau_out, err, reference, status, msg,
-                            metrics, controller, mech.pose_space)
+                            metrics, controller, mech.pose_space, Z[:k])
 
 
 def simulate_mujoco(mech, duration, *, dt=1e-3, substeps=4, pose0=None, V0=None, tau=None, check_limits=True,
