@@ -180,3 +180,20 @@ def test_new_laws_reject_bad_gains_by_name(rpr, controller, kw, match):
     with pytest.raises(InvalidInputError, match=match):
         mm.run_closed_loop(rpr, ref, controller=controller, **kw)
     assert controller in mm.LAWS
+
+
+def test_adaptive_state_on_the_mujoco_plant_follows_the_compiled_loop(rpr, rpr_motion):
+    """The MuJoCo plant's loop steps the law once per sample from Python (`mujoco_plant.law_once` with
+    z): the estimates and the motion agree with the compiled loop (RK4 on MJCF vs RKMK4 on M, h)."""
+    pytest.importorskip("mujoco")
+    from parallel_robots.mechanism import mujoco_plant as mp
+
+    wrong = mm.as_mechanism(_rpr(0.6))
+    kw = dict(controller="task_adaptive", model=wrong, options=dict(gamma=2000.0))
+    a = mm.run_closed_loop(rpr, rpr_motion, **kw)
+    b = mp.run_closed_loop_mujoco(rpr, rpr_motion, **kw)
+    assert a.status == b.status == SimulationStatus.COMPLETED
+    assert b.law_state.shape == a.law_state.shape == (rpr_motion.t.size, 6)
+    assert abs(b.law_state[-1, 0] - 1 / 0.6) < 0.05 * (1 / 0.6 - 1)
+    np.testing.assert_allclose(b.law_state[:, :2], a.law_state[:, :2], rtol=0, atol=1e-5)
+    np.testing.assert_allclose(b.p, a.p, rtol=0, atol=1e-8)
