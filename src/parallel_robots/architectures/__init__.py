@@ -37,6 +37,7 @@ from .base import (
 from .planar import PlanarRPR, PlanarRPRInertia, PlanarWorkspace, planar_3rpr
 from .rus import (
     ArchSimulation,
+    OrientationWorkspace,
     RUSHexapod,
     RUSInertia,
     RUSLimbs,
@@ -51,7 +52,7 @@ __all__ = [
     "RUSLimbs", "RUSInertia", "RUSHexapod", "SphericalRUS", "PlanarRPR", "PlanarRPRInertia",
     "ArchIK", "ArchFKResult", "ArchFKTrack", "ArchStatus", "ArchSimulation", "SingularityReport", "PlanarWorkspace",
     "RUSAssemblyModes",
-    "SpatialWorkspace", "constant_orientation_workspace",
+    "SpatialWorkspace", "OrientationWorkspace", "constant_orientation_workspace",
     "rus_hexapod", "spherical_rus", "planar_3rpr", "six_three",
     "inverse_kinematics", "jacobians", "classify_singularity", "forward_kinematics", "track_forward_kinematics",
     "forward_kinematics_all", "platform_wrench", "actuator_efforts", "stiffness", "dynamics_terms", "energy",
@@ -476,7 +477,10 @@ def energy(model, pose, V):
 
 
 def simulate(model, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None) -> ArchSimulation:
-    """Forward dynamics by classical RK4 (quaternion orientation for the hexapod).
+    """Forward dynamics by the protocol's one integrator, RKMK4 on R³ × SO(3) (errata 5.28).
+
+    Every family runs `mechanism.motion.simulate` (the integrator of the closed loops too),
+    without joint-range stops.
 
     Parameters
     ----------
@@ -559,6 +563,11 @@ def constant_orientation_workspace(model, orientation=None, *, resolution=None, 
     checked explicitly).
     """
     m = _m(model)
+    if isinstance(m, SphericalRUS):
+        from ..exceptions import InvalidInputError
+
+        raise InvalidInputError("constant_orientation_workspace is not available for a spherical robot (it has no "
+                                "translations); its workspace is the set of orientations: SphericalRUS.workspace()")
     if isinstance(m, PlanarRPR):
         return m.workspace(orientation, resolution=100 if resolution is None else resolution, bounds=bounds,
                            singularity_margin=singularity_margin)

@@ -27,11 +27,17 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections import namedtuple
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import as_matrices, as_positive_scalar, as_rotations, as_vectors, broadcast_batch
+from .._validation import (
+    as_matrices,
+    as_positive_scalar,
+    as_rotations,
+    broadcast_batch,
+)
 from ..exceptions import ConvergenceError, ConvergenceWarning, GeometryError, InvalidInputError, UnreachablePoseError
 from ..model.inertia import PlatformInertia, validate_platform_inertia
 from ..model.presets import symmetric_points
@@ -41,6 +47,7 @@ from .base import (
     ArchFKTrack,
     ArchIK,
     ArchStatus,
+    _bounded,
     _check_regular,
     efforts_from_wrench,
     singularity_report,
@@ -49,7 +56,7 @@ from .base import (
 )
 
 __all__ = ["RUSLimbs", "RUSInertia", "RUSHexapod", "SphericalRUS", "rus_hexapod", "spherical_rus",
-           "ArchSimulation", "SpatialWorkspace"]
+           "ArchSimulation", "SpatialWorkspace", "OrientationWorkspace", "DesignQuantity", "merge_design_values"]
 
 _TOL_GEOM = 1e-9
 
@@ -276,6 +283,114 @@ class SpatialWorkspace:
     R: np.ndarray
 
 
+@dataclass(frozen=True)
+class OrientationWorkspace:
+    """Orientation workspace of a spherical robot on a grid of rotation vectors about home.
+
+    A cell r (rad, in {A}) is the orientation R = exp([r]×) R_home.
+
+    Attributes
+    ----------
+    axes : tuple of 3 ndarray
+        Cell centres of r_x, r_y, r_z, rad.
+    feasible, codes, limb : ndarray (n, n, n)
+        As `SpatialWorkspace` (codes 1-4 the limb limits, 5 singular); cells with ‖r‖ > π
+        (outside the ball that covers SO(3) once) are code 6 and never feasible.
+    volume, volume_error : float
+        Measure of the feasible set in exponential coordinates, rad³; the error is half the
+        measure of the boundary cells.
+    fraction, fraction_error : float
+        Fraction of SO(3) by its Haar (uniform) measure, dμ = 2(1 − cos‖r‖)/‖r‖² d³r over
+        the total 8π², in [0, 1]: the frame-independent size of an orientation workspace.
+    dexterous_angle : float
+        rad: every rotation exp([θ u]×) R_home with θ below it, about any of 400 axes u spread
+        evenly on the sphere, is feasible (a radial scan per axis, 0.5° steps refined by
+        bisection to 1e-6 rad; ≤ max_angle).
+    R : ndarray (3, 3)
+        The home orientation R_home.
+    """
+
+    axes: tuple
+    feasible: np.ndarray
+    codes: np.ndarray
+    limb: np.ndarray
+    volume: float
+    volume_error: float
+    fraction: float
+    fraction_error: float
+    dexterous_angle: float
+    R: np.ndarray
+
+
+def _limit_codes(robot, P, RR, margin):
+    """First failing limit per pose (0 feasible; 1-4 the limb limits; 5 singular) and its limb (−1 none)."""
+    L = robot.limbs
+    th, ok, cc, cp = robot._ik_kernel(P, RR, np.ascontiguousarray(L.branch))
+    cmin_c = -np.inf if L.crank_joint_max_angle >= math.pi else math.cos(L.crank_joint_max_angle)
+    cmin_p = -np.inf if L.platform_joint_max_angle >= math.pi else math.cos(L.platform_joint_max_angle)
+    fails = np.stack([~ok, ok & ((th < L.crank_range[:, 0] - 1e-12) | (th > L.crank_range[:, 1] + 1e-12)),
+                      ok & ~(cc >= cmin_c), ok & ~(cp >= cmin_p)], axis=1)  # (N, 4, n)
+    any_kind = fails.any(axis=2)
+    first_kind = np.argmax(any_kind, axis=1)
+    bad = any_kind.any(axis=1)
+    codes = np.where(bad, first_kind + 1, 0)
+    limb = np.where(bad, np.argmax(fails[np.arange(P.shape[0]), first_kind], axis=1), -1)
+    if margin > 0 and np.any(~bad):
+        idx = np.nonzero(~bad)[0]
+        rep = robot.classify_singularity(RR[idx] if robot.spherical else (P[idx], RR[idx]))
+        sing = np.minimum(rep.forward_measure, rep.inverse_measure) < margin
+        codes[idx[sing]] = 5
+    return codes, limb
+
+
+def _dexterous_angle(robot, margin, a, n_axes=400, step=0.5 * math.pi / 180.0):
+    """Smallest first-infeasible rotation angle about ``n_axes`` Fibonacci-sphere axes, ≤ ``a`` (rad)."""
+    from ..spatial import exp
+
+    k = np.arange(n_axes) + 0.5
+    z = 1.0 - 2.0 * k / n_axes
+    phi = math.pi * (1.0 + math.sqrt(5.0)) * k
+    u = np.stack([np.sqrt(1.0 - z * z) * np.cos(phi), np.sqrt(1.0 - z * z) * np.sin(phi), z], axis=1)
+    R0 = np.asarray(robot.home_rotation)
+
+    def ok(theta):  # (n_axes,) angles -> (n_axes,) feasible
+        RR = np.ascontiguousarray(exp(u * theta[:, None]) @ R0)
+        return _limit_codes(robot, np.zeros((n_axes, 3)), RR, margin)[0] == 0
+
+    if not ok(np.zeros(1).repeat(n_axes))[0]:
+        return 0.0
+    steps = np.arange(step, a + step, step)
+    steps[-1] = a
+    lo = np.zeros(n_axes)
+    hi = np.full(n_axes, np.inf)
+    for t in steps:  # radial scan: the first infeasible angle per axis
+        live = ~np.isfinite(hi)
+        if not live.any():
+            break
+        good = ok(np.full(n_axes, t))
+        newly = live & ~good
+        hi[newly] = t
+        lo[live & good] = t
+    found = np.isfinite(hi)
+    if not found.any():
+        return float(a)
+    lo_f, hi_f = lo[found], hi[found]
+    for _ in range(int(math.ceil(math.log2(step / 1e-6)))):
+        mid = 0.5 * (lo_f + hi_f)
+        th = np.zeros(n_axes)
+        th[found] = mid
+        good = ok(th)[found]
+        lo_f = np.where(good, mid, lo_f)
+        hi_f = np.where(good, hi_f, mid)
+    return float(np.min(lo_f))
+
+
+def _interior(feas):
+    pad = np.pad(feas, 1, constant_values=False)
+    return (feas & pad[:-2, 1:-1, 1:-1] & pad[2:, 1:-1, 1:-1] & pad[1:-1, :-2, 1:-1] & pad[1:-1, 2:, 1:-1]
+            & pad[1:-1, 1:-1, :-2] & pad[1:-1, 1:-1, 2:])
+
+
 class _RUSRobot:
     """Methods shared by `RUSHexapod` and `SphericalRUS` (the limb model is the same)."""
 
@@ -291,7 +406,7 @@ class _RUSRobot:
             return batch, np.zeros((N, 3)), np.ascontiguousarray(R.reshape(N, 3, 3))
         if not isinstance(pose, tuple | list) or len(pose) != 2:
             raise InvalidInputError(f"{name} must be a pair (p, R) with p (..., 3) and R (..., 3, 3)")
-        p = as_vectors(pose[0], "p")
+        p = _bounded(pose[0], "p", kind="pose")
         R = as_rotations(pose[1], "R")
         batch, (pb, Rb) = broadcast_batch((p, 1, "p"), (R, 2, "R"))
         N = int(np.prod(batch)) if batch else 1
@@ -363,7 +478,7 @@ class _RUSRobot:
                 raise UnreachablePoseError("the Jacobians need a reachable pose: some rod cannot reach its crank "
                                            "circle (see inverse_kinematics(...).violations)")
             return th
-        qa = as_vectors(q, "q", L.n)
+        qa = _bounded(q, "q", L.n, kind="pose")
         return np.ascontiguousarray(np.broadcast_to(qa, batch + (L.n,)).reshape(N, L.n))
 
     def jacobians(self, pose, *, q=None):
@@ -396,9 +511,9 @@ class _RUSRobot:
         else:
             if not isinstance(pose, tuple | list) or len(pose) != 2:
                 raise InvalidInputError("pose must be a pair (p, R) with p (..., 3) and R (..., 3, 3)")
-            p = as_vectors(pose[0], "p")
+            p = _bounded(pose[0], "p", kind="pose")
             R = as_rotations(pose[1], "R")
-        Vf = as_vectors(V, "V", nv)
+        Vf = _bounded(V, "V", nv, kind="twist")
         batch, (pb, Rb, Vb) = broadcast_batch((p, 1, "p"), (R, 2, "R"), (Vf, 1, "V"))
         N = int(np.prod(batch)) if batch else 1
         Vk = Vb.reshape(N, nv)
@@ -447,9 +562,8 @@ class _RUSRobot:
         return T, U.reshape(batch)
 
     def simulate(self, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None) -> ArchSimulation:
-        """Forward dynamics by RK4 (see `architectures.simulate`)."""
-        self._need_inertia()
-        return _simulate_rus(self, duration, dt, pose0, V0, tau, F)
+        """Forward dynamics by the protocol's RKMK4 (see `architectures.simulate`)."""
+        return simulate_on_protocol(self, duration, dt, pose0, V0, tau, F)
 
     def classify_singularity(self, pose, *, tol=None):
         """§4.5 classification at a pose (see `architectures.classify_singularity`)."""
@@ -462,7 +576,7 @@ class _RUSRobot:
     def forward_kinematics(self, q, *, guess=None, tol=1e-12, max_iter=50, raise_on_failure=False) -> ArchFKResult:
         """One FK solution by Newton from ``guess`` (see `architectures.forward_kinematics`)."""
         L = self.limbs
-        th = np.ascontiguousarray(as_vectors(q, "q", L.n))
+        th = np.ascontiguousarray(_bounded(q, "q", L.n, kind="pose"))
         if th.ndim != 1:
             raise InvalidInputError(f"q must have shape ({L.n},) (use track_forward_kinematics for sequences)")
         tol = as_positive_scalar(tol, "tol")
@@ -484,7 +598,7 @@ class _RUSRobot:
                                  raise_on_failure=False) -> ArchFKTrack:
         """Warm-started FK along a sequence (see `architectures.track_forward_kinematics`)."""
         L = self.limbs
-        TH = np.ascontiguousarray(as_vectors(Q, "Q", L.n))
+        TH = np.ascontiguousarray(_bounded(Q, "Q", L.n, kind="pose"))
         if TH.ndim != 2:
             raise InvalidInputError(f"Q must have shape (T, {L.n}); got {TH.shape}")
         tol = as_positive_scalar(tol, "tol")
@@ -515,14 +629,14 @@ class _RUSRobot:
     def platform_wrench(self, pose, tau):
         """F = J_xᵀ J_q⁻ᵀ τ (see `architectures.platform_wrench`)."""
         Jx, Jq = self.jacobians(pose)
-        return wrench_from_efforts(Jx, Jq, as_vectors(tau, "tau", self.limbs.n))
+        return wrench_from_efforts(Jx, Jq, _bounded(tau, "tau", self.limbs.n, kind="effort"))
 
     def actuator_efforts(self, pose, F, *, on_singular="raise"):
         """τ = J_qᵀ J_x⁻ᵀ F (see `architectures.actuator_efforts`)."""
         Jx, Jq = self.jacobians(pose)
         _check_regular(Jx, Jq, 0 if self.spherical else 3, self.characteristic_length,
                        self.limbs.crank_length * self.limbs.rod_length, on_singular)
-        return efforts_from_wrench(Jx, Jq, as_vectors(F, "F", Jx.shape[-1]))
+        return efforts_from_wrench(Jx, Jq, _bounded(F, "F", Jx.shape[-1], kind="effort"))
 
     def stiffness(self, pose, *, tau=None):
         """K = Jᵀ diag(k) J − Σ τ_i ∂J_iᵀ/∂X (see `architectures.stiffness`)."""
@@ -531,7 +645,7 @@ class _RUSRobot:
         if tau is None:
             return K_x
         batch, P, RR = self._flat(pose)
-        t_ = as_vectors(tau, "tau", self.limbs.n)
+        t_ = _bounded(tau, "tau", self.limbs.n, kind="effort")
         tb = np.ascontiguousarray(np.broadcast_to(t_, batch + (self.limbs.n,)).reshape(-1, self.limbs.n))
         L = self.limbs
         th = self._q_for(P, RR, None, batch)
@@ -693,11 +807,71 @@ class RUSHexapod(_RUSRobot):
         """Every assembly mode at crank angles q (see `architectures.forward_kinematics_all`)."""
         from ._rus_fk_all import rus_fk_all
 
-        th = np.ascontiguousarray(as_vectors(q, "q", 6))
+        th = np.ascontiguousarray(_bounded(q, "q", 6, kind="pose"))
         if th.shape != (6,):
             raise InvalidInputError(f"q must have shape (6,) (one crank-angle vector, rad); got shape {th.shape}")
         tol = as_positive_scalar(tol, "tol")
         return rus_fk_all(self, th, tol, seed, max_attempts, bool(warn))  # max_attempts checked by the 6-6 solver
+
+    # ---------------------------------------------------------------- design hooks (design specs)
+    @classmethod
+    def design_quantities(cls):
+        """The design quantities of the 6-RUS (a tuple of `DesignQuantity`; read by design specs).
+
+        Geometry of `from_design`: pivot pairs on two circles (as `rus_hexapod`: crank axes radial,
+        cranks tangential at θ = 0), crank and rod lengths, home height; limits, actuators and
+        masses default to the `rus_hexapod` motion-platform numbers.  Lengths m, angles degrees.
+
+        References
+        ----------
+        Taghirad §3.1 (workspace requirements of a design), §3.2 eq. (11) (RUS loop closure).
+        """
+        return _RUS_DESIGN
+
+    @classmethod
+    def from_design(cls, values, fixed=None, *, name="6-RUS-design"):
+        """The 6-RUS of one design (the ``from_design`` hook of design specs).
+
+        Parameters
+        ----------
+        values, fixed : dict
+            Design quantity → value (`design_quantities`; m, degrees, kg, N·m): the design
+            variables and the fixed quantities (disjoint); the others take their defaults.
+        name : str, keyword-only
+
+        Returns
+        -------
+        RUSHexapod
+            Home p0 = (0, 0, home_height), R = I.  Each limb's home crank angle is the root of
+            its closure A cos θ + B sin θ = C nearest θ = 0, and its branch σ_i = sign(J_q,ii)
+            there.  Platform inertia: a uniform disc (m r_p²/4, m r_p²/4, m r_p²/2) about O_B;
+            crank inertia m r²/3 + rotor, CoM at mid-crank.
+
+        Raises
+        ------
+        InvalidInputError
+            Unknown, duplicated, missing or out-of-range quantities.
+        GeometryError
+            The home pose is unreachable, outside the crank range, or singular.
+
+        References
+        ----------
+        Taghirad §3.2 eq. (11), §4.3 (J_q,ii and the branch), §4.5 (singular home).
+        """
+        return _rus_from_design(cls, values, fixed, name=name)
+
+    @classmethod
+    def design_infeasibility(cls, values, fixed=None) -> float:
+        """How far a design is from a reachable home pose: max(0, max_i |C_i|/√(A_i² + B_i²) − 1) (0: reachable).
+
+        Design specs grade the designs that cannot be built with it (`from_design` for the
+        closure; raises `InvalidInputError` like it).
+
+        References
+        ----------
+        Taghirad §3.2 eq. (11).
+        """
+        return _rus_design_infeasibility(values, fixed)
 
     # ---------------------------------------------------------------- workspace
     def workspace(self, R=None, *, resolution=40, bounds=None, singularity_margin=0.0) -> SpatialWorkspace:
@@ -723,26 +897,10 @@ class RUSHexapod(_RUSRobot):
         axes = tuple(bounds[k, 0] + (np.arange(n) + 0.5) * hs[k] for k in range(3))
         P = np.ascontiguousarray(np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3))
         RR = np.ascontiguousarray(np.broadcast_to(R, (P.shape[0], 3, 3)))
-        th, ok, cc, cp = self._ik_kernel(P, RR, np.ascontiguousarray(L.branch))
-        cmin_c = -np.inf if L.crank_joint_max_angle >= math.pi else math.cos(L.crank_joint_max_angle)
-        cmin_p = -np.inf if L.platform_joint_max_angle >= math.pi else math.cos(L.platform_joint_max_angle)
-        fails = np.stack([~ok, ok & ((th < L.crank_range[:, 0] - 1e-12) | (th > L.crank_range[:, 1] + 1e-12)),
-                          ok & ~(cc >= cmin_c), ok & ~(cp >= cmin_p)], axis=1)  # (N, 4, n)
-        any_kind = fails.any(axis=2)
-        first_kind = np.argmax(any_kind, axis=1)
-        bad = any_kind.any(axis=1)
-        codes = np.where(bad, first_kind + 1, 0)
-        limb = np.where(bad, np.argmax(fails[np.arange(P.shape[0]), first_kind], axis=1), -1)
-        if margin > 0 and np.any(~bad):
-            idx = np.nonzero(~bad)[0]
-            rep = self.classify_singularity((P[idx], RR[idx]))
-            sing = np.minimum(rep.forward_measure, rep.inverse_measure) < margin
-            codes[idx[sing]] = 5
+        codes, limb = _limit_codes(self, P, RR, margin)
         codes = codes.reshape(n, n, n)
         feas = codes == 0
-        pad = np.pad(feas, 1, constant_values=False)
-        interior = (feas & pad[:-2, 1:-1, 1:-1] & pad[2:, 1:-1, 1:-1] & pad[1:-1, :-2, 1:-1] & pad[1:-1, 2:, 1:-1]
-                    & pad[1:-1, 1:-1, :-2] & pad[1:-1, 1:-1, 2:])
+        interior = _interior(feas)
         cell = float(np.prod(hs))
         return SpatialWorkspace(axes, feas, codes, limb.reshape(n, n, n), float(np.sum(feas) * cell),
                                 float(0.5 * np.sum(feas & ~interior) * cell), R)
@@ -791,49 +949,18 @@ def _dyn_par(ine: RUSInertia, n):
     return np.ascontiguousarray(par)
 
 
-def _simulate_rus(model, duration, dt, pose0, V0, tau, F):
-    duration = as_positive_scalar(duration, "duration")
-    dt = as_positive_scalar(dt, "dt")
-    n_steps = int(round(duration / dt))
-    if n_steps < 1:
-        raise InvalidInputError(f"duration ({duration:g} s) must be at least one step dt ({dt:g} s)")
-    _, P0, R0 = model._flat(model.home_pose if pose0 is None else pose0, "pose0")
-    if P0.shape[0] != 1:
-        raise InvalidInputError("pose0 must be a single pose")
-    nv = 3 if model.spherical else 6
-    V = np.zeros(nv) if V0 is None else as_vectors(V0, "V0", nv)
-    if V.shape != (nv,):
-        raise InvalidInputError(f"V0 must have shape ({nv},)")
-    tau_seq = _seq(tau, n_steps, model.limbs.n, "tau")
-    F_seq = _seq(F, n_steps, nv, "F")
-    if model.spherical:
-        V = np.concatenate([np.zeros(3), V])
-        F_seq = np.ascontiguousarray(np.concatenate([np.zeros((n_steps, 3)), F_seq], axis=1))
-    from ..spatial import quaternion
+def simulate_on_protocol(model, duration, dt, pose0, V0, tau, F) -> ArchSimulation:
+    """Forward dynamics of any architecture by the protocol's one integrator (RKMK4 on R³ × SO(3)).
 
-    q0 = quaternion.quat_from_matrix(R0[0], scalar_first=True)
-    y0 = np.concatenate([P0[0], q0, V])
-    Y = np.full((n_steps + 1, 13), np.nan)
-    a, u, e, w, r, rho, b = model.limbs.kernel_args()
-    done = K.rus_simulate_rk4(a, u, e, w, r, rho, b, np.ascontiguousarray(model.limbs.branch), model._dyn_par,
-                              np.ascontiguousarray(model.gravity), y0, tau_seq, F_seq, dt, bool(model.spherical), Y)
-    Y = Y[: done + 1]
-    Rs = quaternion.matrix_from_quat(Y[:, 3:7], scalar_first=True)
-    t = np.arange(done + 1) * dt
-    if model.spherical:
-        return ArchSimulation(t, Rs, Y[:, 10:], bool(done == n_steps))
-    return ArchSimulation(t, (Y[:, :3], Rs), Y[:, 7:], bool(done == n_steps))
+    `mechanism.motion.simulate` without joint-range stops: the run ends early only when a
+    limb cannot close, M is singular or the state is not finite (``completed`` False).
+    Shapes and units are those of `architectures.simulate`.
+    """
+    from ..mechanism.motion import simulate
 
-
-def _seq(x, n_steps, n, name):
-    if x is None:
-        return np.zeros((n_steps, n))
-    arr = as_matrices(x, name, (n,))
-    if arr.ndim == 1:
-        return np.ascontiguousarray(np.broadcast_to(arr, (n_steps, n)))
-    if arr.shape != (n_steps, n):
-        raise InvalidInputError(f"{name} must have shape ({n},) or ({n_steps}, {n}) (one row per step)")
-    return np.ascontiguousarray(arr)
+    model._need_inertia()
+    sim = simulate(model, duration, dt=dt, pose0=pose0, V0=V0, tau=tau, F=F, check_limits=False)
+    return ArchSimulation(sim.t, sim.pose, sim.V, bool(sim.completed))
 
 
 @dataclass(frozen=True, eq=False)
@@ -888,11 +1015,66 @@ class SphericalRUS(_RUSRobot):
         """All orientations for given crank angles (see `architectures.forward_kinematics_all`)."""
         from ._spherical_fk import spherical_fk_all
 
-        th = np.ascontiguousarray(as_vectors(q, "q", 3))
+        th = np.ascontiguousarray(_bounded(q, "q", 3, kind="pose"))
         if th.ndim != 1:
             raise InvalidInputError("q must have shape (3,)")
         tol = as_positive_scalar(tol, "tol")
         return spherical_fk_all(self, th, tol)
+
+    def workspace(self, *, resolution=30, max_angle=None, singularity_margin=0.0) -> OrientationWorkspace:
+        """Orientation workspace: the feasible rotations about home on a grid of rotation vectors.
+
+        The orientation counterpart of the constant-orientation workspace (Taghirad §3.1, the
+        orientation workspace; §4.5a, inverse singularities bound it): cell r is the pose
+        R = exp([r]×) R_home, feasible when every limb closes and every limit holds (crank
+        range, rod joint cones), and optionally when both singularity measures are at least
+        ``singularity_margin``.  Its size is given in exponential coordinates (rad³) and as a
+        fraction of SO(3) by the Haar measure, which does not depend on the frame.
+
+        Parameters
+        ----------
+        resolution : int
+            Cells per axis, 2-400 (default 30).
+        max_angle : float, optional
+            Half-width of the grid, rad, in (0, π] (default π: the whole ball ‖r‖ ≤ π covers SO(3)).
+        singularity_margin : float
+            ≥ 0.
+
+        Returns
+        -------
+        OrientationWorkspace
+        """
+        if isinstance(resolution, bool) or not isinstance(resolution, int) or not 2 <= resolution <= 400:
+            raise InvalidInputError(f"resolution must be an integer in [2, 400]; got {resolution!r}")
+        margin = as_positive_scalar(singularity_margin, "singularity_margin", allow_zero=True)
+        a = math.pi if max_angle is None else as_positive_scalar(max_angle, "max_angle")
+        if not a <= math.pi:
+            raise InvalidInputError(f"max_angle must be in (0, π] rad; got {a!r}")
+        from ..spatial import exp
+
+        n = resolution
+        h = 2.0 * a / n
+        ax = -a + (np.arange(n) + 0.5) * h
+        r = np.ascontiguousarray(np.stack(np.meshgrid(ax, ax, ax, indexing="ij"), -1).reshape(-1, 3))
+        ang = np.linalg.norm(r, axis=1)
+        inside = ang <= math.pi
+        RR = np.ascontiguousarray(exp(r) @ np.asarray(self.home_rotation))
+        codes = np.full(r.shape[0], 6, dtype=np.int64)
+        limb = np.full(r.shape[0], -1, dtype=np.int64)
+        if np.any(inside):
+            c_in, l_in = _limit_codes(self, np.zeros((int(inside.sum()), 3)), RR[inside], margin)
+            codes[inside], limb[inside] = c_in, l_in
+        codes, limb = codes.reshape(n, n, n), limb.reshape(n, n, n)
+        feas = codes == 0
+        edge = feas & ~_interior(feas)
+        cell = h ** 3
+        with np.errstate(invalid="ignore", divide="ignore"):
+            dens = np.where(ang > 1e-12, 2.0 * (1.0 - np.cos(ang)) / np.maximum(ang, 1e-300) ** 2, 1.0)
+        dens = dens.reshape(n, n, n) * cell / (8.0 * math.pi ** 2)
+        dex = _dexterous_angle(self, margin, a)
+        return OrientationWorkspace((ax, ax.copy(), ax.copy()), feas, codes, limb, float(np.sum(feas) * cell),
+                                    float(0.5 * np.sum(edge) * cell), float(np.sum(dens[feas])),
+                                    float(0.5 * np.sum(dens[edge])), dex, np.array(self.home_rotation))
 
     def __post_init__(self) -> None:
         if not isinstance(self.limbs, RUSLimbs):
@@ -1053,3 +1235,137 @@ def spherical_rus(base_radius=0.3, platform_radius=0.2, base_height=-0.25, crank
         inertia = None
     return SphericalRUS(limbs, None, actuator_stiffness=stiffness, torque=torque, inertia=inertia, name=name)
 
+
+# ----------------------------------------------------------------------------- design hooks
+#: One design quantity of a family (the ``design_quantities()`` hook read by `parallel_robots.design`):
+#: ``name``; ``unit``; allowed values ``lo`` .. ``hi`` (``lo_open`` / ``hi_open``: bound excluded);
+#: ``default`` (None: the quantity must be a design variable or fixed by the spec); ``doc``.
+DesignQuantity = namedtuple("DesignQuantity", ["name", "unit", "lo", "hi", "lo_open", "hi_open", "default", "doc"])
+
+
+def merge_design_values(quantities, values, fixed, family):
+    """All design quantities of a family from the variables' ``values`` and the ``fixed`` ones (defaults filled).
+
+    Parameters
+    ----------
+    quantities : tuple of DesignQuantity
+    values, fixed : dict
+        Quantity name → number (the units of `DesignQuantity.unit`); disjoint.
+    family : str
+        Named in the errors.
+
+    Returns
+    -------
+    dict
+        Every quantity, in the order of ``quantities``.
+
+    Raises
+    ------
+    InvalidInputError
+        An unknown name, a name in both dicts, a required quantity missing, a value that is
+        not a number in its allowed range.
+    """
+    known = {q.name: q for q in quantities}
+    fixed = {} if fixed is None else dict(fixed)
+    for k in list(values) + list(fixed):
+        if k not in known:
+            raise InvalidInputError(f"{family} design: unknown quantity {k!r}; allowed: {', '.join(known)}")
+    both = sorted(set(values) & set(fixed))
+    if both:
+        raise InvalidInputError(f"{family} design: {both[0]!r} is both a variable and fixed; give it once")
+    out = {}
+    for q in quantities:
+        v = values.get(q.name, fixed.get(q.name, q.default))
+        if v is None:
+            raise InvalidInputError(f"{family} design: {q.name!r} ({q.unit}) is required: a variable or a fixed value")
+        try:
+            x = float(v)
+        except (TypeError, ValueError):
+            raise InvalidInputError(f"{family} design: {q.name} must be a number ({q.unit}); got {v!r}") from None
+        ok = (x > q.lo if q.lo_open else x >= q.lo) and (x < q.hi if q.hi_open else x <= q.hi)
+        if not ok:
+            raise InvalidInputError(f"{family} design: {q.name} must be in {'(' if q.lo_open else '['}{q.lo:g}, "
+                                    f"{q.hi:g}{')' if q.hi_open else ']'} ({q.unit}); got {v!r}")
+        out[q.name] = x
+    return out
+
+
+_M, _DEG = (0.0, 1e3, True, False), (0.0, 60.0, False, True)
+_RUS_DESIGN = (
+    DesignQuantity("base_radius", "m", *_M, None, "radius of the crank-pivot circle (z = 0 of {A})"),
+    DesignQuantity("platform_radius", "m", *_M, None, "radius of the platform-joint circle (z = 0 of {B})"),
+    DesignQuantity("base_half_angle_deg", "deg", *_DEG, None, "half the angular spread of a crank-pivot pair"),
+    DesignQuantity("platform_half_angle_deg", "deg", *_DEG, None, "half the spread of a platform-joint pair"),
+    DesignQuantity("crank_length", "m", *_M, None, "crank (servo horn) length r"),
+    DesignQuantity("rod_length", "m", *_M, None, "rod length ρ, ball centre to ball centre"),
+    DesignQuantity("home_height", "m", *_M, None, "home O_B = (0, 0, home_height), R = I"),
+    DesignQuantity("crank_min_deg", "deg", -180.0, 180.0, False, False, -80.0, "crank range, lower end"),
+    DesignQuantity("crank_max_deg", "deg", -180.0, 180.0, False, False, 80.0, "crank range, upper end"),
+    DesignQuantity("joint_max_angle_deg", "deg", 0.0, 180.0, True, False, 60.0, "cone of both rod joints"),
+    DesignQuantity("torque_max", "N·m", 0.0, 1e9, True, False, 250.0, "crank torque limits ±torque_max"),
+    DesignQuantity("stiffness", "N·m/rad", 0.0, 1e12, True, False, 5.0e4, "crank torsional stiffness"),
+    DesignQuantity("platform_mass", "kg", 0.0, 1e9, True, False, 60.0,
+                   "platform (without payload): a uniform disc of the platform radius, CoM at O_B"),
+    DesignQuantity("crank_mass", "kg", 0.0, 1e9, False, False, 1.2, "crank: a uniform bar about its pivot"),
+    DesignQuantity("crank_rotor_inertia", "kg·m²", 0.0, 1e9, False, False, 0.044,
+                   "servo rotor inertia reflected to the crank axis"),
+    DesignQuantity("rod_mass", "kg", 0.0, 1e9, False, False, 0.8, "each rod (uniform slender rod)"),
+)
+
+
+def _rus_design_home(v):
+    """(a, u, e, b, p0, θ_home, gap) of a 6-RUS design: the home crank angle of each limb by closed form.
+
+    Limb i closes at θ when A cos θ + B sin θ = C with d = p0 + b − a, A = 2r d·e, B = 2r d·w,
+    C = ‖d‖² + r² − ρ² (§3.2 eq. 11); of the two roots the one nearest the horizontal
+    crank (θ = 0) is taken.  ``gap`` = max(0, max_i |C|/√(A² + B²) − 1): 0 iff every rod
+    reaches its crank circle at home.
+    """
+    a, u, e, b = _ring_limbs(3, v["base_radius"], v["platform_radius"], math.radians(v["base_half_angle_deg"]),
+                             math.radians(v["platform_half_angle_deg"]), None, None, 0.0, None)
+    r, rho = v["crank_length"], v["rod_length"]
+    w = np.cross(u, e)
+    p0 = np.array([0.0, 0.0, v["home_height"]])
+    d = p0 + b - a
+    A = 2.0 * r * np.sum(d * e, axis=1)
+    B = 2.0 * r * np.sum(d * w, axis=1)
+    C = np.sum(d * d, axis=1) + r * r - rho * rho
+    c = C / np.hypot(A, B)
+    gap = float(max(0.0, np.max(np.abs(c)) - 1.0))
+    phi = np.arctan2(B, A)
+    ac = np.arccos(np.clip(c, -1.0, 1.0))
+    roots = np.angle(np.exp(1j * np.stack([phi + ac, phi - ac])))  # wrapped to (−π, π]
+    th = roots[np.argmin(np.abs(roots), axis=0), np.arange(6)]
+    return a, u, e, b, p0, th, gap
+
+
+def _rus_from_design(cls, values, fixed=None, *, name="6-RUS-design"):
+    v = merge_design_values(_RUS_DESIGN, values, fixed, "6-RUS")
+    a, u, e, b, p0, th, gap = _rus_design_home(v)
+    if gap > 0:
+        raise GeometryError(f"the home pose is unreachable: a rod of {v['rod_length']:.4g} m cannot reach its crank "
+                            f"circle at home height {v['home_height']:.4g} m")
+    r = v["crank_length"]
+    w = np.cross(u, e)
+    C = a + r * (np.cos(th)[:, None] * e + np.sin(th)[:, None] * w)
+    jq = np.sum((p0 + b - C) * (r * (-np.sin(th)[:, None] * e + np.cos(th)[:, None] * w)), axis=1)
+    if np.any(np.abs(jq) < 1e-9 * v["rod_length"] * r):
+        raise GeometryError("the home configuration is an inverse singularity (rod along a crank)")
+    lo, hi = math.radians(v["crank_min_deg"]), math.radians(v["crank_max_deg"])
+    if not lo < hi:
+        raise GeometryError(f"crank_min_deg must be < crank_max_deg; got {v['crank_min_deg']:g}, "
+                            f"{v['crank_max_deg']:g}")
+    cone = math.radians(v["joint_max_angle_deg"])
+    limbs = RUSLimbs(a, u, e, r, v["rod_length"], b, np.sign(jq), crank_range=(lo, hi),
+                     crank_joint_max_angle=cone, platform_joint_max_angle=cone)
+    mp, rp, mc = v["platform_mass"], v["platform_radius"], v["crank_mass"]
+    inertia = RUSInertia(PlatformInertia(mp, (0.0, 0.0, 0.0), np.diag([mp * rp * rp / 4, mp * rp * rp / 4,
+                                                                        mp * rp * rp / 2])),
+                         crank_inertia=mc * r * r / 3 + v["crank_rotor_inertia"], crank_mass=mc, crank_com=0.5 * r,
+                         rod_mass=v["rod_mass"])
+    t = v["torque_max"]
+    return cls(limbs, p0, None, actuator_stiffness=v["stiffness"], torque=(-t, t), inertia=inertia, name=name)
+
+
+def _rus_design_infeasibility(values, fixed=None) -> float:
+    return _rus_design_home(merge_design_values(_RUS_DESIGN, values, fixed, "6-RUS"))[-1]
