@@ -55,9 +55,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..dynamics._kernels import _chol_solve
+from ..dynamics._kernels import chol_solve as _chol_solve
 from ..exceptions import InvalidInputError
-from ..kinematics._kernels import _solve_inplace
+from ..kinematics._kernels import solve_inplace as _solve_inplace
 from ..spatial._kernels import so3_exp_left_update_into
 from ._compiled import mech_dynamics, mech_ik, register_law
 from ._loop import joint_state, pose_error, task_to_joint
