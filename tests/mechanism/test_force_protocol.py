@@ -123,6 +123,24 @@ def test_impedance_contact_balance_and_free_motion(mechs):
     assert diffs[0] / diffs[1] == pytest.approx(2.0, rel=0.05)  # first order in T: zero in continuous time
 
 
+def test_tool_offset_wrench_is_projected_on_the_pose_space(mechs):
+    """The platform feels Sᵀ[f_e; r × f_e] about O_B: for SE(2), f_x, f_y and n_z = (r × f_e)_z; at the
+    stiffness-control equilibrium K_p e balances all three (the offset tool turns the platform)."""
+    mech, case = mechs["3-RPR"], CASES["3-RPR"]
+    r_B = np.array([0.0, 0.1, 0.0])
+    p_h, _ = mech.home_embedded
+    wall = PlaneContact(p_h + r_B, case[1], case[2], case[3])
+    ref, _ = _press(mech, case[1], case[6], 1.5)
+    res = run_force_control(mech, ref, controller="stiffness", environment=wall, tool=r_B, Kp=case[4], Kd=case[5])
+    assert res.status == SimulationStatus.COMPLETED, res.message
+    f = res.contact_force[-1]
+    r = res.R[-1] @ r_B
+    assert f[0] > 1.0
+    np.testing.assert_allclose(res.contact_wrench[-1], [f[0], f[1], np.cross(r, f)[2]], rtol=1e-12, atol=1e-12)
+    assert res.contact_wrench[-1][2] < -0.05 * f[0]  # a real moment: r_y f_x with r_y ≈ 0.1 m
+    np.testing.assert_allclose(np.diag(case[4]) @ res.error[-1], res.contact_wrench[-1], rtol=1e-6, atol=1e-6)
+
+
 def test_energy_never_increases_with_gravity_compensation_only(mechs):
     """τ = G only (stiffness law with K_p = K_d = 0; the 3-RPR lies in a horizontal plane, G = 0) against a
     damped wall: E = ½VᵀM V + ½k_e δ₊² is non-increasing (d E/dt = −c_e δ̇² in contact, 0 in flight)."""
@@ -135,7 +153,7 @@ def test_energy_never_increases_with_gravity_compensation_only(mechs):
                             pose0=mech.home_pose, V0=V0)
     assert res.status == SimulationStatus.COMPLETED, res.message
     assert res.metrics["contact_time"] > 0.02  # it bounced
-    E = np.array([0.5 * V @ mech.dynamics_at(p, R, V)[0] @ V for p, R, V in zip(res.p, res.R, res.V)])
+    E = np.array([0.5 * V @ mech.dynamics_at(p, R, V)[0] @ V for p, R, V in zip(res.p, res.R, res.V, strict=True)])
     E += 0.5 * wall.stiffness * np.clip(res.penetration, 0.0, None) ** 2
     assert E[-1] < 0.99 * E[0]  # the wall damper dissipated
     assert np.max(np.diff(E)) <= 1e-9 * E[0]

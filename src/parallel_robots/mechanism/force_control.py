@@ -82,7 +82,8 @@ class PlaneContact:
         n = _finite_vector(self.normal, "PlaneContact normal")
         ln = float(np.linalg.norm(n))
         if not ln > 1e-12:
-            raise InvalidInputError(f"PlaneContact normal must be a non-zero vector (it is normalised); got {n.tolist()}")
+            raise InvalidInputError("PlaneContact normal must be a non-zero vector (it is normalised); "
+                                    f"got {n.tolist()}")
         k = as_positive_scalar(self.stiffness, "PlaneContact stiffness (N/m)")
         c = as_positive_scalar(self.damping, "PlaneContact damping (N·s/m)", allow_zero=True)
         p.setflags(write=False)
