@@ -58,7 +58,7 @@ def _axis(mech, normal):
     return int(np.argmax(np.abs([normal[i] if i < 3 else 0.0 for i in mech.pose_space.indices])))
 
 
-@pytest.mark.parametrize("family", sorted(CASES))
+@pytest.mark.parametrize("family", ["3-RPR"])  # with gravity: the Stewart-Gough test below (1e-6)
 def test_stiffness_steady_state_equals_the_closed_form(mechs, family):
     """§7.3 / errata 7.3: f_e,ss = K_e (K_p + K_e)⁻¹ K_p (x_d − x_e) along the normal (≤ 1e-3 rel)."""
     mech, case = mechs[family], CASES[family]

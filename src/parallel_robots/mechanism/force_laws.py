@@ -36,7 +36,6 @@ from ..spatial._kernels import so3_exp_left_update_into
 from ._compiled import mech_dynamics
 from ._force_loop import register_force_law
 from ._loop import pose_error, task_to_joint
-from .laws import task_pd_gravity
 
 __all__ = ["ForceLawSpec", "FORCE_LAWS", "register", "StiffnessGains", "DirectForceGains", "ImpedanceGains"]
 
@@ -95,8 +94,18 @@ def register(name, gains_class, law, *, tracks_force, reference) -> ForceLawSpec
 
 @njit(cache=True)
 def stiffness(gains, desc, idx, p, R, V, pd, Rd, Vd, Ad, e, ed, Fm, Fd, xi, period, tau_out):
-    """F = K_p e + K_d ė + G(X); τ = J_qᵀ J_x⁻ᵀ F (§7.3, errata 7.3): the PD + gravity law, no force sensor."""
-    return task_pd_gravity(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, tau_out)
+    """F = K_p e + K_d ė + G(X), G = h(X, 0); τ = J_qᵀ J_x⁻ᵀ F (§7.3, errata 7.3); no force sensor."""
+    m = e.shape[0]
+    M = np.empty((m, m))
+    F = np.empty(m)
+    if not mech_dynamics(desc, p, R, np.zeros(m), M, F):
+        return 0.0
+    for i in range(m):
+        s = F[i]
+        for j in range(m):
+            s += gains.Kp[i, j] * e[j] + gains.Kd[i, j] * ed[j]
+        F[i] = s
+    return task_to_joint(desc, p, R, F, tau_out)
 
 
 @njit(cache=True)
