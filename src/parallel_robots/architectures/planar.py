@@ -44,7 +44,7 @@ from .base import (
     stiffness_from_jacobians,
     wrench_from_efforts,
 )
-from .rus import ArchSimulation, _arr, _check_iter, _fk_fail, _ro, _seq
+from .rus import ArchSimulation, DesignQuantity, _arr, _check_iter, _fk_fail, _ro, _seq, merge_design_values
 
 __all__ = ["PlanarRPR", "PlanarRPRInertia", "PlanarWorkspace", "planar_3rpr"]
 
@@ -317,6 +317,76 @@ class PlanarRPR:
         rho = _check_rho(q)
         tol = as_positive_scalar(tol, "tol")
         return _fk_all(self, rho, tol)
+
+    # ---------------------------------------------------------------- design hooks (design specs)
+    @classmethod
+    def design_quantities(cls):
+        """The design quantities of the planar 3-RPR (a tuple of `DesignQuantity`; read by design specs).
+
+        Geometry of `from_design`, as `planar_3rpr`: base points at 90°, 210°, 330° on a circle
+        of radius ``base_radius``, platform points on a circle of radius ``platform_radius``
+        turned by ``platform_offset_deg``; the stroke [l_min, l_min + stroke]; home
+        X = [0, 0, home_phi].  Limits and masses default to the `planar_3rpr` numbers.
+        Lengths m, angles degrees.
+
+        References
+        ----------
+        Taghirad §3.1 (planar fully parallel robots), §3.2 (loop closure in the plane).
+        """
+        return _RPR_DESIGN
+
+    @classmethod
+    def from_design(cls, values, fixed=None, *, name="3-RPR-design"):
+        """The planar 3-RPR of one design (the ``from_design`` hook of design specs).
+
+        Parameters
+        ----------
+        values, fixed : dict
+            Design quantity → value (`design_quantities`; m, degrees, kg, kg·m², N, N/m): the
+            design variables and the fixed quantities (disjoint); the others take their defaults.
+        name : str, keyword-only
+
+        Returns
+        -------
+        PlanarRPR
+            With the preset's numbers (base 1 m, platform 0.4 m, l_min 0.4 m, stroke 1.4 m) it
+            is `planar_3rpr()`.
+
+        Raises
+        ------
+        InvalidInputError
+            Unknown, duplicated, missing or out-of-range quantities.
+        GeometryError
+            The home leg lengths are outside the stroke, or the home pose is singular.
+
+        References
+        ----------
+        Taghirad §3.1, §3.2 (ρ_i = ‖p + R(φ) b_i − a_i‖), §4.5 (singular home).
+        """
+        v = merge_design_values(_RPR_DESIGN, values, fixed, "3-RPR")
+        a, b, X0, _rho = _rpr_design_home(v)
+        ine = PlanarRPRInertia(v["platform_mass"], (0.0, 0.0), v["platform_inertia"], v["cylinder_mass"],
+                               v["cylinder_com"], v["cylinder_inertia"], v["piston_mass"], v["piston_com"],
+                               v["piston_inertia"])
+        f = v["force_max"]
+        return cls(a, b, (v["l_min"], v["l_min"] + v["stroke"]), X0, actuator_stiffness=v["stiffness"],
+                   force=(-f, f), inertia=ine, name=name)
+
+    @classmethod
+    def design_infeasibility(cls, values, fixed=None) -> float:
+        """How far the home leg lengths are from the stroke: max_i of the gap to [l_min, l_min + stroke] over l_min.
+
+        0 when every home leg length is within the stroke (the design may still fail as
+        singular).  Raises `InvalidInputError` like `from_design`.
+
+        References
+        ----------
+        Taghirad §3.2.
+        """
+        v = merge_design_values(_RPR_DESIGN, values, fixed, "3-RPR")
+        rho = _rpr_design_home(v)[-1]
+        lo, hi = v["l_min"], v["l_min"] + v["stroke"]
+        return float(np.max(np.maximum(0.0, np.maximum(lo - rho, rho - hi))) / lo)
 
     # ---------------------------------------------------------------- statics, stiffness
     def platform_wrench(self, X, tau):
@@ -606,3 +676,37 @@ def planar_3rpr(base_radius=1.0, platform_radius=0.4, home_phi=0.0, *, leg_lengt
         inertia = None
     return PlanarRPR(a, b, leg_length, np.array([0.0, 0.0, float(home_phi)]), actuator_stiffness=stiffness, force=force,
                      inertia=inertia, name=name)
+
+
+_M = (0.0, 1e3, True, False)
+_RPR_DESIGN = (
+    DesignQuantity("base_radius", "m", *_M, None, "radius of the base-point circle (points at 90°, 210°, 330°)"),
+    DesignQuantity("platform_radius", "m", *_M, None, "radius of the platform-point circle"),
+    DesignQuantity("l_min", "m", *_M, None, "shortest leg length ρ_min"),
+    DesignQuantity("stroke", "m", *_M, None, "leg stroke: ρ_max = l_min + stroke"),
+    DesignQuantity("platform_offset_deg", "deg", -180.0, 180.0, False, False, 60.0,
+                   "azimuth of the platform points from their base points (0: radial legs, singular)"),
+    DesignQuantity("home_phi_deg", "deg", -180.0, 180.0, False, False, 0.0, "home φ; home position the base centre"),
+    DesignQuantity("force_max", "N", 0.0, 1e12, True, False, 2000.0, "actuator force limits ±force_max"),
+    DesignQuantity("stiffness", "N/m", 0.0, 1e15, True, False, 1.0e6, "axial actuator stiffness"),
+    DesignQuantity("platform_mass", "kg", 0.0, 1e9, True, False, 10.0, "platform, CoM at O_B"),
+    DesignQuantity("platform_inertia", "kg·m²", 0.0, 1e9, True, False, 0.4, "platform inertia about its CoM"),
+    DesignQuantity("cylinder_mass", "kg", 0.0, 1e9, False, False, 2.0, "each cylinder (pivots at a_i)"),
+    DesignQuantity("cylinder_com", "m", 0.0, 1e3, False, False, 0.25, "cylinder CoM distance from a_i"),
+    DesignQuantity("cylinder_inertia", "kg·m²", 0.0, 1e9, False, False, 0.05, "cylinder centroidal inertia"),
+    DesignQuantity("piston_mass", "kg", 0.0, 1e9, False, False, 1.0, "each piston (fixed to the platform joint)"),
+    DesignQuantity("piston_com", "m", 0.0, 1e3, False, False, 0.3, "piston CoM distance back from b_i"),
+    DesignQuantity("piston_inertia", "kg·m²", 0.0, 1e9, False, False, 0.03, "piston centroidal inertia"),
+)
+
+
+def _rpr_design_home(v):
+    """(a (3, 2), b (3, 2), home X (3,), home leg lengths (3,)) of a 3-RPR design (as `planar_3rpr`)."""
+    ang = np.radians([90.0, 210.0, 330.0])
+    a = v["base_radius"] * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    angb = ang + np.radians(v["platform_offset_deg"])
+    b = v["platform_radius"] * np.stack([np.cos(angb), np.sin(angb)], axis=1)
+    phi = math.radians(v["home_phi_deg"])
+    c, s_ = math.cos(phi), math.sin(phi)
+    d = np.stack([c * b[:, 0] - s_ * b[:, 1], s_ * b[:, 0] + c * b[:, 1]], axis=1) - a
+    return a, b, np.array([0.0, 0.0, phi]), np.linalg.norm(d, axis=1)

@@ -1053,6 +1053,71 @@ class SphericalRUS(_RUSRobot):
         tol = as_positive_scalar(tol, "tol")
         return spherical_fk_all(self, th, tol)
 
+    # ---------------------------------------------------------------- design hooks (design specs)
+    @classmethod
+    def design_quantities(cls):
+        """The design quantities of the spherical 3-RUS (a tuple of `DesignQuantity`; read by design specs).
+
+        Geometry of `from_design`, as `spherical_rus`: crank pivots at 0°, 120°, 240° on a circle
+        of radius ``base_radius`` in the plane z = ``base_height`` of {A} (the limb elevation:
+        < 0 below the centre), crank axes radial, cranks tangential at θ = 0; platform points
+        on a circle of radius ``platform_radius`` in z = 0 of {B}, turned by
+        ``platform_offset_deg`` from the pivots; one crank and one rod length.  Limits,
+        actuators and masses default to the `spherical_rus` numbers.  Lengths m, angles degrees.
+
+        References
+        ----------
+        Taghirad §3.1 (spherical orientation manipulators), §3.2 eq. (11) (RUS loop closure).
+        """
+        return _SPH_DESIGN
+
+    @classmethod
+    def from_design(cls, values, fixed=None, *, name="spherical-3-RUS-design"):
+        """The spherical 3-RUS of one design (the ``from_design`` hook of design specs).
+
+        Parameters
+        ----------
+        values, fixed : dict
+            Design quantity → value (`design_quantities`; m, degrees, kg, kg·m², N·m): the
+            design variables and the fixed quantities (disjoint); the others take their defaults.
+        name : str, keyword-only
+
+        Returns
+        -------
+        SphericalRUS
+            Home R = I about the fixed centre O_A = O_B.  Each limb's home crank angle is the
+            root of its closure A cos θ + B sin θ = C nearest θ = 0 and its branch
+            σ_i = sign(J_q,ii) there; with the rod length of `spherical_rus` (the one that puts
+            the cranks at θ = 0) the model is that preset.  Platform (with what it carries):
+            ``platform_mass``, CoM ``platform_com_height`` above the centre, centroidal inertia
+            diag(I_xy, I_xy, I_z); crank inertia ``crank_inertia`` about its axis, CoM at mid-crank.
+
+        Raises
+        ------
+        InvalidInputError
+            Unknown, duplicated, missing or out-of-range quantities.
+        GeometryError
+            The home orientation is unreachable, outside the crank range, or singular.
+
+        References
+        ----------
+        Taghirad §3.2 eq. (11), §4.3 (J_q,ii and the branch), §4.5 (singular home).
+        """
+        return _sph_from_design(cls, values, fixed, name=name)
+
+    @classmethod
+    def design_infeasibility(cls, values, fixed=None) -> float:
+        """How far a design is from a reachable home: max(0, max_i |C_i|/√(A_i² + B_i²) − 1) (0: reachable).
+
+        Design specs grade the designs that cannot be built with it (raises `InvalidInputError`
+        like `from_design`).
+
+        References
+        ----------
+        Taghirad §3.2 eq. (11).
+        """
+        return _sph_design_home(merge_design_values(_SPH_DESIGN, values, fixed, "spherical-3-RUS"))[-1]
+
     def workspace(self, *, resolution=30, max_angle=None, singularity_margin=0.0) -> OrientationWorkspace:
         """Orientation workspace: the feasible rotations about home on a grid of rotation vectors.
 
@@ -1401,3 +1466,86 @@ def _rus_from_design(cls, values, fixed=None, *, name="6-RUS-design"):
 
 def _rus_design_infeasibility(values, fixed=None) -> float:
     return _rus_design_home(merge_design_values(_RUS_DESIGN, values, fixed, "6-RUS"))[-1]
+
+
+_SPH_DESIGN = (
+    DesignQuantity("base_radius", "m", *_M, None, "radius of the crank-pivot circle (pivots at 0°, 120°, 240°)"),
+    DesignQuantity("platform_radius", "m", *_M, None, "radius of the platform-point circle (z = 0 of {B})"),
+    DesignQuantity("base_height", "m", -1e3, 1e3, False, False, None,
+                   "limb elevation: z of the crank-pivot plane in {A} (< 0: below the centre)"),
+    DesignQuantity("crank_length", "m", *_M, None, "crank length r"),
+    DesignQuantity("rod_length", "m", *_M, None, "rod length ρ, ball centre to ball centre"),
+    DesignQuantity("platform_offset_deg", "deg", -180.0, 180.0, False, False, 60.0,
+                   "azimuth of the platform points from their crank pivots"),
+    DesignQuantity("crank_min_deg", "deg", -180.0, 180.0, False, False, -80.0, "crank range, lower end"),
+    DesignQuantity("crank_max_deg", "deg", -180.0, 180.0, False, False, 80.0, "crank range, upper end"),
+    DesignQuantity("joint_max_angle_deg", "deg", 0.0, 180.0, True, False, 60.0, "cone of both rod joints"),
+    DesignQuantity("torque_max", "N·m", 0.0, 1e9, True, False, 30.0, "crank torque limits ±torque_max"),
+    DesignQuantity("stiffness", "N·m/rad", 0.0, 1e12, True, False, 5.0e3, "crank torsional stiffness"),
+    DesignQuantity("platform_mass", "kg", 0.0, 1e9, True, False, 5.0,
+                   "platform with what it always carries (the spec's payload comes on top)"),
+    DesignQuantity("platform_com_height", "m", -1e3, 1e3, False, False, 0.03, "platform CoM: z in {B}"),
+    DesignQuantity("platform_inertia_xy", "kg·m²", 0.0, 1e9, True, False, 0.05,
+                   "platform inertia about its CoM, x and y axes of {B}"),
+    DesignQuantity("platform_inertia_z", "kg·m²", 0.0, 1e9, True, False, 0.08,
+                   "platform inertia about its CoM, z axis of {B}"),
+    DesignQuantity("crank_mass", "kg", 0.0, 1e9, False, False, 0.3, "crank mass, CoM at mid-crank"),
+    DesignQuantity("crank_inertia", "kg·m²", 0.0, 1e9, False, False, 0.004,
+                   "crank + rotor inertia about the crank axis"),
+    DesignQuantity("rod_mass", "kg", 0.0, 1e9, False, False, 0.2, "each rod (uniform slender rod)"),
+)
+
+
+def _sph_design_home(v):
+    """(a, u, e, b, θ_home, gap) of a spherical 3-RUS design at R = I (the closure of `_rus_design_home`)."""
+    ang = np.radians([0.0, 120.0, 240.0])
+    a = np.stack([v["base_radius"] * np.cos(ang), v["base_radius"] * np.sin(ang), np.full(3, v["base_height"])],
+                 axis=1)
+    u = np.stack([np.cos(ang), np.sin(ang), np.zeros(3)], axis=1)
+    e = np.stack([-np.sin(ang), np.cos(ang), np.zeros(3)], axis=1)
+    angb = ang + math.radians(v["platform_offset_deg"])
+    rp = v["platform_radius"]
+    b = np.stack([rp * np.cos(angb), rp * np.sin(angb), np.zeros(3)], axis=1)
+    r, rho = v["crank_length"], v["rod_length"]
+    d = b - a
+    A = 2.0 * r * np.sum(d * e, axis=1)
+    B = 2.0 * r * np.sum(d * np.cross(u, e), axis=1)
+    C = np.sum(d * d, axis=1) + r * r - rho * rho
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = C / np.hypot(A, B)
+    if not np.all(np.isfinite(c)):  # crank circle centred on the rod's far end: closes iff C = 0
+        c = np.where(np.isfinite(c), c, np.where(C == 0, 0.0, np.inf))
+    gap = float(max(0.0, np.max(np.abs(c)) - 1.0))
+    phi = np.arctan2(B, A)
+    ac = np.arccos(np.clip(c, -1.0, 1.0))
+    roots = np.angle(np.exp(1j * np.stack([phi + ac, phi - ac])))  # wrapped to (−π, π]
+    th = roots[np.argmin(np.abs(roots), axis=0), np.arange(3)]
+    return a, u, e, b, th, min(gap, 1e6)
+
+
+def _sph_from_design(cls, values, fixed=None, *, name="spherical-3-RUS-design"):
+    v = merge_design_values(_SPH_DESIGN, values, fixed, "spherical-3-RUS")
+    a, u, e, b, th, gap = _sph_design_home(v)
+    if gap > 0:
+        raise GeometryError(f"the home orientation is unreachable: a rod of {v['rod_length']:.4g} m cannot reach "
+                            "its crank circle")
+    r = v["crank_length"]
+    w = np.cross(u, e)
+    C = a + r * (np.cos(th)[:, None] * e + np.sin(th)[:, None] * w)
+    jq = np.sum((b - C) * (r * (-np.sin(th)[:, None] * e + np.cos(th)[:, None] * w)), axis=1)
+    if np.any(np.abs(jq) < 1e-9 * v["rod_length"] * r):
+        raise GeometryError("the home configuration is an inverse singularity (rod along a crank)")
+    lo, hi = math.radians(v["crank_min_deg"]), math.radians(v["crank_max_deg"])
+    if not lo < hi:
+        raise GeometryError(f"crank_min_deg must be < crank_max_deg; got {v['crank_min_deg']:g}, "
+                            f"{v['crank_max_deg']:g}")
+    cone = math.radians(v["joint_max_angle_deg"])
+    limbs = RUSLimbs(a, u, e, r, np.full(3, v["rod_length"]), b, np.sign(jq), crank_range=(lo, hi),
+                     crank_joint_max_angle=cone, platform_joint_max_angle=cone)
+    ixy, iz = v["platform_inertia_xy"], v["platform_inertia_z"]
+    inertia = RUSInertia(PlatformInertia(v["platform_mass"], (0.0, 0.0, v["platform_com_height"]),
+                                         np.diag([ixy, ixy, iz])),
+                         crank_inertia=v["crank_inertia"], crank_mass=v["crank_mass"], crank_com=0.5 * r,
+                         rod_mass=v["rod_mass"])
+    t = v["torque_max"]
+    return cls(limbs, None, actuator_stiffness=v["stiffness"], torque=(-t, t), inertia=inertia, name=name)

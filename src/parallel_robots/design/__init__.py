@@ -36,6 +36,7 @@ if TYPE_CHECKING:  # the names below are imported on first use (issue 15: `_lazy
         pose_checks,
         required_poses,
         summary_table,
+        volume_unit,
         write_design_report,
     )
     from .spec import (
@@ -66,6 +67,7 @@ __all__ = [
     "PoseChecks",
     "pose_checks",
     "family_volume",
+    "volume_unit",
     "evaluate_design",
     "objective_value",
     "optimise_design",
@@ -81,6 +83,6 @@ _LAZY = {
     "summary_table": ".optimise", "write_design_report": ".optimise",
     "DESIGN_QUANTITIES": ".spec", "OBJECTIVES": ".spec", "DesignSpec": ".spec", "load_spec": ".spec",
     "spec_from_dict": ".spec", "spec_to_dict": ".spec", "FAMILY_OBJECTIVES": ".spec", "design_family": ".spec",
-    "PoseChecks": ".optimise", "pose_checks": ".optimise", "family_volume": ".optimise",
+    "PoseChecks": ".optimise", "pose_checks": ".optimise", "family_volume": ".optimise", "volume_unit": ".optimise",
 }
 __getattr__, __dir__ = attach(__name__, _LAZY, ())

@@ -84,7 +84,7 @@ from ..exceptions import GeometryError, InvalidInputError
 from .spec import DESIGN_QUANTITIES, OBJECTIVES, SG_FAMILY, DesignSpec, design_family
 
 __all__ = ["DesignEvaluation", "DesignRun", "DesignResult", "PoseChecks", "build_robot", "required_poses",
-           "pose_checks", "family_volume", "evaluate_design",
+           "pose_checks", "family_volume", "volume_unit", "evaluate_design",
            "objective_value", "optimise_design", "pareto_front", "summary_table", "write_design_report"]
 
 
@@ -121,6 +121,10 @@ class DesignEvaluation:
         Families other than the Stewart–Gough: the worst actuator effort holding the payload
         over the required poses, as a fraction of its limit (≤ 1 where feasible; NaN for the
         Stewart–Gough, whose force limits enter ``infeasible_fraction``).
+    volume_unit : str
+        Of ``volume`` (`family_volume`): ``"m3"``, ``"m2"`` (SE(2): the area) or ``"SO3_fraction"``
+        (SO(3): the fraction of SO(3) by the Haar measure); ``to_dict`` names the value
+        ``volume_<unit>``.
     """
 
     values: dict
@@ -135,11 +139,12 @@ class DesignEvaluation:
     message: str = ""
     run: str = ""
     effort_ratio: float = math.nan
+    volume_unit: str = "m3"
 
     def to_dict(self) -> dict:
         return {"values": self.values, "built": self.built, "feasible": self.feasible, "violation": self.violation,
                 "infeasible_fraction": self.infeasible_fraction, "worst_dexterity": self.worst_dexterity,
-                "worst_stiffness_N_per_m": self.worst_stiffness, "volume_m3": self.volume,
+                "worst_stiffness_N_per_m": self.worst_stiffness, f"volume_{self.volume_unit}": self.volume,
                 "worst_effort_ratio": self.effort_ratio, "objective": self.objective, "message": self.message,
                 "run": self.run}
 
@@ -282,6 +287,11 @@ def required_poses(spec: DesignSpec):
     -------
     p : ndarray (N·m, 3)
     R : ndarray (N·m, 3, 3)
+        SE(3), R3 and the Stewart–Gough: a ``resolution``³ grid of ``box`` (faces included)
+        × `workspace.orientation_set` of the tilt / torsion range (8 azimuths, 2 tilts,
+        3 torsions).  SO(3): p = 0 and `orientation_set` with 8 azimuths, ``resolution − 1``
+        tilts (plus the untilted) and ``resolution`` torsions.  SE(2): a ``resolution``² grid of
+        the (x, y) box in z = 0 × ``resolution`` angles φ about z over the torsion range.
 
     References
     ----------
@@ -289,11 +299,28 @@ def required_poses(spec: DesignSpec):
     """
     from ..workspace import orientation_set
 
+    lo, hi = spec.torsion_range
+    if spec.pose_space == "SO(3)":  # orientations only, about the home R = I; resolution values of tilt and torsion
+        n = spec.resolution
+        tilt = spec.tilt_max > 0
+        Rs = orientation_set(spec.tilt_max, (lo, hi), n_azimuth=8 if tilt else 1, n_tilt=n - 1 if tilt else 1,
+                             n_torsion=n if hi > lo else 1)
+        return np.zeros((Rs.shape[0], 3)), Rs
+    if spec.pose_space == "SE(2)":  # (x, y) grid × φ in the torsion range, each with resolution values
+        n = spec.resolution
+        axes = [np.linspace(spec.box[d, 0], spec.box[d, 1], n) for d in range(2)]
+        phis = np.linspace(lo, hi, n) if hi > lo else np.array([lo])
+        G = np.stack(np.meshgrid(*axes, phis, indexing="ij"), axis=-1).reshape(-1, 3)
+        p = np.zeros((G.shape[0], 3))
+        p[:, :2] = G[:, :2]
+        c, s = np.cos(G[:, 2]), np.sin(G[:, 2])
+        R = np.zeros((G.shape[0], 3, 3))
+        R[:, 0, 0], R[:, 0, 1], R[:, 1, 0], R[:, 1, 1], R[:, 2, 2] = c, -s, s, c, 1.0
+        return p, R
     axes = [np.linspace(spec.box[d, 0], spec.box[d, 1], spec.resolution) for d in range(3)]
     P = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     if spec.tilt_max == 0 and spec.torsion_range == (0.0, 0.0):  # positions only (always so for R3 families)
         return P, np.broadcast_to(np.eye(3), (P.shape[0], 3, 3)).copy()
-    lo, hi = spec.torsion_range
     tilt = spec.tilt_max > 0
     Rs = orientation_set(spec.tilt_max, (lo, hi), n_azimuth=8 if tilt else 1, n_tilt=2 if tilt else 1,
                          n_torsion=3 if hi > lo else 1)
@@ -478,6 +505,8 @@ def pose_checks(mechanism, p, R, payload_mass=0.0, payload_com=(0.0, 0.0, 0.0)) 
         s = np.linalg.svd(J, compute_uv=False)
         dex[idx] = s[:, -1] / s[:, 0]
         g = np.asarray(getattr(mech.model, "gravity", (0.0, 0.0, -9.81)), dtype=float)
+        if g.shape == (2,):  # SE(2) models give their in-plane gravity (the normal part loads the structure)
+            g = np.array([g[0], g[1], 0.0])
         f = payload_mass * g
         W6 = np.concatenate([np.broadcast_to(f, (idx.size, 3)),
                              np.cross(R[idx] @ np.asarray(payload_com, dtype=float), f)], axis=1)
@@ -498,17 +527,28 @@ def pose_checks(mechanism, p, R, payload_mass=0.0, payload_com=(0.0, 0.0, 0.0)) 
     return PoseChecks(feasible, reach, within, dex, tau, ratio)
 
 
+def volume_unit(spec: DesignSpec) -> str:
+    """Unit of a spec's ``"volume"`` objective: ``"m3"``, ``"m2"`` (SE(2)) or ``"SO3_fraction"`` (SO(3)).
+
+    References
+    ----------
+    Taghirad §3.1 (workspace size).
+    """
+    return {"SO(3)": "SO3_fraction", "SE(2)": "m2"}.get(spec.pose_space, "m3")
+
+
 def _evaluate_family(spec: DesignSpec, x) -> DesignEvaluation:
     """`evaluate_design` of a family other than the Stewart–Gough (see its Notes)."""
     cls = design_family(spec.family)[1]
     vals = _values(spec, x)
+    unit = volume_unit(spec)
     try:
         model = build_robot(spec, vals)
     except GeometryError as e:
         gap = float(cls.design_infeasibility(vals)) if hasattr(cls, "design_infeasibility") else 0.0
         v = 10.0 + gap
         return DesignEvaluation(vals, False, False, v, 1.0, math.nan, math.nan, math.nan, 1.0 + v,
-                                f"invalid geometry: {e}")
+                                f"invalid geometry: {e}", volume_unit=unit)
     msgs = []
     v = 0.0
     p, R = required_poses(spec)
@@ -532,15 +572,25 @@ def _evaluate_family(spec: DesignSpec, x) -> DesignEvaluation:
     if feasible:
         vol = family_volume(spec, model)
     ev = DesignEvaluation(vals, True, feasible, v, frac, dex, math.nan, vol, 0.0, "; ".join(msgs),
-                          effort_ratio=ratio)
+                          effort_ratio=ratio, volume_unit=unit)
     return replace(ev, objective=_scalar(ev, spec.objective))
 
 
 def family_volume(spec: DesignSpec, model) -> float:
-    """Workspace volume of a family's model over ``spec.search_box`` at its home orientation, m³.
+    """Workspace size of a family's model (the ``"volume"`` objective): m³, m² (SE(2)) or a fraction of SO(3).
 
-    The box is cut into ``spec.workspace_resolution``³ equal cells; the volume is the number of
-    cell centres where `pose_checks` (with the spec's payload) is feasible times the cell volume.
+    SE(3) and R3: ``spec.search_box`` is cut into ``spec.workspace_resolution``³ equal cells; the
+    volume is the number of cell centres where `pose_checks` (with the spec's payload) is
+    feasible, at the home orientation, times the cell volume.
+
+    SE(2): the area of the constant-orientation workspace at the home φ over the (x, y)
+    ``search_box``, from the model's own ``workspace`` (`PlanarRPR.workspace`,
+    ``workspace_resolution``² cells; the stroke limits).
+
+    SO(3): the fraction of SO(3), by the Haar measure, of the orientation workspace of the
+    model's own ``workspace`` (`SphericalRUS.workspace`: ``workspace_resolution``³ cells of
+    rotation vectors about home with half-width ``spec.search_angle``; crank range, rod-joint
+    cones).  The SE(2) and SO(3) sizes are kinematic: no effort limits.
 
     Parameters
     ----------
@@ -552,15 +602,19 @@ def family_volume(spec: DesignSpec, model) -> float:
     Returns
     -------
     float
-        m³.
+        m³, m² or a fraction in [0, 1] (`volume_unit`).
 
     References
     ----------
-    Taghirad §3.1 (constant-orientation workspace).
+    Taghirad §3.1 (constant-orientation and orientation workspaces).
     """
     from ..mechanism.registry import as_mechanism
 
     mech = as_mechanism(model)
+    if spec.pose_space == "SO(3)":
+        return float(mech.model.workspace(resolution=spec.workspace_resolution, max_angle=spec.search_angle).fraction)
+    if spec.pose_space == "SE(2)":
+        return float(mech.model.workspace(resolution=spec.workspace_resolution, bounds=spec.search_box).area)
     n = spec.workspace_resolution
     sb = spec.search_box
     h = (sb[:, 1] - sb[:, 0]) / n
@@ -575,6 +629,15 @@ _ATTR = {"dexterity": "worst_dexterity", "volume": "volume", "stiffness": "worst
 #: axis label and scale of each objective in tables and plots
 _SHOW = {"dexterity": ("worst-case dexterity 1/κ(J_s)", 1.0), "volume": ("workspace volume [litre]", 1e3),
          "stiffness": ("worst eigen-stiffness [MN/m]", 1e-6)}
+#: (table column, axis label, scale) of the volume objective per pose space (default: m³ shown in litres)
+_VOLUME_SHOW = {"SE(2)": ("area_dm2", "workspace area at home φ [dm²]", 1e2),
+                "SO(3)": ("SO3_percent", "orientation workspace [% of SO(3)]", 1e2)}
+
+
+def _show(spec, name):
+    if name == "volume" and spec.pose_space in _VOLUME_SHOW:
+        return _VOLUME_SHOW[spec.pose_space][1:]
+    return _SHOW[name]
 
 
 def objective_value(evaluation: DesignEvaluation, name: str) -> float:
@@ -961,7 +1024,7 @@ def write_design_report(result: DesignResult, output_dir, *, overwrite=False) ->
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    (lx, sx), (ly, sy) = _SHOW[g1], _SHOW[g2]
+    (lx, sx), (ly, sy) = _show(spec, g1), _show(spec, g2)
     fig, ax = plt.subplots(figsize=(7.0, 5.0))
     fe = [e for e in result.evaluations if e.feasible]
     ax.scatter([objective_value(e, g1) * sx for e in fe], [objective_value(e, g2) * sy for e in fe], s=10, c="0.7",
@@ -1007,11 +1070,12 @@ def summary_table(result: DesignResult) -> str:
     """
     sg = result.spec.family == SG_FAMILY
     cols = list(DESIGN_QUANTITIES) if sg else list(result.spec.variable_names)
-    head = ["design", "run", *cols, "volume_L", "worst_dex", "worst_k_MN/m" if sg else "max_effort/limit"]
+    vcol, _, vscale = _VOLUME_SHOW.get(result.spec.pose_space, ("volume_L", "", 1e3))
+    head = ["design", "run", *cols, vcol, "worst_dex", "worst_k_MN/m" if sg else "max_effort/limit"]
     rows = []
     for name, e in [("best", result.best)] + [(f"pareto-{i + 1:02d}", e) for i, e in enumerate(result.pareto)]:
         last = e.worst_stiffness / 1e6 if sg else e.effort_ratio
-        rows.append([name, e.run, *(f"{e.values[c]:.4g}" for c in cols), f"{1e3 * e.volume:.4g}",
+        rows.append([name, e.run, *(f"{e.values[c]:.4g}" for c in cols), f"{vscale * e.volume:.4g}",
                      f"{e.worst_dexterity:.4g}", f"{last:.4g}"])
     w = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
     lines = ["  ".join(h.ljust(w[i]) for i, h in enumerate(head))]

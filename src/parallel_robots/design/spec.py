@@ -113,7 +113,9 @@ SG_FAMILY = "stewart-gough"
 #: Spelling accepted for a registered family name in ``family = ...``.
 _ALIASES = {"3-RUS": "spherical-3-RUS", "Stewart-Gough": SG_FAMILY, "6-6": SG_FAMILY}
 _FAM_REQ_KEYS = {"box", "resolution", "tilt_max_deg", "torsion_range_deg", "payload_mass", "payload_com",
-                 "min_dexterity", "search_box"}
+                 "min_dexterity", "search_box", "search_angle_deg"}
+#: The pose spaces a family spec covers (`mechanism.pose_space.PoseSpace` labels).
+FAMILY_POSE_SPACES = ("SE(3)", "R3", "SO(3)", "SE(2)")
 
 
 @dataclass(frozen=True)
@@ -123,14 +125,15 @@ class DesignSpec:
     Attributes
     ----------
     name : str
-    box : ndarray (3, 2)
-        Required positions of O_B [lo, hi] per axis of {A}, m.
+    box : ndarray (k, 2)
+        Required positions of O_B [lo, hi] per axis of {A}, m (k = 3; a family spec: one row per
+        position coordinate of its pose space, see ``pose_space``).
     resolution : int
         Points per axis sampled in the box (ends included).
     tilt_max : float
         rad.
     torsion_range : tuple of 2 floats
-        rad.
+        rad (SE(2) families: the range of the absolute platform angle φ about z).
     payload_mass : float
         kg.
     payload_com : ndarray (3,)
@@ -163,9 +166,17 @@ class DesignSpec:
         of `DESIGN_QUANTITIES`, any other is built by its model's ``from_design`` hook.
     quantities : tuple of str
         The family's design quantities, in order (`DESIGN_QUANTITIES` for the Stewart–Gough).
-    search_box : ndarray (3, 2) or None
-        Box of positions [lo, hi] (m) over which a family's workspace volume is counted
-        (None for the Stewart–Gough, whose volume is `workspace.constant_orientation_workspace`).
+    search_box : ndarray (3, 2), (2, 2) or None
+        Box of positions [lo, hi] (m) over which a family's workspace volume (SE(3), R3) or
+        area (SE(2): x, y) is counted (None for the Stewart–Gough, whose volume is
+        `workspace.constant_orientation_workspace`, and for SO(3)).
+    pose_space : str
+        The family's pose space label: ``"SE(3)"``, ``"R3"``, ``"SO(3)"`` or ``"SE(2)"``.  It sets
+        the shape of ``box``: one row [lo, hi] per position coordinate, (3, 2) on SE(3) and R3,
+        (2, 2) (x, y) on SE(2), (0, 2) on SO(3) (the centre is fixed).
+    search_angle : float
+        SO(3): half-width (rad, in (0, π]) of the grid of rotation vectors about home over which
+        the orientation workspace's fraction of SO(3) is counted (π: all of SO(3)).
     """
 
     name: str
@@ -194,6 +205,8 @@ class DesignSpec:
     family: str = SG_FAMILY
     quantities: tuple = DESIGN_QUANTITIES
     search_box: np.ndarray | None = None
+    pose_space: str = "SE(3)"
+    search_angle: float = math.pi
 
     @property
     def variable_names(self) -> tuple:
@@ -259,7 +272,8 @@ def spec_from_dict(d: dict, *, source: str = "<dict>") -> DesignSpec:
     if "family" in d:
         family, _cls = design_family(d["family"], f)
     if "requirements" not in d:
-        raise f.err("requirements", "the [requirements] table with a 'box' of required positions is required")
+        raise f.err("requirements", "the [requirements] table is required (the required poses: a 'box' of "
+                                    "positions; SO(3) families: tilt_max_deg / torsion_range_deg)")
     if family != SG_FAMILY:
         return _family_spec(f, d, name, family, _cls, source)
     req = f.table(d["requirements"], "requirements", _REQ_KEYS)
@@ -392,9 +406,17 @@ def design_family(name, f=None):
 
 def _requirements(f, req, pose_space):
     """The requirement values shared by every family: box, resolution, orientations, payload, dexterity."""
-    if "box" not in req:
-        raise f.err("requirements.box", "is required: [[x_lo, x_hi], [y_lo, y_hi], [z_lo, z_hi]] (m)")
-    box = _box(f, req["box"], "requirements.box")
+    label = "SE(3)" if pose_space is None else pose_space.label
+    if label == "SO(3)":
+        if "box" in req:
+            raise f.err("requirements.box", "must be absent: the pose space SO(3) has no position (the platform "
+                                            "turns about the fixed centre); give tilt_max_deg / torsion_range_deg")
+        box = np.zeros((0, 2))
+    elif "box" not in req:
+        rows = "[[x_lo, x_hi], [y_lo, y_hi]]" if label == "SE(2)" else "[[x_lo, x_hi], [y_lo, y_hi], [z_lo, z_hi]]"
+        raise f.err("requirements.box", f"is required: {rows} (m)")
+    else:
+        box = _box(f, req["box"], "requirements.box", 2 if label == "SE(2)" else 3)
     res = _count(f, req.get("resolution", 3), "requirements.resolution")
     tilt = math.radians(f.number(req.get("tilt_max_deg", 0.0), "requirements.tilt_max_deg", lo=0, hi=90,
                                  unit="degrees"))
@@ -409,6 +431,9 @@ def _requirements(f, req, pose_space):
             if bad:
                 raise f.err(f"requirements.{k}", f"must be absent or 0: the pose space {pose_space.label} has no "
                                                  f"orientation; got {req[k]!r}")
+    if label == "SE(2)" and tilt != 0.0:
+        raise f.err("requirements.tilt_max_deg", "must be absent or 0: the pose space SE(2) turns only about z (give "
+                                                 f"the φ range as torsion_range_deg); got {req['tilt_max_deg']!r}")
     pm = f.number(req.get("payload_mass", 0.0), "requirements.payload_mass", lo=0, hi=MAX_MASS, unit="kg")
     pc = f.vector(req.get("payload_com", [0.0, 0.0, 0.0]), "requirements.payload_com", 3, unit="m, in {B}")
     if np.any(np.abs(pc) > MAX_LENGTH):
@@ -419,9 +444,10 @@ def _requirements(f, req, pose_space):
     return box, res, tilt, tr, pm, pc, mind
 
 
-def _box(f, v, key):
-    box_what = (f"[[x_lo, x_hi], [y_lo, y_hi], [z_lo, z_hi]] (m, finite, |x| ≤ {MAX_LENGTH:g}) with lo ≤ hi")
-    box = f.matrix(v, key, 3, 2, what=box_what)
+def _box(f, v, key, rows=3):
+    axes = "[[x_lo, x_hi], [y_lo, y_hi], [z_lo, z_hi]]" if rows == 3 else "[[x_lo, x_hi], [y_lo, y_hi]]"
+    box_what = f"{axes} (m, finite, |x| ≤ {MAX_LENGTH:g}) with lo ≤ hi"
+    box = f.matrix(v, key, rows, 2, what=box_what)
     if np.any(box[:, 0] > box[:, 1]) or np.any(np.abs(box) > MAX_LENGTH):
         raise f.err(key, f"must be {box_what}; got {v!r}")
     return box
@@ -445,9 +471,9 @@ def _family_spec(f, d, name, family, cls, source):
     import importlib
 
     pose_space = getattr(importlib.import_module(amod), acls).pose_space
-    if pose_space.label not in ("SE(3)", "R3"):
-        raise f.err("family", f"design specs cover the pose spaces SE(3) and R3; the {family} moves in "
-                              f"{pose_space.label}")
+    if pose_space.label not in FAMILY_POSE_SPACES:
+        raise f.err("family", f"design specs cover the pose spaces {', '.join(FAMILY_POSE_SPACES)}; the {family} "
+                              f"moves in {pose_space.label}")
     if "budget" in d:
         raise f.err("budget", f"is for the stewart-gough family; the {family}'s actuator limits are [robot] "
                               "quantities (e.g. torque_max)")
@@ -459,13 +485,27 @@ def _family_spec(f, d, name, family, cls, source):
     opt = f.table(d.get("optimiser", {}), "optimiser", _OPT_KEYS)
     front = f.table(d.get("front", {}), "front", _FRONT_KEYS)
     box, res, tilt, tr, pm, pc, mind = _requirements(f, req, pose_space)
-    if "search_box" in req:
-        sbox = _box(f, req["search_box"], "requirements.search_box")
-    else:  # the required box grown on every side by its own extent (at least 5 cm)
-        grow = np.maximum(box[:, 1] - box[:, 0], 0.05)
-        sbox = np.column_stack([box[:, 0] - grow, box[:, 1] + grow])
-    if np.any(sbox[:, 1] <= sbox[:, 0]):
-        raise f.err("requirements.search_box", f"must have lo < hi on every axis (m); got {req['search_box']!r}")
+    label = pose_space.label
+    sangle = math.pi
+    if label == "SO(3)":
+        if "search_box" in req:
+            raise f.err("requirements.search_box", "must be absent: the pose space SO(3) has no position; "
+                                                   "search_angle_deg bounds its orientation workspace")
+        sbox = None
+        sangle = math.radians(f.number(req.get("search_angle_deg", 180.0), "requirements.search_angle_deg", lo=0,
+                                       lo_open=True, hi=180,
+                                       what="a number in (0, 180] (degrees: half-width of the rotation-vector grid)"))
+    else:
+        if "search_angle_deg" in req:
+            raise f.err("requirements.search_angle_deg", f"is for SO(3) families; the {family} moves in {label} "
+                                                         "(its volume is counted over search_box)")
+        if "search_box" in req:
+            sbox = _box(f, req["search_box"], "requirements.search_box", box.shape[0])
+        else:  # the required box grown on every side by its own extent (at least 5 cm)
+            grow = np.maximum(box[:, 1] - box[:, 0], 0.05)
+            sbox = np.column_stack([box[:, 0] - grow, box[:, 1] + grow])
+        if np.any(sbox[:, 1] <= sbox[:, 0]):
+            raise f.err("requirements.search_box", f"must have lo < hi on every axis (m); got {req['search_box']!r}")
     fixed = {}
     for k, v in rob.items():
         fixed[k] = f.number(v, f"robot.{k}", what=_qrange_text(qs[k]))
@@ -496,7 +536,8 @@ def _family_spec(f, d, name, family, cls, source):
                       payload_com=pc, min_dexterity=mind, min_stiffness=0.0, force_max=math.inf,
                       stroke_max=math.inf, fixed=fixed, variables=variables, objective=objective,
                       front_objectives=fobj, front_levels=levels, front_maxiter=fmaxiter, front_popsize=fpopsize,
-                      source=source, family=family, quantities=tuple(qs), search_box=sbox, **ints)
+                      source=source, family=family, quantities=tuple(qs), search_box=sbox, pose_space=label,
+                      search_angle=sangle, **ints)
 
 
 def _front(f, front, ints, objectives):
@@ -539,7 +580,11 @@ def spec_to_dict(spec: DesignSpec) -> dict:
     d = {"name": spec.name}
     if spec.family != SG_FAMILY:
         d["family"] = spec.family
-        req["search_box"] = spec.search_box.tolist()
+        if spec.pose_space == "SO(3)":
+            del req["box"]
+            req["search_angle_deg"] = math.degrees(spec.search_angle)
+        else:
+            req["search_box"] = spec.search_box.tolist()
     else:
         req["min_stiffness"] = spec.min_stiffness
         bud = {k: v for k, v in (("force_max", spec.force_max), ("stroke_max", spec.stroke_max)) if math.isfinite(v)}
