@@ -25,7 +25,9 @@ from .mutations import check_message, mutate_bytes, mutate_doc, to_toml
 
 SPEC = Path(__file__).resolve().parents[2] / "examples" / "design" / "small_positioner.toml"
 #: The family design specs (issue 14): their `family`, [robot] and [variables] keys are the families' own.
-FAMILY_SPECS = [Path(__file__).resolve().parents[2] / "examples" / n for n in ("design_rus.toml", "design_delta.toml")]
+FAMILY_SPECS = [Path(__file__).resolve().parents[2] / "examples" / n for n in ("design_rus.toml", "design_delta.toml",
+                                                                               "design_spherical.toml",
+                                                                               "design_planar.toml")]
 _case = itertools.count()
 
 
