@@ -190,7 +190,7 @@ def test_family_spec_round_trip(path):
 @pytest.mark.parametrize("edit, fragments", [
     (lambda d: d.update(family="Deltaa"), ["t: family: unknown family 'Deltaa'", "'Delta'", "'6-RUS'"]),
     (lambda d: d.update(family=3), ["t: family: must be a string"]),
-    (lambda d: d.update(family="3-RPR"), ["t: requirements.box:", "[[x_lo, x_hi], [y_lo, y_hi]]"]),
+    (lambda d: d.update(family="3-RPR"), ["t: robot.torque_max: unknown key (did you mean 'force_max'?)", "stroke"]),
     (lambda d: d["variables"].update(arm_lenght=[0.2, 0.3]),
      ["t: variables.arm_lenght: unknown key (did you mean 'arm_length'?)", "forearm_length"]),
     (lambda d: d["robot"].update(crank_length=0.1), ["t: robot.crank_length: unknown key"]),

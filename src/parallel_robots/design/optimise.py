@@ -19,8 +19,9 @@ volume (``"volume"``) and the worst eigen-stiffness (``"stiffness"``).
 **Other families** (``spec.family``, e.g. the 6-RUS or the Delta): step 1 is the model's
 ``from_design`` hook, steps 2-4 run on the mechanism protocol (`pose_checks`: IK and its
 limits, J = J_q⁻¹ J_x scaled, holding efforts τ = J_qᵀ J_x⁻ᵀ (G − W) within the effort limits)
-and the volume counts feasible cells of ``spec.search_box`` (`family_volume`); there is no
-stiffness objective.  Everything below (violation, runs, front, executors) is shared.
+and the volume counts feasible cells of ``spec.search_box`` (`family_volume`; on SO(3) the
+fraction of SO(3) of the orientation workspace, on SE(2) the area of the constant-orientation
+workspace); there is no stiffness objective.  Everything below (violation, runs, front, executors) is shared.
 
 Constraints are handled explicitly, not by a tuned penalty (Deb's feasibility rules
 expressed as one number): the *violation* v ≥ 0 sums normalised shortfalls — the
@@ -529,6 +530,15 @@ def pose_checks(mechanism, p, R, payload_mass=0.0, payload_com=(0.0, 0.0, 0.0)) 
 
 def volume_unit(spec: DesignSpec) -> str:
     """Unit of a spec's ``"volume"`` objective: ``"m3"``, ``"m2"`` (SE(2)) or ``"SO3_fraction"`` (SO(3)).
+
+    Parameters
+    ----------
+    spec : DesignSpec
+
+    Returns
+    -------
+    str
+        ``"m3"`` for SE(3), R3 and the Stewart–Gough.
 
     References
     ----------

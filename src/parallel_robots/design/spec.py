@@ -65,7 +65,8 @@ The seven design quantities are ``base_radius``, ``platform_radius``,
 angular spread of each joint pair), ``home_height``, ``l_min`` and ``stroke``
 (l_max = l_min + stroke); each is either a variable with bounds or fixed in [robot].
 
-**Other families.**  A top-level ``family = "6-RUS"`` or ``"Delta"`` (a registered family,
+**Other families.**  A top-level ``family = "6-RUS"``, ``"Delta"``, ``"spherical-3-RUS"`` or ``"3-RPR"`` (a
+registered family,
 `mechanism.registry.FAMILIES`, whose model class has the ``design_quantities()`` and
 ``from_design(values, fixed)`` hooks; ``"3-RUS"`` is accepted for ``"spherical-3-RUS"``) makes
 ``[robot]`` and ``[variables]`` that family's quantities (`design_family`; docs/design.md).  Such a
@@ -73,6 +74,13 @@ spec has no ``[budget]`` (the actuator limits are quantities, e.g. ``torque_max`
 ``min_stiffness``; its objectives are ``"dexterity"`` and ``"volume"`` (`FAMILY_OBJECTIVES`); an R3
 family (the Delta) takes no tilt or torsion; ``requirements.search_box`` ([[lo, hi]] × 3, m) bounds
 the grid of its volume (default: the box grown on every side by its extent, at least 5 cm).
+An SO(3) family (the spherical 3-RUS) has no ``box`` or ``search_box``: its required
+orientations are the tilts and torsions about home, and its ``"volume"`` is the fraction of SO(3)
+(Haar measure) of its orientation workspace over rotation vectors up to
+``requirements.search_angle_deg`` (in (0, 180], default 180).  An SE(2) family (the planar 3-RPR)
+has a ``box`` of two rows (x, y), its φ range in ``torsion_range_deg`` and no tilt, and its
+``"volume"`` is the area (m²) of its constant-orientation workspace over the two-row ``search_box``
+(docs/design.md).
 
 References
 ----------
