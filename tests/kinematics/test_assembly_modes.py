@@ -482,8 +482,11 @@ def test_start_system_file_is_regenerated_by_its_script(tmp_path):
     out = tmp_path / "start.npz"
     mod.main(["--seed", str(int(stored["seed"])), "--out", str(out)])
     new = np.load(out)
-    for k in ("a", "b", "s", "c"):
-        assert np.allclose(new[k], stored[k], rtol=0, atol=1e-14)
+    for k in ("a", "b", "c"):  # drawn from the seeded generator: bit-identical
+        assert np.array_equal(new[k], stored[k])
+    # s is computed through the compiled kernels: equal to a few ulps (the machine's SIMD/FMA
+    # choices differ between CPUs: 2.4e-15 relative measured on an AVX-512 EPYC against the stored file)
+    assert np.allclose(new["s"], stored["s"], rtol=2e-14, atol=0)
     d = np.abs(new["z"][:, None] - stored["z"][None]).max(axis=2)  # the same 40 solutions (any order)
     assert d.shape == (40, 40) and d.min(axis=1).max() < 1e-8 and d.min(axis=0).max() < 1e-8
 
