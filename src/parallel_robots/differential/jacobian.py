@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import MAX_ACCELERATION, MAX_TWIST, as_vectors, check_bounded
+from .._validation import MAX_ACCELERATION, MAX_TWIST, ROTATION_TOL, as_vectors, check_bounded
 from ..kinematics import _kernels as K
-from ..kinematics._common import check_robot, flat_poses, unflatten
+from ..kinematics._common import F64, ND, SHAPE_P, SHAPE_R, check_robot, flat_poses, unflatten
+from ..kinematics._single import jacobian_one
+from ..model.robot import ParallelRobot
 from .singularity import DEFAULT_SINGULARITY_THRESHOLD, check_conditioning
 
 __all__ = [
@@ -62,6 +64,13 @@ def jacobian(robot, p, R) -> np.ndarray:
     >>> J.shape, np.round(np.linalg.cond(J), 3)
     ((6, 6), np.float64(3.337))
     """
+    if (type(robot) is ParallelRobot and type(p) is ND and type(R) is ND and p.shape == SHAPE_P
+            and R.shape == SHAPE_R and p.dtype == F64 and R.dtype == F64):
+        # one pose: check and compute in one compiled call (issue 15); a rejected pose
+        # takes the general path below, which raises the named error
+        J, ok = jacobian_one(robot._kernel_ab, p, R, ROTATION_TOL)
+        if ok:
+            return J
     batch, pf, Rf, _ = flat_poses(robot, p, R)
     J = np.empty((pf.shape[0], robot.n_legs, 6))
     K.jacobian_batch(robot.a_A, robot.b_B, pf, Rf, J)

@@ -17,6 +17,7 @@ from numba import njit
 from numba import types as nt
 
 from ..kinematics._kernels import _jacobian_rows, _lu_inplace, _solve_inplace
+from ..kinematics._single import pose_ok
 from ..spatial._kernels import so3_exp_left_update_into, so3_left_jacobian_inv_into
 
 # layout of the packed parameter array
@@ -249,6 +250,41 @@ def terms_batch(a, b, par, P, R, V, M_out, C_out, G_out):
     tf = np.empty(n)
     for k in range(P.shape[0]):
         _terms(a, b, par, P[k], R[k], V[k], M_out[k], Cv, C_out[k], G_out[k], True, True, tf, J, l, ld)
+
+
+# Magnitude bound on twist components, m/s and rad/s (mirrors `_validation.MAX_TWIST`).
+MAX_TWIST = 1e6
+_A1 = nt.Array(nt.float64, 1, "A", readonly=True)
+_A2 = nt.Array(nt.float64, 2, "A", readonly=True)
+
+
+@njit([nt.boolean(_RO2, _RO2, _RO1, _A1, _A2, _A1, nt.float64, _W2, _W2, _W1)], cache=True)
+def terms_one(a, b, par, p, R, V, tol, M, C, G):
+    """M, C (6, 6), G (6,) at one state into the given arrays: the public fast path (issue 15).
+
+    Returns false, leaving M, C, G unwritten, unless p is finite with |pᵢ| ≤ MAX_POSITION,
+    R a rotation within ``tol`` (`kinematics._single.pose_ok`) and every |Vᵢ| ≤ MAX_TWIST
+    (NaN fails).  p, R, V of any layout (copied to contiguous ones); the same `_terms`
+    call as `terms_batch`, so the values are identical.  The outputs are arguments, not
+    return values: boxing three new arrays on return costs ~1 µs from Python.
+    """
+    ok = pose_ok(p, R, tol)
+    for j in range(6):
+        if not abs(V[j]) <= MAX_TWIST:
+            ok = False
+    if not ok:
+        return False
+    n = a.shape[0]
+    pc = np.ascontiguousarray(p)
+    Rc = np.ascontiguousarray(R)
+    Vc = np.ascontiguousarray(V)
+    Cv = np.empty(6)
+    J = np.empty((n, 6))
+    l = np.empty(n)
+    ld = np.empty(n)
+    tf = np.empty(n)
+    _terms(a, b, par, pc, Rc, Vc, M, Cv, C, G, True, True, tf, J, l, ld)
+    return True
 
 
 @njit(cache=True, inline="always")

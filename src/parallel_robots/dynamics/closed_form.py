@@ -16,9 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import MAX_ACCELERATION, MAX_TWIST, MAX_WRENCH, as_vectors, check_bounded
+from .._validation import MAX_ACCELERATION, MAX_TWIST, MAX_WRENCH, ROTATION_TOL, as_vectors, check_bounded
 from ..exceptions import InvalidInputError, SingularityError, SingularityWarning
-from ..kinematics._common import check_robot, flat_poses, unflatten
+from ..kinematics._common import F64, ND, SHAPE_P, SHAPE_R, check_robot, flat_poses, unflatten
+from ..model.robot import ParallelRobot
 from . import _kernels as K
 
 __all__ = ["DynamicsTerms", "dynamics_terms", "inverse_dynamics", "forward_dynamics", "pack_parameters",
@@ -82,6 +83,11 @@ class DynamicsTerms:
     G: np.ndarray
 
 
+_SHAPE_V = (6,)
+_empty = np.empty
+_new = object.__new__
+
+
 def _state(robot, p, R, V, *extra):
     V = check_bounded(as_vectors(V, "V", 6), "V", MAX_TWIST, "m/s or rad/s")
     return flat_poses(robot, p, R, (V, 1, "V"), *extra)
@@ -127,6 +133,24 @@ def dynamics_terms(robot, p, R, V) -> DynamicsTerms:
     >>> bool(np.allclose(t.M, t.M.T)), bool(np.all(np.linalg.eigvalsh(t.M) > 0))
     (True, True)
     """
+    if (type(robot) is ParallelRobot and type(p) is ND and type(R) is ND and type(V) is ND and p.shape == SHAPE_P
+            and R.shape == SHAPE_R and V.shape == _SHAPE_V and p.dtype == F64 and R.dtype == F64 and V.dtype == F64):
+        # one state: check and compute in one compiled call (issue 15); a rejected state
+        # takes the general path below, whose validators raise the named error
+        try:
+            par = robot._dynamics_parameters
+        except AttributeError:
+            par = pack_parameters(robot)
+        M = _empty((6, 6))
+        C = _empty((6, 6))
+        G = _empty(6)
+        if K.terms_one(robot.a_A, robot.b_B, par, p, R, V, ROTATION_TOL, M, C, G):
+            out = _new(DynamicsTerms)
+            d = out.__dict__  # a frozen dataclass: fill its fields without the per-field __init__
+            d["M"] = M
+            d["C"] = C
+            d["G"] = G
+            return out
     par = pack_parameters(robot)
     batch, pf, Rf, (Vf,) = _state(robot, p, R, V)
     N = pf.shape[0]

@@ -8,7 +8,18 @@ from .._validation import MAX_POSITION, as_matrices, as_rotations, as_vectors, b
 from ..exceptions import InvalidInputError
 from ..model.robot import ParallelRobot
 
-__all__ = ["check_robot", "flat_poses", "unflatten"]
+__all__ = ["check_robot", "flat_poses", "unflatten", "ND", "F64", "SHAPE_P", "SHAPE_R"]
+
+# The single-pose fast path of the public functions (issue 15) is taken when
+# ``type(robot) is ParallelRobot and type(p) is ND and type(R) is ND and p.shape == SHAPE_P
+# and R.shape == SHAPE_R and p.dtype == F64 and R.dtype == F64``: exact type and identity
+# tests, the cheapest Python has.  Anything else (lists, other dtypes, subclasses,
+# batches) takes the general path; so does a pose the compiled check rejects, whose
+# validators then raise the usual named error.
+ND = np.ndarray
+F64 = np.dtype(np.float64)
+SHAPE_P = (3,)
+SHAPE_R = (3, 3)
 
 
 def check_robot(robot) -> ParallelRobot:

@@ -62,17 +62,47 @@ def leg_lengths_batch(a, b, p, R, out):
         _lengths_of_pose(a, b, px, py, pz, r00, r01, r02, r10, r11, r12, r20, r21, r22, out[k])
 
 
+@njit(cache=True, inline="always", fastmath={"contract"})
+def _pose_passes(px, py, pz, r00, r01, r02, r10, r11, r12, r20, r21, r22, tol):
+    """The public input check of one pose, as one boolean (no branch).
+
+    |pᵢ| ≤ MAX_POSITION, max|RᵀR − I| ≤ tol and |det R − 1| ≤ tol: the tests of
+    `_validation.check_bounded` and `as_rotations` (same arithmetic as
+    `_validation._first_bad_rotation`).  NaN/inf fail every comparison (and make det
+    NaN/inf), so non-finite poses fail too.  ``&`` rather than ``and``: no branches, so
+    a kernel can fold it into its loop at ~1 ns per pose.
+    """
+    e = max(abs(r00 * r00 + r10 * r10 + r20 * r20 - 1.0), abs(r01 * r01 + r11 * r11 + r21 * r21 - 1.0),
+            abs(r02 * r02 + r12 * r12 + r22 * r22 - 1.0), abs(r00 * r01 + r10 * r11 + r20 * r21),
+            abs(r00 * r02 + r10 * r12 + r20 * r22), abs(r01 * r02 + r11 * r12 + r21 * r22))
+    det = r00 * (r11 * r22 - r12 * r21) - r01 * (r10 * r22 - r12 * r20) + r02 * (r10 * r21 - r11 * r20)
+    return ((e <= tol) & (abs(det - 1.0) <= tol) & (abs(px) <= MAX_POSITION) & (abs(py) <= MAX_POSITION)
+            & (abs(pz) <= MAX_POSITION))
+
+
+@njit(cache=True, fastmath={"contract"})
+def first_bad_pose(p, R, tol):
+    """Index of the first pose that fails `_pose_passes`, or −1."""
+    for k in range(p.shape[0]):
+        if not _pose_passes(p[k, 0], p[k, 1], p[k, 2], R[k, 0, 0], R[k, 0, 1], R[k, 0, 2], R[k, 1, 0], R[k, 1, 1],
+                            R[k, 1, 2], R[k, 2, 0], R[k, 2, 1], R[k, 2, 2], tol):
+            return k
+    return -1
+
+
 @njit(cache=True, fastmath={"contract"})
 def leg_lengths_checked_batch(a, b, p, R, out, tol):
     """`leg_lengths_batch` fused with the input check of the public API.
 
     Returns the index of the first pose whose p is not finite (or beyond MAX_POSITION) or whose R is not a
     rotation (max|RᵀR − I| or |det R − 1| above ``tol``; NaN/inf fail both), or −1.
-    Checking here, with R already in registers, costs ~5-7 ns per pose instead of the
-    ~15 ns of a separate pass over the input (measured in ``benchmarks/``).
+    The check runs on R already in registers and is folded into one flag without a
+    branch per pose (the loop runs to the end; only then, if some pose failed, a second
+    pass finds which): ~1-3 ns per pose on top of the raw kernel (``benchmarks/``).
+    If a pose fails, ``out`` holds meaningless values.
     """
     N = p.shape[0]
-    a.shape[0]
+    ok = True
     for k in range(N):
         px = p[k, 0]
         py = p[k, 1]
@@ -86,39 +116,36 @@ def leg_lengths_checked_batch(a, b, p, R, out, tol):
         r20 = R[k, 2, 0]
         r21 = R[k, 2, 1]
         r22 = R[k, 2, 2]
-        e = max(abs(r00 * r00 + r10 * r10 + r20 * r20 - 1.0), abs(r01 * r01 + r11 * r11 + r21 * r21 - 1.0),
-                abs(r02 * r02 + r12 * r12 + r22 * r22 - 1.0), abs(r00 * r01 + r10 * r11 + r20 * r21),
-                abs(r00 * r02 + r10 * r12 + r20 * r22), abs(r01 * r02 + r11 * r12 + r21 * r22))
-        det = r00 * (r11 * r22 - r12 * r21) - r01 * (r10 * r22 - r12 * r20) + r02 * (r10 * r21 - r11 * r20)
-        # NaN/inf in R makes det NaN/inf; NaN/inf or |pᵢ| > MAX_POSITION in p fails the bound
-        if not (e <= tol and abs(det - 1.0) <= tol and abs(px) <= MAX_POSITION and abs(py) <= MAX_POSITION
-                and abs(pz) <= MAX_POSITION):
-            return k
+        ok &= _pose_passes(px, py, pz, r00, r01, r02, r10, r11, r12, r20, r21, r22, tol)
         _lengths_of_pose(a, b, px, py, pz, r00, r01, r02, r10, r11, r12, r20, r21, r22, out[k])
-    return -1
+    return -1 if ok else first_bad_pose(p, R, tol)
+
+
+@njit(cache=True, inline="always")
+def _leg_kinematics_rows(a, b, p, R, d, l, s, bA):
+    """Fill d (n, 3), l (n,), ŝ (n, 3) and bᵢ = R ᴮbᵢ (n, 3) for one pose (eqs. 13-14)."""
+    for i in range(a.shape[0]):
+        for r in range(3):
+            bA[i, r] = R[r, 0] * b[i, 0] + R[r, 1] * b[i, 1] + R[r, 2] * b[i, 2]
+        dx = p[0] + bA[i, 0] - a[i, 0]
+        dy = p[1] + bA[i, 1] - a[i, 1]
+        dz = p[2] + bA[i, 2] - a[i, 2]
+        ll = np.sqrt(dx * dx + dy * dy + dz * dz)
+        d[i, 0] = dx
+        d[i, 1] = dy
+        d[i, 2] = dz
+        l[i] = ll
+        inv = 1.0 / ll if ll > 0.0 else 0.0
+        s[i, 0] = dx * inv
+        s[i, 1] = dy * inv
+        s[i, 2] = dz * inv
 
 
 @njit(cache=True)
 def leg_kinematics_batch(a, b, p, R, d_out, l_out, s_out, bA_out):
     """Leg vectors dᵢ, lengths lᵢ, unit vectors ŝᵢ and bᵢ = R ᴮbᵢ in {A} (eqs. 13-14)."""
-    N = p.shape[0]
-    n = a.shape[0]
-    for k in range(N):
-        for i in range(n):
-            for r in range(3):
-                bA_out[k, i, r] = R[k, r, 0] * b[i, 0] + R[k, r, 1] * b[i, 1] + R[k, r, 2] * b[i, 2]
-            dx = p[k, 0] + bA_out[k, i, 0] - a[i, 0]
-            dy = p[k, 1] + bA_out[k, i, 1] - a[i, 1]
-            dz = p[k, 2] + bA_out[k, i, 2] - a[i, 2]
-            ll = np.sqrt(dx * dx + dy * dy + dz * dz)
-            d_out[k, i, 0] = dx
-            d_out[k, i, 1] = dy
-            d_out[k, i, 2] = dz
-            l_out[k, i] = ll
-            inv = 1.0 / ll if ll > 0.0 else 0.0
-            s_out[k, i, 0] = dx * inv
-            s_out[k, i, 1] = dy * inv
-            s_out[k, i, 2] = dz * inv
+    for k in range(p.shape[0]):
+        _leg_kinematics_rows(a, b, p[k], R[k], d_out[k], l_out[k], s_out[k], bA_out[k])
 
 
 @njit(cache=True, inline="always")

@@ -17,9 +17,10 @@ from .._validation import as_matrices, as_positive_scalar, as_rotations, as_vect
 from ..exceptions import AssemblyModeWarning, ConvergenceError, ConvergenceWarning, InvalidInputError
 from ..model.robot import ParallelRobot
 from . import _kernels as K
-from ._common import check_robot
+from ._common import F64, ND, SHAPE_P, SHAPE_R, check_robot
 
-_F64 = np.dtype(np.float64)
+_INF = float("inf")
+_new = object.__new__
 
 __all__ = ["SolveStatus", "FKResult", "FKTrack", "forward_kinematics", "track_forward_kinematics"]
 
@@ -213,20 +214,28 @@ def forward_kinematics(robot, l, *, p0=None, R0=None, tol=1e-12, max_iter=50, ra
     >>> bool(res.converged), res.position.round(6) + 0.0  # + 0.0 turns -0.0 into 0.0
     (True, array([0.05, 0.  , 1.02]))
     """
-    # Fast path (one pose, float64 arrays, default tolerances): a single compiled call.
+    # Fast path (one pose, float64 arrays, float tol, int max_iter): a single compiled call.
     # The kernel itself checks that l is finite and positive and that R0 is a rotation.
-    if (type(l) is np.ndarray and type(robot) is ParallelRobot and l.shape == (robot.n_legs,)
-            and l.dtype == _F64 and type(tol) is float and type(max_iter) is int
-            and (p0 is None or (type(p0) is np.ndarray and p0.shape == (3,) and p0.dtype == _F64))
-            and (R0 is None or (type(R0) is np.ndarray and R0.shape == (3, 3) and R0.dtype == _F64))
-            and 0.0 < tol < np.inf and max_iter >= 1):
+    # Exact type and dtype tests only (issue 15: the whole gate costs ~0.3 µs).
+    if (type(l) is ND and type(robot) is ParallelRobot and type(tol) is float and type(max_iter) is int
+            and l.dtype == F64 and l.shape == (robot.n_legs,)
+            and (p0 is None or (type(p0) is ND and p0.dtype == F64 and p0.shape == SHAPE_P))
+            and (R0 is None or (type(R0) is ND and R0.dtype == F64 and R0.shape == SHAPE_R))
+            and 0.0 < tol < _INF and max_iter >= 1):
         pg = robot.home_position if p0 is None else p0
         Rg = robot.home_rotation if R0 is None else R0
         X, st, it, res, pv = K.fk_single(robot._kernel_ab, l, pg, Rg, tol, max_iter)
-        if K.ST_BAD_LEGS <= st <= K.ST_BAD_GUESS:
-            _raise_bad(st, l, pg, Rg)
-        out = FKResult._packed(X, _STATUS[st], it, res, pv)
+        out = _new(FKResult)
+        out._X = X
+        out._p = None
+        out._R = None
+        out._st = _STATUS[st]
+        out._it = it
+        out._res = res
+        out._pv = pv
         if st != K.ST_CONVERGED:
+            if K.ST_BAD_LEGS <= st <= K.ST_BAD_GUESS:
+                _raise_bad(st, l, pg, Rg)
             _fail(out, raise_on_failure, tol)
         return out
     check_robot(robot)

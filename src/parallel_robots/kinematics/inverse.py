@@ -12,8 +12,13 @@ import numpy as np
 
 from .._validation import MAX_POSITION, ROTATION_TOL, as_rotations, as_vectors, check_bounded
 from ..exceptions import DimensionError, InvalidInputError, UnreachablePoseError
+from ..model.robot import ParallelRobot
 from . import _kernels as K
-from ._common import flat_poses, unflatten
+from ._common import F64, ND, SHAPE_P, SHAPE_R, flat_poses, unflatten
+from ._single import leg_kinematics_one, leg_lengths_one
+
+_empty = np.empty
+_new = object.__new__
 
 __all__ = ["leg_lengths", "inverse_kinematics", "LegKinematics", "feasibility", "FeasibilityReport"]
 
@@ -82,6 +87,13 @@ def leg_lengths(robot, p, R, *, out=None, check=True) -> np.ndarray:
     >>> leg_lengths(r, r.home_position, r.home_rotation).round(4)
     array([1.1492, 1.1492, 1.1492, 1.1492, 1.1492, 1.1492])
     """
+    if (out is None and check is True and type(robot) is ParallelRobot and type(p) is ND and type(R) is ND
+            and p.shape == SHAPE_P and R.shape == SHAPE_R and p.dtype == F64 and R.dtype == F64):
+        # one pose: check and compute in one compiled call (issue 15); a rejected pose
+        # takes the general path below, which raises the named error
+        l, ok = leg_lengths_one(robot._kernel_ab, p, R, ROTATION_TOL)
+        if ok:
+            return l
     # shapes here; values (finite p, R a rotation) are checked inside the compiled kernel
     batch, pf, Rf, _ = flat_poses(robot, p, R, check=False)
     shape = (pf.shape[0], robot.n_legs)
@@ -129,6 +141,22 @@ def inverse_kinematics(robot, p, R) -> LegKinematics:
     >>> inverse_kinematics(r, r.home_position, r.home_rotation).s_hat[0].round(3)
     array([-0.471, -0.144,  0.87 ])
     """
+    if (type(robot) is ParallelRobot and type(p) is ND and type(R) is ND and p.shape == SHAPE_P
+            and R.shape == SHAPE_R and p.dtype == F64 and R.dtype == F64):
+        # one pose: one compiled call (issue 15); a rejected pose takes the general path
+        n = robot.n_legs
+        d = _empty((n, 3))
+        l = _empty(n)
+        s = _empty((n, 3))
+        bA = _empty((n, 3))
+        if leg_kinematics_one(robot._kernel_ab, p, R, ROTATION_TOL, d, l, s, bA):
+            out = _new(LegKinematics)
+            f = out.__dict__  # a frozen dataclass: fill its fields without the per-field __init__
+            f["d"] = d
+            f["l"] = l
+            f["s_hat"] = s
+            f["b_A"] = bA
+            return out
     batch, pf, Rf, _ = flat_poses(robot, p, R)
     N, n = pf.shape[0], robot.n_legs
     d = np.empty((N, n, 3))
