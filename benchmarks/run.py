@@ -56,6 +56,7 @@ from _harness import (  # noqa: E402
     render_table,
     write_json_atomic,
 )
+from _overhead import OverheadBenchmarks  # noqa: E402
 from _report import ReportBenchmarks  # noqa: E402
 from _workload import TRAJ_DT, multisine_trajectory, random_poses  # noqa: E402
 from _workspace import WorkspaceBenchmarks  # noqa: E402
@@ -98,6 +99,7 @@ SECTIONS = (
     ("workspace", "Workspace", "bench_workspace", ("workspace",)),
     ("report", "HTML report", "bench_report", ("report",)),
     ("assembly", "FK all assembly modes", "bench_assembly", ("kinematics",)),
+    ("overhead", "Public API overhead", "bench_overhead", ()),
 )
 SELECTABLE = sorted({k for k, *_ in SECTIONS} | {g for *_, gs in SECTIONS for g in gs})
 
@@ -108,7 +110,7 @@ def _check(cond: bool, msg: str) -> None:
 
 
 class Runner(DynamicsBenchmarks, ControlBenchmarks, AssemblyBenchmarks, ForceBenchmarks, ArchitectureBenchmarks,
-             WorkspaceBenchmarks, ReportBenchmarks):
+             WorkspaceBenchmarks, ReportBenchmarks, OverheadBenchmarks):
     def __init__(self, cfg: dict, sections=None, use_mujoco: bool = True):
         self.cfg = cfg
         self.sections = [k for k, *_ in SECTIONS] if sections is None else list(sections)
@@ -119,6 +121,8 @@ class Runner(DynamicsBenchmarks, ControlBenchmarks, AssemblyBenchmarks, ForceBen
         self.rows: list[Row] = []
         self.diag: dict[str, list[dict]] = {}
         self.notes: dict[str, str] = {}
+        self.extra_tables: dict[str, str] = {}  # title -> rendered table (sections with their own layout)
+        self.overhead_results: dict[str, dict] = {}
         self.failed: list[str] = []
 
     # ------------------------------------------------------------------ helpers
@@ -732,6 +736,10 @@ def main(argv=None) -> int:
         print()
         print(f"Breakdown - {sec}")
         print(render_diagnostics(items))
+    for title, text in runner.extra_tables.items():
+        print()
+        print(title)
+        print(text)
     for v in runner.notes.values():
         print("  " + v)
     print()
@@ -766,6 +774,7 @@ def main(argv=None) -> int:
             "rows": [r.as_dict() for r in runner.rows],
             "diagnostics": {sec: [{k: (v.as_dict() if isinstance(v, Stats) else v) for k, v in d.items()}
                                   for d in items] for sec, items in runner.diag.items()},
+            "overhead": runner.overhead_results,
             "check_failures": runner.failed,
             "wall_time_s": wall,
             "load_average_1min": {"start": load0[0], "end": load1[0]},
