@@ -387,8 +387,9 @@ class OverheadBenchmarks:
             "public leg_lengths (checked)": lambda: pr.leg_lengths(robot, P, RB),
             "public leg_lengths (checked, out=)": lambda: pr.leg_lengths(robot, P, RB, out=out_pub),
             "raw leg_lengths_batch (prealloc out)": lambda: K.leg_lengths_batch(a, b, P, RB, out),
+            "raw leg_lengths_batch + np.empty output": lambda: K.leg_lengths_batch(a, b, P, RB, np.empty((N, n))),
             "plain numba serial loop (allocates)": lambda: nb_leg_lengths_batch(a, b, P, RB),
-        }, 1, cfg["repeats"])
+        }, 1, max(cfg["repeats"], 11))
         st["numpy batched matmul (allocates)"] = self._time(lambda: NB.ik_batch(a, b, P, RB), base=True)
         raw_min = st["raw leg_lengths_batch (prealloc out)"].min
         raw_rate = N / st["raw leg_lengths_batch (prealloc out)"].median
@@ -406,9 +407,10 @@ class OverheadBenchmarks:
             self.overhead_results[f"leg_lengths N={N}: {nm}"] = s.as_dict() | {"rate_per_s": rate}
         table += "\n\n" + _table(["leg_lengths batch", "N", "median", "min", "throughput", "vs raw", "vs raw (minima)",
                                   "vs numpy", "target", "met"], brows, ["<"] + [">"] * 8 + ["<"])
-        table += ("\n  public: the library call with its default checks; raw: the project's kernel on preallocated "
-                  "arrays, no checks;\n  plain numba: the same work written the obvious way in numba "
-                  "(benchmarks/_overhead.py); all interleaved in each repeat. overhead = median(public) - "
-                  "median(raw);\n  targets are judged on medians; the minima columns are less sensitive to "
-                  "other processes on a loaded machine.")
+        table += ("\n  public: the library call with its default checks; raw: the project's kernel on "
+                  "preallocated arrays, no checks;\n  plain numba: the same work written the obvious way in "
+                  "numba (benchmarks/_overhead.py); all interleaved in each repeat.\n  overhead = median(public) - "
+                  "median(raw); 'raw + np.empty output': what allocating a fresh output costs by itself\n  (at 10⁶ "
+                  "poses the 48 MB come from the OS as new zeroed pages on every call). Targets are judged on\n  "
+                  "medians; the minima columns are less sensitive to other processes on a loaded machine.")
         self.extra_tables["Single-call overhead of the public API (issue 15)"] = table

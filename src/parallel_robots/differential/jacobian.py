@@ -50,6 +50,9 @@ def jacobian(robot, p, R) -> np.ndarray:
     -----
     det J = 0 marks a forward-kinematic singularity (§4.6b).  With ω in {B} instead,
     the angular block would be (bᵢ × ŝᵢ)ᵀ R (errata 4.6).
+    One pose given as float64 arrays p (3,), R (3, 3) runs as one compiled call that
+    checks and computes (~1 µs from Python, issue 15); the checks, values and errors
+    are those of the general path.
 
     References
     ----------

@@ -118,6 +118,9 @@ def dynamics_terms(robot, p, R, V) -> DynamicsTerms:
     mapped by J_i = [I, −[bᵢ]×] (eq. 97): M += J_iᵀ M_i J_i, C += J_iᵀ (M_i J̇_i + C_i J_i),
     G += J_iᵀ G_i.  Platform (§C5): M_p = [[mI, −m[r_c]×], [m[r_c]×, I_O]],
     C_p = [[0, −m[ω × r_c]×], [0, [ω]× I_O]], G_p = −[m g; m r_c × g].
+    One state given as float64 arrays p (3,), R (3, 3), V (6,) runs as one compiled call
+    that checks and computes (issue 15); the checks, values and errors are those of the
+    general path.
 
     References
     ----------

@@ -75,6 +75,9 @@ def leg_lengths(robot, p, R, *, out=None, check=True) -> np.ndarray:
     -----
     lᵢ = ‖p + R ᴮbᵢ − aᵢ‖ (eq. 14 written as a norm, errata 3.5).  The value is real for
     every pose: feasibility must be checked separately with `feasibility` (errata 3.6).
+    One pose given as float64 arrays p (3,), R (3, 3) runs as one compiled call that
+    checks and computes (~1 µs from Python, issue 15); the checks, values and errors
+    are those of the general path.
 
     References
     ----------
