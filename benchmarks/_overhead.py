@@ -227,8 +227,11 @@ class OverheadBenchmarks:
     def bench_overhead(self) -> None:
         cfg, a, b, robot = self.cfg, self.a, self.b, self.robot
         quick = cfg["repeats"] < 11
-        M = 300 if quick else 2000
-        reps = cfg["repeats"] if quick else 15
+        M = 300 if quick else 2000  # distinct poses / states, all checked
+        # timed in short loops of T calls (~0.2-2 ms: a loop is rarely preempted on a shared
+        # machine), many repeats; each repeat runs one loop of every variant in turn
+        T = 200
+        reps = 21 if quick else 61
         n = robot.n_legs
         ab = robot._kernel_ab
         p, R = random_poses(robot.home_position, M, seed=7)
@@ -236,12 +239,13 @@ class OverheadBenchmarks:
         poses = [(p[k], R[k]) for k in range(M)]
         ones = [(p[k:k + 1], R[k:k + 1], V[k:k + 1]) for k in range(M)]
         states = [(p[k], R[k], V[k]) for k in range(M)]
+        poses_t, ones_t, states_t = poses[:T], ones[:T], states[:T]
         rows = []
 
         def row(name, st, extra=""):
             pub, raw, base = st["public"], st["raw"], st["plain numba"]
             over = pub.median - raw.median
-            rows.append([name, f"{M:,}", fmt_time(pub.median), fmt_time(raw.median), fmt_time(base.median),
+            rows.append([name, f"{T:,} x {reps}", fmt_time(pub.median), fmt_time(raw.median), fmt_time(base.median),
                          f"{over * 1e6:.2f} µs", f"{pub.median / raw.median:.2f}x", f"{pub.median / base.median:.2f}x",
                          f"{(pub.min - raw.min) * 1e6:.2f} µs", "<= 1 µs",
                          "yes" if over <= OVERHEAD_TARGET else "NO"])
@@ -264,18 +268,19 @@ class OverheadBenchmarks:
         fk, fks = pr.forward_kinematics, K.fk_single
 
         def fk_pub():
-            for l, pp, RR in fk_items:
+            for l, pp, RR in fk_t:
                 fk(robot, l, p0=pp, R0=RR)
 
         def fk_raw():
-            for l, pp, RR in fk_items:
+            for l, pp, RR in fk_t:
                 fks(ab, l, pp, RR, tol, mi)
 
         def fk_nb():
-            for l, pp, RR in fk_items:
+            for l, pp, RR in fk_t:
                 nb_fk_newton(a, b, l, pp, RR, tol, mi)
 
-        row("forward_kinematics", _interleaved({"public": fk_pub, "raw": fk_raw, "plain numba": fk_nb}, M, reps))
+        fk_t = fk_items[:T]
+        row("forward_kinematics", _interleaved({"public": fk_pub, "raw": fk_raw, "plain numba": fk_nb}, T, reps))
 
         # ---- jacobian
         J1 = np.empty((1, n, 6))
@@ -286,18 +291,18 @@ class OverheadBenchmarks:
         jac, jb = pr.jacobian, K.jacobian_batch
 
         def j_pub():
-            for pp, RR in poses:
+            for pp, RR in poses_t:
                 jac(robot, pp, RR)
 
         def j_raw():
-            for pp, RR, _ in ones:
+            for pp, RR, _ in ones_t:
                 jb(a, b, pp, RR, J1)
 
         def j_nb():
-            for pp, RR in poses:
+            for pp, RR in poses_t:
                 nb_jacobian(a, b, pp, RR)
 
-        row("jacobian", _interleaved({"public": j_pub, "raw": j_raw, "plain numba": j_nb}, M, reps))
+        row("jacobian", _interleaved({"public": j_pub, "raw": j_raw, "plain numba": j_nb}, T, reps))
 
         # ---- dynamics_terms
         par = pack_parameters(robot)
@@ -315,18 +320,18 @@ class OverheadBenchmarks:
         tb = DK.terms_batch
 
         def d_pub():
-            for pp, RR, VV in states:
+            for pp, RR, VV in states_t:
                 dynamics_terms(robot, pp, RR, VV)
 
         def d_raw():
-            for pp, RR, VV in ones:
+            for pp, RR, VV in ones_t:
                 tb(a, b, par, pp, RR, VV, M1, C1, G1)
 
         def d_nb():
-            for pp, RR, VV in states:
+            for pp, RR, VV in states_t:
                 nb_dynamics_terms(a, b, *dargs, pp, RR, VV)
 
-        row("dynamics_terms", _interleaved({"public": d_pub, "raw": d_raw, "plain numba": d_nb}, M, reps))
+        row("dynamics_terms", _interleaved({"public": d_pub, "raw": d_raw, "plain numba": d_nb}, T, reps))
 
         # ---- leg_lengths and inverse_kinematics
         refl = NB.ik_batch(a, b, p, R)
@@ -337,18 +342,18 @@ class OverheadBenchmarks:
         o1 = np.empty((1, n))
 
         def l_pub():
-            for pp, RR in poses:
+            for pp, RR in poses_t:
                 ll(robot, pp, RR)
 
         def l_raw():
-            for pp, RR, _ in ones:
+            for pp, RR, _ in ones_t:
                 lb(a, b, pp, RR, o1)
 
         def l_nb():
-            for pp, RR in poses:
+            for pp, RR in poses_t:
                 nb_leg_lengths(a, b, pp, RR)
 
-        row("leg_lengths", _interleaved({"public": l_pub, "raw": l_raw, "plain numba": l_nb}, M, reps))
+        row("leg_lengths", _interleaved({"public": l_pub, "raw": l_raw, "plain numba": l_nb}, T, reps))
 
         ik, kb = pr.inverse_kinematics, K.leg_kinematics_batch
         e = max(float(np.max(np.abs(ik(robot, pp, RR).l - refl[k]))) for k, (pp, RR) in enumerate(poses))
@@ -356,17 +361,17 @@ class OverheadBenchmarks:
         d1, s1, b1 = np.empty((1, n, 3)), np.empty((1, n, 3)), np.empty((1, n, 3))
 
         def k_pub():
-            for pp, RR in poses:
+            for pp, RR in poses_t:
                 ik(robot, pp, RR)
 
         def k_raw():
-            for pp, RR, _ in ones:
+            for pp, RR, _ in ones_t:
                 kb(a, b, pp, RR, d1, o1, s1, b1)
 
-        row("inverse_kinematics", _interleaved({"public": k_pub, "raw": k_raw, "plain numba": l_nb}, M, reps))
+        row("inverse_kinematics", _interleaved({"public": k_pub, "raw": k_raw, "plain numba": l_nb}, T, reps))
         rows[-1][4] += " (l only)"
 
-        headers = ["call (1 pose, from Python)", "calls", "public", "raw kernel", "plain numba", "overhead",
+        headers = ["call (1 pose, from Python)", "calls x repeats", "public", "raw kernel", "plain numba", "overhead",
                    "public/raw", "public/numba", "overhead (minima)", "target", "met"]
         table = _table(headers, rows, ["<", ">", ">", ">", ">", ">", ">", ">", ">", ">", "<"])
 
