@@ -56,7 +56,7 @@ CASES = [
     (2, "analyze", ["analyze", "--bogus"]),
     (2, "forces", ["forces", "{tiny_toml}", "{far_csv}"]),
     # a robot file runs its default scenario (issue 14), with the protocol's controllers only
-    (2, "simulate", ["simulate", str(EXAMPLES / "planar_3rpr.toml"), "--controller", "task_robust_idc", "-o", "{out}"]),
+    (2, "simulate", ["simulate", str(EXAMPLES / "planar_3rpr.toml"), "--controller", "impedance", "-o", "{out}"]),
     (2, "compare", ["compare", "missing.toml"]),
     (2, "report", ["report", "--no-simulation", "-o", "{out}.txt"]),
     (2, "workspace", ["workspace", "--kind", "dexterous"]),

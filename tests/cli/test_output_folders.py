@@ -206,8 +206,8 @@ def test_os_errors_name_the_output_never_the_temporary_file(tmp_path):
 # ------------------------------------------------------------------ messages
 @pytest.mark.parametrize("argv, fragments", [
     # a robot file given to simulate / compare runs its default scenario (issue 14), with the protocol's laws
-    (["simulate", str(EXAMPLES / "default_hexapod.toml"), "--controller", "task_adaptive_idc"],
-     ["--controller task_adaptive_idc", "scenario file"]),
+    (["simulate", str(EXAMPLES / "default_hexapod.toml"), "--controller", "impedance"],
+     ["--controller impedance", "scenario file"]),
     (["compare", str(EXAMPLES / "design" / "small_positioner.toml")], ["is a design spec", "not a robot file"]),
     (["info", str(EXAMPLES / "scenario_leg_feedback.toml")], ["is a scenario file", "not a robot file"]),
     (["ik", str(EXAMPLES / "design" / "small_positioner.toml")], ["is a design spec", "not a robot file"]),

@@ -35,7 +35,7 @@ def test_simulate_robot_file(tmp_path, capsys, name):
 
 
 def test_simulate_robot_file_rejects_scenario_only_controllers(tmp_path, capsys):
-    assert main(["simulate", str(EXAMPLES / "planar_3rpr.toml"), "--controller", "task_robust_idc",
+    assert main(["simulate", str(EXAMPLES / "planar_3rpr.toml"), "--controller", "impedance",
                  "-o", str(tmp_path / "x")]) == 2
     assert "scenario file" in capsys.readouterr().err
 

@@ -34,7 +34,7 @@ def sg():
 
 
 @pytest.mark.parametrize("controller,law", [("task_idc", "task_idc"), ("joint_pd_ff", "joint_pd_ff"),
-                                            ("task_robust_idc", "task_robust")])
+                                            ("task_robust_idc", "task_robust_idc")])
 def test_generic_loop_equals_the_stewart_gough_loop(sg, controller, law):
     """The protocol's loop on the Stewart-Gough family reproduces `control.run_motion_control` (1e-10);
     the robust IDC with the same defaults (α = 0.3, φ = 1, ϵ = 1e-3, Q = blkdiag(10³I, I)) too."""

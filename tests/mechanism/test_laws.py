@@ -108,11 +108,11 @@ def test_robust_idc_beats_idc_with_a_wrong_model_and_is_idc_without_its_term(rpr
     tracking error of plain IDC with the same model; with α = φ = 0 (ρ = 0) it is IDC exactly."""
     wrong = mm.as_mechanism(_rpr(0.6))
     idc = mm.run_closed_loop(rpr, rpr_motion, controller="task_idc", model=wrong)
-    rob = mm.run_closed_loop(rpr, rpr_motion, controller="task_robust", model=wrong, options=dict(alpha=0.4))
+    rob = mm.run_closed_loop(rpr, rpr_motion, controller="task_robust_idc", model=wrong, options=dict(alpha=0.4))
     assert idc.status == rob.status == SimulationStatus.COMPLETED
     assert rob.metrics["rms_position"] < 0.3 * idc.metrics["rms_position"]
     assert rob.metrics["rms_orientation"] < 0.3 * idc.metrics["rms_orientation"]
-    zero = mm.run_closed_loop(rpr, rpr_motion, controller="task_robust", model=wrong,
+    zero = mm.run_closed_loop(rpr, rpr_motion, controller="task_robust_idc", model=wrong,
                               options=dict(alpha=0.0, phi=0.0))
     np.testing.assert_array_equal(zero.tau, idc.tau)
     np.testing.assert_array_equal(zero.p, idc.p)
@@ -124,7 +124,7 @@ def test_adaptive_idc_learns_the_mass_scale(rpr, rpr_motion):
     the law is IDC (θ̂ = 1 throughout)."""
     wrong = mm.as_mechanism(_rpr(0.6))
     idc = mm.run_closed_loop(rpr, rpr_motion, controller="task_idc", model=wrong)
-    ada = mm.run_closed_loop(rpr, rpr_motion, controller="task_adaptive", model=wrong, options=dict(gamma=2000.0))
+    ada = mm.run_closed_loop(rpr, rpr_motion, controller="task_adaptive_idc", model=wrong, options=dict(gamma=2000.0))
     assert idc.status == ada.status == SimulationStatus.COMPLETED
     theta = ada.law_state[:, 0]
     s = 1 / 0.6
@@ -134,7 +134,7 @@ def test_adaptive_idc_learns_the_mass_scale(rpr, rpr_motion):
     half = ada.t.size // 2
     assert np.sqrt(np.mean(ada.error[half:] ** 2)) < 0.2 * np.sqrt(np.mean(idc.error[half:] ** 2))
     exact = mm.run_closed_loop(rpr, rpr_motion, controller="task_idc")
-    still = mm.run_closed_loop(rpr, rpr_motion, controller="task_adaptive", options=dict(gamma=0.0))
+    still = mm.run_closed_loop(rpr, rpr_motion, controller="task_adaptive_idc", options=dict(gamma=0.0))
     assert np.all(still.law_state[:, :2] == 1.0)
     np.testing.assert_allclose(still.tau, exact.tau, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(still.p, exact.p, rtol=0, atol=1e-12)
@@ -142,11 +142,11 @@ def test_adaptive_idc_learns_the_mass_scale(rpr, rpr_motion):
 
 def test_one_law_called_once_from_python_equals_the_loop(rpr, rpr_motion):
     """`laws.prepare` + `laws.evaluate` give the loop's first τ and advance the adaptive state the same."""
-    res = mm.run_closed_loop(rpr, rpr_motion, controller="task_adaptive", options=dict(gamma=2000.0))
-    gains, z = laws.prepare(rpr, "task_adaptive", options=dict(gamma=2000.0), period=rpr_motion.period)
+    res = mm.run_closed_loop(rpr, rpr_motion, controller="task_adaptive_idc", options=dict(gamma=2000.0))
+    gains, z = laws.prepare(rpr, "task_adaptive_idc", options=dict(gamma=2000.0), period=rpr_motion.period)
     r = rpr_motion
     for k in range(3):
-        tau, piv = laws.evaluate("task_adaptive", gains, z, rpr, res.p[k], res.R[k], res.V[k], r.p[k], r.R[k],
+        tau, piv = laws.evaluate("task_adaptive_idc", gains, z, rpr, res.p[k], res.R[k], res.V[k], r.p[k], r.R[k],
                                  r.V[k], r.A[k])
         assert piv > 0
         np.testing.assert_allclose(tau, res.tau[k], rtol=1e-12, atol=1e-12)
@@ -154,19 +154,19 @@ def test_one_law_called_once_from_python_equals_the_loop(rpr, rpr_motion):
 
 
 @pytest.mark.parametrize("controller,kw,match", [
-    ("task_robust", dict(options=dict(alpha=1.0)), r"options\['alpha'\] must be a number in \[0, 1\)"),
-    ("task_robust", dict(options=dict(phi=-1.0)), r"options\['phi'\] must be a finite number ≥ 0"),
-    ("task_robust", dict(options=dict(boundary=0.0)), r"options\['boundary'\] must be a finite number > 0"),
-    ("task_robust", dict(options=dict(phi=np.nan)), r"options\['phi'\]"),
-    ("task_robust", dict(Kp=0.0), r"Kp, Kd: the error dynamics"),
-    ("task_robust", dict(Kd=np.nan), r"Kd must be finite"),
-    ("task_adaptive", dict(options=dict(gamma=-1.0)), r"options\['gamma'\] must be a number or 2 finite"),
-    ("task_adaptive", dict(options=dict(gamma=[1.0, np.nan])), r"options\['gamma'\]"),
-    ("task_adaptive", dict(options=dict(bounds=(2.0, 1.0))), r"options\['bounds'\] must be \(lo, hi\)"),
-    ("task_adaptive", dict(options=dict(bounds=([1.0, 2.0], 3.0))), r"options\['bounds'\] must be"),
-    ("task_adaptive", dict(options=dict(theta0=9.0)), r"options\['theta0'\] .* must lie in the bounds"),
-    ("task_adaptive", dict(options=dict(rho=1.0)), r"options\['rho'\] is not an option of task_adaptive"),
-    ("task_adaptive", dict(Kp=-400.0), r"Kp must be positive semi-definite"),
+    ("task_robust_idc", dict(options=dict(alpha=1.0)), r"options\['alpha'\] must be a number in \[0, 1\)"),
+    ("task_robust_idc", dict(options=dict(phi=-1.0)), r"options\['phi'\] must be a finite number ≥ 0"),
+    ("task_robust_idc", dict(options=dict(boundary=0.0)), r"options\['boundary'\] must be a finite number > 0"),
+    ("task_robust_idc", dict(options=dict(phi=np.nan)), r"options\['phi'\]"),
+    ("task_robust_idc", dict(Kp=0.0), r"Kp, Kd: the error dynamics"),
+    ("task_robust_idc", dict(Kd=np.nan), r"Kd must be finite"),
+    ("task_adaptive_idc", dict(options=dict(gamma=-1.0)), r"options\['gamma'\] must be a number or 2 finite"),
+    ("task_adaptive_idc", dict(options=dict(gamma=[1.0, np.nan])), r"options\['gamma'\]"),
+    ("task_adaptive_idc", dict(options=dict(bounds=(2.0, 1.0))), r"options\['bounds'\] must be \(lo, hi\)"),
+    ("task_adaptive_idc", dict(options=dict(bounds=([1.0, 2.0], 3.0))), r"options\['bounds'\] must be"),
+    ("task_adaptive_idc", dict(options=dict(theta0=9.0)), r"options\['theta0'\] .* must lie in the bounds"),
+    ("task_adaptive_idc", dict(options=dict(rho=1.0)), r"options\['rho'\] is not an option of task_adaptive_idc"),
+    ("task_adaptive_idc", dict(Kp=-400.0), r"Kp must be positive semi-definite"),
     ("joint_idc", dict(Kd=-1.0), r"Kd must be positive semi-definite"),
     ("joint_idc", dict(Kp=np.nan), r"Kp must be finite"),
     ("joint_idc", dict(options=dict(alpha=0.1)), r"not an option of joint_idc \(allowed: none\)"),
@@ -189,7 +189,7 @@ def test_adaptive_state_on_the_mujoco_plant_follows_the_compiled_loop(rpr, rpr_m
     from parallel_robots.mechanism import mujoco_plant as mp
 
     wrong = mm.as_mechanism(_rpr(0.6))
-    kw = dict(controller="task_adaptive", model=wrong, options=dict(gamma=2000.0))
+    kw = dict(controller="task_adaptive_idc", model=wrong, options=dict(gamma=2000.0))
     a = mm.run_closed_loop(rpr, rpr_motion, **kw)
     b = mp.run_closed_loop_mujoco(rpr, rpr_motion, **kw)
     assert a.status == b.status == SimulationStatus.COMPLETED

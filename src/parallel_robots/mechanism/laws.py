@@ -22,9 +22,9 @@ Task space (τ = J_qᵀ J_x⁻ᵀ F at the measured pose, §4.7):
 * ``task_pd_ff``   F = K_p e + K_d ė + M(X_d) V̇_d + h(X_d, V_d)          (§6.3b, errata 6.3-6.4)
 * ``task_idc``     F = M(X) a + h(X, V),  a = V̇_d + K_d ė + K_p e        (§6.3c, eq. 108)
 * ``task_pd_gravity``  F = K_p e + K_d ė + G(X),  G(X) = h(X, 0)          (§6.3d, errata 6.8)
-* ``task_robust``  F = M(X)(a + δa) + h(X, V), δa = −ρ v / max(‖v‖, ϵ),  (§6.4a, errata 6.10-6.11)
+* ``task_robust_idc``  F = M(X)(a + δa) + h(X, V), δa = −ρ v / max(‖v‖, ϵ),  (§6.4a, errata 6.10-6.11)
                    v = BᵀP ε, ε = −[e; ė], ρ = (α‖V̇_d‖ + α‖[K_p K_d]‖‖ε‖ + φ)/(1 − α)
-* ``task_adaptive``  F = θ̂_M (M(X) a + h(X, V) − G(X)) + θ̂_G G(X),      (§6.4b, errata 6.11)
+* ``task_adaptive_idc``  F = θ̂_M (M(X) a + h(X, V) − G(X)) + θ̂_G G(X),      (§6.4b, errata 6.11)
                    θ̂̇ = −Γ⁻¹ Φᵀ BᵀP ε, Φ = M̂(θ̂)⁻¹ Υ, projected on a box (z = the estimates)
 
 Joint space (q by IK, q̇ = J_q⁻¹ J_x V; e_q = q(X_d) − q, ė_q = q̇_d − q̇, §6.5, errata 6.12-6.15):
@@ -38,8 +38,8 @@ compensate the model's friction too.
 
 Calling one law once from Python (e.g. a plant stepped outside the compiled loop)::
 
-    gains, z = prepare(model, "task_adaptive", period=1e-3)      # validated gains, z₀ (a fresh copy)
-    tau, piv = evaluate("task_adaptive", gains, z, model, p, R, V, pd, Rd, Vd, Ad)   # z updated in place
+    gains, z = prepare(model, "task_adaptive_idc", period=1e-3)      # validated gains, z₀ (a fresh copy)
+    tau, piv = evaluate("task_adaptive_idc", gains, z, model, p, R, V, pd, Rd, Vd, Ad)   # z updated in place
 
 (`evaluate` computes e and ė as the loop does; ``LAWS[name].law(gains, model._desc, ..., z, tau)``
 is the raw compiled call.)
@@ -316,9 +316,9 @@ def prepare(mech, controller, *, Kp=None, Kd=None, options=None, period=1e-3):
         ω_n = 20 rad/s, ζ = 1 for the IDC-like laws (K_p = 400 s⁻², K_d = 40 s⁻¹); for the PD
         laws the same scaled by the home mass matrix (task space) or by J⁻ᵀ M J⁻¹ (joint space).
     options : dict, optional
-        The law's options (`LawSpec.options`): ``task_robust``: ``alpha`` [0, 1) (default 0.3),
+        The law's options (`LawSpec.options`): ``task_robust_idc``: ``alpha`` [0, 1) (default 0.3),
         ``phi`` ≥ 0 (1.0 m/s²), ``boundary`` ϵ > 0 (1e-3), ``Q`` (2m, 2m) (blkdiag(10³I, I));
-        ``task_adaptive``: ``gamma`` Γ⁻¹ ≥ 0 (2,) (1000, 1000), ``bounds`` (lo, hi) ((0.2, 0.2),
+        ``task_adaptive_idc``: ``gamma`` Γ⁻¹ ≥ 0 (2,) (1000, 1000), ``bounds`` (lo, hi) ((0.2, 0.2),
         (5, 5)), ``theta0`` (1, 1), ``Q``.
     period : float
         Control period, s (the adaptive law integrates its estimates over it).
@@ -494,7 +494,7 @@ def _sliding(BP, e, ed, v):
 
 
 @njit(cache=True)
-def task_robust(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, z, tau_out):
+def task_robust_idc(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, z, tau_out):
     """Robust IDC: F = M(X)(a + δa) + h(X, V) (§6.4a, errata 6.10-6.11).
 
     a = V̇_d + K_d ė + K_p e; with ε = −[e; ė] and v = BᵀPε (P of `error_dynamics_lyapunov`),
@@ -529,7 +529,7 @@ def task_robust(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, z, tau_out):
 
 
 @njit(cache=True)
-def task_adaptive(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, z, tau_out):
+def task_adaptive_idc(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, z, tau_out):
     """Adaptive IDC on two scales of the model (§6.4b; errata 6.11, Craig–Hsu–Sastry type).
 
     The model family is F(θ) = θ_M (M̂ V̇ + ĥ(X, V) − Ĝ(X)) + θ_G Ĝ(X), Ĝ(X) = ĥ(X, 0), linear in
@@ -748,10 +748,10 @@ register("task_pd", TaskPD, task_pd, space="task", idc_like=False, reference="§
 register("task_pd_ff", TaskPDFF, task_pd_ff, space="task", idc_like=False, reference="§6.3b, errata 6.3-6.4")
 register("task_idc", TaskIDC, task_idc, space="task", idc_like=True, reference="§6.3c, eq. (108)")
 register("task_pd_gravity", TaskPDG, task_pd_gravity, space="task", idc_like=False, reference="§6.3d, errata 6.8")
-register("task_robust", TaskRobust, task_robust, space="task", idc_like=True, reference="§6.4a, errata 6.10-6.11",
-         options=("alpha", "phi", "boundary", "Q"), setup=_robust_setup)
-register("task_adaptive", TaskAdaptive, task_adaptive, space="task", idc_like=True, reference="§6.4b, errata 6.11",
-         options=("gamma", "bounds", "theta0", "Q"), setup=_adaptive_setup)
+register("task_robust_idc", TaskRobust, task_robust_idc, space="task", idc_like=True,
+         reference="§6.4a, errata 6.10-6.11", options=("alpha", "phi", "boundary", "Q"), setup=_robust_setup)
+register("task_adaptive_idc", TaskAdaptive, task_adaptive_idc, space="task", idc_like=True,
+         reference="§6.4b, errata 6.11", options=("gamma", "bounds", "theta0", "Q"), setup=_adaptive_setup)
 register("joint_pd", JointPD, joint_pd, space="joint", idc_like=False, reference="§6.5, errata 6.12")
 register("joint_pd_ff", JointPDFF, joint_pd_ff, space="joint", idc_like=False, reference="§6.5, errata 6.14")
 register("joint_idc", JointIDC, joint_idc, space="joint", idc_like=True, reference="§6.5, eq. (113), errata 6.15",

@@ -487,7 +487,7 @@ class ClosedLoopResult:
         (of the limits), ``time_in_saturation`` (s).
     controller : str
     law_state : ndarray (K, nz)
-        The law's state after each sample (`mechanism.laws`): for ``task_adaptive`` columns 0-1
+        The law's state after each sample (`mechanism.laws`): for ``task_adaptive_idc`` columns 0-1
         are the estimates [θ̂_M, θ̂_G]; nz = 0 for the stateless laws.
     """
 
@@ -530,8 +530,8 @@ def run_closed_loop(mech, reference: MotionReference, *, controller="task_idc", 
         mass matrix (task space) or by J⁻ᵀ M J⁻¹ (joint space), so every family gets a
         comparable bandwidth.
     options : dict, optional
-        The law's own options (`mechanism.laws.prepare`): ``task_robust`` ``alpha``, ``phi``,
-        ``boundary``, ``Q``; ``task_adaptive`` ``gamma``, ``bounds``, ``theta0``, ``Q``.
+        The law's own options (`mechanism.laws.prepare`): ``task_robust_idc`` ``alpha``, ``phi``,
+        ``boundary``, ``Q``; ``task_adaptive_idc`` ``gamma``, ``bounds``, ``theta0``, ``Q``.
     model : same family as ``mech``, optional
         The controller's model (default: the plant).
     dt : float, optional
