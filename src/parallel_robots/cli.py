@@ -776,8 +776,8 @@ def _dask_lost(exc: BaseException) -> bool:
 
 
 #: The files of a ``simulate`` output folder (motion or force scenario; ``summary.json`` marks a complete set).
-SIMULATE_FILES = ("timeseries.csv", "timeseries.npz", "summary.json", "tracking_error.png", "actuator_forces.png",
-                  "force_tracking.png", "force_motion.png", "impedance.png", "report.html")
+SIMULATE_FILES = ("timeseries.csv", "timeseries.npz", "summary.json", "tracking_error.png", "motion.png",
+                  "actuator_forces.png", "force_tracking.png", "force_motion.png", "impedance.png", "report.html")
 
 
 def _simulate_robot_file(args):

@@ -32,12 +32,12 @@ def test_default_scenario_runs_and_outputs_are_consistent(tmp_path):
     np.testing.assert_array_equal(z["tau"], res.tau)
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["metrics"]["rms_position"] == pytest.approx(res.metrics["rms_position"])
-    for name in ("tracking_error.png", "actuator_forces.png"):
+    for name in ("tracking_error.png", "motion.png", "actuator_forces.png"):
         head = (tmp_path / name).read_bytes()[:24]
         assert head[:8] == b"\x89PNG\r\n\x1a\n"
         w, h = int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
-        assert (w, h) in ((800, 500), (800, 400))
-    assert len(paths) == 5
+        assert (w, h) in ((800, 500), (1100, 600), (900, 550))
+    assert len(paths) == 6
     # never overwrite what is there
     with pytest.raises(FileExistsError):
         write_outputs(res, settings, tmp_path)

@@ -85,11 +85,12 @@ def test_simulate_writes_report_html_unless_told_not_to(tmp_path, short_scenario
     assert str(out / "report.html") in d["outputs"]
     html = (out / "report.html").read_text(encoding="utf-8")
     assert "<section id='motion'>" in html and "<section id='simulation'>" in html
-    # the PNG plots next to it: non-empty images of the size write_outputs asks for (8×5 and 8×4 in at 100 dpi)
+    # the PNG plots next to it: non-empty images of the size write_outputs asks for (8×5, 11×6, 9×5.5 in, 100 dpi)
     import matplotlib.image as mpimg
     import numpy as np
 
-    for name, shape in (("tracking_error.png", (500, 800)), ("actuator_forces.png", (400, 800))):
+    for name, shape in (("tracking_error.png", (500, 800)), ("motion.png", (600, 1100)),
+                        ("actuator_forces.png", (550, 900))):
         img = mpimg.imread(out / name)
         assert img.shape[:2] == shape
         assert np.mean(np.any(img[..., :3] < 0.9, axis=-1)) > 0.02

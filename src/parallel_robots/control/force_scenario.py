@@ -71,7 +71,8 @@ import numpy as np
 
 from .force import FORCE_CONTROLLERS, ForceControlResult, run_force_control
 
-__all__ = ["FORCE_KEYS", "force_trajectory", "run_force_scenario", "write_force_outputs", "force_summary_table"]
+__all__ = ["FORCE_KEYS", "force_trajectory", "run_force_scenario", "write_force_outputs", "force_summary_table",
+           "contact_phase_metrics", "force_figures"]
 
 #: Extra scenario keys of force scenarios (merged into `control.scenario`'s schema).
 FORCE_KEYS = {
@@ -365,6 +366,7 @@ def run_force_scenario(scn, robot, traj, plant, model, *, controller=None, progr
                             F_d=scn.data.get("disturbance", {}).get("wrench"),
                             friction_compensation=bool(c.get("friction_compensation", True)), progress=progress,
                             **kw)
+    res.metrics.update(contact_phase_metrics(res.t, res.F_e, res.F_desired, res.normal, name, res.V_d))
     settings = {"scenario": scn.name, "source": scn.source, "robot": robot.name, "controller": name, "kind": "force",
                 "impedance": _impedance_record(plant, model, name, kw),
                 "period": float(c["period"]), "dt": float(scn.data["plant"]["dt"]),
@@ -399,6 +401,72 @@ def _impedance_record(plant, model, name, kw):
 OMEGA = np.logspace(-1, 3, 50)  # rad/s, the frequencies of the impedance record and plot
 
 
+def contact_phase_metrics(t, F_e, F_desired, normal, controller, V_desired=None):
+    """Force metrics over the contact phase (Taghirad §7.2).
+
+    A run's end-of-run metrics (``contact_force`` ...) are taken over its last 10 %, which is
+    after the release when a scenario lets go of the contact (``force.t_off``): they then read
+    F = 0.  These are taken over the last 10 % of the contact phase instead, the settled
+    part of the contact.  The contact phase is the longest run of samples in contact
+    (F_e ≠ 0) where, too, the desired force is on (when the scenario sets one) and the
+    commanded motion rests (when it does at some time in contact): the hold, not the
+    approach or the release.
+
+    Parameters
+    ----------
+    t : ndarray (K,)
+        s.
+    F_e, F_desired : ndarray (K, 6)
+        Wrench [f; n] the robot applies to the environment and its desired value, N, N·m,
+        in {A} (errata C-12).
+    normal : ndarray (3,)
+        Direction of the force metrics (`ForceControlResult.normal`).
+    controller : str
+        Force-tracking laws (direct and outer-loop force control) also get the force error.
+    V_desired : ndarray (K, 6), optional
+        Commanded twist [v; ω] (m/s, rad/s); rests where it is 0.
+
+    Returns
+    -------
+    dict
+        ``contact_phase`` ([t_start, t_end] in s, the first and last sample in contact, or
+        None without contact), ``contact_phase_samples`` (its length), ``contact_phase_force``
+        (mean F_e·n̂ over the last 10 % of the phase, N), ``contact_phase_oscillation`` (its standard deviation, N),
+        ``contact_phase_peak_force`` (max F_e·n̂ in the phase, N) and, for the force-tracking
+        laws, ``contact_phase_force_error`` (mean (F_d − F_e)·n̂ over the same samples, N).
+        Without contact only ``contact_phase`` (None).
+
+    References
+    ----------
+    Taghirad §7.2 (force tracking), §7.3-7.5; errata C-12 (sign of F_e).
+    """
+    t = np.asarray(t, float)
+    Fe = np.asarray(F_e, float).reshape(t.size, 6)
+    contact = np.abs(Fe).sum(axis=1) > 1e-9
+    if not np.any(contact):
+        return {"contact_phase": None}
+    nv = np.asarray(normal, float)
+    fd = np.asarray(F_desired, float).reshape(t.size, 6)[:, :3] @ nv
+    phase = contact
+    for keep in (fd != 0, None if V_desired is None else np.abs(np.asarray(V_desired, float)).max(axis=1) < 1e-12):
+        if keep is not None and np.any(phase & keep):
+            phase = phase & keep
+    edges = np.diff(np.concatenate([[0], phase.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)  # [start, end) of each episode
+    k = int(np.argmax(ends - starts))
+    a, b = int(starts[k]), int(ends[k])
+    tail = slice(b - max(1, (b - a) // 10), b)
+    fn = Fe[:, :3] @ nv
+    m = {"contact_phase": [float(t[a]), float(t[b - 1])], "contact_phase_samples": b - a,
+         "contact_phase_force": float(np.mean(fn[tail])),
+         "contact_phase_oscillation": float(np.std(fn[tail])), "contact_phase_peak_force": float(np.max(fn[a:b]))}
+    from .force import _FORCE_TRACKING
+
+    if controller in _FORCE_TRACKING:
+        m["contact_phase_force_error"] = float(np.mean(fd[tail] - fn[tail]))
+    return m
+
+
 def force_summary_table(rows):
     """Text table of force-control metrics, one row per (label, metrics).
 
@@ -409,23 +477,90 @@ def force_summary_table(rows):
     Returns
     -------
     str
+        One row per run: the contact phase (first–last sample in contact, s) and the contact
+        force, force error and oscillation over its last 10 % (`contact_phase_metrics`), the
+        impact overshoot, the peak force, the largest position error and the peak |τ|.
 
     References
     ----------
     Taghirad §7.2-7.5 (force tracking, force-motion relation).
     """
-    hdr = ["controller", "contact F [N]", "F error [N]", "overshoot [%]", "peak F [N]", "osc. [N]",
-           "first contact [s]", "max pos err [mm]", "peak |τ| [N]"]
+    hdr = ["controller", "contact [s]", "contact F [N]", "F error [N]", "overshoot [%]", "peak F [N]", "osc. [N]",
+           "max pos err [mm]", "peak |τ| [N]"]
     body = []
     for label, m in rows:
-        fe = m.get("force_error")
-        body.append([label, f"{m.get('contact_force', np.nan):.3f}", "—" if fe is None else f"{fe:.2e}",
+        ph = m.get("contact_phase", "?")
+        if ph is None or ph == "?":  # no contact; or metrics of `control.force` alone: end of the run
+            fc, fe, osc = m.get("contact_force", np.nan), m.get("force_error"), m.get("force_oscillation", np.nan)
+            where = "none" if ph is None else "end of run"
+        else:
+            fc, fe, osc = m["contact_phase_force"], m.get("contact_phase_force_error"), m["contact_phase_oscillation"]
+            where = f"{ph[0]:.3f}–{ph[1]:.3f}"
+        body.append([label, where, f"{fc:.3f}", "—" if fe is None else f"{fe:.2e}",
                      f"{100 * m.get('force_overshoot', np.nan):.2f}", f"{m.get('peak_contact_force', np.nan):.2f}",
-                     f"{m.get('force_oscillation', np.nan):.2e}", f"{m.get('first_contact', np.nan):.3f}",
-                     f"{1e3 * m.get('max_position', np.nan):.3f}", f"{m.get('peak_force', np.nan):.1f}"])
+                     f"{osc:.2e}", f"{1e3 * m.get('max_position', np.nan):.3f}", f"{m.get('peak_force', np.nan):.1f}"])
     from .scenario import _render_table
 
     return _render_table(hdr, body)
+
+
+def force_figures(res: ForceControlResult, settings) -> dict:
+    """The PNG figures of ``simulate`` for a force controller, by file name (matplotlib, no pyplot).
+
+    - ``force_tracking.png``: F_e·n̂ against F_d·n̂ (N) with the contact phase shaded, and
+      p_d − p in the unit that fits its magnitude (`report.units.display_unit`);
+    - ``force_motion.png``: the contact force against the displacement of O_B along n̂.
+
+    Parameters
+    ----------
+    res : ForceControlResult
+    settings : dict
+        From `run_force_scenario` (``controller``).
+
+    Returns
+    -------
+    dict of str to matplotlib.figure.Figure
+
+    References
+    ----------
+    Taghirad §7.2 (force tracking), §7.5 (force-motion relation); errata C-12.
+    """
+    from matplotlib.figure import Figure
+
+    from ..report.units import scaled
+
+    ctrl = settings.get("controller")
+    fn_ = res.F_e[:, :3] @ res.normal
+    fd_ = res.F_desired[:, :3] @ res.normal
+    fig = Figure(figsize=(8, 5))
+    ax = fig.subplots(2, 1, sharex=True)
+    ax[0].plot(res.t, fn_, label="F_e·n̂ (true)")
+    if np.any(fd_ != 0):
+        ax[0].plot(res.t, fd_, "--", label="F_d·n̂ (desired)")
+    ph = res.metrics.get("contact_phase")
+    if ph:
+        ax[0].axvspan(ph[0], ph[1], color="#2ca02c", alpha=0.08, label="contact phase")
+    ax[0].set_ylabel("contact force along n̂ [N]")
+    ax[0].legend(loc="lower right", fontsize="small")
+    ep, u = scaled(res.e_position, "length")
+    ax[1].plot(res.t, ep)
+    ax[1].set_ylabel(f"p_d − p [{u}]")
+    ax[1].set_xlabel("t [s]")
+    ax[1].legend(["x", "y", "z"], loc="upper right")
+    fig.suptitle(f"{ctrl}: force tracking (F_e = wrench the robot applies)")
+    fig.tight_layout()
+    figs = {"force_tracking.png": fig}
+    fig = Figure(figsize=(6, 4.5))
+    ax = fig.subplots()
+    d, u = scaled(res.p @ res.normal - (res.p[0] @ res.normal if res.t.size else 0.0), "length")
+    ax.plot(d, fn_)
+    ax.set_xlabel(f"displacement of O_B along n̂ [{u}]")
+    ax.set_ylabel("contact force along n̂ [N]")
+    ax.set_title(f"{ctrl}: force–motion relation")
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    figs["force_motion.png"] = fig
+    return figs
 
 
 def write_force_outputs(res: ForceControlResult, settings, outdir, *, overwrite=False):
@@ -485,36 +620,8 @@ def write_force_outputs(res: ForceControlResult, settings, outdir, *, overwrite=
     for nm, fn in (("timeseries.csv", csv), ("timeseries.npz", npz), ("summary.json", js)):
         atomic_write(out / nm, fn)
         paths.append(out / nm)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fn_ = res.F_e[:, :3] @ res.normal
-    fd_ = res.F_desired[:, :3] @ res.normal
-    fig, ax = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
-    ax[0].plot(res.t, fn_, label="F_e (true)")
-    if np.any(fd_ != 0):
-        ax[0].plot(res.t, fd_, "--", label="F_d")
-    ax[0].set_ylabel("contact force along the normal [N]")
-    ax[0].legend(loc="lower right")
-    ax[1].plot(res.t, 1e3 * res.e_position)
-    ax[1].set_ylabel("p_d − p [mm]")
-    ax[1].set_xlabel("t [s]")
-    ax[1].legend(["x", "y", "z"], loc="upper right")
-    fig.suptitle(f"{settings.get('controller')}: force tracking (F_e = wrench the robot applies)")
-    fig.tight_layout()
-    atomic_write(out / "force_tracking.png", lambda fh: fig.savefig(fh, format="png", dpi=100))
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    ax.plot(1e3 * (res.p @ res.normal - (res.p[0] @ res.normal if res.t.size else 0.0)), fn_)
-    ax.set_xlabel("displacement of O_B along the normal [mm]")
-    ax.set_ylabel("contact force [N]")
-    ax.set_title("force–motion relation")
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    atomic_write(out / "force_motion.png", lambda fh: fig.savefig(fh, format="png", dpi=100))
-    plt.close(fig)
+    for nm, fig in force_figures(res, settings).items():
+        atomic_write(out / nm, lambda fh, fig=fig: fig.savefig(fh, format="png", dpi=100))
     paths += [out / "force_tracking.png", out / "force_motion.png"]
     imp = settings.get("impedance")
     if imp:

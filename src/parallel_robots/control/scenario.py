@@ -611,6 +611,7 @@ def _run_scenario(scn, *, controller=None, progress=None):
         res, settings = run_force_scenario(scn, robot, traj, plant, model, controller=controller, progress=progress)
         settings["trajectory_check"] = {"ok": bool(check.ok), "violations": list(check.violations),
                                         "min_dexterity": float(check.min_dexterity)}
+        settings.update(_described(scn, plant, c, controller))
         return res, settings
     sen = scn.data.get("sensors", {})
     noise = SensorNoise(**{k: (int(v) if k == "seed" else float(v)) for k, v in sen.items()})
@@ -631,7 +632,29 @@ def _run_scenario(scn, *, controller=None, progress=None):
                 "feedback": c.get("feedback", "pose"), "samples": int(res.t.size),
                 "trajectory_check": {"ok": bool(check.ok), "violations": list(check.violations),
                                      "min_dexterity": float(check.min_dexterity)}}
+    settings.update(_described(scn, plant, c, controller))
     return res, settings
+
+
+def _described(scn, plant, c, controller):
+    """What the summary and the report state about a run: gains, noise, trajectory, actuator limits.
+
+    ``gains`` holds the scenario's gains as given, or ``"default"`` when the controller's
+    own default is used (``compare`` overrides the controller: then every gain is the
+    default).
+    """
+    keys = ("kp", "kd", "kfp", "kfi")
+    gains = {k: ("default" if controller is not None or k not in c else c[k]) for k in keys
+             if k in c or k in ("kp", "kd")}
+    if c.get("robust") is not None and (controller or c["name"]) == "task_robust_idc":
+        gains["robust"] = dict(c["robust"])
+    if "impedance" in scn.data and controller is None:
+        gains["impedance"] = dict(scn.data["impedance"])
+    return {"gains": gains, "noise": dict(scn.data.get("sensors", {})),
+            "trajectory": copy.deepcopy(scn.data["trajectory"]),
+            "disturbance": scn.data.get("disturbance", {}).get("wrench"),
+            "actuator_limits": {k: [float(x) if np.isfinite(x) else None for x in getattr(plant, k)]
+                                for k in ("force_min", "force_max", "max_speed")}}  # None: no limit (JSON)
 
 
 def summary_table(rows: list[tuple[str, dict]]) -> str:
@@ -688,7 +711,8 @@ def write_outputs(res: MotionControlResult, settings: dict, outdir, *, overwrite
         return write_force_outputs(res, settings, outdir, overwrite=overwrite)
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    names = ["timeseries.csv", "timeseries.npz", "summary.json", "tracking_error.png", "actuator_forces.png"]
+    names = ["timeseries.csv", "timeseries.npz", "summary.json", "tracking_error.png", "motion.png",
+             "actuator_forces.png"]
     existing = [n for n in names if (out / n).exists()]
     if existing and not overwrite:
         raise FileExistsError(f"{out}: {', '.join(existing)} exist(s); use --overwrite or another -o folder")
@@ -721,29 +745,114 @@ def write_outputs(res: MotionControlResult, settings: dict, outdir, *, overwrite
     for name, fn in (("timeseries.csv", csv), ("timeseries.npz", npz), ("summary.json", js)):
         _atomic(out / name, fn)
         paths.append(out / name)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
-    ax[0].plot(res.t, 1e3 * res.e_position)
-    ax[0].set_ylabel("position error [mm]")
-    ax[0].legend(["x", "y", "z"], loc="upper right")
-    ax[1].plot(res.t, 1e3 * res.e_orientation)
-    ax[1].set_ylabel("orientation error [mrad]")
-    ax[1].set_xlabel("t [s]")
-    fig.suptitle(f"{settings.get('controller')}: tracking error (e_x = x_d − x)")
-    fig.tight_layout()
-    _atomic(out / "tracking_error.png", lambda fh: fig.savefig(fh, format="png", dpi=100))
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(8, 4))
-    ax.plot(res.t, res.tau)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("actuator force τ [N]")
-    ax.legend([f"leg {i + 1}" for i in range(n)], ncol=3, loc="upper right")
-    fig.tight_layout()
-    _atomic(out / "actuator_forces.png", lambda fh: fig.savefig(fh, format="png", dpi=100))
-    plt.close(fig)
-    paths += [out / "tracking_error.png", out / "actuator_forces.png"]
+    for name, fig in motion_figures(res, settings).items():
+        _atomic(out / name, lambda fh, fig=fig: fig.savefig(fh, format="png", dpi=100))
+        paths.append(out / name)
     return paths
+
+
+def _force_use(tau, fmin, fmax):
+    """τ as a fraction of each leg's limit in its direction (τ/f_max above 0, τ/|f_min| below), (K, n).
+
+    None when a leg has no finite limit on either side (the fraction is then undefined);
+    ``fmin``, ``fmax`` are per-leg lists as in ``settings["actuator_limits"]`` (None: no limit).
+    """
+    if not fmin or not fmax:
+        return None
+    lo = np.array([np.nan if x is None else x for x in fmin], float)
+    hi = np.array([np.nan if x is None else x for x in fmax], float)
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo < 0) and np.all(hi > 0)):
+        return None
+    tau = np.asarray(tau, float)
+    return np.where(tau >= 0, tau / hi, tau / -lo)
+
+
+def motion_figures(res: MotionControlResult, settings: dict) -> dict:
+    """The PNG figures of ``simulate`` for a motion controller, by file name (matplotlib, no pyplot).
+
+    - ``tracking_error.png``: e_x = x_d − x, position and orientation parts, each in the unit
+      that fits its magnitude (`report.units.display_unit`: m/mm/µm, rad/mrad/µrad);
+    - ``motion.png``: desired (dashed) against actual (solid) motion, x, y, z of O_B and the
+      rotation vector log(R)^∨, each panel in its own unit;
+    - ``actuator_forces.png``: τ per leg in N and, when every leg has finite limits f_min < 0 <
+      f_max, τ as a share of its limit in its direction with the limits ±100 % dashed.
+
+    Parameters
+    ----------
+    res : MotionControlResult
+    settings : dict
+        From `run_scenario` (``controller``, ``actuator_limits``).
+
+    Returns
+    -------
+    dict of str to matplotlib.figure.Figure
+
+    References
+    ----------
+    Taghirad §6.6 (tracking errors and actuator forces); errata C-11 (orientation error).
+    """
+    from matplotlib.figure import Figure
+
+    from ..report.units import display_unit, scaled
+    from ..spatial import so3
+
+    ctrl = settings.get("controller")
+    n = res.tau.shape[1]
+    figs = {}
+    fig = Figure(figsize=(8, 5))
+    ax = fig.subplots(2, 1, sharex=True)
+    ep, ue = scaled(res.e_position, "length")
+    eo, uo = scaled(res.e_orientation, "angle")
+    ax[0].plot(res.t, ep)
+    ax[0].set_ylabel(f"position error [{ue}]")
+    ax[0].legend(["x", "y", "z"], loc="upper right")
+    ax[1].plot(res.t, eo)
+    ax[1].set_ylabel(f"orientation error [{uo}]")
+    ax[1].legend(["θx", "θy", "θz"], loc="upper right")
+    ax[1].set_xlabel("t [s]")
+    fig.suptitle(f"{ctrl}: tracking error (e_x = x_d − x)")
+    fig.tight_layout()
+    figs["tracking_error.png"] = fig
+
+    fig = Figure(figsize=(11, 6))
+    ax = fig.subplots(2, 3, sharex=True)
+    th = so3.log(res.R) if res.t.size else np.zeros((0, 3))
+    th_d = so3.log(res.R_d) if res.t.size else np.zeros((0, 3))
+    for k, (a, d, q, lab) in enumerate(((res.p, res.p_d, "length", "xyz"), (th, th_d, "angle", "xyz"))):
+        for c in range(3):
+            f, u = display_unit(np.concatenate([a[:, c], d[:, c]]), q)
+            axc = ax[k, c]
+            axc.plot(res.t, f * d[:, c], "--", color="#2ca02c", label="desired")
+            axc.plot(res.t, f * a[:, c], color="#1f77b4", lw=1, label="actual")
+            axc.set_ylabel(f"{lab[c]} of O_B [{u}]" if k == 0 else f"θ{lab[c]} (rotation vector) [{u}]")
+            if k == 1:
+                axc.set_xlabel("t [s]")
+    ax[0, 0].legend(loc="best")
+    fig.suptitle(f"{ctrl}: desired (dashed) and actual (solid) motion of the platform, in {{A}}")
+    fig.tight_layout()
+    figs["motion.png"] = fig
+
+    lim = settings.get("actuator_limits") or {}
+    use = _force_use(res.tau, lim.get("force_min"), lim.get("force_max"))
+    fig = Figure(figsize=(9, 5.5 if use is not None else 4))
+    ax = fig.subplots(2 if use is not None else 1, 1, sharex=True, squeeze=False)[:, 0]
+    legs = ax[0].plot(res.t, res.tau)
+    ax[0].set_ylabel("actuator force τ [N]")
+    ax[0].legend(legs, [f"leg {i + 1}" for i in range(n)], loc="upper left", bbox_to_anchor=(1.0, 1.0),
+                 fontsize="small")
+    if use is not None:
+        ax[1].plot(res.t, 100 * use)
+        for v in (-100, 100):
+            ax[1].axhline(v, color="#d62728", ls="--", lw=1)
+        ax[1].set_ylabel("τ / force limit [%]")
+        ax[1].set_ylim(-110, 110)
+        ax[1].legend(ax[1].lines[-1:], ["force limits"], loc="upper left", bbox_to_anchor=(1.0, 1.0),
+                     fontsize="small")
+        peak = float(np.nanmax(np.abs(use))) if use.size else 0.0
+        ax[0].set_title(f"{ctrl}: actuator forces (peak {100 * peak:.0f} % of the force limit; dashed: the limits)")
+    else:
+        ax[0].set_title(f"{ctrl}: actuator forces (the actuators have no force limits)")
+    ax[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    figs["actuator_forces.png"] = fig
+    return figs

@@ -10,6 +10,7 @@
   `orientation_workspace_figure`, `workspace_maps_figure` (of `workspace.workspace_maps`):
   the plotly figures on their own.
 - `robot_points`, `frame_indices`: the shared geometry and frame decimation.
+- `display_unit`: m/mm/µm or rad/mrad/µrad picked from the data's magnitude (every plot).
 
 The CLI: ``parallel-robots report [ROBOT.toml] [SCENARIO.toml] -o report.html``; ``simulate``
 writes ``report.html`` next to its other outputs.  See ``docs/report.md``.
@@ -48,6 +49,7 @@ if TYPE_CHECKING:  # the names below are imported on first use (issue 15: `_lazy
         build_report,
         write_report,
     )
+    from .units import display_unit
 
 __all__ = [
     "build_report",
@@ -79,6 +81,7 @@ __all__ = [
     "polygon_order",
     "frame_indices",
     "motion_samples",
+    "display_unit",
 ]
 
 _LAZY = {
@@ -93,5 +96,6 @@ _LAZY = {
     "DEFAULT_SECTIONS": ".html", "FORCE_METRICS": ".html", "MAP_FORCE_DIRECTION": ".html",
     "MEASURED_WRENCH": ".html", "PLOTLY_CONFIG": ".html", "Report": ".html", "ReportContext": ".html",
     "Section": ".html", "build_report": ".html", "write_report": ".html",
+    "display_unit": ".units",
 }
 __getattr__, __dir__ = attach(__name__, _LAZY, ())
