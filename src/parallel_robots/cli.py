@@ -1145,31 +1145,16 @@ def _workspace_outputs(args, robot, R, Rs, ws, load, of):
                      kind=ws.kind, volume=ws.volume, volume_error=ws.volume_error)
 
         atomic_write(targets[0], npz)
-        import matplotlib
+        from .report.slices import slice_layers, workspace_slices_figure
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(1, 2, figsize=(10, 4.5))
-        kz = int(np.argmax(ws.feasible.sum(axis=(0, 1))))
-        ext = [ws.bounds[0, 0], ws.bounds[0, 1], ws.bounds[1, 0], ws.bounds[1, 1]]
-        ax[0].imshow(ws.codes[:, :, kz].T, origin="lower", extent=ext, cmap="tab10", vmin=0, vmax=9)
-        ax[0].set_title(f"slice z = {ws.axes[2][kz]:.3f} m (0 = feasible, colour = first limit)")
-        ax[0].set_xlabel("x [m]")
-        ax[0].set_ylabel("y [m]")
-        ky = int(np.argmax(ws.feasible.sum(axis=(0, 2))))
-        ext2 = [ws.bounds[0, 0], ws.bounds[0, 1], ws.bounds[2, 0], ws.bounds[2, 1]]
-        ax[1].imshow(ws.codes[:, ky, :].T, origin="lower", extent=ext2, cmap="tab10", vmin=0, vmax=9)
-        ax[1].set_title(f"slice y = {ws.axes[1][ky]:.3f} m")
-        ax[1].set_xlabel("x [m]")
-        ax[1].set_ylabel("z [m]")
-        fig.tight_layout()
+        kz, _ = slice_layers(ws)  # the maps are cut at the height of the x-y slice (both titles say it)
+        fig = workspace_slices_figure(ws)
         atomic_write(targets[1], lambda fh: fig.savefig(fh, format="png", dpi=90))
-        plt.close(fig)
         if args.maps:
             from .workspace import save_maps, workspace_maps
 
-            m = workspace_maps(robot, R, plane="xy", bounds=ws.bounds[:2], resolution=min(args.resolution, 120),
+            m = workspace_maps(robot, R, plane="xy", offset=float(ws.axes[2][kz]), bounds=ws.bounds[:2],
+                               resolution=min(args.resolution, 120),
                                load=load, singularity_margin=args.singularity_margin)
             save_maps(m, stage, overwrite=True)
         of.commit()

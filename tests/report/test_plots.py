@@ -99,3 +99,33 @@ def test_force_summary_reports_the_contact_phase_not_the_end_of_the_run():
     assert "contact_phase_force_error" not in contact_phase_metrics(t, Fe, Fd, n, "stiffness")
     assert contact_phase_metrics(t, 0 * Fe, Fd, n, "direct_force") == {"contact_phase": None}
     assert " none " in force_summary_table([("x", {**end_of_run, "contact_phase": None})])
+
+
+def test_workspace_png_names_each_limit_and_says_where_it_cuts():
+    from types import SimpleNamespace
+
+    from matplotlib.colors import to_rgb
+
+    from parallel_robots.report.slices import LIMIT_COLOURS, LIMIT_NAMES, workspace_slices_figure
+
+    axes = [np.linspace(-0.5, 0.5, 5), np.linspace(-0.4, 0.4, 5), np.linspace(0.8, 1.2, 5)]
+    codes = np.ones((5, 5, 5), int)  # stroke everywhere ...
+    codes[1:4, 1:4, 1:4] = 0  # ... but a feasible core (most feasible: z layer 1, y row 1, the first maxima)
+    codes[0, :, 1] = 2  # base joint cones on the x-y slice's edge
+    codes[4, 1, :] = 5  # singularity margin on the x-z slice's edge
+    ws = SimpleNamespace(codes=codes, feasible=codes == 0, axes=axes, kind="constant",
+                         bounds=np.array([[-0.5, 0.5], [-0.4, 0.4], [0.8, 1.2]]))
+    fig = workspace_slices_figure(ws)
+    a_xy, a_xz = fig.axes
+    assert a_xy.get_title() == "x-y slice at z = 0.900 m" and a_xz.get_title() == "x-z slice at y = -0.200 m"
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert [lab.split(" (")[0] for lab in labels] == [LIMIT_NAMES[k] for k in (0, 1, 2, 5)]
+    assert labels[2] == "base joint cone (x-y 20 %, x-z 4 %)" and labels[3] == "singularity margin (x-y 4 %, x-z 20 %)"
+    # each cell is drawn in its limit's colour (the legend's colour)
+    for ax, c in ((a_xy, codes[:, :, 1]), (a_xz, codes[:, 1, :])):
+        im = ax.get_images()[0]
+        rgb = im.cmap(im.norm(im.get_array()))[..., :3]
+        expect = np.array([[to_rgb(LIMIT_COLOURS[k]) for k in row] for row in c.T])
+        np.testing.assert_allclose(rgb, expect, atol=1e-6)
+    with pytest.raises(InvalidInputError, match=r"unknown limit codes \[9\]"):
+        workspace_slices_figure(SimpleNamespace(**{**vars(ws), "codes": np.full((5, 5, 5), 9)}))

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..kinematics._common import check_robot
 from .geometry import frame_indices, motion_samples, robot_points
+from .slices import LIMIT_COLOURS, LIMIT_NAMES
 
 __all__ = ["DEFAULT_MAX_FRAMES", "DEFAULT_MAX_POINTS", "robot_figure", "animation_figure", "time_series_figure",
            "workspace_slice_figure", "workspace_maps_figure", "decimate", "figure_size",
@@ -346,9 +347,8 @@ def animation_figure(robot, motion, *, max_frames=DEFAULT_MAX_FRAMES, desired=No
 
 
 #: Names and colours of the workspace limit codes 0-6 (``workspace.CODE_*``, in that order).
-_LIMIT_NAMES = ("feasible", "stroke", "base joint cone", "platform joint cone", "leg collision", "singularity margin",
-                "actuator force")
-_LIMIT_COLOURS = ("#2ca02c", "#d62728", "#ff7f0e", "#9467bd", "#8c564b", "#7f7f7f", "#17becf")
+_LIMIT_NAMES = tuple(LIMIT_NAMES[k] for k in range(7))  # the same as the PNG slices (`report.slices`)
+_LIMIT_COLOURS = tuple(LIMIT_COLOURS[k] for k in range(7))
 
 
 def _slice_index(axis_values, value):

@@ -278,9 +278,11 @@ def save_maps(maps: WorkspaceMaps, output_dir, *, overwrite=False) -> list[Path]
 
     Notes
     -----
-    The figure has four panels (dexterity, σ_min, minimum eigen-stiffness, force
-    capability) over the feasible cells; each shows the workspace boundary (black) and
-    the singularity locus det J = 0 (red, where it crosses the slice).
+    The figure has four panels (dexterity, σ_min, minimum eigen-stiffness in N/µm, force
+    capability in N or N·m along ``maps.direction``) over the feasible cells; each shows the
+    workspace boundary (black) and the singularity locus det J = 0 (red, where it crosses
+    the slice); the title gives the slice's plane and offset.  The CSV keeps SI units
+    (``min_stiffness_N_per_m``).
 
     References
     ----------
@@ -317,20 +319,26 @@ def save_maps(maps: WorkspaceMaps, output_dir, *, overwrite=False) -> list[Path]
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from ..report.figures import _force_direction_label
+
     fig, axs = plt.subplots(2, 2, figsize=(11, 9))
     ext = [maps.u[0], maps.u[-1], maps.v[0], maps.v[-1]]
-    titles = {"dexterity": "dexterity 1/κ(J_s)", "sigma_min": "σ_min(J_s)",
-              "min_stiffness": "min eigen-stiffness [N/m]", "force_capability": "force capability α_max"}
+    along, unit = _force_direction_label(maps.direction)
+    # (title, scale, colour-bar unit): the stiffness in N/µm as everywhere else (report, analyze)
+    titles = {"dexterity": ("dexterity 1/κ(J_s)", 1.0, "1/κ"), "sigma_min": ("σ_min(J_s)", 1.0, "σ_min"),
+              "min_stiffness": ("min. eigen-stiffness [N/µm]", 1e-6, "N/µm"),
+              "force_capability": (f"force capability α_max: {along} [{unit}]", 1.0, unit)}
     for ax, f in zip(axs.ravel(), titles, strict=True):
-        z = np.where(maps.feasible, getattr(maps, f), np.nan)
+        title, scale, cunit = titles[f]
+        z = np.where(maps.feasible, scale * getattr(maps, f), np.nan)
         im = ax.imshow(z.T, origin="lower", extent=ext, aspect="equal", cmap="viridis")
-        fig.colorbar(im, ax=ax, shrink=0.8)
+        fig.colorbar(im, ax=ax, shrink=0.8, label=cunit)
         if maps.feasible.any() and not maps.feasible.all():
             ax.contour(maps.u, maps.v, maps.feasible.T.astype(float), levels=[0.5], colors="k", linewidths=1)
         dj = maps.det_J
         if np.nanmin(dj) < 0 < np.nanmax(dj):
             ax.contour(maps.u, maps.v, np.nan_to_num(dj).T, levels=[0.0], colors="r", linewidths=1.2)
-        ax.set_title(titles[f])
+        ax.set_title(title)
         ax.set_xlabel(f"{a} [m]")
         ax.set_ylabel(f"{b} [m]")
     fig.suptitle(f"{maps.plane} slice at {'xyz'[_PLANES[maps.plane][2]]} = {maps.offset:.3f} m "
