@@ -147,6 +147,9 @@ def test_loads_offline_without_console_errors_or_requests(page):
     pg, log, report = page
     errors = [t for kind, t in log["console"] if kind == "error"]
     assert errors == [] and log["page_errors"] == []
+    # plotly.js's own warnings ("WARN: Invalid color specifier: Array(3)" from a per-vertex colour list, issue
+    # 16) are figures it could not draw as asked; the GL driver's performance notes are not ours
+    assert [t for _, t in log["console"] if t.startswith("WARN") or "Invalid color" in t] == []
     assert log["blocked"] == []
     # the only file the page loads is itself: everything else is inline
     assert [u for u in log["requests"] if not u.startswith(("data:", "blob:"))] == [report.as_uri()]

@@ -36,7 +36,7 @@ def _markup(html):
     return SCRIPT.sub(lambda m: f"<script{m.group(1)}></script>", html)
 
 
-def test_sections_present_in_order(report):
+def test_sections_present_in_order(report, short_run):
     assert report.sections == ("robot", "analysis", "workspace", "orientation", "maps", "motion", "simulation")
     pos = [report.html.index(f"<section id='{s}'>") for s in report.sections]
     assert pos == sorted(pos)
@@ -45,7 +45,9 @@ def test_sections_present_in_order(report):
         assert f'id="{div}"' in report.html
     # the robot's name, the controller and the metric values are shown
     assert "default-hexapod" in report.html and "task_idc" in report.html
-    assert "RMS position error [mm]" in report.html
+    # errors of a few µm are given in µm (issue 16), with the run's values
+    m = short_run[1].metrics
+    assert f"<tr><td class='l'>RMS position error [µm]</td><td>{1e6 * m['rms_position']:.5g}</td></tr>" in report.html
 
 
 def test_offline_no_external_reference(report):
@@ -252,3 +254,44 @@ def test_a_diverged_run_is_animated_up_to_its_last_finite_sample(short_run):
     assert "not finite from sample 30" in rep.html
     _, layout = _figure_json(rep.html, "fig-animation")
     assert len(layout["sliders"][0]["steps"]) == k  # samples 0 … 29, all shown (fewer than max_frames)
+
+
+def test_simulation_table_states_the_run_and_its_limits(report, short_run):
+    """Issue 16: gains, noise and trajectory in the table; no numpy formatting; no settling time for tracking;
+    leg speeds against their limit and joint angles against their cones."""
+    from parallel_robots.kinematics import feasibility
+    from parallel_robots.report.html import _motion_metric_rows
+
+    robot, res, settings = short_run
+    sim = report.html[report.html.index("<section id='simulation'>"):]
+    tr = settings["trajectory"]
+    assert "<th class='l'>trajectory</th><td class='l'>kind = periodic, duration = 2 s, amplitudes = " \
+           f"({tr['amplitudes'][0]:g}, {tr['amplitudes'][1]:g}, {tr['amplitudes'][2]:g}) m" in sim
+    noise = settings["noise"]
+    assert f"position = {noise['position']:g} m, orientation = {noise['orientation']:g} rad" in sim
+    assert "kp = default, kd = default" in sim
+    text = re.sub(r"<[^>]+>", " ", _markup(report.html))
+    assert re.search(r"\[[^\]]*\d\.(\s|\])", text) is None  # numpy's "[0. 0. 1.]"
+    assert "(0, 0, 1)" in report.html  # the home position, formatted as a vector
+    # a periodic motion is tracked, never settles: no settling time; a hold (a regulation) has one
+    assert "settling time" not in sim
+    rows = dict(_motion_metric_rows(res.metrics, {"trajectory": {"kind": "hold"}}))
+    assert rows["settling time (error within 2 % of its peak) [s]"] == f"{res.metrics['settling_time']:.5g}"
+    # leg speeds: the plotted peak is the run's peak leg speed (min/max decimation keeps it), limits ±v_max
+    data, layout = _figure_json(report.html, "fig-leg-speeds")
+    peak = max(np.abs(_values(d["y"])).max() for d in data)
+    assert peak == pytest.approx(res.metrics["peak_speed"], rel=1e-6)
+    assert sorted(sh["y0"] for sh in layout["shapes"]) == [-robot.max_speed[0], robot.max_speed[0]]
+    # joint angles against the cones (degrees): the plotted peak is the kinematics' one
+    data, layout = _figure_json(report.html, "fig-joint-angles")
+    rep = feasibility(robot, res.p, res.R)
+    base = [d for d in data if d["name"].startswith("base ")]
+    assert max(_values(d["y"]).max() for d in base) == pytest.approx(np.degrees(rep.base_joint_angle).max(),
+                                                                      rel=1e-5)
+    cones = sorted(sh["y0"] for sh in layout["shapes"])
+    np.testing.assert_allclose(cones, sorted([np.degrees(robot.base_joint_max_angle.min()),
+                                              np.degrees(robot.platform_joint_max_angle.min())]))
+    # the force plot: τ and τ as a share of its limit, with the limits ±100 %
+    data, layout = _figure_json(report.html, "fig-forces")
+    assert "% of the force limit" in layout["title"]["text"]
+    assert sorted(sh["y0"] for sh in layout["shapes"]) == [-100.0, 100.0]

@@ -168,8 +168,8 @@ def _fan(n):
 def _pose_traces(robot, pts, k, R):
     """The moving traces at pose k (plain dicts: plotly validates them once, in the figure).
 
-    Four traces: platform mesh, platform outline, legs with the platform joints as markers,
-    and the axes of {B} (one trace, coloured per vertex, NaN gaps between the axes).
+    Six traces: platform mesh, platform outline, legs with the platform joints as markers,
+    and the x, y, z axes of {B} (one trace each, red, green, blue).
     """
     n = robot.n_legs
     outline = pts.platform_outline()[k].astype(_F32)
@@ -181,11 +181,7 @@ def _pose_traces(robot, pts, k, R):
     legs[1::3] = B
     o = pts.origin[k]
     L = 0.5 * robot.characteristic_length
-    ax = np.full((8, 3), np.nan)
-    for d in range(3):
-        ax[3 * d] = o
-        ax[3 * d + 1] = o + L * R[k][:, d]
-    ax = ax.astype(_F32)
+    ax = np.stack([np.stack([o, o + L * R[k][:, d]]) for d in range(3)]).astype(_F32)  # (3 axes, 2 ends, 3)
     sym = ["circle"] * (3 * n)
     size = np.tile([3.0, 5.0, 0.0], n)
     return [
@@ -196,10 +192,11 @@ def _pose_traces(robot, pts, k, R):
         dict(type="scatter3d", x=legs[:, 0], y=legs[:, 1], z=legs[:, 2], mode="lines+markers",
              line=dict(color=_LEG, width=9), marker=dict(size=size, color="black", symbol=sym),
              connectgaps=False, name="legs and joints", hoverinfo="skip"),
-        dict(type="scatter3d", x=ax[:, 0], y=ax[:, 1], z=ax[:, 2], mode="lines", connectgaps=False,
-             line=dict(color=[_AXIS[0]] * 3 + [_AXIS[1]] * 3 + [_AXIS[2]] * 2, width=5), name="{B} axes x, y, z",
-             hoverinfo="skip"),
-    ]
+    ] + [  # one trace per axis, each of one colour (a per-vertex colour list makes plotly.js's legend warn
+        # "Invalid color specifier" in the browser console)
+        dict(type="scatter3d", x=ax[d, :, 0], y=ax[d, :, 1], z=ax[d, :, 2], mode="lines",
+             line=dict(color=_AXIS[d], width=5), name=f"{'xyz'[d]} axis of {{B}}", legendgroup="axes",
+             hoverinfo="skip") for d in range(3)]
 
 
 def _static_traces(robot, pts):

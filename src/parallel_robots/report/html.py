@@ -44,12 +44,18 @@ from .._files import atomic_write
 from ..exceptions import InvalidInputError
 from ..kinematics._common import check_robot
 from . import figures as F
+from .units import display_unit, scaled
 
 __all__ = ["Section", "ReportContext", "Report", "build_report", "write_report", "DEFAULT_SECTIONS", "FORCE_METRICS",
            "MEASURED_WRENCH", "MAP_FORCE_DIRECTION", "PLOTLY_CONFIG"]
 
 #: Force-control metrics of the forces section: (key of ``ForceControlResult.metrics``, label, scale).
+#: The ``contact_phase_*`` metrics (`control.force_scenario.contact_phase_metrics`) come first: the
+#: end-of-run ones read 0 after a release.
 FORCE_METRICS = (
+    ("contact_phase_force", "contact force along n̂, last 10 % of the contact phase [N]", 1.0),
+    ("contact_phase_force_error", "force error (F_d − F_e)·n̂, last 10 % of the contact phase [N]", 1.0),
+    ("contact_phase_oscillation", "force oscillation (std along n̂), last 10 % of the contact phase [N]", 1.0),
     ("contact_force", "contact force along n̂, mean of the last 10 % [N]", 1.0),
     ("force_error", "steady force error (F_d − F_e)·n̂, last 10 % [N]", 1.0),
     ("force_overshoot", "overshoot at impact (first contact) [%]", 100.0),
@@ -206,6 +212,25 @@ def _rng(x, fmt="{:g}") -> str:
     return fmt.format(x[0]) if np.all(x == x[0]) else f"{fmt.format(x.min())} … {fmt.format(x.max())}"
 
 
+def _vec(x, fmt="{:.4g}") -> str:
+    """A vector as ``(0, 0, 1)`` (not numpy's ``[0. 0. 1.]``); −0 is shown as 0."""
+    return "(" + ", ".join(fmt.format(float(v) + 0.0) for v in np.ravel(np.asarray(x, dtype=float))) + ")"
+
+
+def _value(v) -> str:
+    """A settings value as text: numbers with ``:g``, vectors and matrices with `_vec`, tables as k = v."""
+    if isinstance(v, dict):
+        return ", ".join(f"{k} = {_value(x)}" for k, x in v.items())
+    if isinstance(v, bool) or v is None or isinstance(v, str):
+        return str(v).lower() if isinstance(v, bool) else ("—" if v is None else v)
+    a = np.asarray(v, dtype=float)
+    if a.ndim == 0:
+        return f"{float(a):g}"
+    if a.ndim == 2:
+        return "(" + "; ".join(_vec(r, "{:g}")[1:-1] for r in a) + ")"
+    return _vec(a, "{:g}")
+
+
 def _png(fig) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90)
@@ -223,7 +248,7 @@ def section_robot(ctx: ReportContext) -> Section:
     rows = [[i + 1, *(f"{v:+.4f}" for v in r.a_A[i]), *(f"{v:+.4f}" for v in r.b_B[i]),
              f"{r.home_leg_lengths[i]:.4f}", f"{r.l_min[i]:.3f} … {r.l_max[i]:.3f}"] for i in range(r.n_legs)]
     desc = _kv([("name", r.name), ("limb", f"{r.limb_type}: {r.limb.description}"), ("legs", r.n_legs),
-                ("home position [m]", np.array2string(r.home_position, precision=4)),
+                ("home position [m]", _vec(r.home_position)),
                 ("base joint cones [°]", _rng(np.degrees(r.base_joint_max_angle), "{:.1f}")),
                 ("platform joint cones [°]", _rng(np.degrees(r.platform_joint_max_angle), "{:.1f}")),
                 ("leg diameter [m]", f"{r.leg_diameter:g}"), ("axial stiffness [N/m]", _rng(r.stiffness)),
@@ -266,8 +291,8 @@ def section_analysis(ctx: ReportContext) -> Section:
                 ("condition number κ(J_s)", f"{float(sm.condition_number):.6g}"),
                 ("dexterity 1/κ (eq. 48)", f"{float(sm.dexterity):.6g}"), ("singularity", str(sm.kind)),
                 ("L_c [m]", f"{sm.length_scale:.4g}")])
-    stiff = _kv([("translational eigen-stiffness [N/µm]", np.array2string(st.translational / 1e6, precision=3)),
-                 ("rotational eigen-stiffness [N·m/µrad]", np.array2string(st.rotational / 1e6, precision=3)),
+    stiff = _kv([("translational eigen-stiffness [N/µm]", _vec(st.translational / 1e6)),
+                 ("rotational eigen-stiffness [N·m/µrad]", _vec(st.rotational / 1e6)),
                  ("min. translational, rotation free [N/µm]",
                   "0 (singular pose)" if (bool(st.singular) or bool(sm.near_singular))
                   else f"{float(st.min_translational) / 1e6:.4g}")])
@@ -403,21 +428,12 @@ def section_simulation(ctx: ReportContext) -> Section | None:
             head.append((lab, f"{sc * s[k]:g}"))
     if "feedback" in s:
         head.append(("feedback", s["feedback"]))
+    head += _run_description(s)
     chk = s.get("trajectory_check")
     if chk:
         head.append(("trajectory check", "ok" if chk.get("ok") else "; ".join(chk.get("violations", []))))
     m = getattr(res, "metrics", {}) or {}
-    metric_rows = []
-    for key, lab, sc in (("rms_position", "RMS position error [mm]", 1e3), ("max_position", "max position error [mm]",
-                                                                             1e3),
-                         ("rms_orientation", "RMS orientation error [mrad]", 1e3),
-                         ("max_orientation", "max orientation error [mrad]", 1e3),
-                         ("steady_position", "steady position error [mm]", 1e3),
-                         ("settling_time", "settling time [s]", 1.0), ("peak_force", "peak |τ| [N]", 1.0),
-                         ("peak_speed", "peak |l̇| [m/s]", 1.0), ("peak_power", "peak power [W]", 1.0),
-                         ("time_in_saturation", "time in saturation [s]", 1.0)):
-        if key in m:
-            metric_rows.append([lab, f"{sc * m[key]:.5g}"])
+    metric_rows = _motion_metric_rows(m, s)
     body = [f"<p class='{'ok' if ok else 'bad'}'>{_e(getattr(res, 'message', st_name))}</p>", _kv(head),
             "<h3>Summary</h3>", _table(["metric", "value"], metric_rows)]
     if ctx.has_motion:
@@ -425,34 +441,137 @@ def section_simulation(ctx: ReportContext) -> Section | None:
         n = r.n_legs
         ep, eo = getattr(res, "e_position", None), getattr(res, "e_orientation", None)
         if ep is not None and eo is not None:
+            (ep, up), (eo, uo) = scaled(ep, "length"), scaled(eo, "angle")
             body.append(ctx.figure(F.time_series_figure(
-                t, [("position error [mm]", 1e3 * np.asarray(ep), ["e_x", "e_y", "e_z"]),
-                    ("orientation error [mrad]", 1e3 * np.asarray(eo), ["e_θx", "e_θy", "e_θz"])],
+                t, [(f"position error [{up}]", ep, ["e_x", "e_y", "e_z"]),
+                    (f"orientation error [{uo}]", eo, ["e_θx", "e_θy", "e_θz"])],
                 title=("deviation from the commanded motion x_c − x (a contact holds the tool back)"
                        if getattr(res, "F_e", None) is not None else "tracking error e = x_d − x (errata C-11)"),
                 max_points=ctx.max_points), "tracking"))
         if getattr(res, "tau", None) is not None:
-            tau = np.asarray(res.tau)
-            fmin, fmax = float(np.max(r.force_min)), float(np.min(r.force_max))
-            use = float(np.max(np.abs(tau)) / max(abs(fmin), abs(fmax))) if np.isfinite(fmin) and \
-                np.isfinite(fmax) else float("nan")
-            # the force limits are drawn only when the forces come near them (else they flatten the curves)
-            near = np.isfinite(use) and use > 0.3
-            ftitle = "actuator forces" + (" (dashed: force limits)" if near else
-                                          (f" (peak {100 * use:.0f} % of the force limit {fmin:g} … {fmax:g} N)"
-                                           if np.isfinite(use) else ""))
-            body.append(ctx.figure(F.time_series_figure(
-                t, [("τ [N]", tau, [f"τ{i + 1}" for i in range(n)])], title=ftitle, max_points=ctx.max_points,
-                limits=[(fmin, fmax)] if near else None), "forces"))
+            tau = np.asarray(res.tau, dtype=float)
+            panels, limits = [("τ [N]", tau, [f"τ{i + 1}" for i in range(n)])], [None]
+            if np.all(np.isfinite(r.force_min)) and np.all(np.isfinite(r.force_max)) and np.all(r.force_min < 0) \
+                    and np.all(r.force_max > 0):
+                use = 100 * np.where(tau >= 0, tau / r.force_max, tau / -r.force_min)
+                panels.append(("τ / limit [%]", use, [f"τ{i + 1} / limit" for i in range(n)]))
+                limits.append((-100.0, 100.0))
+                peak = float(np.nanmax(np.abs(use))) if use.size else 0.0
+                ftitle = f"actuator forces: peak {peak:.0f} % of the force limit (dashed: the limits ±100 %)"
+            else:
+                ftitle = "actuator forces (the actuators have no force limits)"
+            body.append(ctx.figure(F.time_series_figure(t, panels, title=ftitle, max_points=ctx.max_points,
+                                                        limits=limits), "forces"))
         if getattr(res, "l", None) is not None:
             body.append(ctx.figure(F.time_series_figure(
                 t, [("l [m]", np.asarray(res.l), [f"l{i + 1}" for i in range(n)])],
                 title="leg lengths (dashed: stroke)", max_points=ctx.max_points,
                 limits=[(float(np.max(r.l_min)), float(np.min(r.l_max)))]), "legs"))
+        body += _limit_figures(ctx, res, t)
         if np.size(t) > ctx.max_points:
             body.append(f"<p class='note'>Plots keep the minimum and maximum of each of "
                         f"{ctx.max_points // 2 - 1} time buckets per line ({np.size(t)} samples in the run).</p>")
     return Section("simulation", "Simulation", "".join(body))
+
+
+#: Units of the ``[sensors]`` noise keys (standard deviations; `control.scenario`).
+_NOISE_UNITS = {"position": "m", "orientation": "rad", "twist": "m/s, rad/s", "leg_length": "m", "leg_rate": "m/s",
+                "quantization": "m", "seed": ""}
+#: Units of the ``[trajectory]`` keys (`control.scenario`, `control.force_scenario`).
+_TRAJ_UNITS = {"duration": "s", "fade": "s", "frequencies": "Hz", "position": "m", "rotvec": "rad", "start": "s",
+               "move_time": "s", "amplitudes": ("m", "rad")}
+
+
+def _with_units(d, units):
+    """``k = v unit, ...``; a unit pair splits a 6-vector [translation; rotation] in two."""
+    out = []
+    for k, v in d.items():
+        u = units.get(k)
+        if isinstance(u, tuple) and np.size(v) == 6:
+            a = np.ravel(np.asarray(v, dtype=float))
+            out.append(f"{k} = {_vec(a[:3], '{:g}')} {u[0]}, {_vec(a[3:], '{:g}')} {u[1]}")
+        else:
+            out.append(f"{k} = {_value(v)}" + (f" {u}" if isinstance(u, str) and u else ""))
+    return ", ".join(out)
+
+
+def _run_description(s) -> list:
+    """Rows of the simulation table: the gains, the sensor noise, the trajectory and the disturbance."""
+    rows = []
+    g = s.get("gains")
+    if g is not None:
+        rows.append(("gains (as in the scenario; default: the controller's own, see control.motion)", _value(g)))
+    if "noise" in s:
+        rows.append(("sensor noise (standard deviations)", _with_units(s["noise"], _NOISE_UNITS) or "none"))
+    if "trajectory" in s:
+        rows.append(("trajectory", _with_units(s["trajectory"], _TRAJ_UNITS)))
+    if s.get("disturbance") is not None:
+        rows.append(("disturbance wrench F_d on the platform", _with_units({"[f; n]": s["disturbance"]},
+                                                                           {"[f; n]": ("N", "N·m")})))
+    return rows
+
+
+def _is_regulation(s) -> bool:
+    """True for a set-point (hold, point-to-point) motion, where a settling time means something."""
+    return (s.get("trajectory") or {}).get("kind") in ("hold", "point_to_point")
+
+
+def _motion_metric_rows(m, s) -> list:
+    """The summary rows: errors in units that fit them; the settling time only for a regulation task.
+
+    For a tracking task (periodic or CSV motion) the settling time of the error is not
+    defined (the reference never settles): the RMS and maximum errors say how well it is
+    tracked.
+    """
+    fp, up = display_unit([m.get(k, 0.0) for k in ("rms_position", "max_position", "steady_position")], "length")
+    fo, uo = display_unit([m.get(k, 0.0) for k in ("rms_orientation", "max_orientation")], "angle")
+    spec = [("rms_position", f"RMS position error [{up}]", fp), ("max_position", f"max position error [{up}]", fp),
+            ("rms_orientation", f"RMS orientation error [{uo}]", fo),
+            ("max_orientation", f"max orientation error [{uo}]", fo),
+            ("steady_position", f"position error, mean of the last 10 % [{up}]", fp)]
+    if _is_regulation(s):
+        spec.append(("settling_time", "settling time (error within 2 % of its peak) [s]", 1.0))
+    spec += [("peak_force", "peak |τ| [N]", 1.0), ("peak_speed", "peak |l̇| [m/s]", 1.0),
+             ("peak_power", "peak power [W]", 1.0), ("time_in_saturation", "time in saturation [s]", 1.0)]
+    return [[lab, f"{sc * m[key]:.5g}"] for key, lab, sc in spec if key in m]
+
+
+def _limit_figures(ctx, res, t) -> list:
+    """Leg speeds against the speed limit and passive-joint angles against their cones (errata 3.6)."""
+    from ..differential import leg_rates
+    from ..kinematics import feasibility
+
+    r = ctx.robot
+    p, R, V = (getattr(res, k, None) for k in ("p", "R", "V"))
+    if p is None or R is None:
+        return []
+    p, R = np.asarray(p, dtype=float), np.asarray(R, dtype=float)
+    ok = np.all(np.isfinite(p), axis=1) & np.all(np.isfinite(R.reshape(len(p), -1)), axis=1)
+    k = int(np.argmin(ok)) if not ok.all() else len(p)  # up to the first non-finite pose
+    if k == 0:
+        return []
+    n, out = r.n_legs, []
+    if V is not None and np.all(np.isfinite(np.asarray(V)[:k])):
+        ld = leg_rates(r, p[:k], R[:k], np.asarray(V, dtype=float)[:k])
+        vmax = float(np.min(r.max_speed))
+        lim = (-vmax, vmax) if np.isfinite(vmax) else None
+        out.append(ctx.figure(F.time_series_figure(
+            t[:k], [("l̇ [m/s]", ld, [f"l̇{i + 1}" for i in range(n)])],
+            title="leg speeds l̇ = J V (eq. 32)" + (f" (dashed: the speed limit ±{vmax:g} m/s)" if lim else
+                                                   " (the actuators have no speed limit)"),
+            max_points=ctx.max_points, limits=[lim]), "leg-speeds"))
+    rep = feasibility(r, p[:k], R[:k])
+    cones = []
+    for ang, cone, lab in ((rep.base_joint_angle, r.base_joint_max_angle, "base"),
+                           (rep.platform_joint_angle, r.platform_joint_max_angle, "platform")):
+        c = float(np.degrees(np.min(cone)))
+        cones.append((f"{lab} joint [°]", np.degrees(ang), [f"{lab} {i + 1}" for i in range(n)],
+                      (None, c) if np.isfinite(c) else None))
+    out.append(ctx.figure(F.time_series_figure(
+        t[:k], [c[:3] for c in cones], max_points=ctx.max_points, limits=[c[3] for c in cones],
+        title="passive-joint angles from their cone axes (dashed: the cone half-angles; errata 3.6)"),
+        "joint-angles"))
+    return out
 
 
 def _trace(res, attr, K, m=6):
@@ -515,12 +634,16 @@ def section_forces(ctx: ReportContext) -> Section | None:
             v = m[key]
             rows.append([lab, ("yes" if v else "no") if sc is None else f"{sc * float(v):.5g}"])
     head = [("controller", ctrl or "?"), ("environment", ctx.settings.get("environment", "?"))]
+    if "contact_phase" in m:
+        ph = m["contact_phase"]
+        head.append(("contact phase [s] (in contact, force commanded, motion at rest)",
+                     "no contact" if ph is None else f"{ph[0]:g} … {ph[1]:g}"))
     parts = []
     if normal is not None:
         nv = np.asarray(normal, dtype=float)
         if nv.shape != (3,) or not np.isclose(np.linalg.norm(nv), 1.0):
             raise InvalidInputError(f"result.normal must be a unit vector of shape (3,); got {normal!r}")
-        head.append(("metric direction n̂ (in {A})", np.array2string(nv + 0.0, precision=3)))
+        head.append(("metric direction n̂ (in {A})", _vec(nv, "{:.3g}")))
         cols, names = [Fe[:, :3] @ nv], ["F_e·n̂ (true)"]
         if Fd is not None and np.any(Fd != 0):
             cols.append(Fd[:, :3] @ nv)
