@@ -65,6 +65,38 @@ def test_ik_then_fk_round_trip(capsys):
     np.testing.assert_allclose(f["pose"]["rotation"], d["pose"]["rotation"], atol=1e-11)
 
 
+def test_every_pose_in_the_json_output_has_one_shape(capsys):
+    """ik, fk, fk --all (each solution) and analyze: the pose under ``pose``, {position (3,), rotation (3, 3)}."""
+    def poses(d):  # every dict that holds a position or a rotation, wherever it is
+        if isinstance(d, dict):
+            if {"position", "rotation"} & set(d):
+                yield d
+            else:
+                for v in d.values():
+                    yield from poses(v)
+        elif isinstance(d, list):
+            for v in d:
+                yield from poses(v)
+
+    pose = ["--position", "0.02,-0.01,1.04", "--rotvec", "0.02,0.01,-0.03"]
+    _, out, _ = run(["ik", *pose, "--json"], capsys)
+    legs = ",".join(repr(x) for x in json.loads(out)["leg_lengths"])
+    seen = {}
+    for argv in (["ik", *pose], ["analyze", *pose], ["fk", "--legs", legs], ["fk", "--legs", legs, "--all"]):
+        code, out, _ = run([*argv, "--json"], capsys)
+        d = json.loads(out)
+        found = list(poses(d))
+        assert found and all(set(p) == {"position", "rotation"} for p in found), argv
+        assert "position" not in d and "rotation" not in d, argv
+        holders = d["solutions"] if "--all" in argv else [d]
+        assert all(np.shape(h["pose"]["rotation"]) == (3, 3) and len(h["pose"]["position"]) == 3 for h in holders)
+        seen[argv[0] + ("-all" if "--all" in argv else "")] = holders
+    # fk finds the pose ik was given, and fk --all lists it among its solutions
+    np.testing.assert_allclose(seen["fk"][0]["pose"]["position"], seen["ik"][0]["pose"]["position"], atol=1e-11)
+    assert min(np.abs(np.subtract(s["pose"]["position"], seen["ik"][0]["pose"]["position"])).max()
+               for s in seen["fk-all"]) < 1e-9
+
+
 def test_euler_options_mean_the_book_convention(capsys):
     # pitch-roll-yaw (α, β, γ) = Rz(γ) Ry(β) Rx(α) (§2.1c); compare with an independent product
     a, b, g = np.radians([10.0, -20.0, 30.0])

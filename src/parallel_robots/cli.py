@@ -474,7 +474,7 @@ def _fk_all(args, robot, legs):
     rep = feasibility(robot, res.position, res.rotation) if res.count else None
     feas = np.atleast_1d(rep.feasible) if rep is not None else np.zeros(0, bool)
     ok = res.count > 0 and res.status != AssemblyStatus.INCOMPLETE
-    sols = [{**_pose_json(res.position[k], res.rotation[k]), "residual": float(res.residual[k]),
+    sols = [{"pose": _pose_json(res.position[k], res.rotation[k]), "residual": float(res.residual[k]),  # as fk
              "branch": int(res.branch[k]), "det_J": float(res.det_J[k]),
              "inverse_condition": float(res.inverse_condition[k]), "feasible": bool(feas[k])}
             for k in range(res.count)]

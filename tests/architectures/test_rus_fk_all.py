@@ -214,8 +214,8 @@ def test_cli_fk_all_lists_the_modes(capsys):
     out = json.loads(capsys.readouterr().out)
     ref = A.forward_kinematics_all(robot, q, seed=0)
     assert out["count"] == ref.count == len(out["solutions"]) and out["status"] in ("COMPLETE", "ILL_CONDITIONED")
-    P = np.array([s["position"] for s in out["solutions"]])
-    RR = np.array([s["rotation"] for s in out["solutions"]])
+    P = np.array([s["pose"]["position"] for s in out["solutions"]])
+    RR = np.array([s["pose"]["rotation"] for s in out["solutions"]])
     assert np.min(np.max(np.abs(P - p), axis=1) + np.max(np.abs(RR - R), axis=(1, 2))) < 1e-9
     np.testing.assert_allclose(P, ref.position, atol=1e-10)
     s0 = out["solutions"][0]

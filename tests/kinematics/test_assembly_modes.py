@@ -373,8 +373,8 @@ def test_cli_fk_all_json_lists_every_mode(capsys):
     assert code == 0 and out["status"] == "COMPLETE"
     sols = out["solutions"]
     assert len(sols) == out["count"] > 1
-    P = np.array([s["position"] for s in sols])
-    RR = np.array([s["rotation"] for s in sols])
+    P = np.array([s["pose"]["position"] for s in sols])
+    RR = np.array([s["pose"]["rotation"] for s in sols])
     assert np.max(np.abs(legs_ref(robot, P, RR) - l) / l) <= 1e-12  # every listed pose satisfies the legs
     k = int(np.argmin(np.linalg.norm(P - p, axis=1)))
     assert np.allclose(P[k], p, atol=1e-9) and np.allclose(RR[k], R, atol=1e-9)

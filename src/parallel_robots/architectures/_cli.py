@@ -146,7 +146,7 @@ def fk_all_rus(robot, args, q):
 
     res = forward_kinematics_all(robot, q, warn=False)
     ok = res.count > 0 and res.status != AssemblyStatus.INCOMPLETE
-    sols = [{"position": res.position[k].tolist(), "rotation": res.rotation[k].tolist(),
+    sols = [{"pose": {"position": res.position[k].tolist(), "rotation": res.rotation[k].tolist()},
              "residual": float(res.residual[k]), "branch": int(1 if res.det_Jx[k] >= 0 else -1),
              "det_Jx": float(res.det_Jx[k]), "forward_measure": float(res.forward_measure[k]),
              "inverse_measure": float(res.inverse_measure[k]), "crank_branch": res.crank_branch[k].tolist(),
