@@ -266,7 +266,7 @@ def test_point_to_point_rejects_bad_inputs(ends):
         point_to_point(p0, R0, p1, 1.01 * R1, 1.0)
     with pytest.raises(InvalidInputError, match="R0"):
         point_to_point(p0, np.diag([1.0, 1.0, -1.0]), p1, R1, 1.0)
-    with pytest.raises(InvalidInputError, match="kind"):
+    with pytest.raises(InvalidInputError, match="^profile must be one of"):
         point_to_point(p0, R0, p1, R1, 1.0, profile="bang-bang")
     with pytest.raises(InvalidInputError, match="orientation"):
         point_to_point(p0, R0, p1, R1, 1.0, orientation="euler")

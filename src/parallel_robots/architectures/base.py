@@ -18,11 +18,11 @@ validated description with the same analysis methods; the free functions of
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass
 
 import numpy as np
 
+from .._status import StatusEnum
 from .._validation import as_positive_scalar
 from ..exceptions import InvalidInputError, SingularityError
 from . import _kernels as K
@@ -37,7 +37,7 @@ __all__ = ["ArchStatus", "ArchIK", "ArchFKResult", "ArchFKTrack", "SingularityRe
 SINGULARITY_TOL = 1e-6
 
 
-class ArchStatus(enum.IntEnum):
+class ArchStatus(StatusEnum):  # prints as its name (`_status`)
     """Outcome of an iterative forward-kinematics solve.  Only ``CONVERGED`` is a solution."""
 
     CONVERGED = K.ST_OK

@@ -115,16 +115,20 @@ def _trapezoid_ramp(T: float, params: dict) -> tuple[float, float, float]:
     return ta, v, v / ta
 
 
-def _profile(kind, t, T, params):
-    """(s, ṡ, s̈, s⃛) of a profile; validated arguments; t clamped to [0, T] (at rest outside)."""
+def _profile(kind, t, T, params, arg="kind", params_arg=None):
+    """(s, ṡ, s̈, s⃛) of a profile; validated arguments; t clamped to [0, T] (at rest outside).
+
+    ``arg`` and ``params_arg`` are the caller's names of ``kind`` and ``params``, for the messages.
+    """
     if not isinstance(kind, str) or kind not in PROFILES:
-        raise InvalidInputError(f"kind must be one of {', '.join(repr(p) for p in PROFILES)}; got {kind!r}")
+        raise InvalidInputError(f"{arg} must be one of {', '.join(repr(p) for p in PROFILES)}; got {kind!r}")
     T = as_positive_scalar(T, "T")
     t = check_finite(as_float_array(t, "t"), "t")
     unknown = sorted(set(params) - set(_PARAMS[kind]))
     if unknown:
         allowed = ", ".join(_PARAMS[kind]) or "none"
-        raise InvalidInputError(f"time scaling {kind!r} takes no parameter {unknown[0]!r} (allowed: {allowed})")
+        where = f" in {params_arg}" if params_arg else ""
+        raise InvalidInputError(f"time scaling {kind!r} takes no parameter {unknown[0]!r}{where} (allowed: {allowed})")
     tau = np.clip(t / T, 0.0, 1.0)
     inside = (t > 0.0) & (t < T)
     if kind == "cubic":
@@ -424,9 +428,12 @@ def point_to_point(p0, R0, p1, R1, T, *, profile="quintic", dt=1e-3, orientation
     T = as_positive_scalar(T, "T")
     if orientation not in ("screw", "slerp"):
         raise InvalidInputError(f"orientation must be 'screw' or 'slerp'; got {orientation!r}")
+    if profile_params is not None and not isinstance(profile_params, dict):
+        raise InvalidInputError(f"profile_params must be a dict of the profile's parameters (e.g. "
+                                f"{{'v_max': 1.5}}); got {type(profile_params).__name__}")
     params = {} if profile_params is None else dict(profile_params)
     t = _uniform_grid(0.0, T, dt, cover=True) if sample_times is None else _sample_times(sample_times, 0.0, T)
-    s, sd, sdd, _ = _profile(profile, t, T, params)
+    s, sd, sdd, _ = _profile(profile, t, T, params, arg="profile", params_arg="profile_params")
     dp = p1 - p0
     p = (1.0 - s)[:, None] * p0 + s[:, None] * p1          # exactly p0 at s = 0 and p1 at s = 1
     if orientation == "screw":

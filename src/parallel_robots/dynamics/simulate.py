@@ -17,13 +17,13 @@ a forward singularity), the state becomes non-finite, M stops being positive def
 
 from __future__ import annotations
 
-import enum
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+from .._status import StatusEnum
 from .._validation import (
     MAX_POSITION,
     MAX_SAMPLES,
@@ -41,7 +41,7 @@ from .closed_form import pack_parameters
 __all__ = ["SimulationStatus", "SimulationResult", "simulate"]
 
 
-class SimulationStatus(enum.IntEnum):
+class SimulationStatus(StatusEnum):  # prints as its name (`_status`)
     """Why a simulation ended (only ``COMPLETED`` means it reached ``duration``)."""
 
     COMPLETED = K.SIM_OK

@@ -34,7 +34,6 @@ motion).
 
 from __future__ import annotations
 
-import enum
 import warnings
 import zlib
 from collections import OrderedDict
@@ -43,6 +42,7 @@ from importlib import resources
 
 import numpy as np
 
+from .._status import StatusEnum
 from .._validation import as_positive_scalar, as_rotations, as_vectors
 from ..differential.singularity import DEFAULT_SINGULARITY_THRESHOLD
 from ..exceptions import ConvergenceWarning, DimensionError, GeometryError, InvalidInputError, SingularityWarning
@@ -96,7 +96,7 @@ _SAME_TOL = 1e-7  # two poses closer than this (scaled units) are one solution
 _CACHE_SIZE = 32
 
 
-class AssemblyStatus(enum.IntEnum):
+class AssemblyStatus(StatusEnum):  # prints as its name (`_status`)
     """Outcome of `forward_kinematics_all`.
 
     ``COMPLETE``: every path was accounted for (finite and distinct, or at infinity).

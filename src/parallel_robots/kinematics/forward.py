@@ -7,12 +7,12 @@ assembly-mode jump detection).  Both return result records with a `SolveStatus`.
 
 from __future__ import annotations
 
-import enum
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
+from .._status import StatusEnum
 from .._validation import as_matrices, as_positive_scalar, as_rotations, as_vectors, broadcast_batch
 from ..exceptions import AssemblyModeWarning, ConvergenceError, ConvergenceWarning, InvalidInputError
 from ..model.robot import ParallelRobot
@@ -24,7 +24,7 @@ _F64 = np.dtype(np.float64)
 __all__ = ["SolveStatus", "FKResult", "FKTrack", "forward_kinematics", "track_forward_kinematics"]
 
 
-class SolveStatus(enum.IntEnum):
+class SolveStatus(StatusEnum):  # prints as its name (`_status`)
     """Outcome of an iterative solve.  Only ``CONVERGED`` means the tolerance was met."""
 
     CONVERGED = K.ST_CONVERGED
