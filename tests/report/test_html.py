@@ -190,6 +190,11 @@ def test_force_section_of_a_real_force_control_run(force_run):
                      ("first contact [s] (−1: none)", m["first_contact"])):
         assert f"<tr><td class='l'>{lab}</td><td>{val:.5g}</td></tr>" in rep.html
     assert "in contact at the end</td><td>yes" in rep.html
+    # the contact phase (issue 16: after a release the end-of-run metrics read 0), first of the table
+    lab = "contact force along n̂, last 10 % of the contact phase [N]"
+    assert f"<tr><td class='l'>{lab}</td><td>{m['contact_phase_force']:.5g}</td></tr>" in rep.html
+    assert rep.html.index(lab) < rep.html.index("contact force along n̂, mean of the last 10 % [N]")
+    assert m["contact_phase"][0] == pytest.approx(m["first_contact"])
 
 
 def test_force_section_labels_leg_forces_and_rejects_bad_traces(force_run, short_run):

@@ -129,3 +129,15 @@ def test_workspace_png_names_each_limit_and_says_where_it_cuts():
         np.testing.assert_allclose(rgb, expect, atol=1e-6)
     with pytest.raises(InvalidInputError, match=r"unknown limit codes \[9\]"):
         workspace_slices_figure(SimpleNamespace(**{**vars(ws), "codes": np.full((5, 5, 5), 9)}))
+
+
+def test_compare_table_gives_errors_in_the_unit_that_fits_them(short_run):
+    from parallel_robots.control.scenario import summary_table
+
+    m = short_run[1].metrics  # µm tracking
+    hdr, _, row = summary_table([("task_idc", m)]).splitlines()
+    assert "RMS pos [µm]" in hdr and "max ori [µrad]" in hdr
+    assert row.split()[1] == f"{1e6 * m['rms_position']:.4g}"
+    # one row in mm makes the column mm for every row (one unit per column)
+    hdr = summary_table([("task_idc", m), ("coarse", {**m, "max_position": 2e-3})]).splitlines()[0]
+    assert "max pos [mm]" in hdr

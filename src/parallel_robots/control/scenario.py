@@ -658,17 +658,27 @@ def _described(scn, plant, c, controller):
 
 
 def summary_table(rows: list[tuple[str, dict]]) -> str:
-    """Text table of metrics, one row per (label, metrics)."""
+    """Text table of metrics, one row per (label, metrics).
+
+    Position and orientation errors are given in the unit that fits the largest of them
+    over all rows (`report.units.display_unit`: m/mm/µm, rad/mrad/µrad).
+    """
     if rows and all("contact_force" in m for _, m in rows):
         return force_summary_table(rows)
-    hdr = ["controller", "RMS pos [mm]", "max pos [mm]", "RMS ori [mrad]", "max ori [mrad]", "steady pos [mm]",
-           "peak |τ| [N]", "peak |l̇| [m/s]", "peak power [W]", "saturated [s]"]
+    from ..report.units import display_unit
+
+    fp, up = display_unit([m.get(k, np.nan) for _, m in rows for k in ("rms_position", "max_position",
+                                                                      "steady_position")], "length")
+    fo, uo = display_unit([m.get(k, np.nan) for _, m in rows for k in ("rms_orientation", "max_orientation")],
+                          "angle")
+    hdr = ["controller", f"RMS pos [{up}]", f"max pos [{up}]", f"RMS ori [{uo}]", f"max ori [{uo}]",
+           f"steady pos [{up}]", "peak |τ| [N]", "peak |l̇| [m/s]", "peak power [W]", "saturated [s]"]
     body = []
     for label, m in rows:
-        body.append([label, f"{1e3 * m.get('rms_position', np.nan):.4f}", f"{1e3 * m.get('max_position', np.nan):.4f}",
-                     f"{1e3 * m.get('rms_orientation', np.nan):.4f}",
-                     f"{1e3 * m.get('max_orientation', np.nan):.4f}",
-                     f"{1e3 * m.get('steady_position', np.nan):.4f}", f"{m.get('peak_force', np.nan):.1f}",
+        body.append([label, f"{fp * m.get('rms_position', np.nan):.4g}", f"{fp * m.get('max_position', np.nan):.4g}",
+                     f"{fo * m.get('rms_orientation', np.nan):.4g}",
+                     f"{fo * m.get('max_orientation', np.nan):.4g}",
+                     f"{fp * m.get('steady_position', np.nan):.4g}", f"{m.get('peak_force', np.nan):.1f}",
                      f"{m.get('peak_speed', np.nan):.4f}", f"{m.get('peak_power', np.nan):.1f}",
                      f"{m.get('time_in_saturation', np.nan):.3f}"])
     return _render_table(hdr, body)
