@@ -266,6 +266,7 @@ def test_simulation_table_states_the_run_and_its_limits(report, short_run):
     leg speeds against their limit and joint angles against their cones."""
     from parallel_robots.kinematics import feasibility
     from parallel_robots.report.html import _motion_metric_rows
+    from parallel_robots.report.units import display_unit
 
     robot, res, settings = short_run
     sim = report.html[report.html.index("<section id='simulation'>"):]
@@ -296,6 +297,15 @@ def test_simulation_table_states_the_run_and_its_limits(report, short_run):
     cones = sorted(sh["y0"] for sh in layout["shapes"])
     np.testing.assert_allclose(cones, sorted([np.degrees(robot.base_joint_max_angle.min()),
                                               np.degrees(robot.platform_joint_max_angle.min())]))
+    # desired (dashed, same colour) against actual motion
+    data, _ = _figure_json(report.html, "fig-motion-desired")
+    line = {d["name"]: d["line"] for d in data}
+    assert line["desired z"]["dash"] == "dash" and line["desired z"]["color"] == line["z"]["color"]
+    rel = np.hstack([res.p, res.p_d]) - np.tile(robot.home_position, 2)  # ≈ 5 cm from home: drawn in mm
+    assert display_unit(rel, "length") == (1e3, "mm") and "[mm]" in _figure_json(report.html, "fig-motion-desired")[
+        1]["yaxis"]["title"]["text"]
+    assert max(_values(d["y"]).max() for d in data if d["name"] == "z") == pytest.approx(
+        1e3 * (res.p[:, 2] - robot.home_position[2]).max(), rel=1e-5)
     # the force plot: τ and τ as a share of its limit, with the limits ±100 %
     data, layout = _figure_json(report.html, "fig-forces")
     assert "% of the force limit" in layout["title"]["text"]

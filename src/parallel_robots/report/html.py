@@ -448,6 +448,7 @@ def section_simulation(ctx: ReportContext) -> Section | None:
                 title=("deviation from the commanded motion x_c − x (a contact holds the tool back)"
                        if getattr(res, "F_e", None) is not None else "tracking error e = x_d − x (errata C-11)"),
                 max_points=ctx.max_points), "tracking"))
+        body += _motion_figure(ctx, res, t)
         if getattr(res, "tau", None) is not None:
             tau = np.asarray(res.tau, dtype=float)
             panels, limits = [("τ [N]", tau, [f"τ{i + 1}" for i in range(n)])], [None]
@@ -534,6 +535,26 @@ def _motion_metric_rows(m, s) -> list:
     spec += [("peak_force", "peak |τ| [N]", 1.0), ("peak_speed", "peak |l̇| [m/s]", 1.0),
              ("peak_power", "peak power [W]", 1.0), ("time_in_saturation", "time in saturation [s]", 1.0)]
     return [[lab, f"{sc * m[key]:.5g}"] for key, lab, sc in spec if key in m]
+
+
+def _motion_figure(ctx, res, t) -> list:
+    """Desired (dashed) against actual motion: O_B − home position in {A}, rotation vector log(R)^∨ (§6.2)."""
+    from ..spatial import so3
+
+    p, pd, R, Rd = (getattr(res, k, None) for k in ("p", "p_d", "R", "R_d"))
+    if any(x is None for x in (p, pd, R, Rd)):
+        return []
+    p, pd, R, Rd = (np.asarray(x, dtype=float) for x in (p, pd, R, Rd))
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(R)) and p.shape == pd.shape and R.shape == Rd.shape):
+        return []  # a diverged run: the animation and the error plots say where it stopped
+    th, thd = so3.log(R), so3.log(Rd)
+    home = ctx.robot.home_position  # relative to it, so that x, y, z share one unit that fits the motion
+    (pp, up), (tt, ut) = scaled(np.hstack([p, pd]) - np.tile(home, 2), "length"), scaled(np.hstack([th, thd]), "angle")
+    fig = _dash_desired(F.time_series_figure(
+        t, [(f"O_B − home position [{up}]", pp, ["x", "y", "z", "desired x", "desired y", "desired z"]),
+            (f"rotation vector [{ut}]", tt, ["θx", "θy", "θz", "desired θx", "desired θy", "desired θz"])],
+        title="desired (dashed) and actual motion of the platform", max_points=ctx.max_points))
+    return [ctx.figure(fig, "motion-desired")]
 
 
 def _limit_figures(ctx, res, t) -> list:
