@@ -17,6 +17,7 @@ import numpy as np
 
 from ..kinematics._common import check_robot
 from .geometry import frame_indices, motion_samples, robot_points
+from .slices import LIMIT_COLOURS, LIMIT_NAMES
 
 __all__ = ["DEFAULT_MAX_FRAMES", "DEFAULT_MAX_POINTS", "robot_figure", "animation_figure", "time_series_figure",
            "workspace_slice_figure", "workspace_maps_figure", "decimate", "figure_size",
@@ -167,8 +168,8 @@ def _fan(n):
 def _pose_traces(robot, pts, k, R):
     """The moving traces at pose k (plain dicts: plotly validates them once, in the figure).
 
-    Four traces: platform mesh, platform outline, legs with the platform joints as markers,
-    and the axes of {B} (one trace, coloured per vertex, NaN gaps between the axes).
+    Six traces: platform mesh, platform outline, legs with the platform joints as markers,
+    and the x, y, z axes of {B} (one trace each, red, green, blue).
     """
     n = robot.n_legs
     outline = pts.platform_outline()[k].astype(_F32)
@@ -180,11 +181,7 @@ def _pose_traces(robot, pts, k, R):
     legs[1::3] = B
     o = pts.origin[k]
     L = 0.5 * robot.characteristic_length
-    ax = np.full((8, 3), np.nan)
-    for d in range(3):
-        ax[3 * d] = o
-        ax[3 * d + 1] = o + L * R[k][:, d]
-    ax = ax.astype(_F32)
+    ax = np.stack([np.stack([o, o + L * R[k][:, d]]) for d in range(3)]).astype(_F32)  # (3 axes, 2 ends, 3)
     sym = ["circle"] * (3 * n)
     size = np.tile([3.0, 5.0, 0.0], n)
     return [
@@ -195,10 +192,11 @@ def _pose_traces(robot, pts, k, R):
         dict(type="scatter3d", x=legs[:, 0], y=legs[:, 1], z=legs[:, 2], mode="lines+markers",
              line=dict(color=_LEG, width=9), marker=dict(size=size, color="black", symbol=sym),
              connectgaps=False, name="legs and joints", hoverinfo="skip"),
-        dict(type="scatter3d", x=ax[:, 0], y=ax[:, 1], z=ax[:, 2], mode="lines", connectgaps=False,
-             line=dict(color=[_AXIS[0]] * 3 + [_AXIS[1]] * 3 + [_AXIS[2]] * 2, width=5), name="{B} axes x, y, z",
-             hoverinfo="skip"),
-    ]
+    ] + [  # one trace per axis, each of one colour (a per-vertex colour list makes plotly.js's legend warn
+        # "Invalid color specifier" in the browser console)
+        dict(type="scatter3d", x=ax[d, :, 0], y=ax[d, :, 1], z=ax[d, :, 2], mode="lines",
+             line=dict(color=_AXIS[d], width=5), name=f"{'xyz'[d]} axis of {{B}}", legendgroup="axes",
+             hoverinfo="skip") for d in range(3)]
 
 
 def _static_traces(robot, pts):
@@ -346,9 +344,8 @@ def animation_figure(robot, motion, *, max_frames=DEFAULT_MAX_FRAMES, desired=No
 
 
 #: Names and colours of the workspace limit codes 0-6 (``workspace.CODE_*``, in that order).
-_LIMIT_NAMES = ("feasible", "stroke", "base joint cone", "platform joint cone", "leg collision", "singularity margin",
-                "actuator force")
-_LIMIT_COLOURS = ("#2ca02c", "#d62728", "#ff7f0e", "#9467bd", "#8c564b", "#7f7f7f", "#17becf")
+_LIMIT_NAMES = tuple(LIMIT_NAMES[k] for k in range(7))  # the same as the PNG slices (`report.slices`)
+_LIMIT_COLOURS = tuple(LIMIT_COLOURS[k] for k in range(7))
 
 
 def _slice_index(axis_values, value):
