@@ -481,7 +481,7 @@ def _fk_all(args, robot, legs):
     rep = feasibility(robot, res.position, res.rotation) if res.count else None
     feas = np.atleast_1d(rep.feasible) if rep is not None else np.zeros(0, bool)
     ok = res.count > 0 and res.status != AssemblyStatus.INCOMPLETE
-    sols = [{**_pose_json(res.position[k], res.rotation[k]), "residual": float(res.residual[k]),
+    sols = [{"pose": _pose_json(res.position[k], res.rotation[k]), "residual": float(res.residual[k]),  # as fk
              "branch": int(res.branch[k]), "det_J": float(res.det_J[k]),
              "inverse_condition": float(res.inverse_condition[k]), "feasible": bool(feas[k])}
             for k in range(res.count)]
@@ -783,8 +783,8 @@ def _dask_lost(exc: BaseException) -> bool:
 
 
 #: The files of a ``simulate`` output folder (motion or force scenario; ``summary.json`` marks a complete set).
-SIMULATE_FILES = ("timeseries.csv", "timeseries.npz", "summary.json", "tracking_error.png", "actuator_forces.png",
-                  "force_tracking.png", "force_motion.png", "impedance.png", "report.html")
+SIMULATE_FILES = ("timeseries.csv", "timeseries.npz", "summary.json", "tracking_error.png", "motion.png",
+                  "actuator_forces.png", "force_tracking.png", "force_motion.png", "impedance.png", "report.html")
 
 
 def _simulate_robot_file(args):
@@ -1164,31 +1164,16 @@ def _workspace_outputs(args, robot, R, Rs, ws, load, of):
                      kind=ws.kind, volume=ws.volume, volume_error=ws.volume_error)
 
         atomic_write(targets[0], npz)
-        import matplotlib
+        from .report.slices import slice_layers, workspace_slices_figure
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(1, 2, figsize=(10, 4.5))
-        kz = int(np.argmax(ws.feasible.sum(axis=(0, 1))))
-        ext = [ws.bounds[0, 0], ws.bounds[0, 1], ws.bounds[1, 0], ws.bounds[1, 1]]
-        ax[0].imshow(ws.codes[:, :, kz].T, origin="lower", extent=ext, cmap="tab10", vmin=0, vmax=9)
-        ax[0].set_title(f"slice z = {ws.axes[2][kz]:.3f} m (0 = feasible, colour = first limit)")
-        ax[0].set_xlabel("x [m]")
-        ax[0].set_ylabel("y [m]")
-        ky = int(np.argmax(ws.feasible.sum(axis=(0, 2))))
-        ext2 = [ws.bounds[0, 0], ws.bounds[0, 1], ws.bounds[2, 0], ws.bounds[2, 1]]
-        ax[1].imshow(ws.codes[:, ky, :].T, origin="lower", extent=ext2, cmap="tab10", vmin=0, vmax=9)
-        ax[1].set_title(f"slice y = {ws.axes[1][ky]:.3f} m")
-        ax[1].set_xlabel("x [m]")
-        ax[1].set_ylabel("z [m]")
-        fig.tight_layout()
+        kz, _ = slice_layers(ws)  # the maps are cut at the height of the x-y slice (both titles say it)
+        fig = workspace_slices_figure(ws)
         atomic_write(targets[1], lambda fh: fig.savefig(fh, format="png", dpi=90))
-        plt.close(fig)
         if args.maps:
             from .workspace import save_maps, workspace_maps
 
-            m = workspace_maps(robot, R, plane="xy", bounds=ws.bounds[:2], resolution=min(args.resolution, 120),
+            m = workspace_maps(robot, R, plane="xy", offset=float(ws.axes[2][kz]), bounds=ws.bounds[:2],
+                               resolution=min(args.resolution, 120),
                                load=load, singularity_margin=args.singularity_margin)
             save_maps(m, stage, overwrite=True)
         of.commit()
