@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..kinematics.checks import check_robot
+from ..workspace.maps import force_direction_label as _force_direction_label
 from .geometry import frame_indices, motion_samples, robot_points
 from .slices import LIMIT_COLOURS, LIMIT_NAMES
 
@@ -463,16 +464,6 @@ def orientation_workspace_figure(ow, robot):
                       polar=dict(radialaxis=dict(dtick=10, ticksuffix="°")),
                       polar2=dict(radialaxis=dict(dtick=10, ticksuffix="°")))
     return fig
-
-
-def _force_direction_label(d):
-    """Text and unit of α along a wrench direction [f; n]: ``("+z force", "N")``, ``("[0.3, 0, 1, 0, 0, 0]", "α")``."""
-    d = np.asarray(d, dtype=float)
-    nz = np.flatnonzero(d)
-    if nz.size == 1 and abs(d[nz[0]]) == 1.0:
-        k = int(nz[0])
-        return f"{'+' if d[k] > 0 else '−'}{'xyz'[k % 3]} {'force' if k < 3 else 'moment'}", "N" if k < 3 else "N·m"
-    return "[" + ", ".join(f"{x:g}" for x in d) + "]", "α"
 
 
 def workspace_maps_figure(maps):

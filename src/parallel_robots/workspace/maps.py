@@ -24,7 +24,7 @@ from ..exceptions import DimensionError, InvalidInputError
 from ..kinematics.checks import check_robot
 from .analysis import StaticLoad, _cell_centres, _check_bounds, _resolution, limit_codes
 
-__all__ = ["WorkspaceMaps", "workspace_maps", "holding_forces", "save_maps"]
+__all__ = ["WorkspaceMaps", "workspace_maps", "holding_forces", "save_maps", "force_direction_label"]
 
 _PLANES = {"xy": (0, 1, 2), "xz": (0, 2, 1), "yz": (1, 2, 0)}
 #: Below this dexterity (1/κ₂ of J_s) the force capability is not evaluated (NaN): the
@@ -260,6 +260,31 @@ def workspace_maps(robot, R=None, *, plane="xy", offset=None, bounds=None, resol
 _FIELDS = ("dexterity", "sigma_min", "det_J", "min_stiffness", "force_capability")
 
 
+def force_direction_label(d) -> tuple[str, str]:
+    """Text and unit of the force capability α along a wrench direction ``d = [f; n]`` (§4.7).
+
+    Parameters
+    ----------
+    d : array_like, shape (6,)
+        The wrench direction of a `WorkspaceMaps` (``direction``), {A}.
+
+    Returns
+    -------
+    text, unit : str
+        ``("+z force", "N")`` or ``("−x moment", "N·m")`` for a unit axis, else the components and ``"α"``.
+
+    References
+    ----------
+    Taghirad §4.7 (force capability along a wrench direction).
+    """
+    d = np.asarray(d, dtype=float)
+    nz = np.flatnonzero(d)
+    if nz.size == 1 and abs(d[nz[0]]) == 1.0:
+        k = int(nz[0])
+        return f"{'+' if d[k] > 0 else '−'}{'xyz'[k % 3]} {'force' if k < 3 else 'moment'}", "N" if k < 3 else "N·m"
+    return "[" + ", ".join(f"{x:g}" for x in d) + "]", "α"
+
+
 def save_maps(maps: WorkspaceMaps, output_dir, *, overwrite=False) -> list[Path]:
     """Write ``maps.npz``, ``maps.csv`` and ``maps.png`` (each atomically) into a directory.
 
@@ -319,11 +344,9 @@ def save_maps(maps: WorkspaceMaps, output_dir, *, overwrite=False) -> list[Path]
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..report.figures import _force_direction_label
-
     fig, axs = plt.subplots(2, 2, figsize=(11, 9))
     ext = [maps.u[0], maps.u[-1], maps.v[0], maps.v[-1]]
-    along, unit = _force_direction_label(maps.direction)
+    along, unit = force_direction_label(maps.direction)
     # (title, scale, colour-bar unit): the stiffness in N/µm as everywhere else (report, analyze)
     titles = {"dexterity": ("dexterity 1/κ(J_s)", 1.0, "1/κ"), "sigma_min": ("σ_min(J_s)", 1.0, "σ_min"),
               "min_stiffness": ("min. eigen-stiffness [N/µm]", 1e-6, "N/µm"),
