@@ -19,6 +19,7 @@ next run on the same folder.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import fcntl
 import fnmatch
@@ -147,6 +148,15 @@ def check_output_file(path, *, overwrite: bool, option: str = "-o") -> Path:
         raise OutputError(f"{option} {p}: folder {parent} is not writable")
     if p.exists() and not overwrite:
         raise OutputError(f"{p} exists; use --overwrite or another {option} file")
+    # os.access trusts the permission bits (root passes them everywhere, e.g. /proc): create and
+    # remove a hidden probe file there, as the atomic write will create its temporary sibling
+    try:
+        fd, probe = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".probe", dir=parent)
+    except OSError as exc:
+        raise OutputError(f"{option} {p}: cannot create a file in {parent} ({exc.strerror or exc})") from None
+    os.close(fd)
+    with contextlib.suppress(OSError):
+        os.unlink(probe)
     return p
 
 
