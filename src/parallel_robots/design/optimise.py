@@ -638,7 +638,7 @@ def family_volume(spec: DesignSpec, model) -> float:
 _ATTR = {"dexterity": "worst_dexterity", "volume": "volume", "stiffness": "worst_stiffness"}
 #: axis label and scale of each objective in tables and plots
 _SHOW = {"dexterity": ("worst-case dexterity 1/κ(J_s)", 1.0), "volume": ("workspace volume [litre]", 1e3),
-         "stiffness": ("worst eigen-stiffness [MN/m]", 1e-6)}
+         "stiffness": ("worst eigen-stiffness [N/µm]", 1e-6)}
 #: (table column, axis label, scale) of the volume objective per pose space (default: m³ shown in litres)
 _VOLUME_SHOW = {"SE(2)": ("area_dm2", "workspace area at home φ [dm²]", 1e2),
                 "SO(3)": ("SO3_percent", "orientation workspace [% of SO(3)]", 1e2)}
@@ -1081,7 +1081,7 @@ def summary_table(result: DesignResult) -> str:
     sg = result.spec.family == SG_FAMILY
     cols = list(DESIGN_QUANTITIES) if sg else list(result.spec.variable_names)
     vcol, _, vscale = _VOLUME_SHOW.get(result.spec.pose_space, ("volume_L", "", 1e3))
-    head = ["design", "run", *cols, vcol, "worst_dex", "worst_k_MN/m" if sg else "max_effort/limit"]
+    head = ["design", "run", *cols, vcol, "worst_dex", "worst_k_N/µm" if sg else "max_effort/limit"]
     rows = []
     for name, e in [("best", result.best)] + [(f"pareto-{i + 1:02d}", e) for i, e in enumerate(result.pareto)]:
         last = e.worst_stiffness / 1e6 if sg else e.effort_ratio
