@@ -149,3 +149,51 @@ def _ov_law(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, z, tau_out):
     if isinstance(gains, types.BaseNamedTuple) and gains.instance_class in _LAWS:
         return _LAWS[gains.instance_class]
     return None
+
+
+# ----------------------------------------------------------------------------- environments
+_ENVIRONMENTS: dict = {}
+
+
+def _fwd_env(f):
+    def call(env, idx, p, R, V, F, F_out):
+        return f(env, idx, p, R, V, F, F_out)
+
+    return call
+
+
+def register_environment(env_class, wrench) -> None:
+    """Bind a compiled environment to its description class (see `mechanism._force_loop`).
+
+    Parameters
+    ----------
+    env_class : type
+        A `collections.namedtuple` class used by this environment only.
+    wrench : numba dispatcher with the signature ``wrench(env, idx, p, R, V, F, F_out) -> None``
+        that writes F_out (m,) = F (m,) plus the environment's wrench on the platform at the
+        embedded state (p, R, V), in the pose space's components.
+    """
+    if not (isinstance(env_class, type) and issubclass(env_class, tuple) and hasattr(env_class, "_fields")):
+        raise TypeError("env_class must be a namedtuple class")
+    if not hasattr(wrench, "py_func"):
+        raise TypeError("wrench must be a numba @njit function")
+    _ENVIRONMENTS[env_class] = _fwd_env(wrench)
+
+
+def mech_env_wrench(env, idx, p, R, V, F, F_out):  # pragma: no cover - resolved by numba
+    """Compiled: F_out = F + the wrench of ``env`` (None: no environment, F_out = F)."""
+    raise TypeError("mech_env_wrench is only callable from compiled code")
+
+
+def _no_env(env, idx, p, R, V, F, F_out):
+    for i in range(F.shape[0]):
+        F_out[i] = F[i]
+
+
+@overload(mech_env_wrench)
+def _ov_env(env, idx, p, R, V, F, F_out):
+    if isinstance(env, types.NoneType):
+        return _no_env
+    if isinstance(env, types.BaseNamedTuple) and env.instance_class in _ENVIRONMENTS:
+        return _ENVIRONMENTS[env.instance_class]
+    return None

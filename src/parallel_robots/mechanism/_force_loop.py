@@ -13,8 +13,8 @@ its centre, the planar one f_x, f_y, n_z, the Delta the force).  So the plant is
 
     M V̇ + h = J_xᵀ J_q⁻ᵀ τ + F_ext − Sᵀ [f_e; r × f_e].
 
-The contact wrench is evaluated at every RKMK4 stage (`contact_rkmk4_step`, the stage scheme of
-`_loop.rkmk4_step` with a state-dependent external wrench), so the contact is integrated to the
+The contact wrench is evaluated at every RKMK4 stage (the one integrator, `_loop.rkmk4_step`, with the
+plane registered as its environment: `plane_wrench`), so the contact is integrated to the
 order of the scheme and the power it exchanges, −f_n δ̇, is consistent with the integrator.
 
 Force laws (`mechanism.force_laws`) are numba functions selected by the type of their gains::
@@ -35,12 +35,11 @@ import numpy as np
 from numba import njit, types
 from numba.extending import overload
 
-from ..spatial._kernels import so3_exp_left_update_into, so3_left_jacobian_inv_into
-from ._compiled import mech_ik, mech_jacobians
-from ._loop import ST_OK, ST_OPEN, _after_step, accel_work, det_jx, pose_error
+from ._compiled import mech_ik, mech_jacobians, register_environment
+from ._loop import ST_OK, ST_OPEN, _after_step, det_jx, pose_error, rkmk4_step
 
 __all__ = ["ContactDesc", "ForceReference", "ForceOutput", "register_force_law", "mech_force_law",
-           "plane_contact", "contact_rkmk4_step", "force_loop_kernel"]
+           "plane_contact", "plane_wrench", "force_loop_kernel"]
 
 #: point (3,) x_e and normal (3,) n̂ (unit, outward) in {A}, m; k (N/m), c (N·s/m); r_B (3,) tool point in {B}, m.
 ContactDesc = namedtuple("ContactDesc", ["point", "normal", "k", "c", "r_B"])
@@ -142,82 +141,22 @@ def tool_wrench_to_pose_space(idx, R, r_B, W, out):
 
 
 @njit(cache=True)
-def contact_rkmk4_step(desc, env, idx, p, R, V, tau, Fx, dt, p_out, R_out, V_out, q, Jx, Jq, M, h, have_joints):
-    """One RKMK4 step on R³ × SO(3) (the scheme of `_loop.rkmk4_step`) with the external wrench
-    F = F_x − Sᵀ[f_e; r × f_e] re-evaluated at every stage; returns a status.  Outputs may alias inputs."""
+def plane_wrench(env, idx, p, R, V, F, F_out):
+    """The plane's wrench on the platform for the one integrator: F_out = F − Sᵀ[f_e; r × f_e] (`plane_contact`)."""
     m = V.shape[0]
-    n = q.shape[0]
-    W = np.empty((n, n))
-    y = np.empty(n)
-    kp = np.zeros((4, 3))
-    kth = np.zeros((4, 3))
-    kv = np.empty((4, m))
-    ps = np.empty(3)
-    Rs = np.empty((3, 3))
-    Vs = np.empty(m)
-    th = np.zeros(3)
-    acc = np.empty(m)
-    Jinv = np.empty((3, 3))
-    v6 = np.empty(6)
-    F = np.empty(m)
-    Fm = np.empty(m)
     ft = np.empty(3)
-    ca = (0.0, 0.5, 0.5, 1.0)
-    for st in range(4):
-        c = ca[st]
-        if st == 0:
-            for i in range(3):
-                ps[i] = p[i]
-                th[i] = 0.0
-                for j in range(3):
-                    Rs[i, j] = R[i, j]
-            for i in range(m):
-                Vs[i] = V[i]
-        else:
-            for i in range(3):
-                ps[i] = p[i] + c * dt * kp[st - 1, i]
-                th[i] = c * dt * kth[st - 1, i]
-            for i in range(m):
-                Vs[i] = V[i] + c * dt * kv[st - 1, i]
-            so3_exp_left_update_into(th[0], th[1], th[2], R, Rs)
-        plane_contact(env, idx, ps, Rs, Vs, ft, Fm)
-        for i in range(m):
-            F[i] = Fx[i] - Fm[i]
-        status = accel_work(desc, ps, Rs, Vs, tau, F, acc, q, Jx, Jq, M, h, W, y, have_joints and st == 0)
-        if status != ST_OK:
-            return status
-        for i in range(6):
-            v6[i] = 0.0
-        for j in range(m):
-            v6[idx[j]] = Vs[j]
-        for i in range(3):
-            kp[st, i] = v6[i]
-        so3_left_jacobian_inv_into(th[0], th[1], th[2], Jinv)
-        for i in range(3):
-            kth[st, i] = Jinv[i, 0] * v6[3] + Jinv[i, 1] * v6[4] + Jinv[i, 2] * v6[5]
-        for i in range(m):
-            kv[st, i] = acc[i]
-    w = (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
-    for i in range(3):
-        s = 0.0
-        t = 0.0
-        for st in range(4):
-            s += w[st] * kp[st, i]
-            t += w[st] * kth[st, i]
-        p_out[i] = p[i] + dt * s
-        th[i] = dt * t
+    Fm = np.empty(m)
+    plane_contact(env, idx, p, R, V, ft, Fm)
     for i in range(m):
-        s = 0.0
-        for st in range(4):
-            s += w[st] * kv[st, i]
-        V_out[i] = V[i] + dt * s
-    so3_exp_left_update_into(th[0], th[1], th[2], R, R_out)
-    return ST_OK
+        F_out[i] = F[i] - Fm[i]
+
+
+register_environment(ContactDesc, plane_wrench)
 
 
 @njit(cache=True)
 def force_loop_kernel(plant, model, gains, env, cfg, ref, p0, R0, V0, out):
-    """Sampled-data force control (ZOH at ``cfg.substeps·cfg.dt``; plant and contact by `contact_rkmk4_step`).
+    """Sampled-data force control (ZOH at ``cfg.substeps·cfg.dt``; plant and contact by `_loop.rkmk4_step`).
 
     Per control sample k: (1) the pose, twist and contact wrench are sampled from the true state
     (ideal sensors); (2) the desired tool wrench is moved to O_B with the sampled pose and
@@ -291,8 +230,8 @@ def force_loop_kernel(plant, model, gains, env, cfg, ref, p0, R0, V0, out):
         for i in range(m):
             Vs[i] = V[i]
         for _s in range(cfg.substeps):
-            st = contact_rkmk4_step(plant, env, idx, ps, Rs, Vs, out.tau[k], ref.F_ext[k], cfg.dt, ps, Rs, Vs, q,
-                                    Jx, Jq, M, h, True)
+            st = rkmk4_step(plant, env, idx, ps, Rs, Vs, out.tau[k], ref.F_ext[k], cfg.dt, ps, Rs, Vs, q,
+                            Jx, Jq, M, h, True)
             if st != ST_OK:
                 return st, k
             st = _after_step(plant, ps, Rs, Vs, q, Jx, Jq, det0, cfg.check_limits, cfg.q_min, cfg.q_max)

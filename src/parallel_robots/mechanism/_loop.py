@@ -24,7 +24,7 @@ from ..dynamics._kernels import chol_solve as _chol_solve
 from ..kinematics._kernels import lu_inplace as _lu_inplace
 from ..kinematics._kernels import solve_inplace as _solve_inplace
 from ..spatial._kernels import so3_exp_left_update_into, so3_left_jacobian_inv_into, so3_log_into
-from ._compiled import mech_dynamics, mech_ik, mech_jacobians, mech_law
+from ._compiled import mech_dynamics, mech_env_wrench, mech_ik, mech_jacobians, mech_law
 
 # statuses (mirrored by `dynamics.simulate.SimulationStatus`)
 ST_OK = 0
@@ -151,10 +151,14 @@ def det_jx(Jx):
 
 
 @njit(cache=True)
-def rkmk4_step(desc, idx, p, R, V, tau, F, dt, p_out, R_out, V_out, q, Jx, Jq, M, h, have_joints=False):
+def rkmk4_step(desc, env, idx, p, R, V, tau, F, dt, p_out, R_out, V_out, q, Jx, Jq, M, h, have_joints=False):
     """One RKMK4 step on R³ × SO(3) of the embedded state (see the module docstring); returns a status.
 
-    With ``have_joints`` the given q, J_x, J_q are those of (p, R) and the first stage reuses them.
+    The external wrench of each stage is F plus that of the environment ``env`` at the stage's state
+    (`_compiled.mech_env_wrench`; None: no environment), so a contact is integrated to the order of the
+    scheme: the one integrator of `simulate`, the closed loops and the force loops.  With
+    ``have_joints`` the given q, J_x, J_q are those of (p, R) and the first stage reuses them.
+    Outputs may alias inputs.
     """
     m = V.shape[0]
     n = q.shape[0]
@@ -170,6 +174,7 @@ def rkmk4_step(desc, idx, p, R, V, tau, F, dt, p_out, R_out, V_out, q, Jx, Jq, M
     acc = np.empty(m)
     Jinv = np.empty((3, 3))
     v6 = np.empty(6)
+    Fs = np.empty(m)
     ca = (0.0, 0.5, 0.5, 1.0)
     for st in range(4):
         c = ca[st]
@@ -188,7 +193,8 @@ def rkmk4_step(desc, idx, p, R, V, tau, F, dt, p_out, R_out, V_out, q, Jx, Jq, M
             for i in range(m):
                 Vs[i] = V[i] + c * dt * kv[st - 1, i]
             so3_exp_left_update_into(th[0], th[1], th[2], R, Rs)
-        status = accel_work(desc, ps, Rs, Vs, tau, F, acc, q, Jx, Jq, M, h, W, y, have_joints and st == 0)
+        mech_env_wrench(env, idx, ps, Rs, Vs, F, Fs)
+        status = accel_work(desc, ps, Rs, Vs, tau, Fs, acc, q, Jx, Jq, M, h, W, y, have_joints and st == 0)
         if status != ST_OK:
             return status
         for i in range(6):
@@ -269,7 +275,7 @@ def simulate_kernel(desc, cfg, p0, R0, V0, tau_seq, F_seq, P_out, R_out, V_out, 
     for i in range(n):
         q_out[0, i] = q[i]
     for k in range(tau_seq.shape[0]):
-        st = rkmk4_step(desc, cfg.idx, P_out[k], R_out[k], V_out[k], tau_seq[k], F_seq[k], cfg.dt, P_out[k + 1],
+        st = rkmk4_step(desc, None, cfg.idx, P_out[k], R_out[k], V_out[k], tau_seq[k], F_seq[k], cfg.dt, P_out[k + 1],
                         R_out[k + 1], V_out[k + 1], q, Jx, Jq, M, h, True)
         if st != ST_OK:
             return st, k
@@ -360,7 +366,8 @@ def closed_loop_kernel(plant, model, gains, cfg, ref, p0, R0, V0, z, out):
         for i in range(m):
             Vs[i] = V[i]
         for _s in range(cfg.substeps):
-            st = rkmk4_step(plant, idx, ps, Rs, Vs, out.tau[k], ref.F[k], cfg.dt, ps, Rs, Vs, q, Jx, Jq, M, h, True)
+            st = rkmk4_step(plant, None, idx, ps, Rs, Vs, out.tau[k], ref.F[k], cfg.dt, ps, Rs, Vs, q, Jx, Jq, M, h,
+                            True)
             if st != ST_OK:
                 return st, k
             st = _after_step(plant, ps, Rs, Vs, q, Jx, Jq, det0, cfg.check_limits, cfg.q_min, cfg.q_max)
