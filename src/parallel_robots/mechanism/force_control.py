@@ -23,7 +23,7 @@ from ..dynamics.simulate import SimulationStatus
 from ..exceptions import InvalidInputError
 from . import _force_loop, _loop
 from .force_laws import FORCE_LAWS
-from .motion import MotionReference, status_message
+from .motion import MotionReference, loop_inputs, status_message
 from .registry import as_mechanism
 
 __all__ = ["PlaneContact", "ForceControlResult", "run_force_control", "default_force_gains", "contact_direction"]
@@ -275,22 +275,10 @@ def run_force_control(mech, reference, *, controller="stiffness", environment=No
     Taghirad §7.3 (stiffness), §7.4 (direct force, Fig. 28), §7.5 (impedance, Fig. 31); errata 7.3,
     7.4, 7.6, C-11, C-12.
     """
-    mech = as_mechanism(mech)
-    ctl = mech if model is None else as_mechanism(model)
-    if type(ctl) is not type(mech):
-        raise InvalidInputError("model must be of the same family as the plant")
-    if controller not in FORCE_LAWS:
-        raise InvalidInputError(f"controller must be one of {sorted(FORCE_LAWS)}; got {controller!r}")
-    if not isinstance(reference, MotionReference):
-        raise InvalidInputError(f"reference must be a MotionReference; got {type(reference).__name__}")
+    mech, ctl, K = loop_inputs(mech, model, reference, controller, FORCE_LAWS)
     if not isinstance(environment, PlaneContact):
         raise InvalidInputError(f"environment must be a PlaneContact; got {type(environment).__name__}")
-    if not mech.has_dynamics:
-        raise InvalidInputError(f"the plant '{getattr(mech.model, 'name', '')}' has no inertia data")
     spec = FORCE_LAWS[controller]
-    K = reference.t.size
-    if K < 2:
-        raise InvalidInputError("reference needs at least 2 samples")
     period = reference.period
     dt = period if dt is None else as_positive_scalar(dt, "dt")
     sub = int(round(period / dt))

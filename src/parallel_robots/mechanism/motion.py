@@ -511,6 +511,32 @@ class ClosedLoopResult:
         return self.pose_space.from_embedded(self.p, self.R)
 
 
+
+def loop_inputs(mech, model, reference, controller, laws):
+    """The checks every closed loop makes of its inputs (compiled, MuJoCo and force loops alike).
+
+    Returns ``(plant, controller model, K)``: the plant and the controller's model as `Mechanism`
+    adapters of one family (``model`` None: the plant itself), and the number K ≥ 2 of reference
+    samples.  Raises `InvalidInputError` naming the argument: a model of another family, a
+    ``controller`` not in ``laws`` (a registry dict), a ``reference`` that is not a
+    `MotionReference` or has fewer than 2 samples, or a plant without inertia data.
+    """
+    mech = as_mechanism(mech)
+    ctl = mech if model is None else as_mechanism(model)
+    if type(ctl) is not type(mech):
+        raise InvalidInputError("model must be of the same family as the plant")
+    if controller not in laws:
+        raise InvalidInputError(f"controller must be one of {sorted(laws)}; got {controller!r}")
+    if not isinstance(reference, MotionReference):
+        raise InvalidInputError(f"reference must be a MotionReference; got {type(reference).__name__}")
+    if not mech.has_dynamics:
+        raise InvalidInputError(f"the plant '{getattr(mech.model, 'name', '')}' has no inertia data")
+    K = reference.t.size
+    if K < 2:
+        raise InvalidInputError("reference needs at least 2 samples")
+    return mech, ctl, K
+
+
 def run_closed_loop(mech, reference: MotionReference, *, controller="task_idc", Kp=None, Kd=None, options=None,
                     model=None, dt=None, delay=False, saturate=True, noise=None, F=None, check_limits=True, pose0=None,
                     V0=None, seed=0):
@@ -553,19 +579,7 @@ def run_closed_loop(mech, reference: MotionReference, *, controller="task_idc", 
     ----------
     Taghirad §6.2-6.5, eqs. (106)-(113); errata 6.2-6.15, C-10, C-11.
     """
-    mech = as_mechanism(mech)
-    ctl = mech if model is None else as_mechanism(model)
-    if type(ctl) is not type(mech):
-        raise InvalidInputError("model must be of the same family as the plant")
-    if controller not in LAWS:
-        raise InvalidInputError(f"controller must be one of {sorted(LAWS)}; got {controller!r}")
-    if not isinstance(reference, MotionReference):
-        raise InvalidInputError(f"reference must be a MotionReference; got {type(reference).__name__}")
-    if not mech.has_dynamics:
-        raise InvalidInputError(f"the plant '{getattr(mech.model, 'name', '')}' has no inertia data")
-    K = reference.t.size
-    if K < 2:
-        raise InvalidInputError("reference needs at least 2 samples")
+    mech, ctl, K = loop_inputs(mech, model, reference, controller, LAWS)
     period = reference.period
     dt = period if dt is None else as_positive_scalar(dt, "dt")
     sub = int(round(period / dt))

@@ -41,7 +41,7 @@ from ..exceptions import InvalidInputError
 from . import _loop
 from ._compiled import mech_ik, mech_jacobians, mech_law
 from .laws import LAWS, prepare
-from .motion import ClosedLoopResult, MotionReference, _metrics, status_message
+from .motion import ClosedLoopResult, MotionReference, _metrics, loop_inputs, status_message
 from .registry import as_mechanism, family_of, hook
 
 __all__ = ["run_closed_loop_mujoco", "simulate_mujoco", "law_once", "mujoco_plant_model", "require_mujoco",
@@ -453,19 +453,7 @@ def run_closed_loop_mujoco(mech, reference: MotionReference, *, controller="task
     Taghirad §6.2, Fig. 15; §6.3-6.5, eqs. (106)-(113); errata 6.2-6.15, C-11.
     """
     mj = require_mujoco()
-    mech = as_mechanism(mech)
-    ctl = mech if model is None else as_mechanism(model)
-    if type(ctl) is not type(mech):
-        raise InvalidInputError("model must be of the same family as the plant")
-    if controller not in LAWS:
-        raise InvalidInputError(f"controller must be one of {sorted(LAWS)}; got {controller!r}")
-    if not isinstance(reference, MotionReference):
-        raise InvalidInputError(f"reference must be a MotionReference; got {type(reference).__name__}")
-    if not mech.has_dynamics:
-        raise InvalidInputError(f"the plant '{getattr(mech.model, 'name', '')}' has no inertia data")
-    K = reference.t.size
-    if K < 2:
-        raise InvalidInputError("reference needs at least 2 samples")
+    mech, ctl, K = loop_inputs(mech, model, reference, controller, LAWS)
     period = reference.period
     step, sub = _substeps(period, dt, substeps)
     loop_tol = as_positive_scalar(loop_tolerance, "loop_tolerance")
