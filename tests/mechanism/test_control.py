@@ -176,8 +176,8 @@ def test_a_new_law_is_one_function_and_one_registry_entry():
 
     from numba import njit
 
-    from parallel_robots.mechanism import _loop, laws
-    from parallel_robots.mechanism._compiled import mech_dynamics
+    from parallel_robots.mechanism import laws
+    from parallel_robots.mechanism.dispatch import mech_dynamics, task_to_joint
 
     TaskPDGA = namedtuple("TaskPDGA", ["Kp", "Kd"])
 
@@ -192,7 +192,7 @@ def test_a_new_law_is_one_function_and_one_registry_entry():
         for i in range(m):
             for j in range(m):
                 F[i] += M[i, j] * Ad[j] + gains.Kp[i, j] * e[j] + gains.Kd[i, j] * ed[j]
-        return _loop.task_to_joint(desc, p, R, F, tau_out)
+        return task_to_joint(desc, p, R, F, tau_out)
 
     laws.register("test_pd_gravity_accel", TaskPDGA, task_pd_gravity_accel, space="task", idc_like=False,
                   reference="docs/architecture.md")

@@ -22,6 +22,7 @@ The pose argument is in the architecture's own coordinates: ``(p, R)`` for the h
 
 from __future__ import annotations
 
+from ..dynamics.simulate import SimulationResult
 from ._rus_fk_all import RUSAssemblyModes
 from .base import (
     ArchFKResult,
@@ -476,7 +477,7 @@ def energy(model, pose, V):
     return _need(_m(model), "energy")(pose, V)
 
 
-def simulate(model, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None) -> ArchSimulation:
+def simulate(model, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None) -> SimulationResult:
     """Forward dynamics by the protocol's one integrator, RKMK4 on R³ × SO(3) (errata 5.28).
 
     Every family runs `mechanism.motion.simulate` (the integrator of the closed loops too),
@@ -498,7 +499,7 @@ def simulate(model, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None)
 
     Returns
     -------
-    ArchSimulation
+    dynamics.SimulationResult
 
     References
     ----------

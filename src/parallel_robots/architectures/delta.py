@@ -45,6 +45,7 @@ from .._validation import (
     as_positive_scalar,
     broadcast_batch,
 )
+from ..dynamics.simulate import SimulationResult
 from ..exceptions import GeometryError, InvalidInputError, RobotFileError, SingularityError, UnreachablePoseError
 from . import _delta_kernels as DK
 from .base import (
@@ -60,7 +61,6 @@ from .base import (
     wrench_from_efforts,
 )
 from .rus import (
-    ArchSimulation,
     DesignQuantity,
     SpatialWorkspace,
     _check_iter,
@@ -1032,7 +1032,7 @@ class DeltaRobot:
         U = U - np.sum(2.0 * ine.rod_mass * (0.5 * (C + B) @ g), axis=-1)
         return T.reshape(batch), U.reshape(batch)
 
-    def simulate(self, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None) -> ArchSimulation:
+    def simulate(self, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None) -> SimulationResult:
         """Forward dynamics M v̇ = J_xᵀ J_q⁻ᵀ τ + F − h by the protocol's RKMK4 (§5; on R³ it is classical RK4).
 
         Parameters
@@ -1050,7 +1050,7 @@ class DeltaRobot:
 
         Returns
         -------
-        ArchSimulation
+        dynamics.SimulationResult
             ``pose`` (T, 3), ``V`` (T, 3); ``completed`` False if an arm could not close or
             M became singular.
 

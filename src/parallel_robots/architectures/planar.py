@@ -30,6 +30,7 @@ from .._validation import (
     as_positive_scalar,
     broadcast_batch,
 )
+from ..dynamics.simulate import SimulationResult
 from ..exceptions import ConvergenceError, GeometryError, InvalidInputError, UnreachablePoseError
 from . import _kernels as K
 from .base import (
@@ -45,7 +46,6 @@ from .base import (
     wrench_from_efforts,
 )
 from .rus import (
-    ArchSimulation,
     DesignQuantity,
     _arr,
     _check_iter,
@@ -528,7 +528,7 @@ class PlanarRPR:
         U = U - np.sum(m2 * ((B - c2[:, None] * sh) @ g), axis=-1)
         return T, U
 
-    def simulate(self, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None) -> ArchSimulation:
+    def simulate(self, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None) -> SimulationResult:
         """Forward dynamics by the protocol's RKMK4 on SE(2) ⊂ R³ × SO(3) (see `architectures.simulate`)."""
         return simulate_on_protocol(self, duration, dt, pose0, V0, tau, F)
 

@@ -38,6 +38,7 @@ from .._validation import (
     as_rotations,
     broadcast_batch,
 )
+from ..dynamics.simulate import SimulationResult
 from ..exceptions import ConvergenceError, ConvergenceWarning, GeometryError, InvalidInputError, UnreachablePoseError
 from ..model.inertia import PlatformInertia, validate_platform_inertia
 from ..model.presets import symmetric_points
@@ -231,26 +232,9 @@ def _ik_violations(limbs: RUSLimbs, th, ok, cone_c, cone_p):
     return out
 
 
-@dataclass(frozen=True)
-class ArchSimulation:
-    """Result of a forward-dynamics simulation.
-
-    Attributes
-    ----------
-    t : ndarray (T,)
-        Sample times, s.
-    pose : tuple or ndarray
-        Poses at the samples (leading axis T).
-    V : ndarray (T, n)
-        Twists at the samples.
-    completed : bool
-        False when the run stopped early (a limb could not close or M was singular).
-    """
-
-    t: np.ndarray
-    pose: object
-    V: np.ndarray
-    completed: bool
+#: Kept for code written against the previous release: the same class as `dynamics.SimulationResult`
+#: (``t``, ``pose``, ``V``, ``completed`` as before, and ``status``, ``message``, ``q``, ``tau``).
+ArchSimulation = SimulationResult
 
 
 @dataclass(frozen=True)
@@ -561,7 +545,7 @@ class _RUSRobot:
         U = U - np.sum(mc * ((a + cc[:, None] * ehat) @ g), axis=-1) - np.sum(0.5 * mr * ((C + B) @ g), axis=-1)
         return T, U.reshape(batch)
 
-    def simulate(self, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None) -> ArchSimulation:
+    def simulate(self, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None) -> SimulationResult:
         """Forward dynamics by the protocol's RKMK4 (see `architectures.simulate`)."""
         return simulate_on_protocol(self, duration, dt, pose0, V0, tau, F)
 
@@ -949,18 +933,17 @@ def _dyn_par(ine: RUSInertia, n):
     return np.ascontiguousarray(par)
 
 
-def simulate_on_protocol(model, duration, dt, pose0, V0, tau, F) -> ArchSimulation:
+def simulate_on_protocol(model, duration, dt, pose0, V0, tau, F) -> SimulationResult:
     """Forward dynamics of any architecture by the protocol's one integrator (RKMK4 on R³ × SO(3)).
 
     `mechanism.motion.simulate` without joint-range stops: the run ends early only when a
-    limb cannot close, M is singular or the state is not finite (``completed`` False).
-    Shapes and units are those of `architectures.simulate`.
+    limb cannot close, M is singular or the state is not finite (``completed`` False, and
+    ``status``/``message`` say which).  Shapes and units are those of `architectures.simulate`.
     """
     from ..mechanism.motion import simulate
 
     model._need_inertia()
-    sim = simulate(model, duration, dt=dt, pose0=pose0, V0=V0, tau=tau, F=F, check_limits=False)
-    return ArchSimulation(sim.t, sim.pose, sim.V, bool(sim.completed))
+    return simulate(model, duration, dt=dt, pose0=pose0, V0=V0, tau=tau, F=F, check_limits=False)
 
 
 @dataclass(frozen=True, eq=False)

@@ -68,38 +68,64 @@ _MESSAGES = {
 
 @dataclass(frozen=True)
 class SimulationResult:
-    """Trajectory of a forward-dynamics run (K samples, up to the stopping event).
+    """Trajectory of a forward-dynamics run (K samples, up to the stopping event): the one
+    simulation result of every architecture (Stewart-Gough `simulate`, `mechanism.simulate`,
+    `architectures.simulate`, the MuJoCo plant's `mechanism.simulate_mujoco`).
 
     Attributes
     ----------
     t : ndarray (K,)
         s.
     p : ndarray (K, 3)
-        O_B in {A}, m.
+        O_B in {A}, m (the embedded pose: zero for a spherical robot, z = 0 for a planar one).
     R : ndarray (K, 3, 3)
         ᴬR_B.
-    V : ndarray (K, 6)
-        Twist [v; ω].
-    V_dot : ndarray (K, 6)
-        Twist derivative at each sample.
+    V : ndarray (K, m)
+        Twist in the pose space's components ([v; ω] for SE(3), m = 6).
+    V_dot : ndarray (K, m) or None
+        Twist derivative at each sample (the Stewart-Gough integrators record it; the
+        protocol's integrator does not, and leaves None).
     tau : ndarray (K, n)
-        Actuator forces applied from each sample on, N.
+        Actuator efforts applied from each sample on, N or N·m (the last row is the value
+        held at the final sample).
     status : SimulationStatus
+        Why the run ended; only ``COMPLETED`` means it reached ``duration``.
     message : str
+        The status in words.
+    q : ndarray (K, n) or None
+        Actuated joint coordinates along the run (protocol runs; None for the Stewart-Gough
+        integrators, whose leg lengths are `kinematics.leg_lengths(robot, p, R)`).
+    pose_space : mechanism.PoseSpace or None
+        The pose space of ``pose``; None for the Stewart-Gough (``pose`` is (p, R)).
+
+    References
+    ----------
+    Taghirad §5.3b (forward dynamics); errata 5.28 (integration on SO(3)).
     """
 
     t: np.ndarray
     p: np.ndarray
     R: np.ndarray
     V: np.ndarray
-    V_dot: np.ndarray
+    V_dot: np.ndarray | None
     tau: np.ndarray
     status: SimulationStatus
     message: str
+    q: np.ndarray | None = None
+    pose_space: object = None
 
     @property
     def completed(self) -> bool:
+        """True only when the run reached ``duration`` (status ``COMPLETED``)."""
         return self.status == SimulationStatus.COMPLETED
+
+    @property
+    def pose(self):
+        """The native poses of the samples: (p, R) for SE(3) and the Stewart-Gough, R (K, 3, 3) for
+        SO(3), [x, y, φ] (K, 3) for SE(2), p (K, 3) for the translations R³ (the Delta)."""
+        if self.pose_space is None:
+            return self.p, self.R
+        return self.pose_space.from_embedded(self.p, self.R)
 
 
 def _forces(x, n_steps, dt, width, name):

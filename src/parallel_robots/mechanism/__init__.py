@@ -18,7 +18,6 @@ from .force_laws import FORCE_LAWS
 from .laws import LAWS, LawSpec
 from .motion import (
     ClosedLoopResult,
-    ForwardSimulation,
     MotionCheck,
     MotionReference,
     check_motion,
@@ -33,6 +32,6 @@ from .protocol import Mechanism
 from .registry import FAMILIES, as_mechanism, family_names
 
 __all__ = ["Mechanism", "as_mechanism", "PoseSpace", "FAMILIES", "family_names", "LAWS", "LawSpec",
-           "MotionReference", "MotionCheck", "ClosedLoopResult", "ForwardSimulation", "periodic_motion",
+           "MotionReference", "MotionCheck", "ClosedLoopResult", "periodic_motion",
            "check_motion", "inverse_dynamics_along", "reference_from_offsets", "simulate", "run_closed_loop",
            "run_force_control", "PlaneContact", "ForceControlResult", "FORCE_LAWS"]

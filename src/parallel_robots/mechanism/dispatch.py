@@ -6,10 +6,17 @@ A family binds its three kernels to its description class with `register_kernels
 time from the type of the description.  This module is the public home of those names for
 the families in `architectures` and for user code (issue 14: no private names across packages);
 they are defined in `mechanism._compiled`.
+
+Two compiled helpers of the generic loop are public here for laws written outside the package:
+`task_to_joint(desc, p, R, F, tau_out)` maps a task-space wrench F (m,) to τ = J_qᵀ J_x⁻ᵀ F (n,)
+(§4.7 eq. 35) and returns the pivot ratio of J_x (0.0: singular), and `pose_error(idx, p, R, pd,
+Rd, e_out)` gives e = Sᵀ[p_d − p; log(R_d Rᵀ)^∨] (errata C-11) on the pose space's components.
 """
 
 from __future__ import annotations
 
 from ._compiled import mech_dynamics, mech_ik, mech_jacobians, mech_law, register_kernels, register_law, registered
+from ._loop import pose_error, task_to_joint
 
-__all__ = ["register_kernels", "registered", "mech_ik", "mech_jacobians", "mech_dynamics", "register_law", "mech_law"]
+__all__ = ["register_kernels", "registered", "mech_ik", "mech_jacobians", "mech_dynamics", "register_law", "mech_law",
+           "task_to_joint", "pose_error"]

@@ -20,13 +20,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validation import as_positive_scalar
-from ..dynamics.simulate import SimulationStatus
+from ..dynamics.simulate import SimulationResult, SimulationStatus
 from ..exceptions import InvalidInputError
 from . import _loop
 from .laws import LAWS, prepare
 from .registry import as_mechanism
 
-__all__ = ["MotionReference", "MotionCheck", "ClosedLoopResult", "ForwardSimulation", "periodic_motion",
+__all__ = ["MotionReference", "MotionCheck", "ClosedLoopResult", "periodic_motion",
            "check_motion", "simulate", "run_closed_loop", "status_message"]
 
 _STATUS = {
@@ -348,37 +348,14 @@ def periodic_motion(mech, *, duration=10.0, period=1e-3, fraction=0.5, ramp_time
                             f"{t[last.first_failure]:.3f} s {last.reason}")
 
 
-@dataclass(frozen=True)
-class ForwardSimulation:
-    """Result of `simulate` (K + 1 samples up to the stopping event).
-
-    Attributes
-    ----------
-    t : ndarray (K+1,)
-    p, R : ndarray (K+1, 3), (K+1, 3, 3)
-        Embedded pose; ``pose`` gives the native one.
-    V : ndarray (K+1, m)
-    q : ndarray (K+1, n)
-    status : SimulationStatus
-    message : str
-    """
-
-    t: np.ndarray
-    p: np.ndarray
-    R: np.ndarray
-    V: np.ndarray
-    q: np.ndarray
-    status: SimulationStatus
-    message: str
-    pose_space: object
-
-    @property
-    def pose(self):
-        return self.pose_space.from_embedded(self.p, self.R)
-
-    @property
-    def completed(self) -> bool:
-        return self.status == SimulationStatus.COMPLETED
+def held_efforts(tau_seq, samples):
+    """τ (samples, n) applied from each of ``samples`` samples on: the rows of ``tau_seq`` (K, n)
+    that started a step, and for the final sample the value held by the zero-order hold."""
+    k = min(samples, tau_seq.shape[0])
+    out = np.empty((samples, tau_seq.shape[1]))
+    out[:k] = tau_seq[:k]
+    out[k:] = tau_seq[k - 1] if k else 0.0
+    return out
 
 
 def _config(mech, dt, substeps=1, delay=False, saturate=False, check_limits=True):
@@ -438,7 +415,8 @@ def simulate(mech, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None, 
 
     Returns
     -------
-    ForwardSimulation
+    dynamics.SimulationResult
+        With ``q`` and ``pose_space`` set (``pose`` is the native pose); ``V_dot`` is None.
     """
     mech = as_mechanism(mech)
     duration = as_positive_scalar(duration, "duration")
@@ -460,8 +438,8 @@ def simulate(mech, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None, 
                                      F_seq, P, R, V, q)
     status = _STATUS[int(st)]
     k = done + 1
-    return ForwardSimulation(np.arange(k) * dt, P[:k], R[:k], V[:k], q[:k], status, status_message(status, mech),
-                             mech.pose_space)
+    return SimulationResult(np.arange(k) * dt, P[:k], R[:k], V[:k], None, held_efforts(tau_seq, k), status,
+                            status_message(status, mech), q[:k], mech.pose_space)
 
 
 @dataclass(frozen=True)

@@ -572,14 +572,15 @@ def simulate_mujoco(mech, duration, *, dt=1e-3, substeps=4, pose0=None, V0=None,
 
     Returns
     -------
-    ForwardSimulation
+    dynamics.SimulationResult
         K + 1 samples up to the stopping event (``q``: MuJoCo's actuated joints).
 
     References
     ----------
     Taghirad §5 (the dynamics MuJoCo integrates, M V̇ + h = J_xᵀ J_q⁻ᵀ τ); beyond the book: MuJoCo RK4.
     """
-    from .motion import ForwardSimulation, _seq, _start
+    from ..dynamics.simulate import SimulationResult
+    from .motion import _seq, _start, held_efforts
 
     mj = require_mujoco()
     mech = as_mechanism(mech)
@@ -618,8 +619,8 @@ def simulate_mujoco(mech, duration, *, dt=1e-3, substeps=4, pose0=None, V0=None,
             status, why, last = SimulationStatus.NON_FINITE, "MuJoCo flagged a non-finite or diverging state", k
             break
     msg = why or status_message(status, mech)
-    return ForwardSimulation(np.arange(last + 1) * dt, P[:last + 1], RR[:last + 1], VV[:last + 1], Q[:last + 1],
-                             status, msg, mech.pose_space)
+    return SimulationResult(np.arange(last + 1) * dt, P[:last + 1], RR[:last + 1], VV[:last + 1], None,
+                            held_efforts(tau_seq, last + 1), status, msg, Q[:last + 1], mech.pose_space)
 
 
 def _exp_left(th, R):
