@@ -54,7 +54,7 @@ def test_representative_tests_pass_with_every_core_saturated_and_port_8787_taken
     try:
         with _port_taken(8787):
             t0 = time.monotonic()
-            res = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+            res = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-n", "0",
                                   "--basetemp", str(tmp_path / "t"), *TESTS], cwd=ROOT, env=cli_env(),
                                  capture_output=True, text=True, timeout=LIMIT)
             took = time.monotonic() - t0
