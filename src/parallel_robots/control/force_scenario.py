@@ -69,11 +69,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ..exceptions import InvalidInputError
 from ._scenario_base import MAX_MAGNITUDE, ScenarioError, _render_table
 from .force import FORCE_CONTROLLERS, ForceControlResult, run_force_control
 
 __all__ = ["FORCE_KEYS", "force_trajectory", "run_force_scenario", "write_force_outputs", "force_summary_table",
-           "contact_phase_metrics", "force_figures"]
+           "contact_phase_metrics", "force_figures", "family_force_laws", "force_controller_names",
+           "validate_family_force", "scenario_family", "run_family_force_scenario"]
 
 #: Extra scenario keys of force scenarios (merged into `control.scenario`'s schema).
 FORCE_KEYS = {
@@ -98,7 +100,7 @@ ENVIRONMENT_KIND_KEYS = {
 }
 
 
-def validate_force_sections(f, merged, given):
+def validate_force_sections(f, merged, given, dof=6):
     """Check the force-control sections of a scenario (called by `control.scenario.validate_scenario`).
 
     Parameters
@@ -109,6 +111,8 @@ def validate_force_sections(f, merged, given):
         The scenario with its defaults.
     given : dict
         The scenario as written (to tell given keys from defaults).
+    dof : int
+        Components of the impedance vectors: 6, or a family robot's pose-space dimension m.
 
     Returns
     -------
@@ -125,7 +129,7 @@ def validate_force_sections(f, merged, given):
         return out
 
     name = merged["controller"]["name"]
-    _check_other_force_sections(f, merged, name, coords)
+    _check_other_force_sections(f, merged, name, coords, dof)
     e = merged.get("environment")
     if e is None:
         raise f.err("environment", f"the force controller {name!r} needs an [environment] table (what the tool "
@@ -165,7 +169,7 @@ def validate_force_sections(f, merged, given):
                      what=f"a number > environment.t_on = {on:g} (s; inf = never)")
 
 
-def _check_other_force_sections(f, merged, name, coords):
+def _check_other_force_sections(f, merged, name, coords, dof=6):
     """[tool], [force], [impedance], [wrench_sensors] and [actuators] of a force scenario."""
     tl = merged.get("tool", {})
     if "offset" in tl:
@@ -188,7 +192,7 @@ def _check_other_force_sections(f, merged, name, coords):
     for k, lo_open, unit in (("mass", True, "kg, kg·m²"), ("damping", False, "N·s/m, N·m·s/rad"),
                              ("stiffness", False, "N/m, N·m/rad")):
         if k in im:
-            f.vector(im[k], f"impedance.{k}", 6, lo=0, lo_open=lo_open, scalar_ok=True, unit=unit)
+            f.vector(im[k], f"impedance.{k}", dof, lo=0, lo_open=lo_open, scalar_ok=True, unit=unit)
     ws = merged.get("wrench_sensors", {})
     if "ft_noise" in ws:
         if np.any(f.vector(ws["ft_noise"], "wrench_sensors.ft_noise", 6, lo=0, scalar_ok=True, unit="N, N·m")
@@ -630,3 +634,383 @@ def write_force_outputs(res: ForceControlResult, settings, outdir, *, overwrite=
                        overwrite=overwrite)
         paths.append(out / "impedance.png")
     return paths
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Force scenarios of the other families (6-RUS, spherical 3-RUS, planar 3-RPR, Delta): the mechanism protocol's
+# force loop (`mechanism.run_force_control`, issue 14).  The keys that describe a Stewart-Gough-only model
+# (F/T sensor and load cells, actuator lag, motion-sensor noise, model mismatch, plane friction, tool frame) are
+# named errors for them; gains and impedances have the pose space's m components.
+
+#: Scenario keys a family robot does not use, with the reason (the protocol's force loop models none of them).
+FAMILY_UNSUPPORTED = {
+    "wrench_sensors": "the F/T sensor and load-cell models (noise, filters) are Stewart-Gough only; the "
+                      "protocol's force loop measures the contact wrench ideally, sampled with the pose",
+    "actuators": "the actuator force lag is Stewart-Gough only (the protocol's actuators are ideal effort sources)",
+    "sensors": "motion-sensor noise is Stewart-Gough only in force scenarios (the protocol's force loop measures "
+               "the pose ideally)",
+    "mismatch": "the model mismatch (payload, geometry error) is Stewart-Gough only (the protocol's force loop "
+                "uses the plant as the controller's model)",
+    "tool.rotvec": "the tool (F/T sensor) frame is Stewart-Gough only; a family's tool is a point, tool.offset",
+    "environment.friction": "plane friction is Stewart-Gough only (the protocol's PlaneContact is frictionless)",
+    "environment.slip_velocity": "plane friction is Stewart-Gough only (the protocol's PlaneContact is "
+                                 "frictionless)",
+    "controller.friction_compensation": "actuator friction is modelled for the Stewart-Gough legs only",
+}
+
+#: Trajectory kinds of a family force scenario (the motion must stay in the pose space's subgroup).
+FAMILY_TRAJECTORY_KINDS = ("point_to_point", "hold")
+
+
+def family_force_laws() -> tuple:
+    """The force laws a scenario with a family robot runs (`mechanism.force_laws.FORCE_LAWS`), sorted.
+
+    Returns
+    -------
+    tuple of str
+        ``("direct_force", "impedance", "stiffness")``: stiffness (§7.3), direct force (§7.4,
+        Fig. 28) and impedance control (§7.5, Fig. 31) on the protocol; the cascade topologies
+        with load cells (Figs. 29, 30, 32, 33) are Stewart-Gough only.
+
+    References
+    ----------
+    Taghirad §7.3-7.5.
+    """
+    from ..mechanism.force_laws import FORCE_LAWS
+
+    return tuple(sorted(FORCE_LAWS))
+
+
+def force_controller_names(robot) -> tuple:
+    """The force controllers `compare` runs for a robot: every Stewart-Gough force controller, or a family's laws.
+
+    Parameters
+    ----------
+    robot : ParallelRobot or a family model (RUSHexapod, SphericalRUS, PlanarRPR, DeltaRobot)
+
+    Returns
+    -------
+    tuple of str
+
+    References
+    ----------
+    Taghirad §7.2-7.5.
+    """
+    from ..model.robot import ParallelRobot
+
+    return tuple(sorted(FORCE_CONTROLLERS)) if isinstance(robot, ParallelRobot) else family_force_laws()
+
+
+def _family_label(mech):
+    return f"the {mech.pose_space.label} pose space of the {mech.architecture}"
+
+
+def _was_given(data, given, dotted):
+    """Whether a scenario key was written (``given``: the file as read) or, without it, differs from the default."""
+    from .scenario import DEFAULT_SCENARIO
+
+    sec, _, key = dotted.partition(".")
+    src = given if given is not None else data
+    if sec not in src:
+        return False
+    if not key:
+        return given is not None or src[sec] != DEFAULT_SCENARIO.get(sec)
+    t = src[sec]
+    if not isinstance(t, dict) or key not in t:
+        return False
+    return given is not None or t[key] != DEFAULT_SCENARIO.get(sec, {}).get(key)
+
+
+def _in_subgroup(space, p, R):
+    q, S = space.to_embedded(space.from_embedded(p, R))
+    return bool(np.allclose(q, p, rtol=0, atol=1e-9) and np.allclose(S, R, rtol=0, atol=1e-9))
+
+
+def validate_family_force(f, data, given, mech):
+    """Check a force scenario against a family robot's pose space (load time and run time).
+
+    Parameters
+    ----------
+    f : parallel_robots._schema.Fields
+        Raises the scenario's errors (file and dotted key named).
+    data : dict
+        The scenario with its defaults (already checked by `control.scenario.validate_scenario`
+        with the family's pose-space dimension m for the gains).
+    given : dict or None
+        The scenario as written; None: keys that differ from the defaults count as given.
+    mech : Mechanism
+        The robot (`mechanism.as_mechanism`), not a Stewart-Gough one.
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    ScenarioError
+        A controller that is not a protocol force law, a Stewart-Gough-only key
+        (`FAMILY_UNSUPPORTED`), an environment other than a plane, a trajectory kind other than
+        `FAMILY_TRAJECTORY_KINDS` or a goal off the pose space, a desired wrench or disturbance
+        the pose space cannot feel, or a plane normal it cannot feel at the tool point
+        (Sᵀ[n̂; r × n̂] = 0 at home, `mechanism.force_control.contact_direction`).
+
+    References
+    ----------
+    Taghirad §7.1 (the contact wrench), §7.3-7.5 (the laws); errata C-12 (F_e: robot on environment).
+    """
+    from ..mechanism.force_control import PlaneContact, contact_direction
+    from ..spatial import so3
+
+    laws = family_force_laws()
+    where = _family_label(mech)
+    name = data["controller"]["name"]
+    if name not in laws:
+        raise f.err("controller.name", f"{name!r} is a Stewart-Gough force topology; a {mech.architecture} robot "
+                                       f"runs the protocol's force laws: {', '.join(laws)}")
+    for key, why in FAMILY_UNSUPPORTED.items():
+        if _was_given(data, given, key):
+            raise f.err(key, f"is not used with the {mech.architecture} robot: {why}; remove it")
+    c = data["controller"]
+    if name != "direct_force":
+        for k in ("kfp", "kfi"):
+            if k in c:
+                raise f.err(f"controller.{k}", f"is a gain of direct_force; {name!r} on the {mech.architecture} "
+                                               "does not use it")
+    m = mech.m
+    tr = data["trajectory"]
+    kind = tr.get("kind", "periodic")
+    if kind not in FAMILY_TRAJECTORY_KINDS:
+        raise f.err("trajectory.kind", f"must be one of {', '.join(map(repr, FAMILY_TRAJECTORY_KINDS))} for the "
+                                       f"{mech.architecture} robot (a goal pose in {{A}}); got {kind!r}")
+    p_h, R_h = mech.home_embedded
+    p1 = np.asarray(tr.get("position", p_h), float)
+    R1 = so3.exp(np.asarray(tr.get("rotvec", [0.0, 0.0, 0.0]), float)) if "rotvec" in tr else R_h
+    if not _in_subgroup(mech.pose_space, p1, R1):
+        key = "trajectory.rotvec" if "rotvec" in tr and not _in_subgroup(mech.pose_space, p_h, R1) else \
+            "trajectory.position"
+        raise f.err(key, f"the goal (O_B at {p1.tolist()}, rotation vector {tr.get('rotvec', [0, 0, 0])}) is not a "
+                         f"pose of {where} (its poses: {_pose_space_text(mech, p_h)})")
+    e = data["environment"]
+    if e.get("kind", "plane") != "plane":
+        raise f.err("environment.kind", f"must be 'plane' for the {mech.architecture} robot (the protocol's contact "
+                                        f"is a plane, PlaneContact); got {e.get('kind')!r}")
+    tl = data.get("tool", {})
+    r_B = np.asarray(tl.get("offset", [0.0, 0.0, 0.0]), float)
+    wall = PlaneContact(np.asarray(e["point"], float), np.asarray(e["normal"], float),
+                        float(e.get("stiffness", 2e4)), float(e.get("damping", 0.0)))
+    g = contact_direction(mech, wall, r_B, p_h, R_h)
+    if not float(g @ g) > 1e-12:
+        raise f.err("environment.normal", f"{where} cannot feel a contact force along the normal "
+                                          f"{list(e['normal'])} at the tool point {r_B.tolist()} (Sᵀ[n̂; r × n̂] = 0 "
+                                          f"at home): {_feels_text(mech)}")
+    idx = list(mech.pose_space.indices)
+    fo = data.get("force", {})
+    if "desired" in fo:
+        w = np.asarray(fo["desired"], float)
+        off = [i for i in range(3, 6) if w[i] != 0 and i not in idx]
+        if mech.pose_space.label == "SE(2)" and w[2] != 0:
+            off = [2] + off
+        if off:
+            names = ("f_x", "f_y", "f_z", "n_x", "n_y", "n_z")
+            raise f.err("force.desired", f"{', '.join(names[i] for i in off)} ≠ 0, which {where} cannot exert "
+                                         f"(the structure takes it): {_feels_text(mech)}")
+        r = R_h @ r_B
+        about = np.concatenate([w[:3], np.cross(r, w[:3]) + w[3:]])[idx]
+        if np.any(w != 0) and not np.any(np.abs(about) > 1e-12):
+            raise f.err("force.desired", f"{where} cannot feel this wrench at the tool point {r_B.tolist()} (its "
+                                         f"projection Sᵀ[f; r × f + n] about O_B is 0): {_feels_text(mech)}")
+    dist = data.get("disturbance", {}).get("wrench")
+    if dist is not None:
+        w = np.asarray(dist, float)
+        off = [i for i in range(6) if w[i] != 0 and i not in idx]
+        if off:
+            names = ("f_x", "f_y", "f_z", "n_x", "n_y", "n_z")
+            raise f.err("disturbance.wrench", f"{', '.join(names[i] for i in off)} ≠ 0 is not a component of "
+                                              f"{where} (its wrench components: "
+                                              f"{', '.join(names[i] for i in idx)} about O_B)")
+    for k in ("kp", "kd", "kfp", "kfi"):
+        if k in c:
+            f.gain(c[k], f"controller.{k}", m, definite="positive" if k in ("kp", "kd") else "semidefinite")
+
+
+def _pose_space_text(mech, p_h):
+    lab = mech.pose_space.label
+    if lab == "R3":
+        return "any position, rotvec = [0, 0, 0]"
+    if lab == "SO(3)":
+        return f"any rotation about the fixed centre, position = {p_h.tolist()}"
+    if lab == "SE(2)":
+        return f"position = [x, y, {p_h[2]:g}], rotvec = [0, 0, φ]"
+    return "any position and rotation"
+
+
+def _feels_text(mech):
+    return {"SE(3)": "it feels the whole wrench",
+            "SO(3)": "it feels only the moment about its centre, so a force needs a tool.offset away from the "
+                     "centre and a normal not through the centre",
+            "SE(2)": "it feels f_x, f_y and n_z (a normal with an x or y component, forces in the plane of motion)",
+            "R3": "it feels only the force (a moment is taken by the structure)"}[mech.pose_space.label]
+
+
+def scenario_family(d, base_dir):
+    """The family robot a scenario names (its `Mechanism`), or None for a Stewart-Gough robot or none.
+
+    A robot file that cannot be read gives None here: `control.scenario.scenario_robot` reports
+    it when the scenario runs.
+
+    Parameters
+    ----------
+    d : dict
+        The scenario as read.
+    base_dir : path
+        Folder of the scenario file (a relative ``robot`` resolves against it).
+
+    Returns
+    -------
+    Mechanism or None
+
+    References
+    ----------
+    Taghirad §4.3 (J_x Ẋ = J_q q̇: one protocol for every architecture).
+    """
+    from ..mechanism import as_mechanism
+    from ..model import load_robot
+    from ..model.robot import ParallelRobot
+
+    r = d.get("robot") if isinstance(d, dict) else None
+    if not isinstance(r, str) or not r:
+        return None
+    path = Path(r)
+    if not path.is_absolute():
+        path = Path(base_dir) / path
+    try:
+        robot = load_robot(path)
+        return None if isinstance(robot, ParallelRobot) else as_mechanism(robot)
+    except Exception:  # noqa: BLE001 — any unreadable robot file is reported by scenario_robot at run time
+        return None
+
+
+def run_family_force_scenario(scn, robot, *, controller=None, progress=None):
+    """Run a force scenario whose robot is a family model, on `mechanism.run_force_control` (Taghirad §7.3-7.5).
+
+    The result has the Stewart-Gough force result's layout (`control.force.ForceControlResult`:
+    embedded pose (p, R), the twist and wrenches as [v; ω] and [f; n] with zeros where the
+    pose space has no component), so `write_force_outputs`, `force_summary_table` and
+    `compare` treat both alike.
+
+    Parameters
+    ----------
+    scn : Scenario
+    robot : RUSHexapod, SphericalRUS, PlanarRPR or DeltaRobot
+    controller : str, optional
+        Override (``compare``): one of `family_force_laws`; the scenario's gains are then not used.
+    progress : callable, optional
+        ``progress(fraction)``; called with 1.0 at the end.
+
+    Returns
+    -------
+    (ForceControlResult, dict)
+
+    Raises
+    ------
+    ScenarioError
+        `validate_family_force`'s errors, or the force loop's own input errors (named).
+
+    References
+    ----------
+    Taghirad §7.3 (stiffness), §7.4 (direct force, Fig. 28), §7.5 (impedance, Fig. 31); errata C-11, C-12.
+    """
+    from types import SimpleNamespace
+
+    from .._schema import Fields
+    from ..mechanism import MotionReference, as_mechanism, check_motion
+    from ..mechanism.force_control import PlaneContact
+    from ..mechanism.force_control import run_force_control as run_protocol
+    from ..mechanism.force_laws import FORCE_LAWS
+    from ..spatial import so3
+    from .force import ForceControlResult, _metrics
+    from .scenario import build_trajectory
+
+    mech = as_mechanism(robot)
+    data = dict(scn.data)
+    if controller is not None:
+        data["controller"] = {**data["controller"], "name": controller}
+    f = Fields(scn.source, ScenarioError)
+    validate_family_force(f, data, None, mech)
+    name = data["controller"]["name"]
+    c = data["controller"]
+    space = mech.pose_space
+    idx = list(space.indices)
+    p_h, R_h = mech.home_embedded
+    traj = build_trajectory(scn, SimpleNamespace(home_position=p_h, home_rotation=R_h, name=robot.name))
+    ref = MotionReference(traj.t, traj.p, traj.R, np.ascontiguousarray(traj.V[:, idx]),
+                          np.ascontiguousarray(traj.V_dot[:, idx]))
+    chk = check_motion(mech, ref)
+    e = data["environment"]
+    wall = PlaneContact(_arr(scn, e, "point", 3, "environment"), _arr(scn, e, "normal", 3, "environment"),
+                        float(e.get("stiffness", 2e4)), float(e.get("damping", 0.0)))
+    tl = data.get("tool", {})
+    r_B = _arr(scn, tl, "offset", 3, "tool") if "offset" in tl else np.zeros(3)
+    fo = data.get("force", {})
+    Fdes = np.zeros((traj.t.size, 6))
+    if "desired" in fo:
+        on = (traj.t >= float(fo.get("t_on", 0.0)) - 1e-12) & (traj.t < float(fo.get("t_off", np.inf)) - 1e-12)
+        Fdes[on] = _arr(scn, fo, "desired", 6, "force")
+    kw = {}
+    if controller is None:
+        if name == "impedance":
+            im = data.get("impedance", {})
+            for key, arg in (("mass", "M_d"), ("damping", "C_d"), ("stiffness", "K_d")):
+                if key in im:
+                    kw[arg] = np.diag(_arr(scn, im, key, mech.m, "impedance"))
+        else:
+            for key, arg in (("kp", "Kp"), ("kd", "Kd"), ("kfp", "Kfp"), ("kfi", "Kfi")):
+                if key in c:
+                    kw[arg] = c[key]
+    dist = data.get("disturbance", {}).get("wrench")
+    F_ext = None if dist is None else np.asarray(dist, float)[idx]
+    period = float(c["period"])
+    dt = float(data["plant"]["dt"])
+    try:
+        mr = run_protocol(mech, ref, controller=name, environment=wall, tool=r_B, F_desired=Fdes, dt=dt,
+                          saturate=bool(c.get("saturate", True)), F_ext=F_ext, **kw)
+    except InvalidInputError as exc:
+        raise ScenarioError(f"{scn.source}: {' '.join(str(exc).split())}") from None
+    if progress is not None:
+        progress(1.0)
+    k = mr.t.size
+    S = space.selection
+    V6 = mr.V @ S.T
+    Vd6 = ref.V[:k] @ S.T
+    Fe = np.column_stack([mr.contact_force, np.zeros((k, 3))])
+    Fsen = np.column_stack([np.einsum("kji,kj->ki", mr.R, mr.contact_force), np.zeros((k, 3))])
+    Fmeas = mr.contact_wrench @ S.T
+    pe = ref.p[:k] - mr.p
+    Re = so3.log(np.einsum("kij,klj->kil", ref.R[:k], mr.R)) if k else np.zeros((0, 3))
+    normal = -wall.normal.copy()
+    metrics = _metrics(mr.t, Fe, Fdes[:k], pe, Re, mr.tau, normal, name, period, Vd6)
+    for key in ("max_penetration", "contact_time", "peak_effort"):  # the protocol's own, in the same units
+        if key in mr.metrics:
+            metrics[key] = mr.metrics[key]
+    res = ForceControlResult(mr.t, mr.p, mr.R, V6, ref.p[:k], ref.R[:k], Vd6, mr.tau, mr.tau, Fe, Fsen, Fmeas,
+                             Fdes[:k], pe, Re, normal, mr.status, mr.message, metrics)
+    res.metrics.update(contact_phase_metrics(res.t, res.F_e, res.F_desired, res.normal, name, res.V_d))
+    lim = mech.effort_limits
+    settings = {"scenario": scn.name, "source": scn.source, "robot": robot.name, "controller": name, "kind": "force",
+                "architecture": mech.architecture, "pose_space": space.label, "twist": list(space.twist_names),
+                "controller_reference": FORCE_LAWS[name].reference, "impedance": None,
+                "period": period, "dt": dt, "feedback": "pose", "samples": int(k), "environment": "PlaneContact",
+                "tool_offset_B": [float(x) for x in r_B], "actuator_time_constant": 0.0,
+                "effort_unit": "N·m" if mech.actuator_kind == "revolute" else "N",
+                "trajectory_check": {"ok": bool(chk.ok), "violations": [] if chk.ok else [chk.reason],
+                                     "min_dexterity": float(chk.min_dexterity)},
+                "gains": {k2: ("default" if controller is not None or k2 not in c else c[k2])
+                          for k2 in ("kp", "kd", "kfp", "kfi") if k2 in c or k2 in ("kp", "kd")},
+                "noise": {}, "trajectory": dict(data["trajectory"]), "disturbance": dist,
+                "actuator_limits": {"force_min": [float(x) if np.isfinite(x) else None for x in lim[:, 0]],
+                                    "force_max": [float(x) if np.isfinite(x) else None for x in lim[:, 1]],
+                                    "max_speed": [float(x) if np.isfinite(x) and x > 0 else None
+                                                  for x in np.broadcast_to(mech.rate_limits, (mech.n_actuators,))]}}
+    if name == "impedance" and controller is None and "impedance" in data:
+        settings["gains"]["impedance"] = dict(data["impedance"])
+    return res, settings

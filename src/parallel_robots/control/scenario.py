@@ -148,7 +148,7 @@ def _coords(f, v, key, n, unit):
     return out
 
 
-def validate_scenario(d, source: str = "<dict>") -> dict:
+def validate_scenario(d, source: str = "<dict>", *, family=None) -> dict:
     """Check every key and value of a scenario (motion and force sections) and fill the defaults.
 
     Parameters
@@ -157,6 +157,10 @@ def validate_scenario(d, source: str = "<dict>") -> dict:
         The parsed scenario file.
     source : str
         Named in messages.
+    family : Mechanism, optional
+        The scenario's robot when it is not a Stewart-Gough one (`force_scenario.scenario_family`):
+        a force scenario is then also checked against its pose space (gains and impedances with
+        its m components, `force_scenario.validate_family_force`).
 
     Returns
     -------
@@ -239,12 +243,13 @@ def validate_scenario(d, source: str = "<dict>") -> dict:
             if k in ctrl_in:
                 raise f.err(f"controller.{k}", "impedance control takes the desired impedance ([impedance] mass, "
                                                "damping, stiffness), not kp/kd")
+    dof = family.m if (family is not None and force) else 6  # a family's gains: its pose space's m components
     for k in ("kp", "kd"):
         if k in ctrl:
-            f.gain(ctrl[k], f"controller.{k}", 6, definite="positive")
+            f.gain(ctrl[k], f"controller.{k}", dof, definite="positive")
     for k in ("kfp", "kfi"):
         if k in ctrl:
-            f.gain(ctrl[k], f"controller.{k}", 6, definite="semidefinite")
+            f.gain(ctrl[k], f"controller.{k}", dof, definite="semidefinite")
 
     # plant and sampling
     dt = f.number(merged["plant"].get("dt"), "plant.dt", lo=0, lo_open=True, unit="s")
@@ -323,7 +328,11 @@ def validate_scenario(d, source: str = "<dict>") -> dict:
             raise f.err(present[0], f"is a force-control section; the motion controller {name!r} does not use it "
                                     f"(force controllers: {', '.join(sorted(FORCE_CONTROLLERS))})")
     else:
-        validate_force_sections(f, merged, d)
+        validate_force_sections(f, merged, d, dof=dof)
+        if family is not None:
+            from .force_scenario import validate_family_force
+
+            validate_family_force(f, merged, d, family)
     return merged
 
 
@@ -352,8 +361,11 @@ def scenario_from_dict(d: dict, *, source="<dict>", base_dir=None) -> Scenario:
     ----------
     Taghirad §6.2 (the controller topology being simulated).
     """
-    merged = validate_scenario(d, source)
-    scn = Scenario(merged, source, Path(base_dir) if base_dir is not None else Path.cwd())
+    from .force_scenario import scenario_family
+
+    base = Path(base_dir) if base_dir is not None else Path.cwd()
+    merged = validate_scenario(d, source, family=scenario_family(d, base))
+    scn = Scenario(merged, source, base)
     if merged["trajectory"].get("kind") == "csv":
         _csv_samples(scn)
     return scn
@@ -597,6 +609,12 @@ def _run_scenario(scn, *, controller=None, progress=None):
         raise ScenarioError(f"{scn.source}: controller {name!r} is a motion controller; the section(s) "
                             f"{', '.join(force_only)} need a force controller ({', '.join(sorted(FORCE_CONTROLLERS))})")
     robot = scenario_robot(scn)
+    if name in FORCE_CONTROLLERS:
+        from ..model.robot import ParallelRobot
+        from .force_scenario import run_family_force_scenario
+
+        if not isinstance(robot, ParallelRobot):  # a family robot: the protocol's force loop (issue 14)
+            return run_family_force_scenario(scn, robot, controller=controller, progress=progress)
     traj = build_trajectory(scn, robot)
     plant, model = _model(scn, robot)
     # before the run: the desired motion against stroke, joint cones, singularity margin and actuator limits
