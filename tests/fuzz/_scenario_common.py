@@ -19,7 +19,7 @@ DRY_RUN_SAMPLES = 20_000
 def workdir(tmp_path_factory):
     """A folder with the files the examples refer to (robot file, trajectory CSV)."""
     d = tmp_path_factory.mktemp("fuzz")
-    for f in ("default_hexapod.toml", "trajectory.csv"):
+    for f in ("default_hexapod.toml", "trajectory.csv", "delta.toml", "planar_3rpr.toml"):  # robots of the examples
         shutil.copy(EXAMPLES / f, d / f)
     (d / "scenario_csv.toml").write_text(CSV_SCENARIO, encoding="utf-8")
     return d
@@ -46,13 +46,17 @@ seed = 3
 def dry_run(scn):
     """Everything `run_scenario` does before the simulation: robot, trajectory, plant and model."""
     from parallel_robots.control.force import FORCE_CONTROLLERS
-    from parallel_robots.control.force_scenario import _environment
+    from parallel_robots.control.force_scenario import _environment, family_force_inputs
+    from parallel_robots.model.robot import ParallelRobot
 
     d = scn.data
     tr = d["trajectory"]
     if tr.get("kind") != "csv" and float(tr.get("duration", 10.0)) / float(d["controller"]["period"]) > DRY_RUN_SAMPLES:
         return
     robot = scenario_robot(scn)
+    if d["controller"]["name"] in FORCE_CONTROLLERS and not isinstance(robot, ParallelRobot):
+        family_force_inputs(scn, robot)  # a family robot: its pose-space checks, reference, wall and gains
+        return
     build_trajectory(scn, robot)
     _model(scn, robot)
     if d["controller"]["name"] in FORCE_CONTROLLERS:

@@ -18,7 +18,9 @@ from parallel_robots.exceptions import InvalidInputError
 
 from . import _scenario_common as C
 
-FILES = sorted(p.name for p in C.EXAMPLES.glob("scenario_force_*.toml"))
+# the Stewart-Gough force scenarios and those of the other families (force_*.toml, issue 14)
+FILES = sorted(p.name for p in C.EXAMPLES.glob("scenario_force_*.toml")) + sorted(
+    p.name for p in C.EXAMPLES.glob("force_*.toml"))
 _case = itertools.count()
 
 
@@ -28,7 +30,7 @@ def folder(tmp_path_factory):
 
 
 def test_there_are_force_examples():
-    assert len(FILES) == 7
+    assert len(FILES) == 9 and {"force_delta.toml", "force_planar_3rpr.toml"} <= set(FILES)
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])

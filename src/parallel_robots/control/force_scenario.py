@@ -75,7 +75,8 @@ from .force import FORCE_CONTROLLERS, ForceControlResult, run_force_control
 
 __all__ = ["FORCE_KEYS", "force_trajectory", "run_force_scenario", "write_force_outputs", "force_summary_table",
            "contact_phase_metrics", "force_figures", "family_force_laws", "force_controller_names",
-           "validate_family_force", "scenario_family", "run_family_force_scenario"]
+           "validate_family_force", "scenario_family", "family_force_inputs", "run_family_force_scenario",
+           "write_family_force_report"]
 
 #: Extra scenario keys of force scenarios (merged into `control.scenario`'s schema).
 FORCE_KEYS = {
@@ -707,7 +708,7 @@ def _family_label(mech):
 
 def _was_given(data, given, dotted):
     """Whether a scenario key was written (``given``: the file as read) or, without it, differs from the default."""
-    from .scenario import DEFAULT_SCENARIO
+    from ._scenario_base import DEFAULT_SCENARIO
 
     sec, _, key = dotted.partition(".")
     src = given if given is not None else data
@@ -890,6 +891,88 @@ def scenario_family(d, base_dir):
         return None
 
 
+def family_force_inputs(scn, robot, *, controller=None):
+    """Everything `run_family_force_scenario` passes to `mechanism.run_force_control`, checked (no simulation).
+
+    Parameters
+    ----------
+    scn : Scenario
+    robot : RUSHexapod, SphericalRUS, PlanarRPR or DeltaRobot
+    controller : str, optional
+        Override (``compare``): the scenario's gains are then not used.
+
+    Returns
+    -------
+    tuple
+        ``(mech, name, reference, wall, r_B, F_desired, F_ext, gains)``: the `Mechanism`, the
+        force law, the `MotionReference` (the goal pose of ``point_to_point`` / ``hold`` in the
+        pose space's twist components), the `PlaneContact`, the tool point in {B} (m), the
+        desired wrench (K, 6) at the tool point in {A} (N, N·m), the disturbance Sᵀ F_d (m,)
+        or None, and the gains by `run_force_control` argument name.
+
+    Raises
+    ------
+    ScenarioError
+        `validate_family_force`'s errors.
+
+    References
+    ----------
+    Taghirad §6.1 (the motion reference), §7.2-7.5 (the force laws and their gains); errata C-12.
+    """
+    from types import SimpleNamespace
+
+    from .._schema import Fields
+    from ..mechanism import MotionReference, as_mechanism
+    from ..mechanism.force_control import PlaneContact
+    mech = as_mechanism(robot)
+    data = dict(scn.data)
+    if controller is not None:
+        data["controller"] = {**data["controller"], "name": controller}
+    validate_family_force(Fields(scn.source, ScenarioError), data, None, mech)
+    name = data["controller"]["name"]
+    c = data["controller"]
+    idx = list(mech.pose_space.indices)
+    p_h, R_h = mech.home_embedded
+    tr = data["trajectory"]
+    if tr["kind"] == "point_to_point":
+        traj = force_trajectory(scn, SimpleNamespace(home_position=p_h, home_rotation=R_h))
+    else:  # hold
+        from ..dynamics.trajectory import trajectory_from_samples
+        from ..spatial import so3
+
+        t = np.arange(0.0, float(tr.get("duration", 10.0)), float(c["period"]))
+        p1 = np.asarray(tr.get("position", p_h), float)
+        th1 = np.asarray(tr["rotvec"], float) if "rotvec" in tr else so3.log(R_h)
+        traj = trajectory_from_samples(t, np.tile(p1, (t.size, 1)), np.tile(th1, (t.size, 1)),
+                                       np.zeros((t.size, 6)), np.zeros((t.size, 6)), source=scn.source)
+    ref = MotionReference(traj.t, traj.p, traj.R, np.ascontiguousarray(traj.V[:, idx]),
+                          np.ascontiguousarray(traj.V_dot[:, idx]))
+    e = data["environment"]
+    wall = PlaneContact(_arr(scn, e, "point", 3, "environment"), _arr(scn, e, "normal", 3, "environment"),
+                        float(e.get("stiffness", 2e4)), float(e.get("damping", 0.0)))
+    tl = data.get("tool", {})
+    r_B = _arr(scn, tl, "offset", 3, "tool") if "offset" in tl else np.zeros(3)
+    fo = data.get("force", {})
+    Fdes = np.zeros((traj.t.size, 6))
+    if "desired" in fo:
+        on = (traj.t >= float(fo.get("t_on", 0.0)) - 1e-12) & (traj.t < float(fo.get("t_off", np.inf)) - 1e-12)
+        Fdes[on] = _arr(scn, fo, "desired", 6, "force")
+    kw = {}
+    if controller is None:
+        if name == "impedance":
+            im = data.get("impedance", {})
+            for key, arg in (("mass", "M_d"), ("damping", "C_d"), ("stiffness", "K_d")):
+                if key in im:
+                    kw[arg] = np.diag(_arr(scn, im, key, mech.m, "impedance"))
+        else:
+            for key, arg in (("kp", "Kp"), ("kd", "Kd"), ("kfp", "Kfp"), ("kfi", "Kfi")):
+                if key in c:
+                    kw[arg] = c[key]
+    dist = data.get("disturbance", {}).get("wrench")
+    F_ext = None if dist is None else np.asarray(dist, float)[idx]
+    return mech, name, ref, wall, r_B, Fdes, F_ext, kw
+
+
 def run_family_force_scenario(scn, robot, *, controller=None, progress=None):
     """Run a force scenario whose robot is a family model, on `mechanism.run_force_control` (Taghirad §7.3-7.5).
 
@@ -920,55 +1003,18 @@ def run_family_force_scenario(scn, robot, *, controller=None, progress=None):
     ----------
     Taghirad §7.3 (stiffness), §7.4 (direct force, Fig. 28), §7.5 (impedance, Fig. 31); errata C-11, C-12.
     """
-    from types import SimpleNamespace
-
-    from .._schema import Fields
-    from ..mechanism import MotionReference, as_mechanism, check_motion
-    from ..mechanism.force_control import PlaneContact
+    from ..mechanism import check_motion
     from ..mechanism.force_control import run_force_control as run_protocol
     from ..mechanism.force_laws import FORCE_LAWS
     from ..spatial import so3
     from .force import ForceControlResult, _metrics
-    from .scenario import build_trajectory
 
-    mech = as_mechanism(robot)
-    data = dict(scn.data)
-    if controller is not None:
-        data["controller"] = {**data["controller"], "name": controller}
-    f = Fields(scn.source, ScenarioError)
-    validate_family_force(f, data, None, mech)
-    name = data["controller"]["name"]
+    mech, name, ref, wall, r_B, Fdes, F_ext, kw = family_force_inputs(scn, robot, controller=controller)
+    data = scn.data
     c = data["controller"]
     space = mech.pose_space
-    idx = list(space.indices)
-    p_h, R_h = mech.home_embedded
-    traj = build_trajectory(scn, SimpleNamespace(home_position=p_h, home_rotation=R_h, name=robot.name))
-    ref = MotionReference(traj.t, traj.p, traj.R, np.ascontiguousarray(traj.V[:, idx]),
-                          np.ascontiguousarray(traj.V_dot[:, idx]))
     chk = check_motion(mech, ref)
-    e = data["environment"]
-    wall = PlaneContact(_arr(scn, e, "point", 3, "environment"), _arr(scn, e, "normal", 3, "environment"),
-                        float(e.get("stiffness", 2e4)), float(e.get("damping", 0.0)))
-    tl = data.get("tool", {})
-    r_B = _arr(scn, tl, "offset", 3, "tool") if "offset" in tl else np.zeros(3)
-    fo = data.get("force", {})
-    Fdes = np.zeros((traj.t.size, 6))
-    if "desired" in fo:
-        on = (traj.t >= float(fo.get("t_on", 0.0)) - 1e-12) & (traj.t < float(fo.get("t_off", np.inf)) - 1e-12)
-        Fdes[on] = _arr(scn, fo, "desired", 6, "force")
-    kw = {}
-    if controller is None:
-        if name == "impedance":
-            im = data.get("impedance", {})
-            for key, arg in (("mass", "M_d"), ("damping", "C_d"), ("stiffness", "K_d")):
-                if key in im:
-                    kw[arg] = np.diag(_arr(scn, im, key, mech.m, "impedance"))
-        else:
-            for key, arg in (("kp", "Kp"), ("kd", "Kd"), ("kfp", "Kfp"), ("kfi", "Kfi")):
-                if key in c:
-                    kw[arg] = c[key]
     dist = data.get("disturbance", {}).get("wrench")
-    F_ext = None if dist is None else np.asarray(dist, float)[idx]
     period = float(c["period"])
     dt = float(data["plant"]["dt"])
     try:
@@ -1014,3 +1060,48 @@ def run_family_force_scenario(scn, robot, *, controller=None, progress=None):
     if name == "impedance" and controller is None and "impedance" in data:
         settings["gains"]["impedance"] = dict(data["impedance"])
     return res, settings
+
+
+def write_family_force_report(robot, res: ForceControlResult, settings, path, *, overwrite=False, max_frames=200):
+    """The HTML report of a family robot's force scenario (`mechanism.run.write_report`): the robot, its home
+    analysis, the run's metrics (contact phase included), tracking error, efforts, motion and 3D animation.
+
+    Parameters
+    ----------
+    robot : RUSHexapod, SphericalRUS, PlanarRPR or DeltaRobot
+        The scenario's robot (`control.scenario.scenario_robot`).
+    res : ForceControlResult
+        From `run_family_force_scenario`.
+    settings : dict
+        From `run_family_force_scenario`.
+    path : path
+        The .html file (written atomically; never replaced without ``overwrite``).
+    overwrite : bool
+    max_frames : int
+        Frames of the 3D animation at most.
+
+    Returns
+    -------
+    pathlib.Path
+
+    References
+    ----------
+    Taghirad §4.5-4.7 (the home analysis), §7.2-7.5 (the force run); errata C-11 (the pose error).
+    """
+    from ..mechanism import MotionReference, as_mechanism
+    from ..mechanism.motion import ClosedLoopResult
+    from ..mechanism.run import write_report
+
+    mech = as_mechanism(robot)
+    idx = list(mech.pose_space.indices)
+    K = res.t.size
+    q = np.array([mech.joints_at(p, R)[0] for p, R in zip(res.p, res.R, strict=True)]).reshape(K, mech.n_actuators)
+    err = np.column_stack([res.e_position, res.e_orientation])[:, idx]
+    ref = MotionReference(res.t, res.p_d, res.R_d, res.V_d[:, idx], np.zeros((K, mech.m)))
+    clr = ClosedLoopResult(res.t, res.p, res.R, res.V[:, idx], q, res.tau, err, ref, res.status, res.message,
+                           res.metrics, settings["controller"], mech.pose_space)
+    tr = settings.get("trajectory", {})
+    s = {**settings, "noise": {}, "motion": f"force scenario {settings.get('scenario', '')!r}: "
+         f"{tr.get('kind', '')} to {tr.get('position', 'home')} against a plane (tool point "
+         f"{settings.get('tool_offset_B')} m in {{B}})"}
+    return write_report(mech, path, res=clr, settings=s, overwrite=overwrite, max_frames=max_frames)

@@ -68,7 +68,7 @@ import numpy as np
 
 from .._files import atomic_write
 from ..exceptions import InvalidInputError, RobotFileError
-from ._scenario_base import MAX_MAGNITUDE, ScenarioError, _render_table
+from ._scenario_base import DEFAULT_SCENARIO, MAX_MAGNITUDE, ScenarioError, _render_table
 from .force import FORCE_CONTROLLERS
 from .force_scenario import FORCE_KEYS, force_summary_table, force_trajectory, run_force_scenario, write_force_outputs
 from .motion import CONTROLLERS, MotionControlResult, SensorNoise, run_motion_control
@@ -76,17 +76,6 @@ from .motion import CONTROLLERS, MotionControlResult, SensorNoise, run_motion_co
 __all__ = ["DEFAULT_SCENARIO", "SCENARIO_KEYS", "Scenario", "load_scenario", "scenario_from_dict",
            "scenario_robot", "is_scenario_file", "build_trajectory", "run_scenario", "write_outputs", "summary_table",
            "validate_scenario", "MAX_CONTROL_SAMPLES", "MAX_SUBSTEPS", "MAX_MAGNITUDE"]
-
-DEFAULT_SCENARIO = {
-    "name": "default",
-    "trajectory": {"kind": "periodic", "duration": 10.0, "amplitudes": [0.05, 0.04, 0.03, 0.05, 0.04, 0.06],
-                   "frequencies": [0.5, 0.4, 0.6, 0.45, 0.55, 0.35], "fade": 1.0},
-    "controller": {"name": "task_idc", "period": 0.001, "feedback": "pose", "delay": False, "saturate": True,
-                   "friction_compensation": True},
-    "plant": {"dt": 0.001},
-    "sensors": {"position": 1e-6, "orientation": 1e-6, "twist": 1e-5, "seed": 0},
-    "mismatch": {"payload": 1.0, "geometry_error": 0.0, "seed": 0},
-}
 
 #: The allowed keys of a scenario, per table (``""``: the top level; ``"controller.robust"``: a
 #: sub-table), force-scenario keys (`control.force_scenario.FORCE_KEYS`) included.
