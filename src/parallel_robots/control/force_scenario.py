@@ -60,6 +60,13 @@ controller, ``[impedance]`` is for ``impedance`` only (which takes no ``kp``/``k
 time constant ≥ 0, bandwidths and ``slip_velocity`` > 0 (bandwidths may be ``inf``), impedance mass
 > 0, ``kfp``/``kfi`` ≥ 0 (numbers, 6 numbers or a positive-semidefinite matrix), ``t_off`` > ``t_on``,
 ``move_time`` > 0, ``back`` ≥ ``start + move_time``, a non-zero plane normal.
+
+A scenario whose ``robot`` is a family model (6-RUS, spherical 3-RUS, planar 3-RPR, Delta) runs on
+the mechanism protocol's force loop (`run_family_force_scenario`, `mechanism.run_force_control`):
+controllers ``stiffness``, ``direct_force``, ``impedance``; gains and impedances with the pose
+space's m components; trajectory ``point_to_point`` or ``hold`` to a pose of the pose space; a
+``plane`` the pose space feels at the tool point.  The Stewart-Gough-only keys (`FAMILY_UNSUPPORTED`)
+are errors there (`validate_family_force`).
 """
 
 from __future__ import annotations
@@ -479,14 +486,16 @@ def force_summary_table(rows):
     str
         One row per run: the contact phase (first–last sample in contact, s) and the contact
         force, force error and oscillation over its last 10 % (`contact_phase_metrics`), the
-        impact overshoot, the peak force, the largest position error and the peak |τ|.
+        impact overshoot, the peak force, the largest position error and the peak |τ| (N, or
+        the rows' ``effort_unit``: N·m for a family robot with revolute actuators).
 
     References
     ----------
     Taghirad §7.2-7.5 (force tracking, force-motion relation).
     """
+    units = {m.get("effort_unit", "N") for _, m in rows}  # a family with revolute actuators: N·m
     hdr = ["controller", "contact [s]", "contact F [N]", "F error [N]", "overshoot [%]", "peak F [N]", "osc. [N]",
-           "max pos err [mm]", "peak |τ| [N]"]
+           "max pos err [mm]", f"peak |τ| [{units.pop() if len(units) == 1 else 'N or N·m'}]"]
     body = []
     for label, m in rows:
         ph = m.get("contact_phase", "?")
@@ -1038,6 +1047,7 @@ def run_family_force_scenario(scn, robot, *, controller=None, progress=None):
     for key in ("max_penetration", "contact_time", "peak_effort"):  # the protocol's own, in the same units
         if key in mr.metrics:
             metrics[key] = mr.metrics[key]
+    metrics["effort_unit"] = "N·m" if mech.actuator_kind == "revolute" else "N"  # of peak_force, peak_effort
     res = ForceControlResult(mr.t, mr.p, mr.R, V6, ref.p[:k], ref.R[:k], Vd6, mr.tau, mr.tau, Fe, Fsen, Fmeas,
                              Fdes[:k], pe, Re, normal, mr.status, mr.message, metrics)
     res.metrics.update(contact_phase_metrics(res.t, res.F_e, res.F_desired, res.normal, name, res.V_d))
