@@ -11,7 +11,7 @@ import pytest
 import parallel_robots as pr
 from parallel_robots.cli import main
 from parallel_robots.control import PlaneEnvironment, ToolFrame, run_force_control, scenario_from_dict
-from parallel_robots.control.scenario import ScenarioError, run_scenario
+from parallel_robots.control.scenario import ScenarioError, run_scenario, summary_table
 from parallel_robots.dynamics.trajectory import trajectory_from_samples
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -136,6 +136,21 @@ def test_delta_force_scenario_reaches_its_set_point(tmp_path, capsys):
     np.testing.assert_allclose(z["F_e"][hold, 2], -f_d, rtol=2e-3)  # the robot pushes −z on the table
     np.testing.assert_array_equal(z["F_e"][:, 3:], 0.0)  # a point contact: no moment at the tool point
     np.testing.assert_array_equal(z["R"], np.broadcast_to(np.eye(3), z["R"].shape))  # R³: the platform never turns
+    assert "peak |τ| [N·m]" in summary_table([("direct_force", m)])  # the Delta's cranks: torques
+
+
+def test_family_force_report_shows_the_run(tmp_path):
+    from parallel_robots.control import load_scenario
+    from parallel_robots.control.force_scenario import write_family_force_report
+    from parallel_robots.control.scenario import scenario_robot
+
+    scn = load_scenario(EXAMPLES / "force_delta.toml")
+    res, settings = run_scenario(scn)
+    path = write_family_force_report(scenario_robot(scn), res, settings, tmp_path / "r.html", max_frames=2)
+    text = path.read_text(encoding="utf-8")
+    assert "Delta — direct_force" in text and "contact_phase_force" in text and "tracking error (m, rad)" in text
+    with pytest.raises(FileExistsError):
+        write_family_force_report(scenario_robot(scn), res, settings, path)
 
 
 def test_planar_stiffness_scenario_equals_the_closed_form():
@@ -163,7 +178,7 @@ def test_compare_on_a_family_force_scenario_runs_its_force_laws():
     (`force_controller_names`); a Stewart-Gough topology is a named error, not a traceback."""
     from parallel_robots.control import load_scenario
     from parallel_robots.control.force_scenario import force_controller_names
-    from parallel_robots.control.scenario import scenario_robot, summary_table
+    from parallel_robots.control.scenario import scenario_robot
 
     scn = load_scenario(EXAMPLES / "force_planar_3rpr.toml")
     names = force_controller_names(scenario_robot(scn))
