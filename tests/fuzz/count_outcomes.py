@@ -38,6 +38,11 @@ def _scenario(path):
     if n > 2e5:
         raise MemoryError(f"would allocate {n:.3g} control samples")
     robot = scenario_robot(scn)
+    if d["controller"]["name"] in FORCE_CONTROLLERS and type(robot).__name__ != "ParallelRobot":
+        from parallel_robots.control.force_scenario import family_force_inputs  # a family robot (issue 14)
+
+        family_force_inputs(scn, robot)
+        return
     build_trajectory(scn, robot)
     _model(scn, robot)
     if d["controller"]["name"] in FORCE_CONTROLLERS:
@@ -58,7 +63,8 @@ def _csv(path):
 
 GROUPS = {
     "scenario": (["scenario_leg_feedback.toml", "scenario_payload_mismatch.toml"], _scenario),
-    "force": ([p.name for p in sorted(EX.glob("scenario_force_*.toml"))], _scenario),
+    "force": ([p.name for p in sorted(EX.glob("scenario_force_*.toml")) + sorted(EX.glob("force_*.toml"))],
+              _scenario),
     "spec": (["design/small_positioner.toml"], _spec),
     "csv": (["trajectory.csv"], _csv),
 }
@@ -67,7 +73,7 @@ GROUPS = {
 def count(group: str, n: int, seed: int = 12345, folder: Path | None = None):
     """Outcome counts and one example mutation per distinct failure of ``n`` cases of ``group``."""
     folder = folder or Path(tempfile.mkdtemp())
-    for f in ("default_hexapod.toml", "trajectory.csv"):
+    for f in ("default_hexapod.toml", "trajectory.csv", "delta.toml", "planar_3rpr.toml"):
         shutil.copy(EX / f, folder / f)
     rnd = random.Random(seed)
     files, load = GROUPS[group]
