@@ -68,7 +68,7 @@ import numpy as np
 
 from .._files import atomic_write
 from ..exceptions import InvalidInputError, RobotFileError
-from ._scenario_base import MAX_MAGNITUDE, ScenarioError, _render_table
+from ._scenario_base import DEFAULT_SCENARIO, MAX_MAGNITUDE, ScenarioError, _render_table
 from .force import FORCE_CONTROLLERS
 from .force_scenario import FORCE_KEYS, force_summary_table, force_trajectory, run_force_scenario, write_force_outputs
 from .motion import CONTROLLERS, MotionControlResult, SensorNoise, run_motion_control
@@ -76,17 +76,6 @@ from .motion import CONTROLLERS, MotionControlResult, SensorNoise, run_motion_co
 __all__ = ["DEFAULT_SCENARIO", "SCENARIO_KEYS", "Scenario", "load_scenario", "scenario_from_dict",
            "scenario_robot", "is_scenario_file", "build_trajectory", "run_scenario", "write_outputs", "summary_table",
            "validate_scenario", "MAX_CONTROL_SAMPLES", "MAX_SUBSTEPS", "MAX_MAGNITUDE"]
-
-DEFAULT_SCENARIO = {
-    "name": "default",
-    "trajectory": {"kind": "periodic", "duration": 10.0, "amplitudes": [0.05, 0.04, 0.03, 0.05, 0.04, 0.06],
-                   "frequencies": [0.5, 0.4, 0.6, 0.45, 0.55, 0.35], "fade": 1.0},
-    "controller": {"name": "task_idc", "period": 0.001, "feedback": "pose", "delay": False, "saturate": True,
-                   "friction_compensation": True},
-    "plant": {"dt": 0.001},
-    "sensors": {"position": 1e-6, "orientation": 1e-6, "twist": 1e-5, "seed": 0},
-    "mismatch": {"payload": 1.0, "geometry_error": 0.0, "seed": 0},
-}
 
 #: The allowed keys of a scenario, per table (``""``: the top level; ``"controller.robust"``: a
 #: sub-table), force-scenario keys (`control.force_scenario.FORCE_KEYS`) included.
@@ -148,7 +137,7 @@ def _coords(f, v, key, n, unit):
     return out
 
 
-def validate_scenario(d, source: str = "<dict>") -> dict:
+def validate_scenario(d, source: str = "<dict>", *, family=None) -> dict:
     """Check every key and value of a scenario (motion and force sections) and fill the defaults.
 
     Parameters
@@ -157,6 +146,10 @@ def validate_scenario(d, source: str = "<dict>") -> dict:
         The parsed scenario file.
     source : str
         Named in messages.
+    family : Mechanism, optional
+        The scenario's robot when it is not a Stewart-Gough one (`force_scenario.scenario_family`):
+        a force scenario is then also checked against its pose space (gains and impedances with
+        its m components, `force_scenario.validate_family_force`).
 
     Returns
     -------
@@ -239,12 +232,13 @@ def validate_scenario(d, source: str = "<dict>") -> dict:
             if k in ctrl_in:
                 raise f.err(f"controller.{k}", "impedance control takes the desired impedance ([impedance] mass, "
                                                "damping, stiffness), not kp/kd")
+    dof = family.m if (family is not None and force) else 6  # a family's gains: its pose space's m components
     for k in ("kp", "kd"):
         if k in ctrl:
-            f.gain(ctrl[k], f"controller.{k}", 6, definite="positive")
+            f.gain(ctrl[k], f"controller.{k}", dof, definite="positive")
     for k in ("kfp", "kfi"):
         if k in ctrl:
-            f.gain(ctrl[k], f"controller.{k}", 6, definite="semidefinite")
+            f.gain(ctrl[k], f"controller.{k}", dof, definite="semidefinite")
 
     # plant and sampling
     dt = f.number(merged["plant"].get("dt"), "plant.dt", lo=0, lo_open=True, unit="s")
@@ -323,7 +317,11 @@ def validate_scenario(d, source: str = "<dict>") -> dict:
             raise f.err(present[0], f"is a force-control section; the motion controller {name!r} does not use it "
                                     f"(force controllers: {', '.join(sorted(FORCE_CONTROLLERS))})")
     else:
-        validate_force_sections(f, merged, d)
+        validate_force_sections(f, merged, d, dof=dof)
+        if family is not None:
+            from .force_scenario import validate_family_force
+
+            validate_family_force(f, merged, d, family)
     return merged
 
 
@@ -352,8 +350,11 @@ def scenario_from_dict(d: dict, *, source="<dict>", base_dir=None) -> Scenario:
     ----------
     Taghirad §6.2 (the controller topology being simulated).
     """
-    merged = validate_scenario(d, source)
-    scn = Scenario(merged, source, Path(base_dir) if base_dir is not None else Path.cwd())
+    from .force_scenario import scenario_family
+
+    base = Path(base_dir) if base_dir is not None else Path.cwd()
+    merged = validate_scenario(d, source, family=scenario_family(d, base))
+    scn = Scenario(merged, source, base)
     if merged["trajectory"].get("kind") == "csv":
         _csv_samples(scn)
     return scn
@@ -597,6 +598,12 @@ def _run_scenario(scn, *, controller=None, progress=None):
         raise ScenarioError(f"{scn.source}: controller {name!r} is a motion controller; the section(s) "
                             f"{', '.join(force_only)} need a force controller ({', '.join(sorted(FORCE_CONTROLLERS))})")
     robot = scenario_robot(scn)
+    if name in FORCE_CONTROLLERS:
+        from ..model.robot import ParallelRobot
+        from .force_scenario import run_family_force_scenario
+
+        if not isinstance(robot, ParallelRobot):  # a family robot: the protocol's force loop (issue 14)
+            return run_family_force_scenario(scn, robot, controller=controller, progress=progress)
     traj = build_trajectory(scn, robot)
     plant, model = _model(scn, robot)
     # before the run: the desired motion against stroke, joint cones, singularity margin and actuator limits
