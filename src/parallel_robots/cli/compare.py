@@ -40,7 +40,13 @@ def run(args) -> Result:
     rows, d = [], {}
     bar = Bar(f"comparing on {scn.name}", progress_wanted())
     # a force scenario (Ch. 7) compares the force controllers, a motion scenario the motion controllers
-    names = sorted(FORCE_CONTROLLERS if scn.data["controller"]["name"] in FORCE_CONTROLLERS else CONTROLLERS)
+    if scn.data["controller"]["name"] in FORCE_CONTROLLERS:  # every force controller the robot has (issue 14)
+        from ..control.force_scenario import force_controller_names
+        from ..control.scenario import scenario_robot
+
+        names = list(force_controller_names(scenario_robot(scn)))
+    else:
+        names = sorted(CONTROLLERS)
     for i, name in enumerate(names):
         res, _ = run_scenario(scn, controller=name)
         rows.append(_row(name, res))

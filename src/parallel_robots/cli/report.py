@@ -90,6 +90,10 @@ def run(args) -> Result:
         robot = scenario_robot(scn)
         bar = Bar(f"simulating {scn.name}", progress_wanted())
         res, settings = run_scenario(scn, controller=args.controller, progress=bar)
+        from ..model.robot import ParallelRobot
+
+        if not isinstance(robot, ParallelRobot):  # a family robot's force scenario (issue 14)
+            return _family_scenario_report(args, robot, res, settings, out, max_frames)
     rep = build_report(robot, res, settings=settings, max_frames=max_frames)
     try:
         write_report(rep, out, overwrite=args.overwrite)
@@ -102,6 +106,23 @@ def run(args) -> Result:
                                                  "controller": settings["controller"]}}
     r = _result(d, res, "")
     r.view = {"scenario": None if settings is None else settings["scenario"]}
+    return r
+
+
+def _family_scenario_report(args, robot, res, settings, out, max_frames) -> Result:
+    """`report SCENARIO.toml` whose scenario names a family robot (a force scenario on the protocol)."""
+    from ..control.force_scenario import write_family_force_report
+
+    try:
+        write_family_force_report(robot, res, settings, out, overwrite=args.overwrite, max_frames=max_frames)
+    except FileExistsError:  # appeared while computing
+        raise CLIAborted(f"{out} appeared while computing; nothing was replaced (use --overwrite or another "
+                         "-o file)") from None
+    d = {"output": str(out), "bytes": out.stat().st_size, "robot": robot.name,
+         "architecture": settings.get("architecture", type(robot).__name__),
+         "simulation": {"status": res.status.name, "message": res.message, "controller": settings["controller"]}}
+    r = _result(d, res, "family_scenario")
+    r.view = {"scenario": settings.get("scenario", "")}
     return r
 
 
@@ -127,6 +148,10 @@ def _run_family(args, robot, out, max_frames) -> Result:
 def render_text(r: Result) -> str:
     """What was written, in two or three lines."""
     d, sim = r.data, r.data["simulation"]
+    if r.kind == "family_scenario":
+        return (f"report of {d['robot']} ({d['architecture']}), scenario {r.view['scenario']} "
+                f"({sim['controller']}: {sim['message']})\nwritten to {d['output']} ({d['bytes'] / 1e6:.2f} MB, "
+                "self-contained; open it in a browser)")
     if r.kind == "family":
         return (f"report of {d['robot']} ({d['architecture']})" + ("" if sim is None else
                 f", default scenario ({sim['controller']}: {sim['message']})") +

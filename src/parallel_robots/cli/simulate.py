@@ -80,10 +80,19 @@ def run(args) -> Result:
             _progress.status(f"building {outdir}/report.html (analysis at home, workspace slices, maps, "
                              "3D animation) ...")
             from ..control.scenario import scenario_robot
-            from ..report import build_report, write_report
+            from ..model.robot import ParallelRobot
 
-            paths.append(write_report(build_report(scenario_robot(scn), res, settings=settings),
-                                      of.staging / "report.html", overwrite=True))
+            robot = scenario_robot(scn)
+            if isinstance(robot, ParallelRobot):
+                from ..report import build_report, write_report
+
+                paths.append(write_report(build_report(robot, res, settings=settings),
+                                          of.staging / "report.html", overwrite=True))
+            else:  # a family robot's force scenario (issue 14)
+                from ..control.force_scenario import write_family_force_report
+
+                paths.append(write_family_force_report(robot, res, settings, of.staging / "report.html",
+                                                       overwrite=True))
         of.commit()
     paths = [of.path / p.name for p in paths]
     return _result(res, settings, paths, "scenario",
