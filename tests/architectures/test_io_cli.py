@@ -63,6 +63,13 @@ def test_file_errors_are_named(tmp_path, capsys):
 def test_unreachable_pose_exit_status(capsys):
     assert main(["ik", str(EX / FILES["6-RUS"]), "--position", "0,0,0.9"]) == 1
     assert "unreachable" in capsys.readouterr().err
+    # a 3-RPR has no homotopy --all (its fk lists every assembly mode anyway): no real pose at legs of 5 m
+    # is the fk message, in JSON as in text (the JSON case once raised a KeyError)
+    for extra in ([], ["--json"]):
+        assert main(["fk", str(EX / FILES["3-RPR"]), "--legs", "5,5,5", "--all", *extra]) == 1
+        cap = capsys.readouterr()
+        assert cap.err == "parallel-robots: error: forward kinematics did not converge from this guess\n"
+    assert json.loads(cap.out)["all_assembly_modes"] == []
 
 
 def test_six_three_preset(rng):
