@@ -757,3 +757,27 @@ def test_mechanism_adapter_uses_the_same_kernels(robot):
     e1 = np.linalg.norm(low_g.simulate(0.2, dt=2e-2, V0=V0).pose[-1] - fine)
     e2 = np.linalg.norm(low_g.simulate(0.2, dt=1e-2, V0=V0).pose[-1] - fine)
     assert 10 < e1 / e2 < 22, (e1, e2)
+
+
+def test_limb_points_close_the_arms(robot):
+    """The drawing's polylines are the mechanism: |C − a| = L_a, |B − C| = L_b at IK solutions, B = p + e_i,
+    and C is the elbow the IK's loop closure uses (t = ∂C/∂θ by finite differences of the drawn elbow)."""
+    mm = pytest.importorskip("parallel_robots.mechanism")
+    mech = mm.as_mechanism(robot)
+    rng = np.random.default_rng(7)
+    for p in _random_reachable(robot, rng, 3):
+        q = robot.inverse_kinematics(p).q
+        L = mech.limb_points(p, np.eye(3), q)
+        assert L.shape == (3, 3, 3)
+        np.testing.assert_allclose(L[:, 0], robot.crank_pivots, atol=1e-15)
+        np.testing.assert_allclose(np.linalg.norm(L[:, 1] - L[:, 0], axis=1), robot.arm_length, rtol=1e-13)
+        np.testing.assert_allclose(np.linalg.norm(L[:, 2] - L[:, 1], axis=1), robot.forearm_length, rtol=1e-12)
+        np.testing.assert_allclose(L[:, 2], p + robot.platform_points, atol=1e-15)
+        h = 1e-6
+        for i in range(3):
+            dq = np.zeros(3)
+            dq[i] = h
+            dC = (mech.limb_points(p, np.eye(3), q + dq)[i, 1] - mech.limb_points(p, np.eye(3), q - dq)[i, 1]) / (2 * h)
+            Jx, Jq = robot.jacobians(p)
+            d = p + robot.platform_points[i] - L[i, 1]
+            np.testing.assert_allclose(2 * d @ dC, Jq[i, i], rtol=1e-7)

@@ -1592,6 +1592,14 @@ def _make_adapter():
         def forward_kinematics_all(self, q):
             return self.model.forward_kinematics_all(q)
 
+        def limb_points(self, p, R, q):
+            """Crank pivot a_i → elbow C_i(θ_i) → platform joint p + e_i, (3, 3, 3) in {A}, m (the forearm
+            parallelogram drawn as its centre line), for the report's drawing and animation."""
+            m = self.model
+            P = np.asarray(p, dtype=float).reshape(1, 3)
+            C, _, _ = m._arm_vectors(P, np.asarray(q, dtype=float).reshape(1, 3))
+            return np.stack([m.crank_pivots, C[0], P[0] + m.platform_points], axis=1)
+
     DeltaMechanism.__module__ = __name__
     DeltaMechanism.__qualname__ = "DeltaMechanism"
     return DeltaMechanism
