@@ -46,6 +46,12 @@ def run(args) -> Result:
 
         names = list(force_controller_names(scenario_robot(scn)))
     else:
+        from ..control.scenario import scenario_robot
+        from ..model.robot import ParallelRobot
+
+        robot = scenario_robot(scn)
+        if not isinstance(robot, ParallelRobot):  # a family robot: every law of mechanism.LAWS (issue 14)
+            return _run_family_scenario(scn, robot)
         names = sorted(CONTROLLERS)
     for i, name in enumerate(names):
         res, _ = run_scenario(scn, controller=name)
@@ -53,6 +59,24 @@ def run(args) -> Result:
         d[name] = {"status": res.status.name, "message": res.message, "metrics": res.metrics}
         bar((i + 1) / len(names))
     return _result(d, rows, "scenario", {"title": f"scenario: {scn.name} ({scn.source})"})
+
+
+def _run_family_scenario(scn, robot) -> Result:
+    """`compare SCENARIO.toml` whose robot is a family model: every law of `mechanism.LAWS` on its motion."""
+    from ..control.scenario import run_scenario
+    from ..mechanism import LAWS, as_mechanism
+
+    mech = as_mechanism(robot)
+    rows, d = [], {}
+    bar = Bar(f"comparing on {scn.name}", progress_wanted())
+    names = sorted(LAWS)
+    for i, name in enumerate(names):
+        res, _ = run_scenario(scn, controller=name)
+        rows.append(_row(name, res))
+        d[name] = {"status": res.status.name, "message": res.message, "metrics": res.metrics}
+        bar((i + 1) / len(names))
+    return _result(d, rows, "robot", {"title": f"scenario: {scn.name} ({scn.source}); robot: {mech.model.name} "
+                                               f"({mech.architecture})", "mech": mech, "family_scenario": True})
 
 
 def _run_robot_file(args) -> Result:
@@ -75,7 +99,8 @@ def render_text(r: Result) -> str:
     if r.kind == "robot":
         from ..mechanism.run import summary_table
 
-        return (f"{v['title']}; its default scenario; each controller with its default gains\n\n"
+        what = "" if v.get("family_scenario") else "; its default scenario"
+        return (f"{v['title']}{what}; each controller with its default gains\n\n"
                 + summary_table(v["rows"], v["mech"]))
     from ..control.scenario import summary_table
 

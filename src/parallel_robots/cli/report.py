@@ -92,7 +92,7 @@ def run(args) -> Result:
         res, settings = run_scenario(scn, controller=args.controller, progress=bar)
         from ..model.robot import ParallelRobot
 
-        if not isinstance(robot, ParallelRobot):  # a family robot's force scenario (issue 14)
+        if not isinstance(robot, ParallelRobot):  # a family robot's motion or force scenario (issue 14)
             return _family_scenario_report(args, robot, res, settings, out, max_frames)
     rep = build_report(robot, res, settings=settings, max_frames=max_frames)
     try:
@@ -110,11 +110,17 @@ def run(args) -> Result:
 
 
 def _family_scenario_report(args, robot, res, settings, out, max_frames) -> Result:
-    """`report SCENARIO.toml` whose scenario names a family robot (a force scenario on the protocol)."""
+    """`report SCENARIO.toml` whose scenario names a family robot (a motion or force scenario on the protocol)."""
     from ..control.force_scenario import write_family_force_report
+    from ..mechanism.motion import ClosedLoopResult
+    from ..mechanism.run import write_report as write_family_report
 
     try:
-        write_family_force_report(robot, res, settings, out, overwrite=args.overwrite, max_frames=max_frames)
+        if isinstance(res, ClosedLoopResult):  # a motion scenario: the report of `simulate ROBOT.toml`
+            write_family_report(robot, out, res=res, settings=settings, overwrite=args.overwrite,
+                                max_frames=max_frames)
+        else:
+            write_family_force_report(robot, res, settings, out, overwrite=args.overwrite, max_frames=max_frames)
     except FileExistsError:  # appeared while computing
         raise CLIAborted(f"{out} appeared while computing; nothing was replaced (use --overwrite or another "
                          "-o file)") from None

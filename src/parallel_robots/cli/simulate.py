@@ -21,9 +21,11 @@ from ._common import (
 
 __all__ = ["register", "run", "render_text", "SIMULATE_FILES"]
 
-#: The files of a ``simulate`` output folder (motion or force scenario; ``summary.json`` marks a complete set).
+#: The files of a ``simulate`` output folder (motion or force scenario, a family robot's motion scenario:
+#: ``actuator_efforts.png``; ``summary.json`` marks a complete set).
 SIMULATE_FILES = ("timeseries.csv", "timeseries.npz", "summary.json", "tracking_error.png", "motion.png",
-                  "actuator_forces.png", "force_tracking.png", "force_motion.png", "impedance.png", "report.html")
+                  "actuator_forces.png", "actuator_efforts.png", "force_tracking.png", "force_motion.png",
+                  "impedance.png", "report.html")
 
 
 def register(sub) -> None:
@@ -75,6 +77,20 @@ def run(args) -> Result:
         res, settings = run_scenario(scn, controller=args.controller, progress=bar)
         # written into the hidden staging folder, then moved into place at once (summary.json last)
         _progress.status(f"writing the time series, summary and plots into {outdir} ...")
+        from ..mechanism.motion import ClosedLoopResult
+
+        if isinstance(res, ClosedLoopResult):  # a family robot's motion scenario: simulate ROBOT.toml's files
+            from ..control.scenario import scenario_robot
+            from ..mechanism import as_mechanism
+            from ..mechanism.run import write_run
+
+            mech = as_mechanism(scenario_robot(scn))
+            paths = write_run(res, settings, of.staging, mech=mech, overwrite=True, report=not args.no_report)
+            of.commit()
+            paths = [of.path / p.name for p in paths]
+            return _result(res, settings, paths, "family_scenario",
+                           {"scenario": f"{scn.name} ({scn.source})", "outdir": outdir, "mech": mech,
+                            "controller": settings["controller"], "metrics": res.metrics})
         paths = write_outputs(res, settings, of.staging, overwrite=True)
         if not args.no_report:
             _progress.status(f"building {outdir}/report.html (analysis at home, workspace slices, maps, "
@@ -134,12 +150,13 @@ def render_text(r: Result) -> str:
     d, v = r.data, r.view
     settings, chk = d["settings"], d["settings"]["trajectory_check"]
     names = ", ".join(v["names"])
-    if r.kind == "robot":
+    if r.kind in ("robot", "family_scenario"):
         from ..mechanism.run import summary_table
 
+        what = "default scenario" if r.kind == "robot" else f"scenario: {v['scenario']}"
         txt = [f"robot: {settings['robot']} ({settings['architecture']}, pose space {settings['pose_space']}); "
-               f"default scenario; controller: {v['controller']}; control period {settings['period'] * 1e3:g} ms; "
-               f"plant: {settings['plant']}",
+               f"{what}; controller: {v['controller']}; control period {settings['period'] * 1e3:g} ms, plant step "
+               f"{settings['dt'] * 1e3:g} ms; plant: {settings['plant']}",
                "trajectory check: " + (f"ok (reach, joint ranges, 1/κ ≥ {chk['min_dexterity']:.3g} min, efforts "
                                        f"{chk['peak_effort_ratio']:.2f}× the limits)" if chk["ok"] else
                                        "PROBLEMS\n  " + "\n  ".join(chk["violations"])),

@@ -232,7 +232,11 @@ def validate_scenario(d, source: str = "<dict>", *, family=None) -> dict:
             if k in ctrl_in:
                 raise f.err(f"controller.{k}", "impedance control takes the desired impedance ([impedance] mass, "
                                                "damping, stiffness), not kp/kd")
-    dof = family.m if (family is not None and force) else 6  # a family's gains: its pose space's m components
+    dof = family.m if family is not None else 6  # a family's gains: its pose space's m components
+    if family is not None and not force:  # a joint-space law's gains: one per actuator
+        from ..mechanism.laws import LAWS
+
+        dof = family.n_actuators if LAWS[name].space == "joint" else family.m
     for k in ("kp", "kd"):
         if k in ctrl:
             f.gain(ctrl[k], f"controller.{k}", dof, definite="positive")
@@ -269,9 +273,15 @@ def validate_scenario(d, source: str = "<dict>", *, family=None) -> dict:
                                                f"at most {MAX_CONTROL_SAMPLES} are allowed")
         if duration < period:
             raise f.err("trajectory.duration", f"must be at least one control period ({period:g} s); got {duration!r}")
+    family_motion = family is not None and not force  # amplitudes, frequencies: m numbers (family_scenario)
     if kind == "periodic":
-        _coords(f, tr.get("amplitudes"), "trajectory.amplitudes", 6, "m, m, m, rad, rad, rad")
-        fr = f.vector(tr.get("frequencies"), "trajectory.frequencies", 6, lo=0, unit="Hz")
+        if family_motion:
+            from .family_scenario import check_family_periodic
+
+            fr = check_family_periodic(f, d.get("trajectory", {}), family)
+        else:
+            _coords(f, tr.get("amplitudes"), "trajectory.amplitudes", 6, "m, m, m, rad, rad, rad")
+            fr = f.vector(tr.get("frequencies"), "trajectory.frequencies", 6, lo=0, unit="Hz")
         nyq = 0.5 / period
         if np.any(fr >= nyq):
             raise f.err("trajectory.frequencies", f"must be below the Nyquist frequency 1/(2·controller.period) = "
@@ -310,6 +320,10 @@ def validate_scenario(d, source: str = "<dict>", *, family=None) -> dict:
     if "disturbance" in merged and "wrench" in merged["disturbance"]:
         _coords(f, merged["disturbance"]["wrench"], "disturbance.wrench", 6, "N, N·m")
 
+    if family_motion:  # the rest of a family's motion scenario (control.family_scenario)
+        from .family_scenario import validate_family_motion
+
+        validate_family_motion(f, merged, d, family)
     # force sections (a force controller) or none of them (a motion controller)
     present = sorted(FORCE_KEYS[""] & set(d))
     if not force:
@@ -353,9 +367,10 @@ def scenario_from_dict(d: dict, *, source="<dict>", base_dir=None) -> Scenario:
     from .force_scenario import scenario_family
 
     base = Path(base_dir) if base_dir is not None else Path.cwd()
-    merged = validate_scenario(d, source, family=scenario_family(d, base))
+    family = scenario_family(d, base)
+    merged = validate_scenario(d, source, family=family)
     scn = Scenario(merged, source, base)
-    if merged["trajectory"].get("kind") == "csv":
+    if merged["trajectory"].get("kind") == "csv" and family is None:  # a family's CSV: family_scenario
         _csv_samples(scn)
     return scn
 
@@ -598,12 +613,16 @@ def _run_scenario(scn, *, controller=None, progress=None):
         raise ScenarioError(f"{scn.source}: controller {name!r} is a motion controller; the section(s) "
                             f"{', '.join(force_only)} need a force controller ({', '.join(sorted(FORCE_CONTROLLERS))})")
     robot = scenario_robot(scn)
-    if name in FORCE_CONTROLLERS:
-        from ..model.robot import ParallelRobot
-        from .force_scenario import run_family_force_scenario
+    from ..model.robot import ParallelRobot
 
-        if not isinstance(robot, ParallelRobot):  # a family robot: the protocol's force loop (issue 14)
+    if not isinstance(robot, ParallelRobot):  # a family robot: the protocol's loops (issue 14)
+        if name in FORCE_CONTROLLERS:
+            from .force_scenario import run_family_force_scenario
+
             return run_family_force_scenario(scn, robot, controller=controller, progress=progress)
+        from .family_scenario import run_family_motion_scenario
+
+        return run_family_motion_scenario(scn, robot, controller=controller, progress=progress)
     traj = build_trajectory(scn, robot)
     plant, model = _model(scn, robot)
     # before the run: the desired motion against stroke, joint cones, singularity margin and actuator limits
