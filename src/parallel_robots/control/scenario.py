@@ -370,8 +370,13 @@ def scenario_from_dict(d: dict, *, source="<dict>", base_dir=None) -> Scenario:
     family = scenario_family(d, base)
     merged = validate_scenario(d, source, family=family)
     scn = Scenario(merged, source, base)
-    if merged["trajectory"].get("kind") == "csv" and family is None:  # a family's CSV: family_scenario
-        _csv_samples(scn)
+    if merged["trajectory"].get("kind") == "csv":
+        if family is None:
+            _csv_samples(scn)
+        else:  # a family's CSV, in its pose coordinates (control.family_scenario)
+            from .family_scenario import _csv_reference
+
+            _csv_reference(scn, family)
     return scn
 
 
