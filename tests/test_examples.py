@@ -11,7 +11,8 @@ from parallel_robots.control import load_scenario, run_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 ROBOTS = sorted(p for p in EXAMPLES.glob("*.toml") if not p.name.startswith(("scenario", "design_", "force_")))
-# scenario*.toml: the Stewart-Gough scenarios; force_*.toml: force scenarios of the other families (issue 14)
+# scenario*.toml: the motion and force scenarios (scenario_delta, scenario_rus: motion scenarios of the other
+# families on the protocol); force_*.toml: force scenarios of the other families (issue 14)
 SCENARIOS = sorted(EXAMPLES.glob("scenario*.toml")) + sorted(EXAMPLES.glob("force_*.toml"))
 DESIGNS = sorted(EXAMPLES.glob("design_*.toml"))  # design specs of the families (issue 14)
 
@@ -49,4 +50,5 @@ def test_scenario_examples_run(path):
 
 def test_there_are_examples():
     assert len(ROBOTS) >= 3 and len(SCENARIOS) >= 2
-    assert {p.name for p in SCENARIOS} >= {"force_delta.toml", "force_planar_3rpr.toml"}
+    assert {p.name for p in SCENARIOS} >= {"force_delta.toml", "force_planar_3rpr.toml", "scenario_delta.toml",
+                                           "scenario_rus.toml"}

@@ -19,7 +19,8 @@ DRY_RUN_SAMPLES = 20_000
 def workdir(tmp_path_factory):
     """A folder with the files the examples refer to (robot file, trajectory CSV)."""
     d = tmp_path_factory.mktemp("fuzz")
-    for f in ("default_hexapod.toml", "trajectory.csv", "delta.toml", "planar_3rpr.toml"):  # robots of the examples
+    for f in ("default_hexapod.toml", "trajectory.csv", "delta.toml", "planar_3rpr.toml", "rus_hexapod.toml",
+              "trajectory_delta.csv"):  # robots and trajectories of the examples
         shutil.copy(EXAMPLES / f, d / f)
     (d / "scenario_csv.toml").write_text(CSV_SCENARIO, encoding="utf-8")
     return d
@@ -56,6 +57,11 @@ def dry_run(scn):
     robot = scenario_robot(scn)
     if d["controller"]["name"] in FORCE_CONTROLLERS and not isinstance(robot, ParallelRobot):
         family_force_inputs(scn, robot)  # a family robot: its pose-space checks, reference, wall and gains
+        return
+    if not isinstance(robot, ParallelRobot):  # a family's motion scenario: pose-space checks, reference, gains
+        from parallel_robots.control.family_scenario import family_motion_inputs
+
+        family_motion_inputs(scn, robot)
         return
     build_trajectory(scn, robot)
     _model(scn, robot)

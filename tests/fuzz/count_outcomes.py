@@ -43,6 +43,11 @@ def _scenario(path):
 
         family_force_inputs(scn, robot)
         return
+    if type(robot).__name__ != "ParallelRobot":  # a family robot's motion scenario (issue 14)
+        from parallel_robots.control.family_scenario import family_motion_inputs
+
+        family_motion_inputs(scn, robot)
+        return
     build_trajectory(scn, robot)
     _model(scn, robot)
     if d["controller"]["name"] in FORCE_CONTROLLERS:
@@ -62,7 +67,8 @@ def _csv(path):
 
 
 GROUPS = {
-    "scenario": (["scenario_leg_feedback.toml", "scenario_payload_mismatch.toml"], _scenario),
+    "scenario": (["scenario_leg_feedback.toml", "scenario_payload_mismatch.toml", "scenario_delta.toml",
+                  "scenario_rus.toml"], _scenario),
     "force": ([p.name for p in sorted(EX.glob("scenario_force_*.toml")) + sorted(EX.glob("force_*.toml"))],
               _scenario),
     "spec": (["design/small_positioner.toml"], _spec),
@@ -73,7 +79,8 @@ GROUPS = {
 def count(group: str, n: int, seed: int = 12345, folder: Path | None = None):
     """Outcome counts and one example mutation per distinct failure of ``n`` cases of ``group``."""
     folder = folder or Path(tempfile.mkdtemp())
-    for f in ("default_hexapod.toml", "trajectory.csv", "delta.toml", "planar_3rpr.toml"):
+    for f in ("default_hexapod.toml", "trajectory.csv", "delta.toml", "planar_3rpr.toml", "rus_hexapod.toml",
+              "trajectory_delta.csv"):
         shutil.copy(EX / f, folder / f)
     rnd = random.Random(seed)
     files, load = GROUPS[group]

@@ -18,7 +18,8 @@ from parallel_robots.exceptions import InvalidInputError
 
 from . import _scenario_common as C
 
-FILES = ["scenario_leg_feedback.toml", "scenario_payload_mismatch.toml", "scenario_csv.toml"]
+FILES = ["scenario_leg_feedback.toml", "scenario_payload_mismatch.toml", "scenario_csv.toml",
+         "scenario_delta.toml", "scenario_rus.toml"]  # the last two: family motion scenarios (issue 14)
 _case = itertools.count()
 
 
