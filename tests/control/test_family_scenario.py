@@ -112,3 +112,25 @@ def test_a_motion_that_fails_check_motion_is_named_before_the_run():
     with pytest.raises(ScenarioError, match=r"^fam\.toml: trajectory: at t = 0\.3\d* s the desired motion fails the "
                                             r"check of the Delta: actuated joint \d out of its range"):
         run_scenario(scenario_from_dict(d, source="fam.toml", base_dir=EXAMPLES))
+
+
+@pytest.mark.parametrize("robot, csv", [("delta.toml", "trajectory_delta.csv"),
+                                        ("planar_3rpr.toml", "trajectory_planar_3rpr.csv"),
+                                        ("spherical_3rus.toml", "trajectory_spherical_3rus.csv"),
+                                        ("rus_hexapod.toml", "trajectory_rus_hexapod.csv")])
+def test_a_csv_trajectory_resampled_at_its_own_spacing_is_the_file(robot, csv):
+    """kind = "csv" reads the robot's pose coordinates (`mechanism.load_motion_csv`) and resamples them at the
+    control period: at the file's own 10 ms spacing the reference is the file's (round trip of the columns)."""
+    from parallel_robots.control.family_scenario import family_motion_inputs
+    from parallel_robots.control.scenario import scenario_robot
+    from parallel_robots.mechanism.forces import load_motion_csv
+
+    d = {"robot": robot, "trajectory": {"kind": "csv", "file": csv}, "controller": {"period": 0.01}}
+    scn = scenario_from_dict(d, source="csv.toml", base_dir=EXAMPLES)
+    plant, model, name, ref, kw = family_motion_inputs(scn, scenario_robot(scn))
+    raw = load_motion_csv(plant, EXAMPLES / csv)
+    assert plant is model and name == "task_idc" and ref.t.size == raw.t.size
+    np.testing.assert_allclose(ref.t, raw.t - raw.t[0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ref.p, raw.p, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ref.R, raw.R, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ref.V, raw.V, rtol=0, atol=1e-10)

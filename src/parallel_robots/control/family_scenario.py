@@ -200,8 +200,8 @@ def _csv_reference(scn, mech):
 
     from scipy.interpolate import CubicSpline
 
-    from ..mechanism.forces import load_motion_csv, reference_from_samples
-    from ..mechanism.run import _native_coords
+    from ..mechanism.forces import POSE_COLUMNS, load_motion_csv, reference_from_samples
+    from ..spatial import so3
 
     path = Path(scn.data["trajectory"]["file"])
     path = path if path.is_absolute() else scn.base_dir / path
@@ -215,7 +215,10 @@ def _csv_reference(scn, mech):
                             f"periods ({period:g} s)")
     t = np.arange(raw.t[0], raw.t[-1] + 0.5 * period, period)
     t = t[t <= raw.t[-1] + 1e-12]
-    X = CubicSpline(raw.t, _native_coords(mech.pose_space, raw.p, raw.R))(t)
+    th = so3.log(raw.R)  # the file's columns again: x, y, z of O_B, rotation vector (φ = its z component)
+    X = np.column_stack([raw.p[:, "xyz".index(k)] if k in "xyz" else th[:, 2 if k == "phi" else "xyz".index(k[1])]
+                         for k in POSE_COLUMNS[mech.pose_space.label]])
+    X = CubicSpline(raw.t, X)(t)
     return reference_from_samples(mech, t - t[0], X, source=str(path))
 
 
