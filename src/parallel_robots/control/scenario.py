@@ -47,6 +47,10 @@ Scenario schema (every key optional; unknown keys are errors)::
     [disturbance]
     wrench = [0, 0, 0, 0, 0, 0]      # constant F_d on the platform, N and N·m
 
+A scenario whose ``robot`` is a 6-RUS, spherical 3-RUS, 3-RPR or Delta file runs on the mechanism
+protocol (`control.family_scenario` for motion, `control.force_scenario` for force controllers), with
+amplitudes, frequencies, gains and CSV columns in the robot's pose coordinates.
+
 Every value is checked when the file is read (`validate_scenario`): its type (a TOML boolean is not
 a number, a string is not a number, a table is not a value and a value is not a table), its range,
 its shape, and whether the chosen trajectory kind and controller use it (a key they ignore is an
@@ -148,8 +152,9 @@ def validate_scenario(d, source: str = "<dict>", *, family=None) -> dict:
         Named in messages.
     family : Mechanism, optional
         The scenario's robot when it is not a Stewart-Gough one (`force_scenario.scenario_family`):
-        a force scenario is then also checked against its pose space (gains and impedances with
-        its m components, `force_scenario.validate_family_force`).
+        the scenario is then also checked against its pose space (gains, impedances, amplitudes
+        and frequencies with its m components; `force_scenario.validate_family_force`,
+        `family_scenario.validate_family_motion`).
 
     Returns
     -------
@@ -438,7 +443,7 @@ def scenario_robot(scn: Scenario):
 
     Returns
     -------
-    ParallelRobot
+    ParallelRobot, RUSHexapod, SphericalRUS, PlanarRPR or DeltaRobot
         The plant of `run_scenario` before the scenario's ``[mismatch]`` payload is applied.
 
     Raises
@@ -588,6 +593,9 @@ def run_scenario(scn: Scenario, *, controller=None, progress=None) -> tuple[Moti
     Returns
     -------
     (MotionControlResult, dict)
+        A Stewart-Gough motion scenario; a force scenario gives a `ForceControlResult`, and a
+        family robot's motion scenario a `mechanism.ClosedLoopResult`
+        (`family_scenario.run_family_motion_scenario`).
 
     References
     ----------
