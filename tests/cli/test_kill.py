@@ -40,7 +40,8 @@ def leftovers(folder: Path) -> list[str]:
 
 
 #: The files of a motion scenario's run with --no-report (the report is the slowest part to build).
-SIM_MOTION = [n for n in SIMULATE_FILES if not n.startswith(("force", "impedance")) and n != "report.html"]
+SIM_MOTION = [n for n in SIMULATE_FILES if not n.startswith(("force", "impedance"))
+              and n not in ("report.html", "actuator_efforts.png")]  # actuator_efforts.png: a family robot's run
 
 
 @pytest.fixture(scope="module")
