@@ -134,3 +134,13 @@ def test_a_csv_trajectory_resampled_at_its_own_spacing_is_the_file(robot, csv):
     np.testing.assert_allclose(ref.p, raw.p, rtol=0, atol=1e-12)
     np.testing.assert_allclose(ref.R, raw.R, rtol=0, atol=1e-12)
     np.testing.assert_allclose(ref.V, raw.V, rtol=0, atol=1e-10)
+
+
+def test_report_of_a_family_motion_scenario(tmp_path, capsys):
+    """`report SCENARIO.toml` on a family robot writes the report of `simulate ROBOT.toml` for the scenario's run."""
+    out = tmp_path / "r.html"
+    code = main(["report", str(EXAMPLES / "scenario_delta.toml"), "-o", str(out), "--max-frames", "2", "--json"])
+    d = json.loads(capsys.readouterr().out)
+    assert code == 0 and d["architecture"] == "Delta" and d["simulation"]["controller"] == "task_idc"
+    text = out.read_text(encoding="utf-8")
+    assert "scenario &#x27;delta-pick-and-place&#x27;: periodic" in text and "Delta — task_idc" in text
