@@ -47,6 +47,10 @@ Scenario schema (every key optional; unknown keys are errors)::
     [disturbance]
     wrench = [0, 0, 0, 0, 0, 0]      # constant F_d on the platform, N and N·m
 
+A scenario whose ``robot`` is a 6-RUS, spherical 3-RUS, 3-RPR or Delta file runs on the mechanism
+protocol (`control.family_scenario` for motion, `control.force_scenario` for force controllers), with
+amplitudes, frequencies, gains and CSV columns in the robot's pose coordinates.
+
 Every value is checked when the file is read (`validate_scenario`): its type (a TOML boolean is not
 a number, a string is not a number, a table is not a value and a value is not a table), its range,
 its shape, and whether the chosen trajectory kind and controller use it (a key they ignore is an
@@ -148,8 +152,9 @@ def validate_scenario(d, source: str = "<dict>", *, family=None) -> dict:
         Named in messages.
     family : Mechanism, optional
         The scenario's robot when it is not a Stewart-Gough one (`force_scenario.scenario_family`):
-        a force scenario is then also checked against its pose space (gains and impedances with
-        its m components, `force_scenario.validate_family_force`).
+        the scenario is then also checked against its pose space (gains, impedances, amplitudes
+        and frequencies with its m components; `force_scenario.validate_family_force`,
+        `family_scenario.validate_family_motion`).
 
     Returns
     -------
@@ -232,7 +237,11 @@ def validate_scenario(d, source: str = "<dict>", *, family=None) -> dict:
             if k in ctrl_in:
                 raise f.err(f"controller.{k}", "impedance control takes the desired impedance ([impedance] mass, "
                                                "damping, stiffness), not kp/kd")
-    dof = family.m if (family is not None and force) else 6  # a family's gains: its pose space's m components
+    dof = family.m if family is not None else 6  # a family's gains: its pose space's m components
+    if family is not None and not force:  # a joint-space law's gains: one per actuator
+        from ..mechanism.laws import LAWS
+
+        dof = family.n_actuators if LAWS[name].space == "joint" else family.m
     for k in ("kp", "kd"):
         if k in ctrl:
             f.gain(ctrl[k], f"controller.{k}", dof, definite="positive")
@@ -269,9 +278,15 @@ def validate_scenario(d, source: str = "<dict>", *, family=None) -> dict:
                                                f"at most {MAX_CONTROL_SAMPLES} are allowed")
         if duration < period:
             raise f.err("trajectory.duration", f"must be at least one control period ({period:g} s); got {duration!r}")
+    family_motion = family is not None and not force  # amplitudes, frequencies: m numbers (family_scenario)
     if kind == "periodic":
-        _coords(f, tr.get("amplitudes"), "trajectory.amplitudes", 6, "m, m, m, rad, rad, rad")
-        fr = f.vector(tr.get("frequencies"), "trajectory.frequencies", 6, lo=0, unit="Hz")
+        if family_motion:
+            from .family_scenario import check_family_periodic
+
+            fr = check_family_periodic(f, d.get("trajectory", {}), family)
+        else:
+            _coords(f, tr.get("amplitudes"), "trajectory.amplitudes", 6, "m, m, m, rad, rad, rad")
+            fr = f.vector(tr.get("frequencies"), "trajectory.frequencies", 6, lo=0, unit="Hz")
         nyq = 0.5 / period
         if np.any(fr >= nyq):
             raise f.err("trajectory.frequencies", f"must be below the Nyquist frequency 1/(2·controller.period) = "
@@ -310,6 +325,10 @@ def validate_scenario(d, source: str = "<dict>", *, family=None) -> dict:
     if "disturbance" in merged and "wrench" in merged["disturbance"]:
         _coords(f, merged["disturbance"]["wrench"], "disturbance.wrench", 6, "N, N·m")
 
+    if family_motion:  # the rest of a family's motion scenario (control.family_scenario)
+        from .family_scenario import validate_family_motion
+
+        validate_family_motion(f, merged, d, family)
     # force sections (a force controller) or none of them (a motion controller)
     present = sorted(FORCE_KEYS[""] & set(d))
     if not force:
@@ -353,10 +372,16 @@ def scenario_from_dict(d: dict, *, source="<dict>", base_dir=None) -> Scenario:
     from .force_scenario import scenario_family
 
     base = Path(base_dir) if base_dir is not None else Path.cwd()
-    merged = validate_scenario(d, source, family=scenario_family(d, base))
+    family = scenario_family(d, base)
+    merged = validate_scenario(d, source, family=family)
     scn = Scenario(merged, source, base)
     if merged["trajectory"].get("kind") == "csv":
-        _csv_samples(scn)
+        if family is None:
+            _csv_samples(scn)
+        else:  # a family's CSV, in its pose coordinates (control.family_scenario)
+            from .family_scenario import _csv_reference
+
+            _csv_reference(scn, family)
     return scn
 
 
@@ -418,7 +443,7 @@ def scenario_robot(scn: Scenario):
 
     Returns
     -------
-    ParallelRobot
+    ParallelRobot, RUSHexapod, SphericalRUS, PlanarRPR or DeltaRobot
         The plant of `run_scenario` before the scenario's ``[mismatch]`` payload is applied.
 
     Raises
@@ -568,6 +593,9 @@ def run_scenario(scn: Scenario, *, controller=None, progress=None) -> tuple[Moti
     Returns
     -------
     (MotionControlResult, dict)
+        A Stewart-Gough motion scenario; a force scenario gives a `ForceControlResult`, and a
+        family robot's motion scenario a `mechanism.ClosedLoopResult`
+        (`family_scenario.run_family_motion_scenario`).
 
     References
     ----------
@@ -598,12 +626,16 @@ def _run_scenario(scn, *, controller=None, progress=None):
         raise ScenarioError(f"{scn.source}: controller {name!r} is a motion controller; the section(s) "
                             f"{', '.join(force_only)} need a force controller ({', '.join(sorted(FORCE_CONTROLLERS))})")
     robot = scenario_robot(scn)
-    if name in FORCE_CONTROLLERS:
-        from ..model.robot import ParallelRobot
-        from .force_scenario import run_family_force_scenario
+    from ..model.robot import ParallelRobot
 
-        if not isinstance(robot, ParallelRobot):  # a family robot: the protocol's force loop (issue 14)
+    if not isinstance(robot, ParallelRobot):  # a family robot: the protocol's loops (issue 14)
+        if name in FORCE_CONTROLLERS:
+            from .force_scenario import run_family_force_scenario
+
             return run_family_force_scenario(scn, robot, controller=controller, progress=progress)
+        from .family_scenario import run_family_motion_scenario
+
+        return run_family_motion_scenario(scn, robot, controller=controller, progress=progress)
     traj = build_trajectory(scn, robot)
     plant, model = _model(scn, robot)
     # before the run: the desired motion against stroke, joint cones, singularity margin and actuator limits
