@@ -1,8 +1,9 @@
 """Numba kernels of the Delta robot (3-RUU translational parallel robot; Taghirad §3.2, §4.3, §5.3).
 
 One implementation each; `delta.DeltaRobot` calls them after validation, and the
-library's generic compiled loop calls `delta_ik`, `delta_jacobians` and `delta_dynamics`
-with the embedded pose ``(p, R)`` (``R`` is ignored: the Delta platform does not turn).
+library's generic compiled loop calls `delta_ik`, `delta_jacobians`, `delta_dynamics` and
+their fusion `delta_state` with the embedded pose ``(p, R)`` (``R`` is ignored: the Delta
+platform does not turn).
 
 Compiled description ``desc = DeltaDesc(arms, glob)``, a named tuple of its own (so that the
 library's compiled dispatch, which resolves a family's kernels from the description's type, can
@@ -33,7 +34,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-__all__ = ["DeltaDesc", "delta_ik", "delta_jacobians", "delta_dynamics"]
+__all__ = ["DeltaDesc", "delta_ik", "delta_jacobians", "delta_dynamics", "delta_state"]
 
 #: The Delta's compiled description: ``arms`` (3, 20) and ``glob`` (5,), float64, C-contiguous (layout above).
 DeltaDesc = namedtuple("DeltaDesc", ["arms", "glob"])
@@ -207,6 +208,19 @@ def delta_dynamics(desc, p, R, V, M_out, h_out):
     q = np.empty(3)
     if not delta_ik(desc, p, R, q):
         return False
+    return delta_dynamics_at(desc, p, q, V, M_out, h_out)
+
+
+@njit(cache=True)
+def delta_state(desc, p, R, V, q, Jx_out, Jq_out, M_out, h_out):
+    """θ = q (3,) by IK, J_x, J_q, M and h at (p, V) in one call (the protocol's fused ``state``).
+
+    The dynamics reuse the IK's θ (`delta_dynamics_at`); False if an arm cannot close or the model
+    has no inertia.  ``R`` is ignored.
+    """
+    if not delta_ik(desc, p, R, q):
+        return False
+    delta_jacobians(desc, p, R, q, Jx_out, Jq_out)
     return delta_dynamics_at(desc, p, q, V, M_out, h_out)
 
 

@@ -98,16 +98,31 @@ def rus_ik_batch(a, u, e, w, r, rho, b, branch, th_home, ax_c, ax_p, P, R, theta
 
 
 @njit(cache=True, inline="always")
-def _rus_geometry(a, u, e, w, r, b, p, R, theta, i, bA, C, d, t):
-    """Limb i: bA = R b_i, C = crank tip, d = B − C, t = ∂C/∂θ = u × (C − a)."""
+def _rus_limb(a, e, w, r, b, p, R, theta, i):
+    """Limb i as scalars: b_A = R b_i, crank tip C, d = B − C, t = ∂C/∂θ = u × (C − a) (3 each)."""
     c = math.cos(theta[i])
     s = math.sin(theta[i])
-    for j in range(3):
-        bA[j] = R[j, 0] * b[i, 0] + R[j, 1] * b[i, 1] + R[j, 2] * b[i, 2]
-        rv = r[i] * (c * e[i, j] + s * w[i, j])
-        C[j] = a[i, j] + rv
-        d[j] = p[j] + bA[j] - C[j]
-        t[j] = r[i] * (c * w[i, j] - s * e[i, j])
+    ri = r[i]
+    bx = R[0, 0] * b[i, 0] + R[0, 1] * b[i, 1] + R[0, 2] * b[i, 2]
+    by = R[1, 0] * b[i, 0] + R[1, 1] * b[i, 1] + R[1, 2] * b[i, 2]
+    bz = R[2, 0] * b[i, 0] + R[2, 1] * b[i, 1] + R[2, 2] * b[i, 2]
+    Cx = a[i, 0] + ri * (c * e[i, 0] + s * w[i, 0])
+    Cy = a[i, 1] + ri * (c * e[i, 1] + s * w[i, 1])
+    Cz = a[i, 2] + ri * (c * e[i, 2] + s * w[i, 2])
+    dx = p[0] + bx - Cx
+    dy = p[1] + by - Cy
+    dz = p[2] + bz - Cz
+    tx = ri * (c * w[i, 0] - s * e[i, 0])
+    ty = ri * (c * w[i, 1] - s * e[i, 1])
+    tz = ri * (c * w[i, 2] - s * e[i, 2])
+    return bx, by, bz, Cx, Cy, Cz, dx, dy, dz, tx, ty, tz
+
+
+@njit(cache=True, inline="always")
+def _rus_geometry(a, u, e, w, r, b, p, R, theta, i, bA, C, d, t):
+    """Limb i: bA = R b_i, C = crank tip, d = B − C, t = ∂C/∂θ = u × (C − a) (`_rus_limb` into arrays)."""
+    bA[0], bA[1], bA[2], C[0], C[1], C[2], d[0], d[1], d[2], t[0], t[1], t[2] = _rus_limb(a, e, w, r, b, p, R,
+                                                                                          theta, i)
 
 
 @njit(cache=True)
@@ -274,7 +289,7 @@ def rus_dynamics(a, u, e, w, r, rho, b, branch, par, g, p, R, V, M, h):
     ``par`` rows: [m_p, c_B (3), I_c_B (9)] then per limb [I_crank, m_crank, c_crank, m_rod]
     (see `rus.RUSInertia`).  Virtual-work (Kane) assembly over the bodies: platform
     (errata C5 with CoM offset), crank rotors about their axes, uniform slender rods
-    (kinetic energy (m/6)(‖v_C‖² + v_C·v_B + ‖v_B‖²), spin neglected).
+    (kinetic energy (m/6)(‖v_C‖² + v_C·v_B + ‖v_B‖²), spin neglected); see `rus_terms_at`.
     """
     n = a.shape[0]
     th = np.empty(n)
@@ -293,147 +308,155 @@ def rus_dynamics(a, u, e, w, r, rho, b, branch, par, g, p, R, V, M, h):
 def rus_dynamics_at(a, u, e, w, r, b, th, par, g, p, R, V, M, h):
     """As `rus_dynamics` with the crank angles given (consistent with the pose)."""
     n = a.shape[0]
-    v = V[:3]
-    om = V[3:]
+    rus_terms_at(a, u, e, w, r, b, th, par, g, p, R, V, M, h, np.empty((n, 6)), np.empty((n, n)))
+    return True
+
+
+@njit(cache=True)
+def rus_terms_at(a, u, e, w, r, b, th, par, g, p, R, V, M, h, Jx, Jq):
+    """M (6, 6), h (6,) of `rus_dynamics` and, from the same limb geometry, J_x (n, 6) rows
+    [dᵀ, (b_A × d)ᵀ] and J_q (n, n) = diag(d·t) (§4.3 eq. 26), at crank angles ``th``.
+
+    No allocation, O(36) per limb: with J_i = J_x,i / J_q,ii (θ̇_i = J_i V), the crank tip moves
+    with v_C = t J_i V and the rod's platform end with v_B = A_B V, A_B = [I, −[b_A]×].  The rod's
+    generalised inertia k (2 A_Cᵀ A_C + A_Cᵀ A_B + A_Bᵀ A_C + 2 A_Bᵀ A_B), k = m/6, A_C = t J_iᵀ
+    (rank one), is assembled from A_Cᵀ A_C = (t·t) J_i J_iᵀ, A_Cᵀ A_B = J_i u_tᵀ with
+    u_t = A_Bᵀ t = [t; b_A × t], and A_Bᵀ A_B = [[I, −[b_A]×], [[b_A]×, ‖b_A‖² I − b_A b_Aᵀ]];
+    its forces by A_Bᵀ f = [f; b_A × f].  The platform blocks are those of errata C5.
+    """
+    n = a.shape[0]
+    vx, vy, vz = V[0], V[1], V[2]
+    wx, wy, wz = V[3], V[4], V[5]
+    gx, gy, gz = g[0], g[1], g[2]
     mp = par[0, 0]
-    rc = np.empty(3)
-    for j in range(3):
-        rc[j] = R[j, 0] * par[0, 1] + R[j, 1] * par[0, 2] + R[j, 2] * par[0, 3]
-    Ic = np.empty((3, 3))
-    IB = np.empty((3, 3))
-    for j in range(3):
-        for c in range(3):
-            IB[j, c] = par[0, 4 + 3 * j + c]
-    for j in range(3):  # I_c = R I_B Rᵀ (explicit: a BLAS call per 3×3 product costs more than the sum)
-        for c in range(3):
-            acc = 0.0
-            for k in range(3):
-                for l in range(3):
-                    acc += R[j, k] * IB[k, l] * R[c, l]
-            Ic[j, c] = acc
-    # I_O = I_c − m [r_c]² = I_c + m(|r_c|² I − r_c r_cᵀ)
-    rr = rc[0] * rc[0] + rc[1] * rc[1] + rc[2] * rc[2]
+    rcx = R[0, 0] * par[0, 1] + R[0, 1] * par[0, 2] + R[0, 2] * par[0, 3]
+    rcy = R[1, 0] * par[0, 1] + R[1, 1] * par[0, 2] + R[1, 2] * par[0, 3]
+    rcz = R[2, 0] * par[0, 1] + R[2, 1] * par[0, 2] + R[2, 2] * par[0, 3]
+    rr = rcx * rcx + rcy * rcy + rcz * rcz
     for j in range(6):
         h[j] = 0.0
         for c in range(6):
             M[j, c] = 0.0
+    # I_O = R I_B Rᵀ − m [r_c]×² = I_c + m(‖r_c‖² I − r_c r_cᵀ)  (explicit: a BLAS call costs more than the sum)
+    rcv = (rcx, rcy, rcz)
     for j in range(3):
         M[j, j] = mp
         for c in range(3):
-            M[3 + j, 3 + c] = Ic[j, c] + mp * ((rr if j == c else 0.0) - rc[j] * rc[c])
-    # off-diagonal blocks: M12 = −m[r_c]×, M21 = m[r_c]×
-    sk = np.zeros((3, 3))
-    sk[0, 1] = -rc[2]
-    sk[0, 2] = rc[1]
-    sk[1, 0] = rc[2]
-    sk[1, 2] = -rc[0]
-    sk[2, 0] = -rc[1]
-    sk[2, 1] = rc[0]
-    for j in range(3):
-        for c in range(3):
-            M[j, 3 + c] = -mp * sk[j, c]
-            M[3 + j, c] = mp * sk[j, c]
-    tmp = np.empty(3)
-    tmp2 = np.empty(3)
-    _cross(om, rc, tmp)
-    _cross(om, tmp, tmp2)  # ω × (ω × r_c)
-    IO_om = np.empty(3)
-    for j in range(3):
-        IO_om[j] = 0.0
-        for c in range(3):
-            IO_om[j] += M[3 + j, 3 + c] * om[c]
-    _cross(om, IO_om, tmp)  # ω × I_O ω
-    rcg = np.empty(3)
-    _cross(rc, g, rcg)
-    for j in range(3):
-        h[j] = mp * tmp2[j] - mp * g[j]
-        h[3 + j] = tmp[j] - mp * rcg[j]
+            acc = 0.0
+            for k in range(3):
+                for l in range(3):
+                    acc += R[j, k] * par[0, 4 + 3 * k + l] * R[c, l]
+            M[3 + j, 3 + c] = acc + mp * ((rr if j == c else 0.0) - rcv[j] * rcv[c])
+    # off-diagonal block M12 = −m[r_c]× (M21 = M12ᵀ by the mirror at the end)
+    M[0, 4] = mp * rcz
+    M[0, 5] = -mp * rcy
+    M[1, 3] = -mp * rcz
+    M[1, 5] = mp * rcx
+    M[2, 3] = mp * rcy
+    M[2, 4] = -mp * rcx
+    # h_p = [m ω × (ω × r_c) − m g; ω × I_O ω − m r_c × g]
+    ox = wy * rcz - wz * rcy
+    oy = wz * rcx - wx * rcz
+    oz = wx * rcy - wy * rcx
+    Iw0 = M[3, 3] * wx + M[3, 4] * wy + M[3, 5] * wz
+    Iw1 = M[4, 3] * wx + M[4, 4] * wy + M[4, 5] * wz
+    Iw2 = M[5, 3] * wx + M[5, 4] * wy + M[5, 5] * wz
+    h[0] = mp * (wy * oz - wz * oy) - mp * gx
+    h[1] = mp * (wz * ox - wx * oz) - mp * gy
+    h[2] = mp * (wx * oy - wy * ox) - mp * gz
+    h[3] = (wy * Iw2 - wz * Iw1) - mp * (rcy * gz - rcz * gy)
+    h[4] = (wz * Iw0 - wx * Iw2) - mp * (rcz * gx - rcx * gz)
+    h[5] = (wx * Iw1 - wy * Iw0) - mp * (rcx * gy - rcy * gx)
 
-    bA = np.empty(3)
-    C = np.empty(3)
-    d = np.empty(3)
-    t = np.empty(3)
-    Ji = np.empty(6)
-    AB = np.empty((3, 6))
-    AC = np.empty((3, 6))
-    vB = np.empty(3)
-    vC = np.empty(3)
-    aBb = np.empty(3)
-    aCb = np.empty(3)
-    rv = np.empty(3)
-    uxe = np.empty(3)
     for i in range(n):
-        _rus_geometry(a, u, e, w, r, b, p, R, th, i, bA, C, d, t)
-        jq = d[0] * t[0] + d[1] * t[1] + d[2] * t[2]
-        # row of J = J_q⁻¹ J_x (θ̇ = J_i V)
-        _cross(bA, d, tmp)
-        for j in range(3):
-            Ji[j] = d[j] / jq
-            Ji[3 + j] = tmp[j] / jq
-        thd = 0.0
-        for j in range(6):
-            thd += Ji[j] * V[j]
-        # A_B = [I, −[b_A]×]
-        for j in range(3):
-            for c in range(6):
-                AB[j, c] = 0.0
-            AB[j, j] = 1.0
-        AB[0, 4] = bA[2]
-        AB[0, 5] = -bA[1]
-        AB[1, 3] = -bA[2]
-        AB[1, 5] = bA[0]
-        AB[2, 3] = bA[1]
-        AB[2, 4] = -bA[0]
-        _cross(om, bA, tmp)
-        for j in range(3):
-            vB[j] = v[j] + tmp[j]
-            vC[j] = t[j] * thd
-            rv[j] = C[j] - a[i, j]
-        _cross(om, tmp, aBb)  # ω × (ω × b)
-        dd = 0.0
-        num = 0.0
-        drv = 0.0
-        for j in range(3):
-            x = vB[j] - vC[j]
-            dd += x * x
-            num += d[j] * aBb[j]
-            drv += d[j] * rv[j]
+        bx, by, bz, Cx, Cy, Cz, dx, dy, dz, tx, ty, tz = _rus_limb(a, e, w, r, b, p, R, th, i)
+        jq = dx * tx + dy * ty + dz * tz
+        # J_x row, J_q diagonal and the row J_i = J_x,i / J_q,ii of J (θ̇ = J_i V)
+        nx = by * dz - bz * dy
+        ny = bz * dx - bx * dz
+        nz = bx * dy - by * dx
+        Jx[i, 0] = dx
+        Jx[i, 1] = dy
+        Jx[i, 2] = dz
+        Jx[i, 3] = nx
+        Jx[i, 4] = ny
+        Jx[i, 5] = nz
+        for j in range(n):
+            Jq[i, j] = 0.0
+        Jq[i, i] = jq
+        Ji = (dx / jq, dy / jq, dz / jq, nx / jq, ny / jq, nz / jq)
+        thd = Ji[0] * vx + Ji[1] * vy + Ji[2] * vz + Ji[3] * wx + Ji[4] * wy + Ji[5] * wz
+        # v_B = v + ω × b_A, v_C = t θ̇; a_B (bias) = ω × (ω × b_A); rv = C − a = r ê
+        obx = wy * bz - wz * by
+        oby = wz * bx - wx * bz
+        obz = wx * by - wy * bx
+        abx = wy * obz - wz * oby
+        aby = wz * obx - wx * obz
+        abz = wx * oby - wy * obx
+        rvx = Cx - a[i, 0]
+        rvy = Cy - a[i, 1]
+        rvz = Cz - a[i, 2]
+        ex = vx + obx - tx * thd
+        ey = vy + oby - ty * thd
+        ez = vz + obz - tz * thd
+        dd = ex * ex + ey * ey + ez * ez
+        num = dx * abx + dy * aby + dz * abz
+        drv = dx * rvx + dy * rvy + dz * rvz
+        # θ̈ = J_i V̇ + θ̈_b from d²/dt² ‖d‖² = 0; a_C = t θ̈ − θ̇² rv = t J_i V̇ + a_Cb
         thdd_b = (num + thd * thd * drv + dd) / jq
-        for j in range(3):
-            aCb[j] = thdd_b * t[j] - thd * thd * rv[j]
-            for c in range(6):
-                AC[j, c] = t[j] * Ji[c]
+        acx = thdd_b * tx - thd * thd * rvx
+        acy = thdd_b * ty - thd * thd * rvy
+        acz = thdd_b * tz - thd * thd * rvz
         Icr = par[1 + i, 0]
         mc = par[1 + i, 1]
         cc = par[1 + i, 2]
         mr = par[1 + i, 3]
-        # crank rotor and crank gravity (generalised force of gravity m_c c_c g·(u × ê))
-        ehat0 = rv[0] / r[i]
-        ehat1 = rv[1] / r[i]
-        ehat2 = rv[2] / r[i]
-        uxe[0] = u[i, 1] * ehat2 - u[i, 2] * ehat1
-        uxe[1] = u[i, 2] * ehat0 - u[i, 0] * ehat2
-        uxe[2] = u[i, 0] * ehat1 - u[i, 1] * ehat0
-        qg = mc * cc * (g[0] * uxe[0] + g[1] * uxe[1] + g[2] * uxe[2])
-        for j in range(6):
-            h[j] += Ji[j] * (Icr * thdd_b - qg)
-            for c in range(6):
-                M[j, c] += Icr * Ji[j] * Ji[c]
+        # crank gravity: generalised force m_c c_c g·(u × ê), ê = rv / r
+        ri = r[i]
+        uex = (u[i, 1] * rvz - u[i, 2] * rvy) / ri
+        uey = (u[i, 2] * rvx - u[i, 0] * rvz) / ri
+        uez = (u[i, 0] * rvy - u[i, 1] * rvx) / ri
+        qg = mc * cc * (gx * uex + gy * uey + gz * uez)
         # slender rod between C and B: inertial forces (m/6)(2a_C + a_B) at C, (m/6)(a_C + 2a_B) at B
         k6 = mr / 6.0
+        fCx = k6 * (2.0 * acx + abx) - 0.5 * mr * gx
+        fCy = k6 * (2.0 * acy + aby) - 0.5 * mr * gy
+        fCz = k6 * (2.0 * acz + abz) - 0.5 * mr * gz
+        fBx = k6 * (acx + 2.0 * abx) - 0.5 * mr * gx
+        fBy = k6 * (acy + 2.0 * aby) - 0.5 * mr * gy
+        fBz = k6 * (acz + 2.0 * abz) - 0.5 * mr * gz
+        # h += J_i (I_cr θ̈_b − q_g + t·f_C) + A_Bᵀ f_B
+        cJ = Icr * thdd_b - qg + (tx * fCx + ty * fCy + tz * fCz)
+        fB = (fBx, fBy, fBz, by * fBz - bz * fBy, bz * fBx - bx * fBz, bx * fBy - by * fBx)
         for j in range(6):
-            s = 0.0
-            for c in range(3):
-                fC = k6 * (2.0 * aCb[c] + aBb[c]) - 0.5 * mr * g[c]
-                fB = k6 * (aCb[c] + 2.0 * aBb[c]) - 0.5 * mr * g[c]
-                s += AC[c, j] * fC + AB[c, j] * fB
-            h[j] += s
-            for c2 in range(6):
-                s2 = 0.0
-                for c in range(3):
-                    s2 += (2.0 * AC[c, j] * AC[c, c2] + AC[c, j] * AB[c, c2] + AB[c, j] * AC[c, c2]
-                           + 2.0 * AB[c, j] * AB[c, c2])
-                M[j, c2] += k6 * s2
+            h[j] += Ji[j] * cJ + fB[j]
+        # M += (I_cr + 2k t·t) J_i J_iᵀ + k (J_i u_tᵀ + u_t J_iᵀ) + 2k A_Bᵀ A_B
+        al = Icr + 2.0 * k6 * (tx * tx + ty * ty + tz * tz)
+        ut = (tx, ty, tz, by * tz - bz * ty, bz * tx - bx * tz, bx * ty - by * tx)
+        for j in range(6):
+            for c in range(j, 6):
+                M[j, c] += al * Ji[j] * Ji[c] + k6 * (Ji[j] * ut[c] + ut[j] * Ji[c])
+        k2 = 2.0 * k6
+        bb = bx * bx + by * by + bz * bz
+        M[0, 0] += k2
+        M[1, 1] += k2
+        M[2, 2] += k2
+        M[0, 4] += k2 * bz
+        M[0, 5] -= k2 * by
+        M[1, 5] += k2 * bx
+        M[1, 3] -= k2 * bz
+        M[2, 3] += k2 * by
+        M[2, 4] -= k2 * bx
+        M[3, 3] += k2 * (bb - bx * bx)
+        M[4, 4] += k2 * (bb - by * by)
+        M[5, 5] += k2 * (bb - bz * bz)
+        M[3, 4] -= k2 * bx * by
+        M[3, 5] -= k2 * bx * bz
+        M[4, 5] -= k2 * by * bz
+    # M is symmetric (so is every body's term): assembled on the upper triangle, mirrored here
+    for j in range(6):
+        for c in range(j + 1, 6):
+            M[c, j] = M[j, c]
     return True
 
 

@@ -1534,7 +1534,8 @@ def _make_adapter():
     from ..mechanism.protocol import Mechanism
 
     if not registered(DK.DeltaDesc):
-        register_kernels(DK.DeltaDesc, ik=DK.delta_ik, jacobians=DK.delta_jacobians, dynamics=DK.delta_dynamics)
+        register_kernels(DK.DeltaDesc, ik=DK.delta_ik, jacobians=DK.delta_jacobians, dynamics=DK.delta_dynamics,
+                         state=DK.delta_state, jq="diagonal")
 
     class DeltaMechanism(Mechanism):
         """The Delta robot under the mechanism protocol: pose space R³ (R ≡ I), crank angles (Taghirad §4.3).

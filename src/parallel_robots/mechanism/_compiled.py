@@ -7,12 +7,21 @@ description*, a `collections.namedtuple` class of its own) and three numba kerne
     jacobians(desc, p, R, q, Jx_out, Jq_out) -> None     # J_x (n, m), J_q (n, n): J_x V = J_q q̇ (§4.3 eq. 25)
     dynamics(desc, p, R, V, M_out, h_out) -> bool        # M (m, m), h (m,): M V̇ + h = J_xᵀ J_q⁻ᵀ τ + F (§5)
 
-(``(p, R)`` the embedded pose and ``V`` the pose-space twist of `pose_space`).
+(``(p, R)`` the embedded pose and ``V`` the pose-space twist of `pose_space`).  Two optional
+declarations make the integrator cheaper without changing its results:
+
+* a fused kernel ``state(desc, p, R, V, q, Jx_out, Jq_out, M_out, h_out) -> bool`` that computes
+  q, J_x, J_q, M and h in one pass, sharing the limb geometry (default: ``ik``, ``jacobians`` and
+  ``dynamics`` in turn; False if a limb cannot close or the dynamics fail);
+* the structure of J_q: ``"identity"`` (Stewart-Gough legs), ``"diagonal"`` (one actuated joint
+  per limb constraint: RUS, RPR, Delta) or ``"full"`` (default), so that J_q⁻ᵀ τ is skipped or
+  O(n) instead of an LU (`mech_jq_solve`, bit-for-bit the LU's result on such a J_q).
+
 `register_kernels` binds them to the description's class; the generic kernels (integrator,
-closed loop, laws) call `mech_ik`, `mech_jacobians` and `mech_dynamics`, which numba resolves
-at compile time from the description's type.  The generic kernels are therefore compiled once
-per family and cached on disk like any other kernel (dispatcher objects passed as arguments
-would not be cacheable).
+closed loop, laws) call `mech_ik`, `mech_jacobians`, `mech_dynamics`, `mech_state` and
+`mech_jq_solve`, which numba resolves at compile time from the description's type.  The
+generic kernels are therefore compiled once per family and cached on disk like any other
+kernel (dispatcher objects passed as arguments would not be cacheable).
 
 Caveat (numba's cache tracks a function's own file only): after editing a family's kernels
 in a source checkout, clear the ``__pycache__`` of `parallel_robots.mechanism` too.
@@ -20,15 +29,22 @@ in a source checkout, clear the ``__pycache__`` of `parallel_robots.mechanism` t
 
 from __future__ import annotations
 
+import numpy as np
 from numba import types
 from numba.extending import overload
 
-__all__ = ["register_kernels", "registered", "mech_ik", "mech_jacobians", "mech_dynamics", "register_law", "mech_law"]
+from ..kinematics._kernels import solve_inplace as _solve_inplace
+
+__all__ = ["register_kernels", "registered", "mech_ik", "mech_jacobians", "mech_dynamics", "mech_state",
+           "mech_jq_solve", "JQ_STRUCTURES", "register_law", "mech_law"]
+
+#: the structures of J_q a family may declare (`register_kernels`)
+JQ_STRUCTURES = ("identity", "diagonal", "full")
 
 _KERNELS: dict = {}
 
 
-def register_kernels(desc_class, *, ik, jacobians, dynamics) -> None:
+def register_kernels(desc_class, *, ik, jacobians, dynamics, state=None, jq="full") -> None:
     """Bind a family's compiled kernels to its description class (see the module docstring).
 
     Parameters
@@ -36,13 +52,23 @@ def register_kernels(desc_class, *, ik, jacobians, dynamics) -> None:
     desc_class : type
         A `collections.namedtuple` class used by this family only.
     ik, jacobians, dynamics : numba dispatchers (``@njit``) with the signatures above.
+    state : numba dispatcher, optional
+        The fused ``state(desc, p, R, V, q, Jx_out, Jq_out, M_out, h_out) -> bool``; it must give
+        what ``ik``, ``jacobians`` and ``dynamics`` give (default: those three in turn).
+    jq : {"identity", "diagonal", "full"}
+        The structure of every J_q the ``jacobians`` kernel writes (default "full": no assumption).
     """
     if not (isinstance(desc_class, type) and issubclass(desc_class, tuple) and hasattr(desc_class, "_fields")):
         raise TypeError("desc_class must be a namedtuple class")
-    for name, f in (("ik", ik), ("jacobians", jacobians), ("dynamics", dynamics)):
-        if not hasattr(f, "py_func"):
+    for name, f in (("ik", ik), ("jacobians", jacobians), ("dynamics", dynamics), ("state", state)):
+        if not (hasattr(f, "py_func") or (name == "state" and f is None)):
             raise TypeError(f"{name} must be a numba @njit function")
-    _KERNELS[desc_class] = {"ik": _fwd_ik(ik), "jacobians": _fwd_jac(jacobians), "dynamics": _fwd_dyn(dynamics)}
+    if jq not in JQ_STRUCTURES:
+        raise ValueError(f"jq must be one of {', '.join(JQ_STRUCTURES)}; got {jq!r}")
+    _KERNELS[desc_class] = {"ik": _fwd_ik(ik), "jacobians": _fwd_jac(jacobians), "dynamics": _fwd_dyn(dynamics),
+                            "state": _fwd_state(state) if state is not None else _composed_state(ik, jacobians,
+                                                                                                 dynamics),
+                            "jq_solve": _JQ_SOLVE[jq]}
 
 
 # The overloads return small forwarding functions that *call* the family's dispatcher, not its
@@ -67,6 +93,55 @@ def _fwd_dyn(f):
         return f(desc, p, R, V, M_out, h_out)
 
     return call
+
+
+def _fwd_state(f):
+    def call(desc, p, R, V, q, Jx_out, Jq_out, M_out, h_out):
+        return f(desc, p, R, V, q, Jx_out, Jq_out, M_out, h_out)
+
+    return call
+
+
+def _composed_state(ik, jacobians, dynamics):
+    def call(desc, p, R, V, q, Jx_out, Jq_out, M_out, h_out):
+        if not ik(desc, p, R, q):
+            return False
+        jacobians(desc, p, R, q, Jx_out, Jq_out)
+        return dynamics(desc, p, R, V, M_out, h_out)
+
+    return call
+
+
+# y ← J_q⁻ᵀ y in place; the pivot ratio of `kinematics._kernels.solve_inplace` (0: singular), whose
+# result they equal bit for bit on a J_q of the declared structure (no swaps, zero eliminations).
+def _jq_identity(desc, Jq, y, W):
+    return 1.0
+
+
+def _jq_diagonal(desc, Jq, y, W):
+    n = y.shape[0]
+    amax = 0.0
+    amin = np.inf
+    for i in range(n):
+        v = abs(Jq[i, i])
+        amax = max(amax, v)
+        amin = min(amin, v)
+    if amin == 0.0:
+        return 0.0
+    for i in range(n):
+        y[i] = y[i] / Jq[i, i]
+    return amin / amax
+
+
+def _jq_full(desc, Jq, y, W):
+    n = y.shape[0]
+    for i in range(n):
+        for j in range(n):
+            W[i, j] = Jq[j, i]
+    return _solve_inplace(W, y, n)
+
+
+_JQ_SOLVE = {"identity": _jq_identity, "diagonal": _jq_diagonal, "full": _jq_full}
 
 
 def _fwd_law(f):
@@ -102,6 +177,16 @@ def mech_dynamics(desc, p, R, V, M_out, h_out):  # pragma: no cover - resolved b
     raise TypeError("mech_dynamics is only callable from compiled code")
 
 
+def mech_state(desc, p, R, V, q, Jx_out, Jq_out, M_out, h_out):  # pragma: no cover - resolved by numba
+    """Compiled: q, J_x, J_q, M and h of the family of ``desc`` at one state; False if a limb cannot close."""
+    raise TypeError("mech_state is only callable from compiled code")
+
+
+def mech_jq_solve(desc, Jq, y, W):  # pragma: no cover - resolved by numba
+    """Compiled: y ← J_q⁻ᵀ y in place by the family's J_q structure (W (n, n) scratch); returns the pivot ratio."""
+    raise TypeError("mech_jq_solve is only callable from compiled code")
+
+
 @overload(mech_ik)
 def _ov_ik(desc, p, R, q_out):
     return _impl(desc, "ik")
@@ -115,6 +200,16 @@ def _ov_jac(desc, p, R, q, Jx_out, Jq_out):
 @overload(mech_dynamics)
 def _ov_dyn(desc, p, R, V, M_out, h_out):
     return _impl(desc, "dynamics")
+
+
+@overload(mech_state)
+def _ov_state(desc, p, R, V, q, Jx_out, Jq_out, M_out, h_out):
+    return _impl(desc, "state")
+
+
+@overload(mech_jq_solve)
+def _ov_jq_solve(desc, Jq, y, W):
+    return _impl(desc, "jq_solve")
 
 
 # ----------------------------------------------------------------------------- control laws

@@ -3,6 +3,8 @@
 Each family's ``ik``, ``jacobians`` and ``dynamics`` wrap the family's own kernels (one
 implementation each: the Stewart-Gough closed form of `dynamics._kernels`, the RUS and RPR
 kernels of `architectures._kernels`) behind the protocol's signatures on the embedded pose.
+The fused ``state`` kernels call the same kernels once, sharing what they compute on the way
+(the Stewart-Gough closed form gives the leg lengths and J; the RUS terms give J_x and J_q).
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from ..architectures._kernels import rpr_dynamics, rus_dynamics
+from ..architectures._kernels import rpr_dynamics, rus_dynamics, rus_terms_at
 from ..architectures._kernels import rus_geometry as _rus_geometry
 from ..architectures._kernels import rus_leg_theta as _rus_leg_theta
 from ..dynamics._kernels import terms as _terms
@@ -77,7 +79,28 @@ def sg_dynamics(desc, p, R, V, M_out, h_out):
     return True
 
 
-register_kernels(SGDesc, ik=sg_ik, jacobians=sg_jacobians, dynamics=sg_dynamics)
+@njit(cache=True)
+def sg_state(desc, p, R, V, q, Jx_out, Jq_out, M_out, h_out):
+    """q = l, J_x = J, J_q = I, M and h from one closed-form evaluation (§5.3b; `sg_dynamics`)."""
+    n = desc.a.shape[0]
+    Cv = np.empty(6)
+    G = np.empty(6)
+    C = np.empty((1, 1))
+    tf = np.empty(n)
+    ld = np.empty(n)
+    _terms(desc.a, desc.b, desc.par, p, R, V, M_out, Cv, C, G, False, True, tf, Jx_out, q, ld)
+    for c in range(6):
+        s = Cv[c] + G[c]
+        for i in range(n):
+            s += Jx_out[i, c] * tf[i]
+        h_out[c] = s
+    for i in range(n):
+        for j in range(n):
+            Jq_out[i, j] = 1.0 if i == j else 0.0
+    return True
+
+
+register_kernels(SGDesc, ik=sg_ik, jacobians=sg_jacobians, dynamics=sg_dynamics, state=sg_state, jq="identity")
 
 
 # ----------------------------------------------------------------------------- RUS limbs
@@ -134,7 +157,16 @@ def rus_dyn(desc, p, R, V, M_out, h_out):
                         p, R, V, M_out, h_out)
 
 
-register_kernels(RUSDesc, ik=rus_ik, jacobians=rus_jacobians, dynamics=rus_dyn)
+@njit(cache=True)
+def rus_state(desc, p, R, V, q, Jx_out, Jq_out, M_out, h_out):
+    """θ by IK, then J_x, J_q, M and h of the 6-RUS from one pass over the limbs (`rus_terms_at`)."""
+    if not _rus_ik(desc, p, R, q):
+        return False
+    return rus_terms_at(desc.a, desc.u, desc.e, desc.w, desc.r, desc.b, q, desc.par, desc.g, p, R, V, M_out, h_out,
+                        Jx_out, Jq_out)
+
+
+register_kernels(RUSDesc, ik=rus_ik, jacobians=rus_jacobians, dynamics=rus_dyn, state=rus_state, jq="diagonal")
 
 
 @njit(cache=True)
@@ -174,7 +206,32 @@ def sph_dyn(desc, p, R, V, M_out, h_out):
     return True
 
 
-register_kernels(SphericalDesc, ik=sph_ik, jacobians=sph_jacobians, dynamics=sph_dyn)
+@njit(cache=True)
+def sph_state(desc, p, R, V, q, Jx_out, Jq_out, M_out, h_out):
+    """θ by IK, then the angular parts of the RUS J_x, M and h at V₆ = [0; ω] from one pass (`rus_terms_at`)."""
+    if not _rus_ik(desc, p, R, q):
+        return False
+    n = desc.a.shape[0]
+    V6 = np.zeros(6)
+    V6[3] = V[0]
+    V6[4] = V[1]
+    V6[5] = V[2]
+    M6 = np.empty((6, 6))
+    h6 = np.empty(6)
+    Jx6 = np.empty((n, 6))
+    rus_terms_at(desc.a, desc.u, desc.e, desc.w, desc.r, desc.b, q, desc.par, desc.g, p, R, V6, M6, h6, Jx6, Jq_out)
+    for i in range(3):
+        h_out[i] = h6[3 + i]
+        for j in range(3):
+            M_out[i, j] = M6[3 + i, 3 + j]
+    for i in range(n):
+        for j in range(3):
+            Jx_out[i, j] = Jx6[i, 3 + j]
+    return True
+
+
+register_kernels(SphericalDesc, ik=sph_ik, jacobians=sph_jacobians, dynamics=sph_dyn, state=sph_state,
+                 jq="diagonal")
 
 
 # ----------------------------------------------------------------------------- planar 3-RPR
@@ -225,4 +282,4 @@ def rpr_dyn(desc, p, R, V, M_out, h_out):
     return rpr_dynamics(desc.a, desc.b, desc.par, desc.g, _planar_X(p, R), V, M_out, h_out)
 
 
-register_kernels(PlanarDesc, ik=rpr_ik, jacobians=rpr_jacobians, dynamics=rpr_dyn)
+register_kernels(PlanarDesc, ik=rpr_ik, jacobians=rpr_jacobians, dynamics=rpr_dyn, jq="diagonal")

@@ -35,8 +35,8 @@ import numpy as np
 from numba import njit, types
 from numba.extending import overload
 
-from ._compiled import mech_ik, mech_jacobians, register_environment
-from ._loop import ST_OK, ST_OPEN, _after_step, det_jx, pose_error, rkmk4_step
+from ._compiled import register_environment
+from ._loop import ST_OK, ST_OPEN, _after_step, pose_error, rkmk4_step, scratch, state_at
 
 __all__ = ["ContactDesc", "ForceReference", "ForceOutput", "register_force_law", "mech_force_law",
            "plane_contact", "plane_wrench", "force_loop_kernel"]
@@ -170,11 +170,7 @@ def force_loop_kernel(plant, model, gains, env, cfg, ref, p0, R0, V0, out):
     m = V0.shape[0]
     idx = cfg.idx
     period = cfg.dt * cfg.substeps
-    q = np.empty(n)
-    Jx = np.empty((n, m))
-    Jq = np.empty((n, n))
-    M = np.empty((m, m))
-    h = np.empty(m)
+    s = scratch(n, m)
     tau = np.zeros(n)
     tau_prev = np.zeros(n)
     e = np.empty(m)
@@ -192,12 +188,11 @@ def force_loop_kernel(plant, model, gains, env, cfg, ref, p0, R0, V0, out):
             out.R[0, i, j] = R0[i, j]
     for i in range(m):
         out.V[0, i] = V0[i]
-    if not mech_ik(plant, p0, R0, q):
+    ok, det0 = state_at(plant, p0, R0, V0, s)
+    if not ok:
         return ST_OPEN, 0
-    mech_jacobians(plant, p0, R0, q, Jx, Jq)
-    det0 = det_jx(Jx)
     for i in range(n):
-        out.q[0, i] = q[i]
+        out.q[0, i] = s.q[i]
     for k in range(K):
         p = out.P[k]
         R = out.R[k]
@@ -230,11 +225,10 @@ def force_loop_kernel(plant, model, gains, env, cfg, ref, p0, R0, V0, out):
         for i in range(m):
             Vs[i] = V[i]
         for _s in range(cfg.substeps):
-            st = rkmk4_step(plant, env, idx, ps, Rs, Vs, out.tau[k], ref.F_ext[k], cfg.dt, ps, Rs, Vs, q,
-                            Jx, Jq, M, h, True)
+            st = rkmk4_step(plant, env, idx, ps, Rs, Vs, out.tau[k], ref.F_ext[k], cfg.dt, ps, Rs, Vs, s, True)
             if st != ST_OK:
                 return st, k
-            st = _after_step(plant, ps, Rs, Vs, q, Jx, Jq, det0, cfg.check_limits, cfg.q_min, cfg.q_max)
+            st = _after_step(plant, ps, Rs, Vs, s, det0, cfg.check_limits, cfg.q_min, cfg.q_max)
             if st != ST_OK:
                 return st, k
         for i in range(3):
@@ -244,5 +238,5 @@ def force_loop_kernel(plant, model, gains, env, cfg, ref, p0, R0, V0, out):
         for i in range(m):
             out.V[k + 1, i] = Vs[i]
         for i in range(n):
-            out.q[k + 1, i] = q[i]
+            out.q[k + 1, i] = s.q[i]
     return ST_OK, K

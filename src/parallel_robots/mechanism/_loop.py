@@ -10,7 +10,13 @@
   plant integrated by `rkmk4_step` at ``dt``; the law is chosen by the type of its gains
   (`mechanism._compiled.mech_law`) and carries its own state vector ``z`` from sample to sample.
 
-Arguments are grouped in named tuples (`LoopConfig`, `Reference`, `LoopOutput`).
+Each stage evaluates the family's fused `mech_state` (q, J_x, J_q, M, h in one pass) and solves
+J_q⁻ᵀ τ by the family's declared J_q structure (`mech_jq_solve`).  The state that `_after_step`
+computes at the end of a step (its events need q and J_x) is the first stage of the next one
+("first same as last", as in the Stewart-Gough integrator), and every work array lives in one
+`Scratch` allocated once per loop (`scratch`).
+
+Arguments are grouped in named tuples (`LoopConfig`, `Reference`, `LoopOutput`, `Scratch`).
 """
 
 from __future__ import annotations
@@ -24,7 +30,7 @@ from ..dynamics._kernels import chol_solve as _chol_solve
 from ..kinematics._kernels import lu_inplace as _lu_inplace
 from ..kinematics._kernels import solve_inplace as _solve_inplace
 from ..spatial._kernels import so3_exp_left_update_into, so3_left_jacobian_inv_into, so3_log_into
-from ._compiled import mech_dynamics, mech_env_wrench, mech_ik, mech_jacobians, mech_law
+from ._compiled import mech_dynamics, mech_env_wrench, mech_ik, mech_jacobians, mech_jq_solve, mech_law, mech_state
 
 # statuses (mirrored by `dynamics.simulate.SimulationStatus`)
 ST_OK = 0
@@ -45,6 +51,22 @@ Reference = namedtuple("Reference", ["P", "R", "V", "A", "F", "noise_p", "noise_
 #: e (K, m) true error Sᵀ[p_d − p; log(R_d Rᵀ)]; piv (K,) pivot ratio of the J used by the law;
 #: Z (K, nz) the law's state after each sample (nz = 0 for a stateless law).
 LoopOutput = namedtuple("LoopOutput", ["P", "R", "V", "q", "tau", "e", "piv", "Z"])
+#: Work arrays of `rkmk4_step` and `_after_step`, allocated once per loop by `scratch(n, m)`:
+#: q (n,), Jx (n, m), Jq (n, n), M (m, m), h (m,) the family's state (`mech_state`) at the last
+#: point evaluated; W (n, n), L (m, m), y (n,), piv (n,) int64 solver work; kp, kth (4, 3), kv (4, m)
+#: the RKMK4 stage slopes; ps (3,), Rs (3, 3), Vs (m,), Fs (m,), acc (m,) a stage's state, wrench and V̇;
+#: Jinv (3, 3) J_l⁻¹, v6 (6,) the stage's twist in [v; ω].
+Scratch = namedtuple("Scratch", ["q", "Jx", "Jq", "M", "h", "W", "L", "y", "piv", "kp", "kth", "kv", "ps", "Rs",
+                                 "Vs", "Fs", "acc", "Jinv", "v6"])
+
+
+@njit(cache=True)
+def scratch(n, m):
+    """A `Scratch` for n actuated joints and m pose-space components."""
+    return Scratch(np.empty(n), np.empty((n, m)), np.empty((n, n)), np.empty((m, m)), np.empty(m),
+                   np.empty((n, n)), np.empty((m, m)), np.empty(n), np.empty(n, dtype=np.int64), np.empty((4, 3)),
+                   np.empty((4, 3)), np.empty((4, m)), np.empty(3), np.empty((3, 3)), np.empty(m), np.empty(m),
+                   np.empty(m), np.empty((3, 3)), np.empty(6))
 
 
 @njit(cache=True)
@@ -92,6 +114,14 @@ def task_to_joint(desc, p, R, F, tau):
     Jx = np.empty((n, m))
     Jq = np.empty((n, n))
     mech_jacobians(desc, p, R, q, Jx, Jq)
+    return wrench_to_joint(Jx, Jq, F, tau)
+
+
+@njit(cache=True)
+def wrench_to_joint(Jx, Jq, F, tau):
+    """τ = J_qᵀ J_x⁻ᵀ F with the Jacobians given; returns the pivot ratio of J_x (0: singular)."""
+    n = tau.shape[0]
+    m = F.shape[0]
     JT = np.empty((m, n))
     for i in range(m):
         for j in range(n):
@@ -107,29 +137,48 @@ def task_to_joint(desc, p, R, F, tau):
 
 
 @njit(cache=True)
-def accel_work(desc, p, R, V, tau, F, out, q, Jx, Jq, M, h, W, y, have_joints):
-    """`accel` with scratch W (n, n), y (n,); with ``have_joints`` q, J_x, J_q are already those of (p, R)."""
-    n = q.shape[0]
+def inverse_dynamics_to_joint(desc, p, R, V, A, tau):
+    """τ = J_qᵀ J_x⁻ᵀ (M(X) A + h(X, V)) (§5.5, §4.7) from one `mech_state` at (p, R, V): the
+    efforts that give V̇ = A; returns the pivot ratio of J_x (0: a limb cannot close or J_x singular)."""
+    n = tau.shape[0]
     m = V.shape[0]
-    if not have_joints:
-        if not mech_ik(desc, p, R, q):
-            return ST_OPEN
-        mech_jacobians(desc, p, R, q, Jx, Jq)
-    if not mech_dynamics(desc, p, R, V, M, h):
-        return ST_OPEN
-    # y = J_q⁻ᵀ τ
+    q = np.empty(n)
+    Jx = np.empty((n, m))
+    Jq = np.empty((n, n))
+    M = np.empty((m, m))
+    h = np.empty(m)
+    if not mech_state(desc, p, R, V, q, Jx, Jq, M, h):
+        return 0.0
+    F = np.empty(m)
+    for i in range(m):
+        s = h[i]
+        for j in range(m):
+            s += M[i, j] * A[j]
+        F[i] = s
+    return wrench_to_joint(Jx, Jq, F, tau)
+
+
+@njit(cache=True)
+def accel_of_state(desc, tau, F, s, out):
+    """V̇ (m,) = M⁻¹ (J_xᵀ J_q⁻ᵀ τ + F − h) into ``out`` from the state in the `Scratch` ``s``
+    (s.Jx, s.Jq, s.M, s.h, left unchanged); returns ST_OK, ST_SINGULAR (J_q) or ST_MASS (M not SPD)."""
+    # the arrays are bound once: reading a tuple field inside a loop costs a reference count each time
+    Jx, M, h, L, y = s.Jx, s.M, s.h, s.L, s.y
+    n = y.shape[0]
+    m = out.shape[0]
     for i in range(n):
         y[i] = tau[i]
-        for j in range(n):
-            W[i, j] = Jq[j, i]
-    if _solve_inplace(W, y, n) == 0.0:
+    if mech_jq_solve(desc, s.Jq, y, s.W) == 0.0:  # y = J_q⁻ᵀ τ
         return ST_SINGULAR
     for c in range(m):
-        s = F[c] - h[c]
+        acc = F[c] - h[c]
         for i in range(n):
-            s += Jx[i, c] * y[i]
-        out[c] = s
-    if not _chol_solve(M, out, m):
+            acc += Jx[i, c] * y[i]
+        out[c] = acc
+    for i in range(m):
+        for j in range(m):
+            L[i, j] = M[i, j]
+    if not _chol_solve(L, out, m):
         return ST_MASS
     return ST_OK
 
@@ -137,8 +186,16 @@ def accel_work(desc, p, R, V, tau, F, out, q, Jx, Jq, M, h, W, y, have_joints):
 @njit(cache=True)
 def accel(desc, p, R, V, tau, F, out, q, Jx, Jq, M, h):
     """V̇ (m,) into ``out``; fills q, J_x, J_q, M, h.  Returns a status (ST_OK, ST_OPEN, ST_SINGULAR, ST_MASS)."""
-    n = q.shape[0]
-    return accel_work(desc, p, R, V, tau, F, out, q, Jx, Jq, M, h, np.empty((n, n)), np.empty(n), False)
+    s = scratch(q.shape[0], V.shape[0])
+    if not mech_state(desc, p, R, V, s.q, s.Jx, s.Jq, s.M, s.h):
+        return ST_OPEN
+    st = accel_of_state(desc, tau, F, s, out)
+    q[:] = s.q
+    Jx[:, :] = s.Jx
+    Jq[:, :] = s.Jq
+    M[:, :] = s.M
+    h[:] = s.h
+    return st
 
 
 @njit(cache=True)
@@ -151,37 +208,50 @@ def det_jx(Jx):
 
 
 @njit(cache=True)
-def rkmk4_step(desc, env, idx, p, R, V, tau, F, dt, p_out, R_out, V_out, q, Jx, Jq, M, h, have_joints=False):
+def state_at(desc, p, R, V, s):
+    """`mech_state` at (p, R, V) into the `Scratch` ``s``; returns (False, 0) if a limb cannot close,
+    else (True, det J_x)."""
+    if not mech_state(desc, p, R, V, s.q, s.Jx, s.Jq, s.M, s.h):
+        return False, 0.0
+    Jx, W = s.Jx, s.W
+    n = W.shape[0]
+    for i in range(n):
+        for j in range(n):
+            W[i, j] = Jx[i, j]
+    return True, _lu_inplace(W, s.piv, n)
+
+
+@njit(cache=True)
+def rkmk4_step(desc, env, idx, p, R, V, tau, F, dt, p_out, R_out, V_out, s, have_state=False):
     """One RKMK4 step on R³ × SO(3) of the embedded state (see the module docstring); returns a status.
 
     The external wrench of each stage is F plus that of the environment ``env`` at the stage's state
     (`_compiled.mech_env_wrench`; None: no environment), so a contact is integrated to the order of the
-    scheme: the one integrator of `simulate`, the closed loops and the force loops.  With
-    ``have_joints`` the given q, J_x, J_q are those of (p, R) and the first stage reuses them.
-    Outputs may alias inputs.
+    scheme: the one integrator of `simulate`, the closed loops and the force loops.  ``s`` is the loop's
+    `Scratch`; with ``have_state`` its q, J_x, J_q, M, h are those of (p, R, V) (`_after_step`,
+    `state_at`) and the first stage reuses them.  On return they are those of the last stage, not of
+    the new state.  Outputs may alias inputs.
     """
     m = V.shape[0]
-    n = q.shape[0]
-    W = np.empty((n, n))
-    y = np.empty(n)
-    kp = np.zeros((4, 3))
-    kth = np.zeros((4, 3))
-    kv = np.empty((4, m))
-    ps = np.empty(3)
-    Rs = np.empty((3, 3))
-    Vs = np.empty(m)
-    th = np.zeros(3)
-    acc = np.empty(m)
-    Jinv = np.empty((3, 3))
-    v6 = np.empty(6)
-    Fs = np.empty(m)
+    kp = s.kp
+    kth = s.kth
+    kv = s.kv
+    ps = s.ps
+    Rs = s.Rs
+    Vs = s.Vs
+    acc = s.acc
+    Jinv = s.Jinv
+    v6 = s.v6
+    Fs = s.Fs
     ca = (0.0, 0.5, 0.5, 1.0)
+    t0 = 0.0
+    t1 = 0.0
+    t2 = 0.0
     for st in range(4):
         c = ca[st]
         if st == 0:
             for i in range(3):
                 ps[i] = p[i]
-                th[i] = 0.0
                 for j in range(3):
                     Rs[i, j] = R[i, j]
             for i in range(m):
@@ -189,12 +259,17 @@ def rkmk4_step(desc, env, idx, p, R, V, tau, F, dt, p_out, R_out, V_out, q, Jx, 
         else:
             for i in range(3):
                 ps[i] = p[i] + c * dt * kp[st - 1, i]
-                th[i] = c * dt * kth[st - 1, i]
+            t0 = c * dt * kth[st - 1, 0]
+            t1 = c * dt * kth[st - 1, 1]
+            t2 = c * dt * kth[st - 1, 2]
             for i in range(m):
                 Vs[i] = V[i] + c * dt * kv[st - 1, i]
-            so3_exp_left_update_into(th[0], th[1], th[2], R, Rs)
+            so3_exp_left_update_into(t0, t1, t2, R, Rs)
         mech_env_wrench(env, idx, ps, Rs, Vs, F, Fs)
-        status = accel_work(desc, ps, Rs, Vs, tau, Fs, acc, q, Jx, Jq, M, h, W, y, have_joints and st == 0)
+        if not (have_state and st == 0):
+            if not mech_state(desc, ps, Rs, Vs, s.q, s.Jx, s.Jq, s.M, s.h):
+                return ST_OPEN
+        status = accel_of_state(desc, tau, Fs, s, acc)
         if status != ST_OK:
             return status
         for i in range(6):
@@ -203,32 +278,40 @@ def rkmk4_step(desc, env, idx, p, R, V, tau, F, dt, p_out, R_out, V_out, q, Jx, 
             v6[idx[j]] = Vs[j]
         for i in range(3):
             kp[st, i] = v6[i]
-        so3_left_jacobian_inv_into(th[0], th[1], th[2], Jinv)
+        so3_left_jacobian_inv_into(t0, t1, t2, Jinv)
         for i in range(3):
             kth[st, i] = Jinv[i, 0] * v6[3] + Jinv[i, 1] * v6[4] + Jinv[i, 2] * v6[5]
         for i in range(m):
             kv[st, i] = acc[i]
     w = (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
     for i in range(3):
-        s = 0.0
-        t = 0.0
+        a = 0.0
         for st in range(4):
-            s += w[st] * kp[st, i]
-            t += w[st] * kth[st, i]
-        p_out[i] = p[i] + dt * s
-        th[i] = dt * t
+            a += w[st] * kp[st, i]
+        p_out[i] = p[i] + dt * a
+    t0 = 0.0
+    t1 = 0.0
+    t2 = 0.0
+    for st in range(4):
+        t0 += w[st] * kth[st, 0]
+        t1 += w[st] * kth[st, 1]
+        t2 += w[st] * kth[st, 2]
     for i in range(m):
-        s = 0.0
+        a = 0.0
         for st in range(4):
-            s += w[st] * kv[st, i]
-        V_out[i] = V[i] + dt * s
-    so3_exp_left_update_into(th[0], th[1], th[2], R, R_out)
+            a += w[st] * kv[st, i]
+        V_out[i] = V[i] + dt * a
+    so3_exp_left_update_into(dt * t0, dt * t1, dt * t2, R, R_out)
     return ST_OK
 
 
 @njit(cache=True)
-def _after_step(desc, p, R, V, q, Jx, Jq, det0, check_limits, q_min, q_max):
-    """Events after a step: non-finite state, open limb, det J_x sign change, joint range."""
+def _after_step(desc, p, R, V, s, det0, check_limits, q_min, q_max):
+    """Events after a step: non-finite state, open limb, det J_x sign change, joint range.
+
+    Computes the family's state at (p, R, V) into the `Scratch` ``s`` (q for the record and the
+    range check, J_x for det J_x, and all of it for the next step's first stage).
+    """
     for i in range(3):
         if not np.isfinite(p[i]):
             return ST_NONFINITE
@@ -238,13 +321,13 @@ def _after_step(desc, p, R, V, q, Jx, Jq, det0, check_limits, q_min, q_max):
     for i in range(V.shape[0]):
         if not np.isfinite(V[i]):
             return ST_NONFINITE
-    if not mech_ik(desc, p, R, q):
+    ok, det = state_at(desc, p, R, V, s)
+    if not ok:
         return ST_OPEN
-    mech_jacobians(desc, p, R, q, Jx, Jq)
-    det = det_jx(Jx)
     if det == 0.0 or (det > 0.0) != (det0 > 0.0):
         return ST_SINGULAR
     if check_limits:
+        q = s.q
         for i in range(q.shape[0]):
             if q[i] < q_min[i] or q[i] > q_max[i]:
                 return ST_RANGE
@@ -257,30 +340,26 @@ def simulate_kernel(desc, cfg, p0, R0, V0, tau_seq, F_seq, P_out, R_out, V_out, 
     returns (status, steps done)."""
     n = q_out.shape[1]
     m = V0.shape[0]
-    q = np.empty(n)
-    Jx = np.empty((n, m))
-    Jq = np.empty((n, n))
-    M = np.empty((m, m))
-    h = np.empty(m)
+    s = scratch(n, m)
     for i in range(3):
         P_out[0, i] = p0[i]
         for j in range(3):
             R_out[0, i, j] = R0[i, j]
     for i in range(m):
         V_out[0, i] = V0[i]
-    if not mech_ik(desc, p0, R0, q):
+    ok, det0 = state_at(desc, p0, R0, V0, s)
+    if not ok:
         return ST_OPEN, 0
-    mech_jacobians(desc, p0, R0, q, Jx, Jq)
-    det0 = det_jx(Jx)
     for i in range(n):
-        q_out[0, i] = q[i]
+        q_out[0, i] = s.q[i]
     for k in range(tau_seq.shape[0]):
         st = rkmk4_step(desc, None, cfg.idx, P_out[k], R_out[k], V_out[k], tau_seq[k], F_seq[k], cfg.dt, P_out[k + 1],
-                        R_out[k + 1], V_out[k + 1], q, Jx, Jq, M, h, True)
+                        R_out[k + 1], V_out[k + 1], s, True)
         if st != ST_OK:
             return st, k
-        st = _after_step(desc, P_out[k + 1], R_out[k + 1], V_out[k + 1], q, Jx, Jq, det0, cfg.check_limits,
-                         cfg.q_min, cfg.q_max)
+        st = _after_step(desc, P_out[k + 1], R_out[k + 1], V_out[k + 1], s, det0, cfg.check_limits, cfg.q_min,
+                         cfg.q_max)
+        q = s.q
         for i in range(n):
             q_out[k + 1, i] = q[i]
         if st != ST_OK:
@@ -303,11 +382,7 @@ def closed_loop_kernel(plant, model, gains, cfg, ref, p0, R0, V0, z, out):
     n = out.q.shape[1]
     m = V0.shape[0]
     idx = cfg.idx
-    q = np.empty(n)
-    Jx = np.empty((n, m))
-    Jq = np.empty((n, n))
-    M = np.empty((m, m))
-    h = np.empty(m)
+    s = scratch(n, m)
     tau = np.zeros(n)
     tau_prev = np.zeros(n)
     pm = np.empty(3)
@@ -324,12 +399,11 @@ def closed_loop_kernel(plant, model, gains, cfg, ref, p0, R0, V0, z, out):
             out.R[0, i, j] = R0[i, j]
     for i in range(m):
         out.V[0, i] = V0[i]
-    if not mech_ik(plant, p0, R0, q):
+    ok, det0 = state_at(plant, p0, R0, V0, s)
+    if not ok:
         return ST_OPEN, 0
-    mech_jacobians(plant, p0, R0, q, Jx, Jq)
-    det0 = det_jx(Jx)
     for i in range(n):
-        out.q[0, i] = q[i]
+        out.q[0, i] = s.q[i]
     for k in range(K):
         p = out.P[k]
         R = out.R[k]
@@ -358,7 +432,7 @@ def closed_loop_kernel(plant, model, gains, cfg, ref, p0, R0, V0, z, out):
             applied = tau_prev[i] if cfg.delay else tau[i]
             out.tau[k, i] = applied
             tau_prev[i] = tau[i]
-        # ---- plant
+        # ---- plant (s holds the state at (p, R, V): the first stage of the first substep)
         for i in range(3):
             ps[i] = p[i]
             for j in range(3):
@@ -366,11 +440,10 @@ def closed_loop_kernel(plant, model, gains, cfg, ref, p0, R0, V0, z, out):
         for i in range(m):
             Vs[i] = V[i]
         for _s in range(cfg.substeps):
-            st = rkmk4_step(plant, None, idx, ps, Rs, Vs, out.tau[k], ref.F[k], cfg.dt, ps, Rs, Vs, q, Jx, Jq, M, h,
-                            True)
+            st = rkmk4_step(plant, None, idx, ps, Rs, Vs, out.tau[k], ref.F[k], cfg.dt, ps, Rs, Vs, s, True)
             if st != ST_OK:
                 return st, k
-            st = _after_step(plant, ps, Rs, Vs, q, Jx, Jq, det0, cfg.check_limits, cfg.q_min, cfg.q_max)
+            st = _after_step(plant, ps, Rs, Vs, s, det0, cfg.check_limits, cfg.q_min, cfg.q_max)
             if st != ST_OK:
                 return st, k
         for i in range(3):
@@ -379,6 +452,7 @@ def closed_loop_kernel(plant, model, gains, cfg, ref, p0, R0, V0, z, out):
                 out.R[k + 1, i, j] = Rs[i, j]
         for i in range(m):
             out.V[k + 1, i] = Vs[i]
+        q = s.q
         for i in range(n):
             out.q[k + 1, i] = q[i]
     return ST_OK, K

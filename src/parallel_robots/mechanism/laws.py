@@ -60,7 +60,7 @@ from ..exceptions import InvalidInputError
 from ..kinematics._kernels import solve_inplace as _solve_inplace
 from ..spatial._kernels import so3_exp_left_update_into
 from ._compiled import mech_dynamics, mech_ik, register_law
-from ._loop import joint_state, pose_error, task_to_joint
+from ._loop import inverse_dynamics_to_joint, joint_state, pose_error, task_to_joint
 from .registry import as_mechanism
 
 __all__ = ["LawSpec", "LAWS", "register", "prepare", "evaluate", "gain_matrix", "error_dynamics_lyapunov",
@@ -461,10 +461,7 @@ def task_idc(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, z, tau_out):
     _pd_force(gains.Kp, gains.Kd, e, ed, a)
     for i in range(m):
         a[i] += Ad[i]
-    F = np.empty(m)
-    if not _inverse_dynamics(desc, p, R, V, a, F):
-        return 0.0
-    return task_to_joint(desc, p, R, F, tau_out)
+    return inverse_dynamics_to_joint(desc, p, R, V, a, tau_out)
 
 
 @njit(cache=True)
@@ -522,10 +519,7 @@ def task_robust_idc(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, z, tau_out):
     den = nv if nv > gains.boundary else gains.boundary
     for i in range(m):
         a[i] -= rho * v[i] / den
-    F = np.empty(m)
-    if not _inverse_dynamics(desc, p, R, V, a, F):
-        return 0.0
-    return task_to_joint(desc, p, R, F, tau_out)
+    return inverse_dynamics_to_joint(desc, p, R, V, a, tau_out)
 
 
 @njit(cache=True)
@@ -738,10 +732,7 @@ def joint_idc(gains, desc, p, R, V, pd, Rd, Vd, Ad, e, ed, z, tau_out):
     W = Jx.copy()
     if _solve_inplace(W, acc, m) == 0.0:
         return 0.0
-    F = np.empty(m)
-    if not _inverse_dynamics(desc, p, R, V, acc, F):
-        return 0.0
-    return task_to_joint(desc, p, R, F, tau_out)
+    return inverse_dynamics_to_joint(desc, p, R, V, acc, tau_out)
 
 
 register("task_pd", TaskPD, task_pd, space="task", idc_like=False, reference="§6.3a, errata 6.2")
