@@ -159,16 +159,14 @@ def inverse_dynamics_to_joint(desc, p, R, V, A, tau):
 
 
 @njit(cache=True)
-def accel_of_state(desc, tau, F, s, out):
-    """V̇ (m,) = M⁻¹ (J_xᵀ J_q⁻ᵀ τ + F − h) into ``out`` from the state in the `Scratch` ``s``
-    (s.Jx, s.Jq, s.M, s.h, left unchanged); returns ST_OK, ST_SINGULAR (J_q) or ST_MASS (M not SPD)."""
-    # the arrays are bound once: reading a tuple field inside a loop costs a reference count each time
-    Jx, M, h, L, y = s.Jx, s.M, s.h, s.L, s.y
+def accel_of_state(desc, tau, F, Jx, Jq, M, h, L, y, W, out):
+    """V̇ (m,) = M⁻¹ (J_xᵀ J_q⁻ᵀ τ + F − h) into ``out`` from a state's J_x, J_q, M, h (left unchanged;
+    L (m, m), y (n,), W (n, n) work); returns ST_OK, ST_SINGULAR (J_q) or ST_MASS (M not SPD)."""
     n = y.shape[0]
     m = out.shape[0]
     for i in range(n):
         y[i] = tau[i]
-    if mech_jq_solve(desc, s.Jq, y, s.W) == 0.0:  # y = J_q⁻ᵀ τ
+    if mech_jq_solve(desc, Jq, y, W) == 0.0:  # y = J_q⁻ᵀ τ
         return ST_SINGULAR
     for c in range(m):
         acc = F[c] - h[c]
@@ -189,7 +187,7 @@ def accel(desc, p, R, V, tau, F, out, q, Jx, Jq, M, h):
     s = scratch(q.shape[0], V.shape[0])
     if not mech_state(desc, p, R, V, s.q, s.Jx, s.Jq, s.M, s.h):
         return ST_OPEN
-    st = accel_of_state(desc, tau, F, s, out)
+    st = accel_of_state(desc, tau, F, s.Jx, s.Jq, s.M, s.h, s.L, s.y, s.W, out)
     q[:] = s.q
     Jx[:, :] = s.Jx
     Jq[:, :] = s.Jq
@@ -211,14 +209,18 @@ def det_jx(Jx):
 def state_at(desc, p, R, V, s):
     """`mech_state` at (p, R, V) into the `Scratch` ``s``; returns (False, 0) if a limb cannot close,
     else (True, det J_x)."""
-    if not mech_state(desc, p, R, V, s.q, s.Jx, s.Jq, s.M, s.h):
+    return _state_det(desc, p, R, V, s.q, s.Jx, s.Jq, s.M, s.h, s.W, s.piv)
+
+
+@njit(cache=True)
+def _state_det(desc, p, R, V, q, Jx, Jq, M, h, W, piv):
+    if not mech_state(desc, p, R, V, q, Jx, Jq, M, h):
         return False, 0.0
-    Jx, W = s.Jx, s.W
     n = W.shape[0]
     for i in range(n):
         for j in range(n):
             W[i, j] = Jx[i, j]
-    return True, _lu_inplace(W, s.piv, n)
+    return True, _lu_inplace(W, piv, n)
 
 
 @njit(cache=True)
@@ -233,16 +235,8 @@ def rkmk4_step(desc, env, idx, p, R, V, tau, F, dt, p_out, R_out, V_out, s, have
     the new state.  Outputs may alias inputs.
     """
     m = V.shape[0]
-    kp = s.kp
-    kth = s.kth
-    kv = s.kv
-    ps = s.ps
-    Rs = s.Rs
-    Vs = s.Vs
-    acc = s.acc
-    Jinv = s.Jinv
-    v6 = s.v6
-    Fs = s.Fs
+    kp, kth, kv, ps, Rs, Vs, acc, Jinv, v6, Fs = s.kp, s.kth, s.kv, s.ps, s.Rs, s.Vs, s.acc, s.Jinv, s.v6, s.Fs
+    q, Jx, Jq, M, h, L, y, W = s.q, s.Jx, s.Jq, s.M, s.h, s.L, s.y, s.W
     ca = (0.0, 0.5, 0.5, 1.0)
     t0 = 0.0
     t1 = 0.0
@@ -267,9 +261,9 @@ def rkmk4_step(desc, env, idx, p, R, V, tau, F, dt, p_out, R_out, V_out, s, have
             so3_exp_left_update_into(t0, t1, t2, R, Rs)
         mech_env_wrench(env, idx, ps, Rs, Vs, F, Fs)
         if not (have_state and st == 0):
-            if not mech_state(desc, ps, Rs, Vs, s.q, s.Jx, s.Jq, s.M, s.h):
+            if not mech_state(desc, ps, Rs, Vs, q, Jx, Jq, M, h):
                 return ST_OPEN
-        status = accel_of_state(desc, tau, Fs, s, acc)
+        status = accel_of_state(desc, tau, Fs, Jx, Jq, M, h, L, y, W, acc)
         if status != ST_OK:
             return status
         for i in range(6):
