@@ -42,12 +42,12 @@ def _median(fn, repeats):
 
 def _python_loop(mm, mech, ref, kb):
     """Task IDC as a Python loop of public calls over kb samples."""
-    from parallel_robots.mechanism import _loop
+    from parallel_robots.mechanism.dispatch import pose_error
 
     p, R, V = ref.p[0].copy(), ref.R[0].copy(), ref.V[0].copy()
     e = np.empty(mech.m)
     for k in range(kb):
-        _loop.pose_error(np.asarray(mech.pose_space.indices, dtype=np.int64), p, R, ref.p[k], ref.R[k], e)
+        pose_error(np.asarray(mech.pose_space.indices, dtype=np.int64), p, R, ref.p[k], ref.R[k], e)
         a = ref.A[k] + 40.0 * (ref.V[k] - V) + 400.0 * e
         M, h = mech.dynamics_at(p, R, V)
         Jx, Jq = mech.jacobians_at(p, R)
