@@ -61,22 +61,9 @@ def sg_jacobians(desc, p, R, q, Jx_out, Jq_out):
 
 @njit(cache=True)
 def sg_dynamics(desc, p, R, V, M_out, h_out):
-    """M and h = C V + G + Jᵀ(c ⊙ l̇) of the closed form (§5.3b, errata C5-C6)."""
+    """M and h = C V + G + Jᵀ(c ⊙ l̇) of the closed form (§5.3b, errata C5-C6): `sg_state`'s M, h."""
     n = desc.a.shape[0]
-    Cv = np.empty(6)
-    G = np.empty(6)
-    C = np.empty((1, 1))
-    tf = np.empty(n)
-    J = np.empty((n, 6))
-    l = np.empty(n)
-    ld = np.empty(n)
-    _terms(desc.a, desc.b, desc.par, p, R, V, M_out, Cv, C, G, False, True, tf, J, l, ld)
-    for c in range(6):
-        s = Cv[c] + G[c]
-        for i in range(n):
-            s += J[i, c] * tf[i]
-        h_out[c] = s
-    return True
+    return sg_state(desc, p, R, V, np.empty(n), np.empty((n, 6)), np.empty((n, n)), M_out, h_out)
 
 
 @njit(cache=True)
