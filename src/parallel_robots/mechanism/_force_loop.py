@@ -36,7 +36,7 @@ from numba import njit, types
 from numba.extending import overload
 
 from ._compiled import register_environment
-from ._loop import ST_OK, ST_OPEN, _after_step, pose_error, rkmk4_step, scratch, state_at
+from ._loop import ST_OK, ST_OPEN, plant_sample, pose_error, scratch, state_at
 
 __all__ = ["ContactDesc", "ForceReference", "ForceOutput", "register_force_law", "mech_force_law",
            "plane_contact", "plane_wrench", "force_loop_kernel"]
@@ -218,25 +218,7 @@ def force_loop_kernel(plant, model, gains, env, cfg, ref, p0, R0, V0, out):
             out.tau[k, i] = tau_prev[i] if cfg.delay else tau[i]
             tau_prev[i] = tau[i]
         # ---- plant with the contact
-        for i in range(3):
-            ps[i] = p[i]
-            for j in range(3):
-                Rs[i, j] = R[i, j]
-        for i in range(m):
-            Vs[i] = V[i]
-        for _s in range(cfg.substeps):
-            st = rkmk4_step(plant, env, idx, ps, Rs, Vs, out.tau[k], ref.F_ext[k], cfg.dt, ps, Rs, Vs, s, True)
-            if st != ST_OK:
-                return st, k
-            st = _after_step(plant, ps, Rs, Vs, s, det0, cfg.check_limits, cfg.q_min, cfg.q_max)
-            if st != ST_OK:
-                return st, k
-        for i in range(3):
-            out.P[k + 1, i] = ps[i]
-            for j in range(3):
-                out.R[k + 1, i, j] = Rs[i, j]
-        for i in range(m):
-            out.V[k + 1, i] = Vs[i]
-        for i in range(n):
-            out.q[k + 1, i] = s.q[i]
+        st = plant_sample(plant, env, cfg, p, R, V, out.tau[k], ref.F_ext[k], s, det0, ps, Rs, Vs, out, k)
+        if st != ST_OK:
+            return st, k
     return ST_OK, K

@@ -427,29 +427,41 @@ def closed_loop_kernel(plant, model, gains, cfg, ref, p0, R0, V0, z, out):
             out.tau[k, i] = applied
             tau_prev[i] = tau[i]
         # ---- plant (s holds the state at (p, R, V): the first stage of the first substep)
-        for i in range(3):
-            ps[i] = p[i]
-            for j in range(3):
-                Rs[i, j] = R[i, j]
-        for i in range(m):
-            Vs[i] = V[i]
-        for _s in range(cfg.substeps):
-            st = rkmk4_step(plant, None, idx, ps, Rs, Vs, out.tau[k], ref.F[k], cfg.dt, ps, Rs, Vs, s, True)
-            if st != ST_OK:
-                return st, k
-            st = _after_step(plant, ps, Rs, Vs, s, det0, cfg.check_limits, cfg.q_min, cfg.q_max)
-            if st != ST_OK:
-                return st, k
-        for i in range(3):
-            out.P[k + 1, i] = ps[i]
-            for j in range(3):
-                out.R[k + 1, i, j] = Rs[i, j]
-        for i in range(m):
-            out.V[k + 1, i] = Vs[i]
-        q = s.q
-        for i in range(n):
-            out.q[k + 1, i] = q[i]
+        st = plant_sample(plant, None, cfg, p, R, V, out.tau[k], ref.F[k], s, det0, ps, Rs, Vs, out, k)
+        if st != ST_OK:
+            return st, k
     return ST_OK, K
+
+
+@njit(cache=True)
+def plant_sample(plant, env, cfg, p, R, V, tau, F, s, det0, ps, Rs, Vs, out, k):
+    """One control sample of the plant: ``cfg.substeps`` `rkmk4_step` steps of ``cfg.dt`` from (p, R, V) with
+    τ and F held, against the environment ``env``, each followed by `_after_step`'s events; writes the state
+    after the sample into ``out.P[k+1], out.R[k+1], out.V[k+1], out.q[k+1]``.  ``s`` holds the state at
+    (p, R, V) on entry.  Returns a status (the closed loop's and the force loop's plant, one body)."""
+    m = V.shape[0]
+    for i in range(3):
+        ps[i] = p[i]
+        for j in range(3):
+            Rs[i, j] = R[i, j]
+    for i in range(m):
+        Vs[i] = V[i]
+    for _s in range(cfg.substeps):
+        st = rkmk4_step(plant, env, cfg.idx, ps, Rs, Vs, tau, F, cfg.dt, ps, Rs, Vs, s, True)
+        if st != ST_OK:
+            return st
+        st = _after_step(plant, ps, Rs, Vs, s, det0, cfg.check_limits, cfg.q_min, cfg.q_max)
+        if st != ST_OK:
+            return st
+    for i in range(3):
+        out.P[k + 1, i] = ps[i]
+        for j in range(3):
+            out.R[k + 1, i, j] = Rs[i, j]
+    for i in range(m):
+        out.V[k + 1, i] = Vs[i]
+    for i in range(s.q.shape[0]):
+        out.q[k + 1, i] = s.q[i]
+    return ST_OK
 
 
 # ----------------------------------------------------------------------------- single-state entry points
