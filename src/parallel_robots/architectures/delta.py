@@ -60,15 +60,8 @@ from .base import (
     stiffness_from_jacobians,
     wrench_from_efforts,
 )
-from .rus import (
-    DesignQuantity,
-    SpatialWorkspace,
-    _check_iter,
-    _fk_fail,
-    _ro,
-    merge_design_values,
-    simulate_on_protocol,
-)
+from .design_hooks import crank_quantities, design_table, merge_design_values
+from .rus import SpatialWorkspace, _check_iter, _fk_fail, _ro, simulate_on_protocol
 
 __all__ = ["DeltaInertia", "DeltaRobot", "delta_robot", "delta_from_dict", "delta_to_dict", "delta_to_toml",
            "delta_to_mjcf", "delta_mjcf_layout"]
@@ -325,7 +318,7 @@ class DeltaRobot:
     # ---------------------------------------------------------------- design hooks (design specs)
     @classmethod
     def design_quantities(cls):
-        """The design quantities of the Delta (a tuple of `rus.DesignQuantity`; read by design specs).
+        """The design quantities of the Delta (a tuple of `design_hooks.DesignQuantity`; read by design specs).
 
         Base radius R_b, platform radius r_p, arm length L_a and forearm length L_b (m) are
         required; the home crank angle, limits, actuators and masses default to the numbers of
@@ -1062,25 +1055,21 @@ class DeltaRobot:
 
 
 
-_M = (0.0, 1e3, True, False)
 #: The Delta's design quantities (`DeltaRobot.design_quantities`); defaults from `delta_robot`.
-_DELTA_DESIGN = (
-    DesignQuantity("base_radius", "m", *_M, None, "R_b: crank pivots from the base centre"),
-    DesignQuantity("platform_radius", "m", 0.0, 1e3, False, False, None, "r_p: forearm joints from the centre"),
-    DesignQuantity("arm_length", "m", *_M, None, "L_a: crank pivot to elbow"),
-    DesignQuantity("forearm_length", "m", *_M, None, "L_b: forearm rods, ball centre to ball centre"),
-    DesignQuantity("home_crank_deg", "deg", -90.0, 90.0, True, True, 20.0, "crank angle below horizontal at home"),
-    DesignQuantity("crank_min_deg", "deg", -180.0, 180.0, False, False, -45.0, "crank range, lower end"),
-    DesignQuantity("crank_max_deg", "deg", -180.0, 180.0, False, False, 90.0, "crank range, upper end"),
-    DesignQuantity("joint_max_angle_deg", "deg", 0.0, 180.0, True, False, 45.0, "ball-joint cones"),
-    DesignQuantity("torque_max", "N·m", 0.0, 1e9, True, False, 50.0, "crank torque limits ±torque_max"),
-    DesignQuantity("stiffness", "N·m/rad", 0.0, 1e12, True, False, 2.0e4, "crank torsional stiffness"),
-    DesignQuantity("speed_limit", "rad/s", 0.0, 1e6, True, False, 15.0, "crank speed limit"),
-    DesignQuantity("platform_mass", "kg", 0.0, 1e9, True, False, 0.3, "travelling plate (without payload)"),
-    DesignQuantity("crank_mass", "kg", 0.0, 1e9, False, False, 0.3, "arm: a uniform bar about its pivot"),
-    DesignQuantity("crank_rotor_inertia", "kg·m²", 0.0, 1e9, False, False, 0.011, "servo rotor, reflected"),
-    DesignQuantity("rod_mass", "kg", 0.0, 1e9, False, False, 0.05, "each of the two rods of a forearm"),
-    DesignQuantity("forearm_width", "m", *_M, 0.05, "distance of the two rods of a parallelogram (MJCF only)"),
+_DELTA_DESIGN = design_table(
+    ("base_radius", "m", ">0", None, "R_b: crank pivots from the base centre"),
+    ("platform_radius", "m", ">=0", None, "r_p: forearm joints from the centre"),
+    ("arm_length", "m", ">0", None, "L_a: crank pivot to elbow"),
+    ("forearm_length", "m", ">0", None, "L_b: forearm rods, ball centre to ball centre"),
+    ("home_crank_deg", "deg", (-90.0, 90.0, True, True), 20.0, "crank angle below horizontal at home"),
+    *crank_quantities(crank_range_deg=(-45.0, 90.0), cone_deg=45.0, cone_doc="ball-joint cones", torque_max=50.0,
+                      stiffness=2.0e4),
+    ("speed_limit", "rad/s", ">0", 15.0, "crank speed limit"),
+    ("platform_mass", "kg", ">0", 0.3, "travelling plate (without payload)"),
+    ("crank_mass", "kg", ">=0", 0.3, "arm: a uniform bar about its pivot"),
+    ("crank_rotor_inertia", "kg·m²", ">=0", 0.011, "servo rotor, reflected"),
+    ("rod_mass", "kg", ">=0", 0.05, "each of the two rods of a forearm"),
+    ("forearm_width", "m", ">0", 0.05, "distance of the two rods of a parallelogram (MJCF only)"),
 )
 
 

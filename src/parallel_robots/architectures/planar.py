@@ -45,15 +45,8 @@ from .base import (
     stiffness_from_jacobians,
     wrench_from_efforts,
 )
-from .rus import (
-    DesignQuantity,
-    _arr,
-    _check_iter,
-    _fk_fail,
-    _ro,
-    merge_design_values,
-    simulate_on_protocol,
-)
+from .design_hooks import design_table, merge_design_values
+from .rus import _arr, _check_iter, _fk_fail, _ro, simulate_on_protocol
 
 __all__ = ["PlanarRPR", "PlanarRPRInertia", "PlanarWorkspace", "planar_3rpr"]
 
@@ -673,25 +666,25 @@ def planar_3rpr(base_radius=1.0, platform_radius=0.4, home_phi=0.0, *, leg_lengt
                      inertia=inertia, name=name)
 
 
-_M = (0.0, 1e3, True, False)
-_RPR_DESIGN = (
-    DesignQuantity("base_radius", "m", *_M, None, "radius of the base-point circle (points at 90°, 210°, 330°)"),
-    DesignQuantity("platform_radius", "m", *_M, None, "radius of the platform-point circle"),
-    DesignQuantity("l_min", "m", *_M, None, "shortest leg length ρ_min"),
-    DesignQuantity("stroke", "m", *_M, None, "leg stroke: ρ_max = l_min + stroke"),
-    DesignQuantity("platform_offset_deg", "deg", -180.0, 180.0, False, False, 60.0,
-                   "azimuth of the platform points from their base points (0: radial legs, singular)"),
-    DesignQuantity("home_phi_deg", "deg", -180.0, 180.0, False, False, 0.0, "home φ; home position the base centre"),
-    DesignQuantity("force_max", "N", 0.0, 1e12, True, False, 2000.0, "actuator force limits ±force_max"),
-    DesignQuantity("stiffness", "N/m", 0.0, 1e15, True, False, 1.0e6, "axial actuator stiffness"),
-    DesignQuantity("platform_mass", "kg", 0.0, 1e9, True, False, 10.0, "platform, CoM at O_B"),
-    DesignQuantity("platform_inertia", "kg·m²", 0.0, 1e9, True, False, 0.4, "platform inertia about its CoM"),
-    DesignQuantity("cylinder_mass", "kg", 0.0, 1e9, False, False, 2.0, "each cylinder (pivots at a_i)"),
-    DesignQuantity("cylinder_com", "m", 0.0, 1e3, False, False, 0.25, "cylinder CoM distance from a_i"),
-    DesignQuantity("cylinder_inertia", "kg·m²", 0.0, 1e9, False, False, 0.05, "cylinder centroidal inertia"),
-    DesignQuantity("piston_mass", "kg", 0.0, 1e9, False, False, 1.0, "each piston (fixed to the platform joint)"),
-    DesignQuantity("piston_com", "m", 0.0, 1e3, False, False, 0.3, "piston CoM distance back from b_i"),
-    DesignQuantity("piston_inertia", "kg·m²", 0.0, 1e9, False, False, 0.03, "piston centroidal inertia"),
+#: The planar 3-RPR's design quantities (`PlanarRPR.design_quantities`); defaults from `planar_3rpr`.
+_RPR_DESIGN = design_table(
+    ("base_radius", "m", ">0", None, "radius of the base-point circle (points at 90°, 210°, 330°)"),
+    ("platform_radius", "m", ">0", None, "radius of the platform-point circle"),
+    ("l_min", "m", ">0", None, "shortest leg length ρ_min"),
+    ("stroke", "m", ">0", None, "leg stroke: ρ_max = l_min + stroke"),
+    ("platform_offset_deg", "deg", "any", 60.0,
+     "azimuth of the platform points from their base points (0: radial legs, singular)"),
+    ("home_phi_deg", "deg", "any", 0.0, "home φ; home position the base centre"),
+    ("force_max", "N", ">0", 2000.0, "actuator force limits ±force_max"),
+    ("stiffness", "N/m", ">0", 1.0e6, "axial actuator stiffness"),
+    ("platform_mass", "kg", ">0", 10.0, "platform, CoM at O_B"),
+    ("platform_inertia", "kg·m²", ">0", 0.4, "platform inertia about its CoM"),
+    ("cylinder_mass", "kg", ">=0", 2.0, "each cylinder (pivots at a_i)"),
+    ("cylinder_com", "m", ">=0", 0.25, "cylinder CoM distance from a_i"),
+    ("cylinder_inertia", "kg·m²", ">=0", 0.05, "cylinder centroidal inertia"),
+    ("piston_mass", "kg", ">=0", 1.0, "each piston (fixed to the platform joint)"),
+    ("piston_com", "m", ">=0", 0.3, "piston CoM distance back from b_i"),
+    ("piston_inertia", "kg·m²", ">=0", 0.03, "piston centroidal inertia"),
 )
 
 

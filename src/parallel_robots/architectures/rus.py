@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections import namedtuple
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -55,6 +54,7 @@ from .base import (
     stiffness_from_jacobians,
     wrench_from_efforts,
 )
+from .design_hooks import DesignQuantity, crank_quantities, design_table, merge_design_values
 
 __all__ = ["RUSLimbs", "RUSInertia", "RUSHexapod", "SphericalRUS", "rus_hexapod", "spherical_rus",
            "ArchSimulation", "SpatialWorkspace", "OrientationWorkspace", "DesignQuantity", "merge_design_values"]
@@ -1285,79 +1285,23 @@ def spherical_rus(base_radius=0.3, platform_radius=0.2, base_height=-0.25, crank
 
 
 # ----------------------------------------------------------------------------- design hooks
-#: One design quantity of a family (the ``design_quantities()`` hook read by `parallel_robots.design`):
-#: ``name``; ``unit``; allowed values ``lo`` .. ``hi`` (``lo_open`` / ``hi_open``: bound excluded);
-#: ``default`` (None: the quantity must be a design variable or fixed by the spec); ``doc``.
-DesignQuantity = namedtuple("DesignQuantity", ["name", "unit", "lo", "hi", "lo_open", "hi_open", "default", "doc"])
-
-
-def merge_design_values(quantities, values, fixed, family):
-    """All design quantities of a family from the variables' ``values`` and the ``fixed`` ones (defaults filled).
-
-    Parameters
-    ----------
-    quantities : tuple of DesignQuantity
-    values, fixed : dict
-        Quantity name → number (the units of `DesignQuantity.unit`); disjoint.
-    family : str
-        Named in the errors.
-
-    Returns
-    -------
-    dict
-        Every quantity, in the order of ``quantities``.
-
-    Raises
-    ------
-    InvalidInputError
-        An unknown name, a name in both dicts, a required quantity missing, a value that is
-        not a number in its allowed range.
-    """
-    known = {q.name: q for q in quantities}
-    fixed = {} if fixed is None else dict(fixed)
-    for k in list(values) + list(fixed):
-        if k not in known:
-            raise InvalidInputError(f"{family} design: unknown quantity {k!r}; allowed: {', '.join(known)}")
-    both = sorted(set(values) & set(fixed))
-    if both:
-        raise InvalidInputError(f"{family} design: {both[0]!r} is both a variable and fixed; give it once")
-    out = {}
-    for q in quantities:
-        v = values.get(q.name, fixed.get(q.name, q.default))
-        if v is None:
-            raise InvalidInputError(f"{family} design: {q.name!r} ({q.unit}) is required: a variable or a fixed value")
-        try:
-            x = float(v)
-        except (TypeError, ValueError):
-            raise InvalidInputError(f"{family} design: {q.name} must be a number ({q.unit}); got {v!r}") from None
-        ok = (x > q.lo if q.lo_open else x >= q.lo) and (x < q.hi if q.hi_open else x <= q.hi)
-        if not ok:
-            raise InvalidInputError(f"{family} design: {q.name} must be in {'(' if q.lo_open else '['}{q.lo:g}, "
-                                    f"{q.hi:g}{')' if q.hi_open else ']'} ({q.unit}); got {v!r}")
-        out[q.name] = x
-    return out
-
-
-_M, _DEG = (0.0, 1e3, True, False), (0.0, 60.0, False, True)
-_RUS_DESIGN = (
-    DesignQuantity("base_radius", "m", *_M, None, "radius of the crank-pivot circle (z = 0 of {A})"),
-    DesignQuantity("platform_radius", "m", *_M, None, "radius of the platform-joint circle (z = 0 of {B})"),
-    DesignQuantity("base_half_angle_deg", "deg", *_DEG, None, "half the angular spread of a crank-pivot pair"),
-    DesignQuantity("platform_half_angle_deg", "deg", *_DEG, None, "half the spread of a platform-joint pair"),
-    DesignQuantity("crank_length", "m", *_M, None, "crank (servo horn) length r"),
-    DesignQuantity("rod_length", "m", *_M, None, "rod length ρ, ball centre to ball centre"),
-    DesignQuantity("home_height", "m", *_M, None, "home O_B = (0, 0, home_height), R = I"),
-    DesignQuantity("crank_min_deg", "deg", -180.0, 180.0, False, False, -80.0, "crank range, lower end"),
-    DesignQuantity("crank_max_deg", "deg", -180.0, 180.0, False, False, 80.0, "crank range, upper end"),
-    DesignQuantity("joint_max_angle_deg", "deg", 0.0, 180.0, True, False, 60.0, "cone of both rod joints"),
-    DesignQuantity("torque_max", "N·m", 0.0, 1e9, True, False, 250.0, "crank torque limits ±torque_max"),
-    DesignQuantity("stiffness", "N·m/rad", 0.0, 1e12, True, False, 5.0e4, "crank torsional stiffness"),
-    DesignQuantity("platform_mass", "kg", 0.0, 1e9, True, False, 60.0,
-                   "platform (without payload): a uniform disc of the platform radius, CoM at O_B"),
-    DesignQuantity("crank_mass", "kg", 0.0, 1e9, False, False, 1.2, "crank: a uniform bar about its pivot"),
-    DesignQuantity("crank_rotor_inertia", "kg·m²", 0.0, 1e9, False, False, 0.044,
-                   "servo rotor inertia reflected to the crank axis"),
-    DesignQuantity("rod_mass", "kg", 0.0, 1e9, False, False, 0.8, "each rod (uniform slender rod)"),
+#: Half the angular spread of a joint pair (deg): in [0, 60).
+_HALF_ANGLE = (0.0, 60.0, False, True)
+_RUS_DESIGN = design_table(
+    ("base_radius", "m", ">0", None, "radius of the crank-pivot circle (z = 0 of {A})"),
+    ("platform_radius", "m", ">0", None, "radius of the platform-joint circle (z = 0 of {B})"),
+    ("base_half_angle_deg", "deg", _HALF_ANGLE, None, "half the angular spread of a crank-pivot pair"),
+    ("platform_half_angle_deg", "deg", _HALF_ANGLE, None, "half the spread of a platform-joint pair"),
+    ("crank_length", "m", ">0", None, "crank (servo horn) length r"),
+    ("rod_length", "m", ">0", None, "rod length ρ, ball centre to ball centre"),
+    ("home_height", "m", ">0", None, "home O_B = (0, 0, home_height), R = I"),
+    *crank_quantities(crank_range_deg=(-80.0, 80.0), cone_deg=60.0, cone_doc="cone of both rod joints",
+                      torque_max=250.0, stiffness=5.0e4),
+    ("platform_mass", "kg", ">0", 60.0,
+     "platform (without payload): a uniform disc of the platform radius, CoM at O_B"),
+    ("crank_mass", "kg", ">=0", 1.2, "crank: a uniform bar about its pivot"),
+    ("crank_rotor_inertia", "kg·m²", ">=0", 0.044, "servo rotor inertia reflected to the crank axis"),
+    ("rod_mass", "kg", ">=0", 0.8, "each rod (uniform slender rod)"),
 )
 
 
@@ -1387,16 +1331,18 @@ def _rus_design_home(v):
     return a, u, e, b, p0, th, gap
 
 
-def _rus_from_design(cls, values, fixed=None, *, name="6-RUS-design"):
-    v = merge_design_values(_RUS_DESIGN, values, fixed, "6-RUS")
-    a, u, e, b, p0, th, gap = _rus_design_home(v)
-    if gap > 0:
-        raise GeometryError(f"the home pose is unreachable: a rod of {v['rod_length']:.4g} m cannot reach its crank "
-                            f"circle at home height {v['home_height']:.4g} m")
+def _design_limbs(v, a, u, e, b, th, B_home):
+    """The `RUSLimbs` of a RUS design (6-RUS or spherical 3-RUS) at its home crank angles ``th``.
+
+    ``a``, ``u``, ``e`` (n, 3): crank pivots, axes, zero directions in {A}; ``b`` (n, 3): platform
+    points in {B}; ``B_home`` (n, 3): the platform points at home in {A}.  Branch σ_i = sign(J_q,ii)
+    at home (§4.3: J_q,ii = d_i · t_i, d_i = B_i − C_i), crank range and joint cones from the design
+    values ``v``.  Raises `GeometryError` for an inverse-singular home or an empty crank range.
+    """
     r = v["crank_length"]
     w = np.cross(u, e)
     C = a + r * (np.cos(th)[:, None] * e + np.sin(th)[:, None] * w)
-    jq = np.sum((p0 + b - C) * (r * (-np.sin(th)[:, None] * e + np.cos(th)[:, None] * w)), axis=1)
+    jq = np.sum((B_home - C) * (r * (-np.sin(th)[:, None] * e + np.cos(th)[:, None] * w)), axis=1)
     if np.any(np.abs(jq) < 1e-9 * v["rod_length"] * r):
         raise GeometryError("the home configuration is an inverse singularity (rod along a crank)")
     lo, hi = math.radians(v["crank_min_deg"]), math.radians(v["crank_max_deg"])
@@ -1404,8 +1350,18 @@ def _rus_from_design(cls, values, fixed=None, *, name="6-RUS-design"):
         raise GeometryError(f"crank_min_deg must be < crank_max_deg; got {v['crank_min_deg']:g}, "
                             f"{v['crank_max_deg']:g}")
     cone = math.radians(v["joint_max_angle_deg"])
-    limbs = RUSLimbs(a, u, e, r, v["rod_length"], b, np.sign(jq), crank_range=(lo, hi),
-                     crank_joint_max_angle=cone, platform_joint_max_angle=cone)
+    return RUSLimbs(a, u, e, r, v["rod_length"], b, np.sign(jq), crank_range=(lo, hi),
+                    crank_joint_max_angle=cone, platform_joint_max_angle=cone)
+
+
+def _rus_from_design(cls, values, fixed=None, *, name="6-RUS-design"):
+    v = merge_design_values(_RUS_DESIGN, values, fixed, "6-RUS")
+    a, u, e, b, p0, th, gap = _rus_design_home(v)
+    if gap > 0:
+        raise GeometryError(f"the home pose is unreachable: a rod of {v['rod_length']:.4g} m cannot reach its crank "
+                            f"circle at home height {v['home_height']:.4g} m")
+    limbs = _design_limbs(v, a, u, e, b, th, p0 + b)
+    r = v["crank_length"]
     mp, rp, mc = v["platform_mass"], v["platform_radius"], v["crank_mass"]
     inertia = RUSInertia(PlatformInertia(mp, (0.0, 0.0, 0.0), np.diag([mp * rp * rp / 4, mp * rp * rp / 4,
                                                                         mp * rp * rp / 2])),
@@ -1419,31 +1375,22 @@ def _rus_design_infeasibility(values, fixed=None) -> float:
     return _rus_design_home(merge_design_values(_RUS_DESIGN, values, fixed, "6-RUS"))[-1]
 
 
-_SPH_DESIGN = (
-    DesignQuantity("base_radius", "m", *_M, None, "radius of the crank-pivot circle (pivots at 0°, 120°, 240°)"),
-    DesignQuantity("platform_radius", "m", *_M, None, "radius of the platform-point circle (z = 0 of {B})"),
-    DesignQuantity("base_height", "m", -1e3, 1e3, False, False, None,
-                   "limb elevation: z of the crank-pivot plane in {A} (< 0: below the centre)"),
-    DesignQuantity("crank_length", "m", *_M, None, "crank length r"),
-    DesignQuantity("rod_length", "m", *_M, None, "rod length ρ, ball centre to ball centre"),
-    DesignQuantity("platform_offset_deg", "deg", -180.0, 180.0, False, False, 60.0,
-                   "azimuth of the platform points from their crank pivots"),
-    DesignQuantity("crank_min_deg", "deg", -180.0, 180.0, False, False, -80.0, "crank range, lower end"),
-    DesignQuantity("crank_max_deg", "deg", -180.0, 180.0, False, False, 80.0, "crank range, upper end"),
-    DesignQuantity("joint_max_angle_deg", "deg", 0.0, 180.0, True, False, 60.0, "cone of both rod joints"),
-    DesignQuantity("torque_max", "N·m", 0.0, 1e9, True, False, 30.0, "crank torque limits ±torque_max"),
-    DesignQuantity("stiffness", "N·m/rad", 0.0, 1e12, True, False, 5.0e3, "crank torsional stiffness"),
-    DesignQuantity("platform_mass", "kg", 0.0, 1e9, True, False, 5.0,
-                   "platform with what it always carries (the spec's payload comes on top)"),
-    DesignQuantity("platform_com_height", "m", -1e3, 1e3, False, False, 0.03, "platform CoM: z in {B}"),
-    DesignQuantity("platform_inertia_xy", "kg·m²", 0.0, 1e9, True, False, 0.05,
-                   "platform inertia about its CoM, x and y axes of {B}"),
-    DesignQuantity("platform_inertia_z", "kg·m²", 0.0, 1e9, True, False, 0.08,
-                   "platform inertia about its CoM, z axis of {B}"),
-    DesignQuantity("crank_mass", "kg", 0.0, 1e9, False, False, 0.3, "crank mass, CoM at mid-crank"),
-    DesignQuantity("crank_inertia", "kg·m²", 0.0, 1e9, False, False, 0.004,
-                   "crank + rotor inertia about the crank axis"),
-    DesignQuantity("rod_mass", "kg", 0.0, 1e9, False, False, 0.2, "each rod (uniform slender rod)"),
+_SPH_DESIGN = design_table(
+    ("base_radius", "m", ">0", None, "radius of the crank-pivot circle (pivots at 0°, 120°, 240°)"),
+    ("platform_radius", "m", ">0", None, "radius of the platform-point circle (z = 0 of {B})"),
+    ("base_height", "m", "any", None, "limb elevation: z of the crank-pivot plane in {A} (< 0: below the centre)"),
+    ("crank_length", "m", ">0", None, "crank length r"),
+    ("rod_length", "m", ">0", None, "rod length ρ, ball centre to ball centre"),
+    ("platform_offset_deg", "deg", "any", 60.0, "azimuth of the platform points from their crank pivots"),
+    *crank_quantities(crank_range_deg=(-80.0, 80.0), cone_deg=60.0, cone_doc="cone of both rod joints",
+                      torque_max=30.0, stiffness=5.0e3),
+    ("platform_mass", "kg", ">0", 5.0, "platform with what it always carries (the spec's payload comes on top)"),
+    ("platform_com_height", "m", "any", 0.03, "platform CoM: z in {B}"),
+    ("platform_inertia_xy", "kg·m²", ">0", 0.05, "platform inertia about its CoM, x and y axes of {B}"),
+    ("platform_inertia_z", "kg·m²", ">0", 0.08, "platform inertia about its CoM, z axis of {B}"),
+    ("crank_mass", "kg", ">=0", 0.3, "crank mass, CoM at mid-crank"),
+    ("crank_inertia", "kg·m²", ">=0", 0.004, "crank + rotor inertia about the crank axis"),
+    ("rod_mass", "kg", ">=0", 0.2, "each rod (uniform slender rod)"),
 )
 
 
@@ -1480,19 +1427,8 @@ def _sph_from_design(cls, values, fixed=None, *, name="spherical-3-RUS-design"):
     if gap > 0:
         raise GeometryError(f"the home orientation is unreachable: a rod of {v['rod_length']:.4g} m cannot reach "
                             "its crank circle")
+    limbs = _design_limbs(v, a, u, e, b, th, b)
     r = v["crank_length"]
-    w = np.cross(u, e)
-    C = a + r * (np.cos(th)[:, None] * e + np.sin(th)[:, None] * w)
-    jq = np.sum((b - C) * (r * (-np.sin(th)[:, None] * e + np.cos(th)[:, None] * w)), axis=1)
-    if np.any(np.abs(jq) < 1e-9 * v["rod_length"] * r):
-        raise GeometryError("the home configuration is an inverse singularity (rod along a crank)")
-    lo, hi = math.radians(v["crank_min_deg"]), math.radians(v["crank_max_deg"])
-    if not lo < hi:
-        raise GeometryError(f"crank_min_deg must be < crank_max_deg; got {v['crank_min_deg']:g}, "
-                            f"{v['crank_max_deg']:g}")
-    cone = math.radians(v["joint_max_angle_deg"])
-    limbs = RUSLimbs(a, u, e, r, np.full(3, v["rod_length"]), b, np.sign(jq), crank_range=(lo, hi),
-                     crank_joint_max_angle=cone, platform_joint_max_angle=cone)
     ixy, iz = v["platform_inertia_xy"], v["platform_inertia_z"]
     inertia = RUSInertia(PlatformInertia(v["platform_mass"], (0.0, 0.0, v["platform_com_height"]),
                                          np.diag([ixy, ixy, iz])),

@@ -225,7 +225,7 @@ class DesignResult:
 
 def _values(spec: DesignSpec, x) -> dict:
     if spec.family != SG_FAMILY:
-        from ..architectures.rus import merge_design_values
+        from ..architectures.design_hooks import merge_design_values
 
         cls = design_family(spec.family)[1]
         var = dict(zip(spec.variable_names, (float(v) for v in np.asarray(x, dtype=float)), strict=True))
