@@ -36,6 +36,15 @@ import dataclasses
 import numpy as np
 
 from ..exceptions import InvalidInputError
+from ._family_common import (
+    check_disturbance,
+    check_goal,
+    family_label,
+    family_reference,
+    hold_trajectory,
+    scenario_data,
+    was_given,
+)
 from ._scenario_base import ScenarioError
 
 __all__ = ["FAMILY_MOTION_UNSUPPORTED", "check_family_periodic", "validate_family_motion", "family_reference",
@@ -80,9 +89,8 @@ def check_family_periodic(f, tr, mech):
     """
     from ..mechanism.forces import POSE_COLUMNS
     from ._scenario_base import MAX_MAGNITUDE
-    from .force_scenario import _family_label
 
-    where = _family_label(mech)
+    where = family_label(mech)
     m = mech.m
     cols = POSE_COLUMNS[mech.pose_space.label]
     units = ", ".join(f"{k} ({'m' if k in ('x', 'y', 'z') else 'rad'})" for k in cols)
@@ -128,14 +136,11 @@ def validate_family_motion(f, data, given, mech):
     ----------
     Taghirad §6.2 (Fig. 15: feedback of the measured pose), §6.3-6.5 (the laws and their gains).
     """
-    from .force_scenario import _family_label, _in_subgroup, _pose_space_text, _was_given
-
-    where = _family_label(mech)
     arch = mech.architecture
     c = data["controller"]
     name = c["name"]
     for key, why in FAMILY_MOTION_UNSUPPORTED.items():
-        if _was_given(data, given, key):
+        if was_given(data, given, key):
             raise f.err(key, f"is not used with the {arch} robot: {why}; remove it")
     if c.get("feedback", "pose") != "pose":
         raise f.err("controller.feedback", f"must be 'pose' for the {arch} robot (the protocol's loop feeds back the "
@@ -146,52 +151,12 @@ def validate_family_motion(f, data, given, mech):
     if kind == "periodic":
         check_family_periodic(f, (given or {}).get("trajectory", {}) if given is not None else tr, mech)
     if kind in ("hold", "point_to_point"):
-        from ..spatial import so3
-
-        p_h, R_h = mech.home_embedded
-        p1 = np.asarray(tr.get("position", p_h), float)
-        R1 = so3.exp(np.asarray(tr["rotvec"], float)) if "rotvec" in tr else R_h
-        if not _in_subgroup(mech.pose_space, p1, R1):
-            key = "trajectory.rotvec" if "rotvec" in tr and not _in_subgroup(mech.pose_space, p_h, R1) else \
-                "trajectory.position"
-            raise f.err(key, f"the goal (O_B at {p1.tolist()}, rotation vector {tr.get('rotvec', [0, 0, 0])}) is not "
-                             f"a pose of {where} (its poses: {_pose_space_text(mech, p_h)})")
+        check_goal(f, tr, mech)
     size = _gain_size(mech, name)
     for k in ("kp", "kd"):
         if k in c:
             f.gain(c[k], f"controller.{k}", size, definite="positive")
-    dist = data.get("disturbance", {}).get("wrench")
-    if dist is not None:
-        idx = list(mech.pose_space.indices)
-        w = np.asarray(dist, float)
-        off = [i for i in range(6) if w[i] != 0 and i not in idx]
-        if off:
-            names = ("f_x", "f_y", "f_z", "n_x", "n_y", "n_z")
-            raise f.err("disturbance.wrench", f"{', '.join(names[i] for i in off)} ≠ 0 is not a component of "
-                                              f"{where} (its wrench components: "
-                                              f"{', '.join(names[i] for i in idx)} about O_B)")
-
-
-def family_reference(mech, traj):
-    """The protocol's `MotionReference` of a `dynamics.trajectory.Trajectory` that stays in the pose space.
-
-    Parameters
-    ----------
-    mech : Mechanism
-    traj : Trajectory
-        Embedded poses, twists [v; ω] and their derivatives in {A} (T, 6).
-
-    Returns
-    -------
-    MotionReference
-        The same poses; the twist and its derivative in the pose space's m components (Sᵀ V).
-    """
-    from ..mechanism import MotionReference
-
-    idx = list(mech.pose_space.indices)
-    return MotionReference(np.ascontiguousarray(traj.t, dtype=float), np.ascontiguousarray(traj.p),
-                           np.ascontiguousarray(traj.R), np.ascontiguousarray(traj.V[:, idx]),
-                           np.ascontiguousarray(traj.V_dot[:, idx]))
+    check_disturbance(f, data, mech)
 
 
 def _csv_reference(scn, mech):
@@ -289,14 +254,12 @@ def family_motion_inputs(scn, robot, *, controller=None):
     from types import SimpleNamespace
 
     from .._schema import Fields
-    from ..dynamics.trajectory import periodic, trajectory_from_samples
+    from ..dynamics.trajectory import periodic
     from ..mechanism import as_mechanism
     from .force_scenario import force_trajectory
 
     model = as_mechanism(robot)
-    data = dict(scn.data)
-    if controller is not None:
-        data["controller"] = {**data["controller"], "name": controller}
+    data = scenario_data(scn, controller)
     validate_family_motion(Fields(scn.source, ScenarioError), data, None, model)
     c = data["controller"]
     name = c["name"]
@@ -318,13 +281,7 @@ def family_motion_inputs(scn, robot, *, controller=None):
         elif kind == "point_to_point":
             traj = force_trajectory(scn, SimpleNamespace(home_position=p_h, home_rotation=R_h))
         else:  # hold
-            from ..spatial import so3
-
-            t = np.arange(0.0, float(tr.get("duration", 10.0)), period)
-            p1 = np.asarray(tr.get("position", p_h), float)
-            th1 = np.asarray(tr["rotvec"], float) if "rotvec" in tr else so3.log(R_h)
-            traj = trajectory_from_samples(t, np.tile(p1, (t.size, 1)), np.tile(th1, (t.size, 1)),
-                                           np.zeros((t.size, 6)), np.zeros((t.size, 6)), source=scn.source)
+            traj = hold_trajectory(scn, p_h, R_h)
         ref = family_reference(model, traj)
     if ref.t.size < 2:
         raise ScenarioError(f"{scn.source}: trajectory.duration: gives {ref.t.size} control sample(s); at least 2 "

@@ -77,6 +77,16 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import InvalidInputError
+from ._family_common import (
+    WRENCH_NAMES,
+    check_disturbance,
+    check_goal,
+    family_label,
+    family_reference,
+    hold_trajectory,
+    scenario_data,
+    was_given,
+)
 from ._scenario_base import MAX_MAGNITUDE, ScenarioError, _render_table
 from .force import FORCE_CONTROLLERS, ForceControlResult, run_force_control
 
@@ -711,31 +721,6 @@ def force_controller_names(robot) -> tuple:
     return tuple(sorted(FORCE_CONTROLLERS)) if isinstance(robot, ParallelRobot) else family_force_laws()
 
 
-def _family_label(mech):
-    return f"the {mech.pose_space.label} pose space of the {mech.architecture}"
-
-
-def _was_given(data, given, dotted):
-    """Whether a scenario key was written (``given``: the file as read) or, without it, differs from the default."""
-    from ._scenario_base import DEFAULT_SCENARIO
-
-    sec, _, key = dotted.partition(".")
-    src = given if given is not None else data
-    if sec not in src:
-        return False
-    if not key:
-        return given is not None or src[sec] != DEFAULT_SCENARIO.get(sec)
-    t = src[sec]
-    if not isinstance(t, dict) or key not in t:
-        return False
-    return given is not None or t[key] != DEFAULT_SCENARIO.get(sec, {}).get(key)
-
-
-def _in_subgroup(space, p, R):
-    q, S = space.to_embedded(space.from_embedded(p, R))
-    return bool(np.allclose(q, p, rtol=0, atol=1e-9) and np.allclose(S, R, rtol=0, atol=1e-9))
-
-
 def validate_family_force(f, data, given, mech):
     """Check a force scenario against a family robot's pose space (load time and run time).
 
@@ -769,16 +754,15 @@ def validate_family_force(f, data, given, mech):
     Taghirad §7.1 (the contact wrench), §7.3-7.5 (the laws); errata C-12 (F_e: robot on environment).
     """
     from ..mechanism.force_control import PlaneContact, contact_direction
-    from ..spatial import so3
 
     laws = family_force_laws()
-    where = _family_label(mech)
+    where = family_label(mech)
     name = data["controller"]["name"]
     if name not in laws:
         raise f.err("controller.name", f"{name!r} is a Stewart-Gough force topology; a {mech.architecture} robot "
                                        f"runs the protocol's force laws: {', '.join(laws)}")
     for key, why in FAMILY_UNSUPPORTED.items():
-        if _was_given(data, given, key):
+        if was_given(data, given, key):
             raise f.err(key, f"is not used with the {mech.architecture} robot: {why}; remove it")
     c = data["controller"]
     if name != "direct_force":
@@ -792,14 +776,8 @@ def validate_family_force(f, data, given, mech):
     if kind not in FAMILY_TRAJECTORY_KINDS:
         raise f.err("trajectory.kind", f"must be one of {', '.join(map(repr, FAMILY_TRAJECTORY_KINDS))} for the "
                                        f"{mech.architecture} robot (a goal pose in {{A}}); got {kind!r}")
+    check_goal(f, tr, mech)
     p_h, R_h = mech.home_embedded
-    p1 = np.asarray(tr.get("position", p_h), float)
-    R1 = so3.exp(np.asarray(tr.get("rotvec", [0.0, 0.0, 0.0]), float)) if "rotvec" in tr else R_h
-    if not _in_subgroup(mech.pose_space, p1, R1):
-        key = "trajectory.rotvec" if "rotvec" in tr and not _in_subgroup(mech.pose_space, p_h, R1) else \
-            "trajectory.position"
-        raise f.err(key, f"the goal (O_B at {p1.tolist()}, rotation vector {tr.get('rotvec', [0, 0, 0])}) is not a "
-                         f"pose of {where} (its poses: {_pose_space_text(mech, p_h)})")
     e = data["environment"]
     if e.get("kind", "plane") != "plane":
         raise f.err("environment.kind", f"must be 'plane' for the {mech.architecture} robot (the protocol's contact "
@@ -821,37 +799,17 @@ def validate_family_force(f, data, given, mech):
         if mech.pose_space.label == "SE(2)" and w[2] != 0:
             off = [2] + off
         if off:
-            names = ("f_x", "f_y", "f_z", "n_x", "n_y", "n_z")
-            raise f.err("force.desired", f"{', '.join(names[i] for i in off)} ≠ 0, which {where} cannot exert "
+            raise f.err("force.desired", f"{', '.join(WRENCH_NAMES[i] for i in off)} ≠ 0, which {where} cannot exert "
                                          f"(the structure takes it): {_feels_text(mech)}")
         r = R_h @ r_B
         about = np.concatenate([w[:3], np.cross(r, w[:3]) + w[3:]])[idx]
         if np.any(w != 0) and not np.any(np.abs(about) > 1e-12):
             raise f.err("force.desired", f"{where} cannot feel this wrench at the tool point {r_B.tolist()} (its "
                                          f"projection Sᵀ[f; r × f + n] about O_B is 0): {_feels_text(mech)}")
-    dist = data.get("disturbance", {}).get("wrench")
-    if dist is not None:
-        w = np.asarray(dist, float)
-        off = [i for i in range(6) if w[i] != 0 and i not in idx]
-        if off:
-            names = ("f_x", "f_y", "f_z", "n_x", "n_y", "n_z")
-            raise f.err("disturbance.wrench", f"{', '.join(names[i] for i in off)} ≠ 0 is not a component of "
-                                              f"{where} (its wrench components: "
-                                              f"{', '.join(names[i] for i in idx)} about O_B)")
+    check_disturbance(f, data, mech)
     for k in ("kp", "kd", "kfp", "kfi"):
         if k in c:
             f.gain(c[k], f"controller.{k}", m, definite="positive" if k in ("kp", "kd") else "semidefinite")
-
-
-def _pose_space_text(mech, p_h):
-    lab = mech.pose_space.label
-    if lab == "R3":
-        return "any position, rotvec = [0, 0, 0]"
-    if lab == "SO(3)":
-        return f"any rotation about the fixed centre, position = {p_h.tolist()}"
-    if lab == "SE(2)":
-        return f"position = [x, y, {p_h[2]:g}], rotvec = [0, 0, φ]"
-    return "any position and rotation"
 
 
 def _feels_text(mech):
@@ -905,10 +863,8 @@ def family_force_inputs(scn, robot, *, controller=None):
 
     Parameters
     ----------
-    scn : Scenario
-    robot : RUSHexapod, SphericalRUS, PlanarRPR or DeltaRobot
-    controller : str, optional
-        Override (``compare``): the scenario's gains are then not used.
+    scn, robot, controller
+        As `family_scenario.family_motion_inputs` (``controller``: one of `family_force_laws`).
 
     Returns
     -------
@@ -931,12 +887,11 @@ def family_force_inputs(scn, robot, *, controller=None):
     from types import SimpleNamespace
 
     from .._schema import Fields
-    from ..mechanism import MotionReference, as_mechanism
+    from ..mechanism import as_mechanism
     from ..mechanism.force_control import PlaneContact
+
     mech = as_mechanism(robot)
-    data = dict(scn.data)
-    if controller is not None:
-        data["controller"] = {**data["controller"], "name": controller}
+    data = scenario_data(scn, controller)
     validate_family_force(Fields(scn.source, ScenarioError), data, None, mech)
     name = data["controller"]["name"]
     c = data["controller"]
@@ -946,16 +901,8 @@ def family_force_inputs(scn, robot, *, controller=None):
     if tr["kind"] == "point_to_point":
         traj = force_trajectory(scn, SimpleNamespace(home_position=p_h, home_rotation=R_h))
     else:  # hold
-        from ..dynamics.trajectory import trajectory_from_samples
-        from ..spatial import so3
-
-        t = np.arange(0.0, float(tr.get("duration", 10.0)), float(c["period"]))
-        p1 = np.asarray(tr.get("position", p_h), float)
-        th1 = np.asarray(tr["rotvec"], float) if "rotvec" in tr else so3.log(R_h)
-        traj = trajectory_from_samples(t, np.tile(p1, (t.size, 1)), np.tile(th1, (t.size, 1)),
-                                       np.zeros((t.size, 6)), np.zeros((t.size, 6)), source=scn.source)
-    ref = MotionReference(traj.t, traj.p, traj.R, np.ascontiguousarray(traj.V[:, idx]),
-                          np.ascontiguousarray(traj.V_dot[:, idx]))
+        traj = hold_trajectory(scn, p_h, R_h)
+    ref = family_reference(mech, traj)
     e = data["environment"]
     wall = PlaneContact(_arr(scn, e, "point", 3, "environment"), _arr(scn, e, "normal", 3, "environment"),
                         float(e.get("stiffness", 2e4)), float(e.get("damping", 0.0)))
