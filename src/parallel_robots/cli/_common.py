@@ -329,11 +329,11 @@ def nan_none(values) -> list:
 
 
 # ---------------------------------------------------------------------------- text
-def table(rows, headers) -> str:
-    """A right-aligned text table with a rule under the headers."""
+def table(rows, headers, *, rule: bool = True) -> str:
+    """A right-aligned text table, with a rule under the headers unless ``rule`` is False."""
     cells = [[str(h) for h in headers]] + [[str(c) for c in r] for r in rows]
     w = [max(len(r[i]) for r in cells) for i in range(len(headers))]
-    out = ["  ".join(c.rjust(w[i]) for i, c in enumerate(cells[0])), "  ".join("-" * x for x in w)]
+    out = ["  ".join(c.rjust(w[i]) for i, c in enumerate(cells[0]))] + (["  ".join("-" * x for x in w)] if rule else [])
     out += ["  ".join(c.rjust(w[i]) for i, c in enumerate(r)) for r in cells[1:]]
     return "\n".join(out)
 

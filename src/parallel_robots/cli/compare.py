@@ -28,6 +28,19 @@ def _row(name: str, res) -> tuple:
     return (name if res.status.name == "COMPLETED" else f"{name} ({res.message})", res.metrics)
 
 
+def _each(names, run_one, bar=None) -> tuple:
+    """``(rows, data)``: each controller of ``names`` run by ``run_one(name)`` (a result with status, message
+    and metrics), as table rows and as the JSON by name; ``bar`` (a `Bar`) follows the count."""
+    rows, d = [], {}
+    for i, name in enumerate(names):
+        res = run_one(name)
+        rows.append(_row(name, res))
+        d[name] = {"status": res.status.name, "message": res.message, "metrics": res.metrics}
+        if bar is not None:
+            bar((i + 1) / len(names))
+    return rows, d
+
+
 def run(args) -> Result:
     """Each controller with its default gains (Ch. 6 motion control, Ch. 7 force control) on the scenario."""
     from ..control.force import FORCE_CONTROLLERS
@@ -37,7 +50,6 @@ def run(args) -> Result:
     if args.scenario is not None and not is_scenario_file(args.scenario):
         return _run_robot_file(args)
     scn = scenario_of(args.scenario)
-    rows, d = [], {}
     bar = Bar(f"comparing on {scn.name}", progress_wanted())
     # a force scenario (Ch. 7) compares the force controllers, a motion scenario the motion controllers
     if scn.data["controller"]["name"] in FORCE_CONTROLLERS:  # every force controller the robot has (issue 14)
@@ -53,11 +65,7 @@ def run(args) -> Result:
         if not isinstance(robot, ParallelRobot):  # a family robot: every law of mechanism.LAWS (issue 14)
             return _run_family_scenario(scn, robot)
         names = sorted(CONTROLLERS)
-    for i, name in enumerate(names):
-        res, _ = run_scenario(scn, controller=name)
-        rows.append(_row(name, res))
-        d[name] = {"status": res.status.name, "message": res.message, "metrics": res.metrics}
-        bar((i + 1) / len(names))
+    rows, d = _each(names, lambda name: run_scenario(scn, controller=name)[0], bar)
     return _result(d, rows, "scenario", {"title": f"scenario: {scn.name} ({scn.source})"})
 
 
@@ -67,14 +75,8 @@ def _run_family_scenario(scn, robot) -> Result:
     from ..mechanism import LAWS, as_mechanism
 
     mech = as_mechanism(robot)
-    rows, d = [], {}
     bar = Bar(f"comparing on {scn.name}", progress_wanted())
-    names = sorted(LAWS)
-    for i, name in enumerate(names):
-        res, _ = run_scenario(scn, controller=name)
-        rows.append(_row(name, res))
-        d[name] = {"status": res.status.name, "message": res.message, "metrics": res.metrics}
-        bar((i + 1) / len(names))
+    rows, d = _each(sorted(LAWS), lambda name: run_scenario(scn, controller=name)[0], bar)
     return _result(d, rows, "robot", {"title": f"scenario: {scn.name} ({scn.source}); robot: {mech.model.name} "
                                                f"({mech.architecture})", "mech": mech, "family_scenario": True})
 
@@ -85,11 +87,7 @@ def _run_robot_file(args) -> Result:
 
     mech = as_mechanism(robot_of(args.scenario))
     ref, _chk = periodic_motion(mech)
-    rows, d = [], {}
-    for name in sorted(LAWS):
-        res = run_closed_loop(mech, ref, controller=name)
-        rows.append(_row(name, res))
-        d[name] = {"status": res.status.name, "message": res.message, "metrics": res.metrics}
+    rows, d = _each(sorted(LAWS), lambda name: run_closed_loop(mech, ref, controller=name))
     return _result(d, rows, "robot", {"title": f"robot: {mech.model.name} ({mech.architecture})", "mech": mech})
 
 

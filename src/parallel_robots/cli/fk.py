@@ -174,46 +174,48 @@ def render_text(r: Result) -> str:
     return "\n".join(txt)
 
 
-def _render_all(d: dict, view: dict) -> str:
-    res, feas = view["res"], view["feasible"]
+def _render_modes(d: dict, res, columns, none_text: str, *, rule: bool = True, footer: str | None = None) -> str:
+    """The ``fk --all`` table of any architecture: the status line, then one row per assembly mode.
+
+    Each row is the pose (O_B in {A}, m; rotation vector, degrees) and the residual, then the
+    family's own ``columns``: (header, cell(k) -> str) pairs.  ``none_text`` replaces the table when no
+    real mode was found; ``rule`` draws the rule under the headers, ``footer`` follows the table.
+    """
     txt = [f"status: {d['status']}: {d['count']} real assembly mode(s) of {d['complex_solutions']} complex "
            f"({d['paths']} homotopy paths, {d['attempts']} attempt(s))"]
-    if res.count:
-        from ..spatial import so3
+    if not res.count:
+        txt.append(none_text)
+        return "\n".join(txt)
+    from ..spatial import so3
 
-        rows = [[k + 1, *(f"{v:.6f}" for v in res.position[k]),
-                 *(f"{v:.3f}" for v in np.degrees(so3.log(res.rotation[k])) + 0.0),
-                 f"{res.residual[k]:.1e}", f"{res.branch[k]:+d}", f"{res.inverse_condition[k]:.3g}",
-                 "yes" if feas[k] else "no"] for k in range(res.count)]
-        txt += ["", table(rows, ["#", "x [m]", "y [m]", "z [m]", "rx [°]", "ry [°]", "rz [°]", "residual",
-                                 "sign det J", "1/κ", "feasible"])]
-    else:
-        txt.append("no real pose has these leg lengths")
+    head = ["#", "x [m]", "y [m]", "z [m]", "rx [°]", "ry [°]", "rz [°]", "residual", *(h for h, _ in columns)]
+    rows = [[k + 1, *(f"{v:.6f}" for v in res.position[k]),
+             *(f"{v:.3f}" for v in np.degrees(so3.log(res.rotation[k])) + 0.0), f"{res.residual[k]:.1e}",
+             *(cell(k) for _, cell in columns)] for k in range(res.count)]
+    txt += ["", table(rows, head, rule=rule)]
+    if footer is not None:
+        txt.append(footer)
     return "\n".join(txt)
+
+
+def _render_all(d: dict, view: dict) -> str:
+    res, feas = view["res"], view["feasible"]
+    return _render_modes(d, res, [("sign det J", lambda k: f"{res.branch[k]:+d}"),
+                                  ("1/κ", lambda k: f"{res.inverse_condition[k]:.3g}"),
+                                  ("feasible", lambda k: "yes" if feas[k] else "no")],
+                         "no real pose has these leg lengths")
 
 
 def _render_all_rus(d: dict, view: dict) -> str:
     res, sols = view["res"], d["solutions"]
-    txt = [f"status: {d['status']}: {d['count']} real assembly mode(s) of {d['complex_solutions']} complex "
-           f"({d['paths']} homotopy paths, {d['attempts']} attempt(s))"]
-    if res.count:
-        from ..spatial import so3
-
-        head = ["#", "x [m]", "y [m]", "z [m]", "rx [°]", "ry [°]", "rz [°]", "residual", "sign det J_x",
-                "fwd measure", "crank branches", "feasible"]
-        rows = [[str(k + 1), *(f"{v:.6f}" for v in res.position[k]),
-                 *(f"{v:.3f}" for v in np.degrees(so3.log(res.rotation[k])) + 0.0), f"{res.residual[k]:.1e}",
-                 f"{sols[k]['branch']:+d}", f"{res.forward_measure[k]:.3g}",
-                 "".join("+" if s > 0 else "-" if s < 0 else "0" for s in res.crank_branch[k]),
-                 "yes" if res.feasible[k] else "no"] for k in range(res.count)]
-        wid = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
-        txt += ["", "  ".join(h.rjust(wid[i]) for i, h in enumerate(head))]
-        txt += ["  ".join(c.rjust(wid[i]) for i, c in enumerate(r)) for r in rows]
-        txt.append("\ncrank branches: σ_i = sign(J_q,ii) per limb; the model's branch is "
-                   + "".join("+" if s > 0 else "-" for s in view["model_branch"]))
-    else:
-        txt.append("no real pose closes the loops at these crank angles")
-    return "\n".join(txt)
+    signs = "".join("+" if s > 0 else "-" for s in view["model_branch"])
+    return _render_modes(d, res, [("sign det J_x", lambda k: f"{sols[k]['branch']:+d}"),
+                                  ("fwd measure", lambda k: f"{res.forward_measure[k]:.3g}"),
+                                  ("crank branches", lambda k: "".join("+" if s > 0 else "-" if s < 0 else "0"
+                                                                       for s in res.crank_branch[k])),
+                                  ("feasible", lambda k: "yes" if res.feasible[k] else "no")],
+                         "no real pose closes the loops at these crank angles", rule=False,
+                         footer=f"\ncrank branches: σ_i = sign(J_q,ii) per limb; the model's branch is {signs}")
 
 
 def _render_family(d: dict, view: dict) -> str:
