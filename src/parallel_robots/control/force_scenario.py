@@ -726,15 +726,10 @@ def validate_family_force(f, data, given, mech):
 
     Parameters
     ----------
-    f : parallel_robots._schema.Fields
-        Raises the scenario's errors (file and dotted key named).
-    data : dict
-        The scenario with its defaults (already checked by `control.scenario.validate_scenario`
-        with the family's pose-space dimension m for the gains).
-    given : dict or None
-        The scenario as written; None: keys that differ from the defaults count as given.
-    mech : Mechanism
-        The robot (`mechanism.as_mechanism`), not a Stewart-Gough one.
+    f, data, given, mech
+        As `family_scenario.validate_family_motion` (the Fields that raise the errors, the scenario
+        with its defaults, the scenario as written or None, the family's `Mechanism`); ``data`` was
+        checked by `control.scenario.validate_scenario` with the pose-space dimension m for the gains.
 
     Returns
     -------
