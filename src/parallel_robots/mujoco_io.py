@@ -44,10 +44,10 @@ import math
 import os
 import tempfile
 from dataclasses import dataclass
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from ._mjcf import DEFAULT_SOLIMP, ctrlrange, fmt, fmt_vec, header, positive, solver_options
 from .exceptions import InvalidInputError
 from .spatial import matrix_from_quat, quat_from_matrix
 
@@ -62,25 +62,7 @@ __all__ = [
     "DEFAULT_SOLIMP",
 ]
 
-#: Default impedance of the loop constraints (dmin, dmax, width, midpoint, power): 0.9999, the largest MuJoCo allows.
-DEFAULT_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
-
-_INTEGRATORS = {"euler": "Euler", "rk4": "RK4", "implicit": "implicit", "implicitfast": "implicitfast"}
-
-
 # ----------------------------------------------------------------------------------------- helpers
-def _f(x) -> str:
-    """Shortest text that round-trips the float exactly."""
-    x = float(x)
-    if x == 0.0:
-        return "0"
-    return repr(x)
-
-
-def _v(xs) -> str:
-    return " ".join(_f(x) for x in np.ravel(xs))
-
-
 def _unit(x):
     return x / np.linalg.norm(x)
 
@@ -110,13 +92,6 @@ def _pose(robot, pose):
     if np.max(np.abs(R.T @ R - np.eye(3))) > 1e-9 or abs(np.linalg.det(R) - 1.0) > 1e-9:
         raise InvalidInputError("pose: R must be a rotation matrix (orthonormal, det = +1)")
     return p, R
-
-
-def _triple(x, name: str, n: int) -> tuple[float, ...]:
-    t = tuple(float(v) for v in np.ravel(x))
-    if len(t) != n or not all(math.isfinite(v) for v in t):
-        raise InvalidInputError(f"{name} must be {n} finite numbers; got {x!r}")
-    return t
 
 
 # ----------------------------------------------------------------------------------------- export
@@ -216,20 +191,9 @@ def export_mjcf(
         raise InvalidInputError(f"export_mjcf supports prismatic (UPS/SPS) legs; got limb type {robot.limb_type!r}")
     if robot.platform_inertia is None:
         raise InvalidInputError("export_mjcf needs robot.platform_inertia (the platform is a free body with a mass)")
-    dt = float(timestep)
-    if not (math.isfinite(dt) and dt > 0):
-        raise InvalidInputError(f"timestep must be finite and > 0 (s); got {timestep!r}")
-    integ = _INTEGRATORS.get(str(integrator).lower())
-    if integ is None:
-        raise InvalidInputError(f"integrator must be one of {sorted(_INTEGRATORS.values())}; got {integrator!r}")
-    sr = (2.0 * dt, 1.0) if solref is None else _triple(solref, "solref", 2)
-    si = DEFAULT_SOLIMP if solimp is None else _triple(solimp, "solimp", 5)
-    eps_ax = float(axial_inertia)
-    if not (math.isfinite(eps_ax) and eps_ax > 0):
-        raise InvalidInputError(f"axial_inertia must be finite and > 0 (kg·m²); got {axial_inertia!r}")
-    mfloor = float(min_mass)
-    if not (math.isfinite(mfloor) and mfloor > 0):
-        raise InvalidInputError(f"min_mass must be finite and > 0; got {min_mass!r}")
+    dt, integ, sr, si = solver_options(timestep, integrator, solref, solimp)
+    eps_ax = positive(axial_inertia, "axial_inertia", "kg·m²")
+    mfloor = positive(min_mass, "min_mass")
 
     p, R = _pose(robot, pose)
     a = np.asarray(robot.a_A, dtype=float)
@@ -246,22 +210,11 @@ def export_mjcf(
     rad = float(robot.leg_diameter) / 2.0 if robot.leg_diameter > 0 else 0.02
     out = []
     w = out.append
-    w(f"<mujoco model={quoteattr(str(robot.name))}>")
-    w("  <!-- exported by parallel_robots.mujoco_io.export_mjcf; units SI; angles in radians -->")
-    w('  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>')
-    w(f'  <option timestep="{_f(dt)}" integrator="{integ}" gravity="{_v(robot.gravity)}" '
-      'solver="Newton" iterations="100" tolerance="1e-12">')
-    w('    <flag contact="disable"/>')
-    w("  </option>")
-    w("  <default>")
-    w('    <geom contype="0" conaffinity="0" group="1"/>')
-    w('    <joint armature="0" damping="0"/>')
-    w("  </default>")
-    w("  <worldbody>")
+    header(out, robot.name, "parallel_robots.mujoco_io.export_mjcf", dt, integ, robot.gravity)
     if visual:
         rb = float(np.max(np.linalg.norm(a - a.mean(axis=0), axis=1)))
-        w(f'    <geom name="base" type="cylinder" pos="{_v(np.round(a.mean(axis=0) - [0, 0, 0.01], 9))}" '
-          f'size="{_f(round(rb + 2 * rad, 9))} 0.01" rgba="0.4 0.4 0.45 1"/>')
+        w(f'    <geom name="base" type="cylinder" pos="{fmt_vec(np.round(a.mean(axis=0) - [0, 0, 0.01], 9))}" '
+          f'size="{fmt(round(rb + 2 * rad, 9))} 0.01" rgba="0.4 0.4 0.45 1"/>')
     for i in range(n):
         k = i + 1
         Q0 = _leg_frame(s_hat[i])
@@ -273,49 +226,48 @@ def export_mjcf(
         I2 = max(float(li.piston_inertia[i]), mfloor, 0.5 * eps_ax)
         c1 = float(li.cylinder_com[i])
         c2 = float(li.piston_com[i])
-        w(f'    <body name="leg{k}_cylinder" pos="{_v(a[i])}" quat="{_v(q0)}">')
+        w(f'    <body name="leg{k}_cylinder" pos="{fmt_vec(a[i])}" quat="{fmt_vec(q0)}">')
         w(f'      <joint name="leg{k}_u1" type="hinge" pos="0 0 0" axis="1 0 0"/>')
         w(f'      <joint name="leg{k}_u2" type="hinge" pos="0 0 0" axis="0 1 0"/>')
-        w(f'      <inertial pos="0 0 {_f(c1)}" mass="{_f(m1)}" diaginertia="{_f(I1)} {_f(I1)} {_f(eps_ax)}"/>')
+        w(f'      <inertial pos="0 0 {fmt(c1)}" mass="{fmt(m1)}" diaginertia="{fmt(I1)} {fmt(I1)} {fmt(eps_ax)}"/>')
         if visual:
-            w(f'      <geom name="leg{k}_cylinder_geom" type="capsule" fromto="0 0 0 0 0 {_f(0.55 * l0)}" '
-              f'size="{_f(rad)}" rgba="0.2 0.4 0.8 1"/>')
-        w(f'      <body name="leg{k}_piston" pos="0 0 {_f(l0)}">')
-        rng = f' range="{_f(robot.l_min[i])} {_f(robot.l_max[i])}"' if stroke_limits else ""
-        w(f'        <joint name="leg{k}_slide" type="slide" pos="0 0 0" axis="0 0 1" ref="{_f(l0)}"{rng} '
-          f'damping="{_f(li.viscous_friction[i])}"/>')
-        w(f'        <inertial pos="0 0 {_f(-c2)}" mass="{_f(m2)}" diaginertia="{_f(I2)} {_f(I2)} {_f(eps_ax)}"/>')
+            w(f'      <geom name="leg{k}_cylinder_geom" type="capsule" fromto="0 0 0 0 0 {fmt(0.55 * l0)}" '
+              f'size="{fmt(rad)}" rgba="0.2 0.4 0.8 1"/>')
+        w(f'      <body name="leg{k}_piston" pos="0 0 {fmt(l0)}">')
+        rng = f' range="{fmt(robot.l_min[i])} {fmt(robot.l_max[i])}"' if stroke_limits else ""
+        w(f'        <joint name="leg{k}_slide" type="slide" pos="0 0 0" axis="0 0 1" ref="{fmt(l0)}"{rng} '
+          f'damping="{fmt(li.viscous_friction[i])}"/>')
+        w(f'        <inertial pos="0 0 {fmt(-c2)}" mass="{fmt(m2)}" diaginertia="{fmt(I2)} {fmt(I2)} {fmt(eps_ax)}"/>')
         if visual:
-            w(f'        <geom name="leg{k}_piston_geom" type="capsule" fromto="0 0 {_f(-0.55 * l0)} 0 0 0" '
-              f'size="{_f(0.6 * rad)}" rgba="0.8 0.8 0.85 1"/>')
-        w(f'        <site name="leg{k}_tip" pos="0 0 0" size="{_f(rad)}"/>')
+            w(f'        <geom name="leg{k}_piston_geom" type="capsule" fromto="0 0 {fmt(-0.55 * l0)} 0 0 0" '
+              f'size="{fmt(0.6 * rad)}" rgba="0.8 0.8 0.85 1"/>')
+        w(f'        <site name="leg{k}_tip" pos="0 0 0" size="{fmt(rad)}"/>')
         w("      </body>")
         w("    </body>")
     qp = quat_from_matrix(R, scalar_first=True)
     Ip = np.asarray(pi.inertia, dtype=float)
     full = [Ip[0, 0], Ip[1, 1], Ip[2, 2], Ip[0, 1], Ip[0, 2], Ip[1, 2]]
-    w(f'    <body name="platform" pos="{_v(p)}" quat="{_v(qp)}">')
+    w(f'    <body name="platform" pos="{fmt_vec(p)}" quat="{fmt_vec(qp)}">')
     w('      <freejoint name="platform_free"/>')
-    w(f'      <inertial pos="{_v(pi.com)}" mass="{_f(pi.mass)}" fullinertia="{_v(full)}"/>')
+    w(f'      <inertial pos="{fmt_vec(pi.com)}" mass="{fmt(pi.mass)}" fullinertia="{fmt_vec(full)}"/>')
     if visual:
         rp = float(np.max(np.linalg.norm(robot.b_B, axis=1)))
-        w(f'      <geom name="platform_geom" type="cylinder" size="{_f(round(rp + 2 * rad, 9))} 0.01" '
+        w(f'      <geom name="platform_geom" type="cylinder" size="{fmt(round(rp + 2 * rad, 9))} 0.01" '
           'rgba="0.85 0.5 0.2 1"/>')
     for i in range(n):
-        w(f'      <site name="platform_b{i + 1}" pos="{_v(robot.b_B[i])}" size="{_f(rad)}"/>')
+        w(f'      <site name="platform_b{i + 1}" pos="{fmt_vec(robot.b_B[i])}" size="{fmt(rad)}"/>')
     w("    </body>")
     w("  </worldbody>")
     w("  <equality>")
     for i in range(n):
         k = i + 1
         w(f'    <connect name="leg{k}_loop" site1="leg{k}_tip" site2="platform_b{k}" '
-          f'solref="{_v(sr)}" solimp="{_v(si)}"/>')
+          f'solref="{fmt_vec(sr)}" solimp="{fmt_vec(si)}"/>')
     w("  </equality>")
     w("  <actuator>")
     for i in range(n):
         k = i + 1
-        fmin, fmax = float(robot.force_min[i]), float(robot.force_max[i])
-        cr = f' ctrlrange="{_f(fmin)} {_f(fmax)}"' if math.isfinite(fmin) and math.isfinite(fmax) else ""
+        cr = ctrlrange(robot.force_min[i], robot.force_max[i])
         w(f'    <motor name="leg{k}_force" joint="leg{k}_slide" gear="1"{cr}/>')
     w("  </actuator>")
     w("</mujoco>")

@@ -76,35 +76,18 @@ import math
 
 import numpy as np
 
+from .._mjcf import ctrlrange, fmt, fmt_vec, header, positive, solver_options
 from ..exceptions import InvalidInputError
-from ..mujoco_io import DEFAULT_SOLIMP
 from ..spatial import matrix_from_quat, quat_from_matrix
 from .planar import PlanarRPR
 from .rus import RUSHexapod, SphericalRUS
 
 __all__ = ["to_mjcf", "mujoco_state", "mujoco_acceleration", "our_state"]
 
-_INTEGRATORS = {"euler": "Euler", "rk4": "RK4", "implicit": "implicit", "implicitfast": "implicitfast"}
+_EXPORTER = "parallel_robots.architectures.mjcf.to_mjcf"  # named in the header comment
 
 
 # ----------------------------------------------------------------------------------------- helpers
-def _f(x) -> str:
-    """Shortest text that round-trips the float exactly (as `mujoco_io`)."""
-    x = float(x)
-    return "0" if x == 0.0 else repr(x)
-
-
-def _v(xs) -> str:
-    return " ".join(_f(x) for x in np.ravel(xs))
-
-
-def _triple(x, name: str, n: int) -> tuple[float, ...]:
-    t = tuple(float(v) for v in np.ravel(x))
-    if len(t) != n or not all(math.isfinite(v) for v in t):
-        raise InvalidInputError(f"{name} must be {n} finite numbers; got {x!r}")
-    return t
-
-
 def _unit(x):
     return x / np.linalg.norm(x)
 
@@ -135,30 +118,6 @@ def _rot_from_to(a, b):
 def _rz(phi):
     c, s = math.cos(phi), math.sin(phi)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _header(out, name, dt, integ, gravity):
-    from xml.sax.saxutils import quoteattr
-
-    w = out.append
-    w(f"<mujoco model={quoteattr(str(name))}>")
-    w("  <!-- exported by parallel_robots.architectures.mjcf.to_mjcf; units SI; angles in radians -->")
-    w('  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>')
-    w(f'  <option timestep="{_f(dt)}" integrator="{integ}" gravity="{_v(gravity)}" '
-      'solver="Newton" iterations="100" tolerance="1e-12">')
-    w('    <flag contact="disable"/>')
-    w("  </option>")
-    w("  <default>")
-    w('    <geom contype="0" conaffinity="0" group="1"/>')
-    w('    <joint armature="0" damping="0"/>')
-    w("  </default>")
-    w("  <worldbody>")
-
-
-def _limits(lo, hi):
-    if math.isfinite(lo) and math.isfinite(hi):
-        return f' ctrlrange="{_f(lo)} {_f(hi)}"'
-    return ""
 
 
 # ----------------------------------------------------------------------------------------- export
@@ -214,17 +173,8 @@ def to_mjcf(model, timestep=1e-3, integrator="RK4", *, solref=None, solimp=None,
         raise InvalidInputError(f"to_mjcf supports RUSHexapod, SphericalRUS and PlanarRPR; got {type(model).__name__}")
     if model.inertia is None:
         raise InvalidInputError(f"to_mjcf needs the inertia data of the {model.architecture} (its bodies need masses)")
-    dt = float(timestep)
-    if not (math.isfinite(dt) and dt > 0):
-        raise InvalidInputError(f"timestep must be finite and > 0 (s); got {timestep!r}")
-    integ = _INTEGRATORS.get(str(integrator).lower())
-    if integ is None:
-        raise InvalidInputError(f"integrator must be one of {sorted(_INTEGRATORS.values())}; got {integrator!r}")
-    sr = (2.0 * dt, 1.0) if solref is None else _triple(solref, "solref", 2)
-    si = DEFAULT_SOLIMP if solimp is None else _triple(solimp, "solimp", 5)
-    mfloor = float(min_mass)
-    if not (math.isfinite(mfloor) and mfloor > 0):
-        raise InvalidInputError(f"min_mass must be finite and > 0; got {min_mass!r}")
+    dt, integ, sr, si = solver_options(timestep, integrator, solref, solimp)
+    mfloor = positive(min_mass, "min_mass")
     if isinstance(model, PlanarRPR):
         return _planar_xml(model, dt, integ, sr, si, mfloor, bool(joint_limits), bool(visual))
     return _rus_xml(model, dt, integ, sr, si, rod_axial_inertia, mfloor, bool(joint_limits), bool(visual))
@@ -251,7 +201,7 @@ def _rus_xml(model, dt, integ, sr, si, rod_axial, mfloor, limits, visual):
             raise InvalidInputError(f"rod_axial_inertia must be finite and > 0 (kg·m²); got {rod_axial!r}")
     out = []
     w = out.append
-    _header(out, model.name, dt, integ, model.gravity)
+    header(out, model.name, _EXPORTER, dt, integ, model.gravity)
     bA0 = p0 + np.asarray(L.platform_points) @ R0.T
     rad = 0.01 * float(np.max(L.crank_length + L.rod_length))
     for i in range(n):
@@ -275,13 +225,13 @@ def _rus_xml(model, dt, integ, sr, si, rod_axial, mfloor, limits, visual):
         rng = ""
         if limits:
             lo, hi = L.crank_range[i]
-            rng = f' range="{_f(lo)} {_f(hi)}"'
-        w(f'    <body name="crank{k}" pos="{_v(a)}" quat="{_v(quat_from_matrix(Q, scalar_first=True))}">')
-        w(f'      <joint name="crank{k}" type="hinge" pos="0 0 0" axis="0 0 1" ref="{_f(th0[i])}"{rng}/>')
-        w(f'      <inertial pos="{_f(c_c)} 0 0" mass="{_f(m_c)}" '
-          f'diaginertia="{_f(I_cent)} {_f(I_cent)} {_f(I_cent)}"/>')
+            rng = f' range="{fmt(lo)} {fmt(hi)}"'
+        w(f'    <body name="crank{k}" pos="{fmt_vec(a)}" quat="{fmt_vec(quat_from_matrix(Q, scalar_first=True))}">')
+        w(f'      <joint name="crank{k}" type="hinge" pos="0 0 0" axis="0 0 1" ref="{fmt(th0[i])}"{rng}/>')
+        w(f'      <inertial pos="{fmt(c_c)} 0 0" mass="{fmt(m_c)}" '
+          f'diaginertia="{fmt(I_cent)} {fmt(I_cent)} {fmt(I_cent)}"/>')
         if visual:
-            w(f'      <geom name="crank{k}_geom" type="capsule" fromto="0 0 0 {_f(r)} 0 0" size="{_f(rad)}" '
+            w(f'      <geom name="crank{k}_geom" type="capsule" fromto="0 0 0 {fmt(r)} 0 0" size="{fmt(rad)}" '
               'rgba="0.2 0.4 0.8 1"/>')
         C0 = a + r * Q[:, 0]
         n_loc = Q.T @ ((bA0[i] - C0) / rho)
@@ -291,45 +241,45 @@ def _rus_xml(model, dt, integ, sr, si, rod_axial, mfloor, limits, visual):
         if eps[i] > 2.0 * It:
             raise InvalidInputError(f"rod_axial_inertia of limb {k} ({eps[i]:.3g} kg·m²) exceeds twice the rod's "
                                     f"transverse moment m ρ²/12 = {It:.3g} kg·m² (no such rigid body)")
-        w(f'      <body name="rod{k}" pos="{_f(r)} 0 0" quat="{_v(quat_from_matrix(Qr, scalar_first=True))}">')
+        w(f'      <body name="rod{k}" pos="{fmt(r)} 0 0" quat="{fmt_vec(quat_from_matrix(Qr, scalar_first=True))}">')
         w(f'        <joint name="rod{k}_ball" type="ball" pos="0 0 0"/>')
-        w(f'        <inertial pos="0 0 {_f(0.5 * rho)}" mass="{_f(m_r)}" '
-          f'diaginertia="{_f(It)} {_f(It)} {_f(eps[i])}"/>')
+        w(f'        <inertial pos="0 0 {fmt(0.5 * rho)}" mass="{fmt(m_r)}" '
+          f'diaginertia="{fmt(It)} {fmt(It)} {fmt(eps[i])}"/>')
         if visual:
-            w(f'        <geom name="rod{k}_geom" type="capsule" fromto="0 0 0 0 0 {_f(rho)}" '
-              f'size="{_f(0.6 * rad)}" rgba="0.8 0.8 0.85 1"/>')
-        w(f'        <site name="rod{k}_tip" pos="0 0 {_f(rho)}" size="{_f(rad)}"/>')
+            w(f'        <geom name="rod{k}_geom" type="capsule" fromto="0 0 0 0 0 {fmt(rho)}" '
+              f'size="{fmt(0.6 * rad)}" rgba="0.8 0.8 0.85 1"/>')
+        w(f'        <site name="rod{k}_tip" pos="0 0 {fmt(rho)}" size="{fmt(rad)}"/>')
         w("      </body>")
         w("    </body>")
     mp = float(par[0, 0])
     com = par[0, 1:4]
     Ip = par[0, 4:13].reshape(3, 3)
     full = [Ip[0, 0], Ip[1, 1], Ip[2, 2], Ip[0, 1], Ip[0, 2], Ip[1, 2]]
-    w(f'    <body name="platform" pos="{_v(p0)}" quat="{_v(quat_from_matrix(R0, scalar_first=True))}">')
+    w(f'    <body name="platform" pos="{fmt_vec(p0)}" quat="{fmt_vec(quat_from_matrix(R0, scalar_first=True))}">')
     if sph:
         w('      <joint name="platform_ball" type="ball" pos="0 0 0"/>')
     else:
         w('      <freejoint name="platform_free"/>')
-    w(f'      <inertial pos="{_v(com)}" mass="{_f(mp)}" fullinertia="{_v(full)}"/>')
+    w(f'      <inertial pos="{fmt_vec(com)}" mass="{fmt(mp)}" fullinertia="{fmt_vec(full)}"/>')
     if visual:
         rp = float(np.max(np.linalg.norm(L.platform_points, axis=1)))
-        w(f'      <geom name="platform_geom" type="cylinder" size="{_f(rp + 2 * rad)} {_f(rad)}" '
+        w(f'      <geom name="platform_geom" type="cylinder" size="{fmt(rp + 2 * rad)} {fmt(rad)}" '
           'rgba="0.85 0.5 0.2 1"/>')
     for i in range(n):
-        w(f'      <site name="platform_b{i + 1}" pos="{_v(L.platform_points[i])}" size="{_f(rad)}"/>')
+        w(f'      <site name="platform_b{i + 1}" pos="{fmt_vec(L.platform_points[i])}" size="{fmt(rad)}"/>')
     w("    </body>")
     w("  </worldbody>")
     w("  <equality>")
     for i in range(n):
         k = i + 1
         w(f'    <connect name="limb{k}_loop" site1="rod{k}_tip" site2="platform_b{k}" '
-          f'solref="{_v(sr)}" solimp="{_v(si)}"/>')
+          f'solref="{fmt_vec(sr)}" solimp="{fmt_vec(si)}"/>')
     w("  </equality>")
     w("  <actuator>")
     for i in range(n):
         k = i + 1
         w(f'    <motor name="crank{k}_torque" joint="crank{k}" gear="1"'
-          f'{_limits(float(model.torque[i, 0]), float(model.torque[i, 1]))}/>')
+          f'{ctrlrange(float(model.torque[i, 0]), float(model.torque[i, 1]))}/>')
     w("  </actuator>")
     w("</mujoco>")
     return "\n".join(out) + "\n"
@@ -343,7 +293,7 @@ def _planar_xml(model, dt, integ, sr, si, mfloor, limits, visual):
     R0 = _rz(X0[2])
     out = []
     w = out.append
-    _header(out, model.name, dt, integ, [model.gravity[0], model.gravity[1], 0.0])
+    header(out, model.name, _EXPORTER, dt, integ, [model.gravity[0], model.gravity[1], 0.0])
     rad = 0.01 * float(np.max(model.l_max))
     for i in range(3):
         k = i + 1
@@ -353,50 +303,50 @@ def _planar_xml(model, dt, integ, sr, si, mfloor, limits, visual):
         m1, c1, I1, m2, c2, I2 = (float(x) for x in par[1 + i])
         m1f, m2f = max(m1, mfloor), max(m2, mfloor)
         I1f, I2f = max(I1, mfloor), max(I2, mfloor)
-        w(f'    <body name="leg{k}_cylinder" pos="{_v([a2[i, 0], a2[i, 1], 0.0])}" '
-          f'quat="{_v(quat_from_matrix(_rz(psi0), scalar_first=True))}">')
-        w(f'      <joint name="leg{k}_pivot" type="hinge" pos="0 0 0" axis="0 0 1" ref="{_f(psi0)}"/>')
-        w(f'      <inertial pos="{_f(c1)} 0 0" mass="{_f(m1f)}" diaginertia="{_f(I1f)} {_f(I1f)} {_f(I1f)}"/>')
+        w(f'    <body name="leg{k}_cylinder" pos="{fmt_vec([a2[i, 0], a2[i, 1], 0.0])}" '
+          f'quat="{fmt_vec(quat_from_matrix(_rz(psi0), scalar_first=True))}">')
+        w(f'      <joint name="leg{k}_pivot" type="hinge" pos="0 0 0" axis="0 0 1" ref="{fmt(psi0)}"/>')
+        w(f'      <inertial pos="{fmt(c1)} 0 0" mass="{fmt(m1f)}" diaginertia="{fmt(I1f)} {fmt(I1f)} {fmt(I1f)}"/>')
         if visual:
-            w(f'      <geom name="leg{k}_cylinder_geom" type="capsule" fromto="0 0 0 {_f(0.55 * l0)} 0 0" '
-              f'size="{_f(rad)}" rgba="0.2 0.4 0.8 1"/>')
-        rng = f' range="{_f(model.l_min[i])} {_f(model.l_max[i])}"' if limits else ""
-        w(f'      <body name="leg{k}_piston" pos="{_f(l0)} 0 0">')
-        w(f'        <joint name="leg{k}_slide" type="slide" pos="0 0 0" axis="1 0 0" ref="{_f(l0)}"{rng}/>')
-        w(f'        <inertial pos="{_f(-c2)} 0 0" mass="{_f(m2f)}" diaginertia="{_f(I2f)} {_f(I2f)} {_f(I2f)}"/>')
+            w(f'      <geom name="leg{k}_cylinder_geom" type="capsule" fromto="0 0 0 {fmt(0.55 * l0)} 0 0" '
+              f'size="{fmt(rad)}" rgba="0.2 0.4 0.8 1"/>')
+        rng = f' range="{fmt(model.l_min[i])} {fmt(model.l_max[i])}"' if limits else ""
+        w(f'      <body name="leg{k}_piston" pos="{fmt(l0)} 0 0">')
+        w(f'        <joint name="leg{k}_slide" type="slide" pos="0 0 0" axis="1 0 0" ref="{fmt(l0)}"{rng}/>')
+        w(f'        <inertial pos="{fmt(-c2)} 0 0" mass="{fmt(m2f)}" diaginertia="{fmt(I2f)} {fmt(I2f)} {fmt(I2f)}"/>')
         if visual:
-            w(f'        <geom name="leg{k}_piston_geom" type="capsule" fromto="{_f(-0.55 * l0)} 0 0 0 0 0" '
-              f'size="{_f(0.6 * rad)}" rgba="0.8 0.8 0.85 1"/>')
-        w(f'        <site name="leg{k}_tip" pos="0 0 0" size="{_f(rad)}"/>')
+            w(f'        <geom name="leg{k}_piston_geom" type="capsule" fromto="{fmt(-0.55 * l0)} 0 0 0 0 0" '
+              f'size="{fmt(0.6 * rad)}" rgba="0.8 0.8 0.85 1"/>')
+        w(f'        <site name="leg{k}_tip" pos="0 0 0" size="{fmt(rad)}"/>')
         w("      </body>")
         w("    </body>")
     mp, cx, cy, Ip = (float(x) for x in par[0, :4])
     ex = R0.T @ np.array([1.0, 0.0, 0.0])
     ey = R0.T @ np.array([0.0, 1.0, 0.0])
     q0 = quat_from_matrix(R0, scalar_first=True)
-    w(f'    <body name="platform" pos="{_v([X0[0], X0[1], 0.0])}" quat="{_v(q0)}">')
-    w(f'      <joint name="platform_x" type="slide" pos="0 0 0" axis="{_v(ex)}" ref="{_f(X0[0])}"/>')
-    w(f'      <joint name="platform_y" type="slide" pos="0 0 0" axis="{_v(ey)}" ref="{_f(X0[1])}"/>')
-    w(f'      <joint name="platform_phi" type="hinge" pos="0 0 0" axis="0 0 1" ref="{_f(X0[2])}"/>')
-    w(f'      <inertial pos="{_v([cx, cy, 0.0])}" mass="{_f(mp)}" diaginertia="{_f(Ip)} {_f(Ip)} {_f(Ip)}"/>')
+    w(f'    <body name="platform" pos="{fmt_vec([X0[0], X0[1], 0.0])}" quat="{fmt_vec(q0)}">')
+    w(f'      <joint name="platform_x" type="slide" pos="0 0 0" axis="{fmt_vec(ex)}" ref="{fmt(X0[0])}"/>')
+    w(f'      <joint name="platform_y" type="slide" pos="0 0 0" axis="{fmt_vec(ey)}" ref="{fmt(X0[1])}"/>')
+    w(f'      <joint name="platform_phi" type="hinge" pos="0 0 0" axis="0 0 1" ref="{fmt(X0[2])}"/>')
+    w(f'      <inertial pos="{fmt_vec([cx, cy, 0.0])}" mass="{fmt(mp)}" diaginertia="{fmt(Ip)} {fmt(Ip)} {fmt(Ip)}"/>')
     if visual:
         rp = float(np.max(np.linalg.norm(b2, axis=1)))
-        w(f'      <geom name="platform_geom" type="cylinder" size="{_f(rp)} {_f(rad)}" rgba="0.85 0.5 0.2 1"/>')
+        w(f'      <geom name="platform_geom" type="cylinder" size="{fmt(rp)} {fmt(rad)}" rgba="0.85 0.5 0.2 1"/>')
     for i in range(3):
-        w(f'      <site name="platform_b{i + 1}" pos="{_v([b2[i, 0], b2[i, 1], 0.0])}" size="{_f(rad)}"/>')
+        w(f'      <site name="platform_b{i + 1}" pos="{fmt_vec([b2[i, 0], b2[i, 1], 0.0])}" size="{fmt(rad)}"/>')
     w("    </body>")
     w("  </worldbody>")
     w("  <equality>")
     for i in range(3):
         k = i + 1
         w(f'    <connect name="leg{k}_loop" site1="leg{k}_tip" site2="platform_b{k}" '
-          f'solref="{_v(sr)}" solimp="{_v(si)}"/>')
+          f'solref="{fmt_vec(sr)}" solimp="{fmt_vec(si)}"/>')
     w("  </equality>")
     w("  <actuator>")
     for i in range(3):
         k = i + 1
         w(f'    <motor name="leg{k}_force" joint="leg{k}_slide" gear="1"'
-          f'{_limits(float(model.force[i, 0]), float(model.force[i, 1]))}/>')
+          f'{ctrlrange(float(model.force[i, 0]), float(model.force[i, 1]))}/>')
     w("  </actuator>")
     w("</mujoco>")
     return "\n".join(out) + "\n"
