@@ -68,16 +68,19 @@ def sg_dynamics(desc, p, R, V, M_out, h_out):
 
 @njit(cache=True)
 def sg_state(desc, p, R, V, q, Jx_out, Jq_out, M_out, h_out):
-    """q = l, J_x = J, J_q = I, M and h from one closed-form evaluation (§5.3b; `sg_dynamics`)."""
+    """q = l, J_x = J, J_q = I, M and h from one closed-form evaluation (§5.3b; `sg_dynamics`).
+
+    No heap work arrays (it runs at every RKMK4 stage): C V accumulates in ``h_out``, M stands in
+    for the unused C (as in `dynamics._kernels._accel`), and the rows of ``Jq_out`` (6 × 6, the
+    Stewart–Gough has six legs) hold G, the friction forces and l̇ until J_q = I is written last.
+    """
     n = desc.a.shape[0]
-    Cv = np.empty(6)
-    G = np.empty(6)
-    C = np.empty((1, 1))
-    tf = np.empty(n)
-    ld = np.empty(n)
-    _terms(desc.a, desc.b, desc.par, p, R, V, M_out, Cv, C, G, False, True, tf, Jx_out, q, ld)
+    G = Jq_out[0]
+    tf = Jq_out[1]
+    ld = Jq_out[2]
+    _terms(desc.a, desc.b, desc.par, p, R, V, M_out, h_out, M_out, G, False, True, tf, Jx_out, q, ld)
     for c in range(6):
-        s = Cv[c] + G[c]
+        s = h_out[c] + G[c]
         for i in range(n):
             s += Jx_out[i, c] * tf[i]
         h_out[c] = s
