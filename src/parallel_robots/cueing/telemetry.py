@@ -86,12 +86,11 @@ def _check_time(t, source, lines):
         k = int(bad[0]) + 1
         raise TelemetryError(f"{source}: column t: not increasing at t = {t[k]:g}{where(k)}; t must increase "
                              "uniformly")
-    dt = (t[-1] - t[0]) / (t.size - 1)
-    off = np.nonzero(np.abs(d - dt) > 1e-6 * dt + 1e-9)[0]
+    off = np.nonzero(np.abs(d - d[0]) > 1e-6 * d[0] + 1e-9)[0]
     if off.size:
         k = int(off[0]) + 1
         raise TelemetryError(f"{source}: column t: non-uniform step {d[k - 1]:g} s at t = {t[k]:g}{where(k)} "
-                             f"(mean step {dt:g} s); resample the telemetry to a uniform rate")
+                             f"(the first step is {d[0]:g} s); resample the telemetry to a uniform rate")
 
 
 def load_telemetry(path) -> Telemetry:
@@ -137,7 +136,7 @@ def load_telemetry(path) -> Telemetry:
     for k, (line, r) in enumerate(body):
         if len(r) != len(header):
             raise TelemetryError(f"{p}: line {line}: {len(r)} fields, the header has {len(header)}")
-        for j, (c, i) in enumerate(zip(COLUMNS, idx)):
+        for j, (c, i) in enumerate(zip(COLUMNS, idx, strict=True)):
             cell = r[i].strip()
             try:
                 x = float(cell)
