@@ -38,6 +38,7 @@ CASES = [
     (0, "workspace", ["workspace", "--resolution", "6", "-o", "{out}"]),
     (0, "design", ["design", "{spec_toml}", "-o", "{out}"]),
     (0, "export", ["export", "mjcf", "-o", "{out}.xml"]),
+    (0, "cue", ["cue", str(EXAMPLES / "telemetry_drive.csv"), "-o", "{out}"]),
     (1, "ik", ["ik", "--position", "0,0,1.6"]),
     (1, "analyze", ["analyze", "--position", "0,0,1.6"]),
     (1, "fk", ["fk", "--legs", _legs([0, 0, 1.6])]),  # converges, to a pose beyond the stroke
@@ -62,6 +63,7 @@ CASES = [
     (2, "workspace", ["workspace", "--kind", "dexterous"]),
     (2, "design", ["design", "{tiny_toml}"]),
     (2, "export", ["export", "mjcf", str(EXAMPLES / "planar_3rpr.toml"), "--timestep", "-1"]),
+    (2, "cue", ["cue", str(EXAMPLES / "delta.toml"), "-o", "{out}"]),  # a robot file is not a telemetry
 ]
 
 
@@ -133,6 +135,7 @@ ABORT_CASES = {
                ["forces", str(EXAMPLES / "trajectory.csv"), "-o", "{out}.csv"]),
     "report": ("parallel_robots.report.write_report", ["report", "--no-simulation", "-o", "{out}.html"]),
     "export": ("parallel_robots.mujoco_io.export_mjcf", ["export", "mjcf", "-o", "{out}.xml"]),
+    "cue": ("parallel_robots.cueing.pipeline.write_cue", ["cue", str(EXAMPLES / "telemetry_drive.csv"), "-o", "{out}"]),
 }
 
 
@@ -165,7 +168,7 @@ def test_ctrl_c_exits_130(command, monkeypatch, capsys):
 
     monkeypatch.setitem(cli.COMMANDS, command, interrupted)
     argv = {"forces": ["forces", "x.csv"], "design": ["design", "x.toml"], "export": ["export", "mjcf"],
-            "fk": ["fk", "--legs", "1,1,1,1,1,1"]}
+            "fk": ["fk", "--legs", "1,1,1,1,1,1"], "cue": ["cue", "x.csv", "-o", "x"]}
     assert main(argv.get(command, [command])) == 130
     assert capsys.readouterr().err == "parallel-robots: interrupted\n"
 
