@@ -25,6 +25,8 @@ from ..exceptions import InvalidInputError
 
 __all__ = ["CUE_COMPONENTS", "cue_pose_components", "ClampResult", "clamp_poses", "feasible_poses", "cue_rotation"]
 
+_WINDOW = 512  # requests checked at once for the speed limit (bounds the work after each clamped sample)
+
 #: The six components of a cue pose.
 CUE_COMPONENTS = ("x", "y", "z", "roll", "pitch", "yaw")
 
@@ -170,25 +172,39 @@ def clamp_poses(mech, translation, attitude, dt: float, *, steps: int = 20) -> C
     clamped = np.zeros(T, dtype=bool)
     frac = np.ones(T)
     p_prev, R_prev, q_prev = ph.copy(), Rh.copy(), qh[0].copy()
-    for k in range(T):
-        if ok_req[k] and np.all(np.abs(q_req[k] - q_prev) <= step):
-            p_prev, R_prev, q_prev = pr[k], Rr[k], q_req[k]
-        else:
-            clamped[k] = True
-            lo, hi = 0.0, 1.0
-            best = (p_prev, R_prev, q_prev)
-            good = np.isfinite(pr[k]).all() and np.isfinite(Rr[k]).all()
-            for _ in range(steps if good else 0):
-                s = 0.5 * (lo + hi)
-                ps = p_prev + s * (pr[k] - p_prev)
-                Rs = _geodesic(R_prev, Rr[k], s)
-                qs, oks = feasible_poses(mech, ps[None], Rs[None])
-                if oks[0] and np.all(np.abs(qs[0] - q_prev) <= step):
-                    lo, best = s, (ps, Rs, qs[0])
-                else:
-                    hi = s
-            frac[k] = lo
-            p_prev, R_prev, q_prev = best
-        p_out[k], R_out[k], q_out[k] = p_prev, R_prev, q_prev
+    k = 0
+    while k < T:
+        # the run of requests that pass as they are: feasible, and each within the speed limit of the one
+        # before (the first of the run: of the last emitted pose), found a window at a time
+        e = min(T, k + _WINDOW)
+        dq = np.abs(np.diff(np.vstack([q_prev[None], q_req[k:e]]), axis=0))
+        good = ok_req[k:e] & np.all(dq <= step, axis=1)
+        j = k + (int(np.argmin(good)) if not good.all() else good.size)
+        if j > k:
+            p_out[k:j], R_out[k:j], q_out[k:j] = pr[k:j], Rr[k:j], q_req[k:j]
+            p_prev, R_prev, q_prev = pr[j - 1], Rr[j - 1], q_req[j - 1]
+        if j == T:
+            break
+        if j == e:  # the whole window passed
+            k = j
+            continue
+        # request j fails: bisection on the segment from the last emitted pose towards it
+        clamped[j] = True
+        lo, hi = 0.0, 1.0
+        best = (p_prev, R_prev, q_prev)
+        finite = np.isfinite(pr[j]).all() and np.isfinite(Rr[j]).all()
+        for _ in range(steps if finite else 0):
+            s = 0.5 * (lo + hi)
+            ps = p_prev + s * (pr[j] - p_prev)
+            Rs = _geodesic(R_prev, Rr[j], s)
+            qs, oks = feasible_poses(mech, ps[None], Rs[None])
+            if oks[0] and np.all(np.abs(qs[0] - q_prev) <= step):
+                lo, best = s, (ps, Rs, qs[0])
+            else:
+                hi = s
+        frac[j] = lo
+        p_prev, R_prev, q_prev = best
+        p_out[j], R_out[j], q_out[j] = p_prev, R_prev, q_prev
+        k = j + 1
     qd = np.diff(np.vstack([qh, q_out]), axis=0) / dt
     return ClampResult(p_out, R_out, _native(mech, p_out, R_out), q_out, qd, clamped, frac, kept, dropped)
