@@ -5,8 +5,9 @@ Run: ``python benchmarks/cueing.py [--repeats N] [--samples T]``.  On the exampl
 per sample (µs) of
 
 * ``washout``: `ClassicalWashout.run` (the one compiled kernel over the whole array);
-* ``IK + clamp``: `clamp_poses` on the washout's request (batched family IK, the sequential speed check,
-  bisection only where a request is infeasible);
+* ``IK + clamp``: `clamp_poses` on the washout's request (batched family IK, the speed check a window at
+  a time, the segment search only where a request is infeasible), and the same on a clamp-heavy request
+  (aggressive gains);
 * ``total``: both, the cost of one offline ``cue`` sample without the perception metrics and files;
 
 and, measured in the same run, the baseline: the same washout written as a plain Python loop that
@@ -125,7 +126,7 @@ def main(argv=None):
     print(f"  baseline: washout as a Python loop of lfilter per sample {t_base:9.2f} µs/sample "
           f"(max |Δ| vs kernel {err:.1e})")
     print(f"  clamp-heavy case (aggressive gains, {n_hard} of 2000 samples clamped): IK + clamp {t_hard:8.1f} "
-          "µs/sample (20-step bisection, one IK call per step)")
+          "µs/sample (segment search: 5 batched IK calls of 16 poses per clamped sample)")
     print(f"  ratio baseline / compiled washout: {t_base / t_wo:8.0f}×;  "
           f"baseline / total: {t_base / (t_wo + t_cl):6.1f}×")
 

@@ -63,7 +63,8 @@ def render_text(r: Result) -> str:
            f"robot: {d['robot']} ({d['architecture']}, pose space {d['pose_space']}); cue components: "
            f"{', '.join(d['cue_components'])}; dropped: {drop}",
            f"feasibility clamp: {cl['clamped_samples']} samples clamped ({100 * cl['clamped_fraction']:.1f} %)",
-           f"workspace use: {100 * use.get('max', float('nan')):.1f} % of the largest actuator range used", "",
+           "workspace use: " + (f"{100 * use['max']:.1f} % of the largest actuator range used" if use.get("max")
+                                is not None else "n/a (unbounded actuator ranges)"), "",
            "perception error, vehicle vs platform (otoliths, canals):",
            table(rows, ["signal", "RMS", "peak", "false cues"]), "",
            f"outputs in {r.view.get('outdir', '')}: " + ", ".join(p.rsplit("/", 1)[-1] for p in d["outputs"])]

@@ -4,9 +4,14 @@ Every pose the washout asks for goes through the robot's own inverse kinematics 
 (`Mechanism.inverse_kinematics`: the limb closes, the actuated joint ranges — stroke or crank range —
 and the family's joint cones and leg collision where it has them) and the actuator speed limit
 |q_k − q_{k−1}| ≤ q̇_max dt.  A pose that fails is replaced by the last emitted pose moved along
-the segment towards the request, as far as the bisection (``steps`` halvings) finds it feasible, so
-no emitted set-point violates a limit.  The first sample starts from the home pose, which must be
-feasible.
+the segment towards the request, up to the first infeasible point that a search of the segment finds
+(``steps`` halvings, four per batched IK call), so no emitted set-point violates a limit.  The first
+sample starts from the home pose, which must be feasible.  A non-finite request keeps the last pose.
+
+What is checked is what the family's IK reports: the Stewart–Gough checks stroke, both joint cones and
+leg collision (`kinematics.feasibility`); the 6-RUS and spherical 3-RUS the crank range and the rod-joint
+cones; the 3-RPR and the Delta their joint ranges.  Actuator force limits are not checked here (they need
+the platform's inertia and the motion's acceleration; see what is left in issue 19).
 
 The cue pose has six components (translation d in {A}, m; roll, pitch, yaw, rad: ᴬR_B =
 R_z(ψ) R_y(θ) R_x(φ) ᴬR_B,home).  A family keeps those of its pose space (`cue_pose_components`):
@@ -81,11 +86,36 @@ def feasible_poses(mech, p, R):
     return q, ok & reach & inside & finite
 
 
-def _geodesic(R0, R1, s):
-    """R0 exp(s log(R0ᵀ R1)) for one pair (3, 3)."""
+def _search(mech, p0, R0, q0, p1, R1, step, steps):
+    """Largest s ≤ 1 such that every sampled pose of the segment from (p0, R0) to (p1, R1) up to s is feasible.
+
+    A 16-ary search: each level checks 16 evenly spaced poses of the current bracket in one batched IK
+    call and keeps the bracket before the first failure, so ``steps`` halvings take ⌈steps/4⌉ calls,
+    and the poses between the last emitted one and the new one are checked too (a plain bisection can
+    step over an infeasible stretch).  Returns (s, (p, R, q) at s); s = 0 keeps the last emitted pose.
+    """
     from ..spatial import so3
 
-    return R0 @ so3.exp(s * so3.log(R0.T @ R1))
+    if not (np.isfinite(p1).all() and np.isfinite(R1).all()):
+        return 0.0, (p0, R0, q0)
+    w = so3.log(R0.T @ R1)
+    lo, width = 0.0, 1.0
+    best = (p0, R0, q0)
+    for _ in range(-(-steps // 4)):
+        s = lo + width * np.arange(1, 17) / 16.0
+        ps = p0 + s[:, None] * (p1 - p0)
+        Rs = R0 @ so3.exp(s[:, None] * w)
+        qs, oks = feasible_poses(mech, ps, Rs)
+        # speed: each sample within the limit of the last emitted pose (the emitted pose is one of them)
+        oks &= np.all(np.abs(qs - q0) <= step, axis=1)
+        i = int(np.argmin(oks)) if not oks.all() else 16
+        if i > 0:
+            lo = s[i - 1]
+            best = (ps[i - 1], Rs[i - 1], qs[i - 1])
+        if i == 16:
+            break
+        width /= 16.0
+    return float(lo), best
 
 
 @dataclass(frozen=True)
@@ -136,7 +166,8 @@ def clamp_poses(mech, translation, attitude, dt: float, *, steps: int = 20) -> C
     translation : (T, 3) d in {A} from the home position (m)
     attitude : (T, 3) roll, pitch, yaw (rad)
     dt : sample period (s), for the actuator speed limit
-    steps : bisection halvings on a segment (the emitted pose is within 2^−steps of the feasible boundary)
+    steps : halvings of the segment search (the emitted pose is within about 2^−steps of the segment's length
+        from its first infeasible point; `_search`)
 
     Returns
     -------
@@ -188,20 +219,9 @@ def clamp_poses(mech, translation, attitude, dt: float, *, steps: int = 20) -> C
         if j == e:  # the whole window passed
             k = j
             continue
-        # request j fails: bisection on the segment from the last emitted pose towards it
+        # request j fails: search the segment from the last emitted pose towards it
         clamped[j] = True
-        lo, hi = 0.0, 1.0
-        best = (p_prev, R_prev, q_prev)
-        finite = np.isfinite(pr[j]).all() and np.isfinite(Rr[j]).all()
-        for _ in range(steps if finite else 0):
-            s = 0.5 * (lo + hi)
-            ps = p_prev + s * (pr[j] - p_prev)
-            Rs = _geodesic(R_prev, Rr[j], s)
-            qs, oks = feasible_poses(mech, ps[None], Rs[None])
-            if oks[0] and np.all(np.abs(qs[0] - q_prev) <= step):
-                lo, best = s, (ps, Rs, qs[0])
-            else:
-                hi = s
+        lo, best = _search(mech, p_prev, R_prev, q_prev, pr[j], Rr[j], step, steps)
         frac[j] = lo
         p_prev, R_prev, q_prev = best
         p_out[j], R_out[j], q_out[j] = p_prev, R_prev, q_prev

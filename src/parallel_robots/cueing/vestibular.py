@@ -103,7 +103,8 @@ def perception_metrics(dt, f_vehicle, w_vehicle, f_platform, w_platform, *, q=No
     dict
         ``perceived``: the four perceived signals (arrays, not JSON); ``specific_force`` and ``angular_rate``:
         ``rms``, ``peak`` (3 each, m/s² or rad/s) and ``false_cues`` (``samples``, ``fraction``, ``threshold``);
-        ``workspace_use``: per actuator (max q − min q)/(q_max − q_min), and its maximum.
+        ``workspace_use``: per actuator (max q − min q)/(q_max − q_min) (None for an unbounded range), and its
+        maximum.
     """
     ov, op = perceive(otolith(), f_vehicle, dt), perceive(otolith(), f_platform, dt)
     cv, cp = perceive(canal(), w_vehicle, dt), perceive(canal(), w_platform, dt)
@@ -117,5 +118,7 @@ def perception_metrics(dt, f_vehicle, w_vehicle, f_platform, w_platform, *, q=No
         lim = np.asarray(q_limits, dtype=float)
         span = lim[:, 1] - lim[:, 0]
         use = np.where(np.isfinite(span) & (span > 0), (q.max(axis=0) - q.min(axis=0)) / span, math.nan)
-        out["workspace_use"] = {"per_actuator": use.tolist(), "max": float(np.nanmax(use))}
+        fin = np.isfinite(use)
+        out["workspace_use"] = {"per_actuator": [float(u) if f else None for u, f in zip(use, fin, strict=True)],
+                                "max": float(use[fin].max()) if fin.any() else None}
     return out
