@@ -50,13 +50,19 @@ def _telemetry(kind, amp, t0, width, axis):
 
 @settings(max_examples=12, suppress_health_check=[HealthCheck.too_slow])
 @given(kind=st.sampled_from(["step", "spike", "chirp"]), amp=st.floats(-80.0, 80.0),
-       t0=st.floats(0.0, 0.9), width=st.floats(0.0, 0.3), axis=st.integers(0, 5))
-@example(kind="step", amp=60.0, t0=0.05, width=0.0, axis=0)
-@example(kind="spike", amp=-80.0, t0=0.3, width=0.02, axis=4)
-def test_no_emitted_set_point_violates_a_limit(kind, amp, t0, width, axis):
+       t0=st.floats(0.0, 0.9), width=st.floats(0.0, 0.3), axis=st.integers(0, 5),
+       nan_at=st.none() | st.integers(0, T - 1))
+@example(kind="step", amp=60.0, t0=0.05, width=0.0, axis=0, nan_at=None)
+@example(kind="spike", amp=-80.0, t0=0.3, width=0.02, axis=4, nan_at=40)
+def test_no_emitted_set_point_violates_a_limit(kind, amp, t0, width, axis, nan_at):
     f, w = _telemetry(kind, amp, t0, width, axis)
     o = WASHOUT.run(f, w)
-    cl = clamp_poses(MECH, o.translation, o.attitude, DT, steps=12)
+    d, a = o.translation.copy(), o.attitude.copy()
+    if nan_at is not None:  # a NaN request (the telemetry reader and the washout refuse NaN before this)
+        d[nan_at, nan_at % 3] = np.nan
+    cl = clamp_poses(MECH, d, a, DT, steps=12)
+    if nan_at is not None:
+        assert cl.clamped[nan_at] and cl.fraction[nan_at] == 0.0  # the last pose is kept
     l = _legs(cl.p, cl.R)
     assert np.allclose(l, cl.q, atol=1e-9)  # the set-points are the legs of the emitted poses
     assert np.all(l >= ROBOT.l_min - 1e-12) and np.all(l <= ROBOT.l_max + 1e-12)  # stroke

@@ -104,3 +104,10 @@ def test_every_key_is_checked_with_a_named_error(table, words):
 def test_break_frequency_above_nyquist_is_refused():
     with pytest.raises(WashoutError, match="translation_omega.*Nyquist"):
         ClassicalWashout({"translation_omega": 400.0}, DT)
+
+
+def test_non_finite_telemetry_is_refused_by_name():
+    f = np.tile([0.0, 0.0, G], (10, 1))
+    f[3, 1] = np.nan
+    with pytest.raises(WashoutError, match="must be finite"):
+        ClassicalWashout(None, DT).run(f, np.zeros((10, 3)))
