@@ -185,8 +185,23 @@ def dask_client():
                                                dashboard_address=":0")
         except Exception as exc:  # noqa: BLE001 - retried, then re-raised
             last = exc
+            _collect_half_built_clusters()
             continue
         with cluster, distributed.Client(cluster) as client:
             yield client
+        del cluster
+        _collect_half_built_clusters()
         return
     raise last
+
+
+def _collect_half_built_clusters():
+    """Collect now, warnings off, any cluster whose start failed under load: its ``__del__`` warns
+    "unclosed cluster" (ResourceWarning), and with ``filterwarnings = error`` that would fail whichever
+    later test happened to be running when the garbage collector reached it."""
+    import gc
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ResourceWarning)
+        gc.collect()
