@@ -16,7 +16,8 @@ import numpy as np
 
 from .exceptions import RobotFileError
 
-__all__ = ["SCHEMA_VERSION", "RobotFileContext", "all_numbers", "compact", "toml_value", "toml_text"]
+__all__ = ["SCHEMA_VERSION", "RobotFileContext", "FLEXIBILITY_KEYS", "flexibility_table", "all_numbers", "compact",
+           "toml_value", "toml_text"]
 
 SCHEMA_VERSION = 1
 
@@ -66,6 +67,54 @@ class RobotFileContext:
         if default is None:
             raise self.err(f"{key_prefix}.{deg}", f"is required ({what})")
         return default
+
+
+#: The keys of the optional ``[flexibility]`` table of every robot file (issue 17, `vibration`): per actuated
+#: joint a number or one number per actuator.  Units follow the actuator: N/m and N·s/m for a prismatic
+#: joint, N·m/rad and N·m·s/rad for a revolute one.
+FLEXIBILITY_KEYS = {
+    "stiffness": "the strut spring k in parallel with the actuator (> 0, finite)",
+    "damping": "the damper c in parallel with the actuator (≥ 0, finite; default 0)",
+    "series_stiffness": "the stiffness k_s of the force sensor in series with the strut (> 0; default inf = rigid)",
+}
+
+
+def flexibility_table(c: RobotFileContext, t, n: int | None = None) -> dict:
+    """The checked ``[flexibility]`` table of a robot file: ``{"stiffness", "damping", "series_stiffness"}``.
+
+    Each value is a number or a list of numbers (one per actuator: exactly ``n`` of them when ``n`` is
+    given); ``stiffness`` is required.  Returns float arrays of shape () or (len,), with the defaults
+    filled in (damping 0, series stiffness inf).  Errors are `RobotFileError` naming the file, the key,
+    what was wrong and what is allowed.
+    """
+    c.table(t, "flexibility", set(FLEXIBILITY_KEYS))
+    if "stiffness" not in t:
+        raise c.err("flexibility.stiffness", f"is required ({FLEXIBILITY_KEYS['stiffness']})")
+    out = {}
+    for key, default, lo, strict, finite in (("stiffness", None, 0.0, True, True), ("damping", 0.0, 0.0, False, True),
+                                             ("series_stiffness", math.inf, 0.0, True, False)):
+        name = f"flexibility.{key}"
+        if key not in t:
+            out[key] = np.array(default)
+            continue
+        v = t[key]
+        what = "a number or a list of numbers, one per actuator" + (f" ({n})" if n is not None else "")
+        if isinstance(v, list):
+            if not v or not all_numbers(v) or any(isinstance(x, list) for x in v):
+                raise c.err(name, f"must be {what}; got {v!r}")
+            if n is not None and len(v) != n:
+                raise c.err(name, f"must have one value per actuator ({n}); got {len(v)}")
+            arr = np.array(v, dtype=float)
+        else:
+            arr = np.array(c.number(v, name))
+        bad = (arr <= lo) if strict else (arr < lo)
+        bad = bad | np.isnan(arr) | (np.isinf(arr) if finite else np.isneginf(arr))
+        if np.any(bad):
+            x = float(np.ravel(arr)[np.argmax(np.ravel(bad))])
+            allowed = f"{'> 0' if strict else '≥ 0'}{', finite' if finite else ' (inf = rigid)'}"
+            raise c.err(name, f"must be {allowed}; got {x!r} ({FLEXIBILITY_KEYS[key]})")
+        out[key] = arr
+    return out
 
 
 def all_numbers(v) -> bool:

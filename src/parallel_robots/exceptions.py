@@ -16,6 +16,7 @@ __all__ = [
     "UnreachablePoseError",
     "SingularityError",
     "ConvergenceError",
+    "MissingDependencyError",
     "SingularityWarning",
     "ConvergenceWarning",
     "GimbalLockWarning",
@@ -57,6 +58,10 @@ class SingularityError(ParallelRobotsError, ArithmeticError):
 
 class ConvergenceError(ParallelRobotsError, RuntimeError):
     """An iterative solver failed and the caller asked for ``raise_on_failure=True``."""
+
+
+class MissingDependencyError(ParallelRobotsError, ImportError):
+    """An optional dependency (an extra of the distribution) is not installed; the message names the install command."""
 
 
 class SingularityWarning(UserWarning):

@@ -57,6 +57,13 @@ a ``_deg`` suffix, in degrees; every key not listed here is an error)::
     cylinder_inertia = 0.35         # kg·m², centroidal, transverse
     piston_inertia = 0.10           # kg·m²
     viscous_friction = 0.0          # N·s/m
+
+    [flexibility]                   # optional, every architecture (`vibration`, issue 17)
+    stiffness = 2.0e6               # strut spring k in parallel with the actuator: number or n numbers
+    damping = 50.0                  # parallel damper c (default 0)
+    series_stiffness = 5.0e7        # force sensor in series (default inf = rigid)
+    # units: N/m, N·s/m for prismatic actuators; N·m/rad, N·m·s/rad for revolute ones.  The table is
+    # checked here and read by `vibration.load_flexibility`; `save_robot` does not write it.
 """
 
 from __future__ import annotations
@@ -68,7 +75,7 @@ from pathlib import Path
 import numpy as np
 
 from .._files import atomic_write
-from .._robotfile import SCHEMA_VERSION, RobotFileContext, compact, toml_text
+from .._robotfile import SCHEMA_VERSION, RobotFileContext, compact, flexibility_table, toml_text
 from ..exceptions import GeometryError, RobotFileError
 from .inertia import LegInertia, PlatformInertia
 from .presets import symmetric_points
@@ -282,6 +289,9 @@ def load_robot(path) -> ParallelRobot:
         raise RobotFileError(f"{p}: not a UTF-8 text file") from None
     except tomllib.TOMLDecodeError as exc:
         raise RobotFileError(f"{p}: TOML syntax error: {exc}") from None
+    if "flexibility" in data:  # issue 17: the struts' springs and dampers, read by `vibration.load_flexibility`
+        flexibility_table(RobotFileContext(str(p)), data["flexibility"])
+        data = {k: v for k, v in data.items() if k != "flexibility"}
     if "architecture" in data:  # issue 8: other architectures have their own schema
         if data["architecture"] != "stewart-gough":
             from ..architectures.io import architecture_from_dict
