@@ -1,1 +1,42 @@
-"""Vibration: flexible struts, linear models, modes, FRFs and decentralised active damping (issue 17)."""
+"""Vibration of the platform on flexible struts, on the mechanism protocol (issue 17).
+
+* `StrutFlexibility`, `load_flexibility` — per strut a spring k, a damper c and a series force sensor k_s (the
+  optional ``[flexibility]`` table of a robot file);
+* `linearize` → `LinearModel` — M(X₀) of §5 and K = Jᵀ𝒦J + K_g of §4.8 (with the loaded term) at a static pose,
+  and its `control.StateSpace` with named signals (``tau[i]``, ``F[j]`` → ``x[j]``, ``dq[i]``, ``fs[i]``,
+  ``dqdot[i]``);
+* `modal_analysis` → `ModalAnalysis` — natural frequencies, damping ratios, mass-normalised mode shapes;
+* `frf`, `compliance`, `strut_plant` → `FRF` — frequency responses by python-control, `write_frf_csv`, `bode_png`;
+* `active_damping`, `stability_margins`, `root_locus`, `root_locus_png` — decentralised IFF and DVF.
+
+python-control is imported on first use (the ``control`` extra: ``pip install 'parallel-robots[control]'``);
+`import parallel_robots.vibration` imports neither it nor the kernels.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from .._lazy import attach
+
+if TYPE_CHECKING:  # imported on first use (issue 15: `_lazy`)
+    from .damping import ActiveDamping, active_damping, root_locus, root_locus_png, stability_margins
+    from .flexibility import StrutFlexibility, load_flexibility
+    from .frf import FRF, bode_png, compliance, frf, strut_plant, write_frf_csv
+    from .linear import LinearModel, linearize
+    from .modal import ModalAnalysis, modal_analysis
+
+__all__ = ["StrutFlexibility", "load_flexibility", "LinearModel", "linearize", "ModalAnalysis", "modal_analysis",
+           "FRF", "frf", "compliance", "strut_plant", "write_frf_csv", "bode_png", "ActiveDamping", "active_damping",
+           "stability_margins", "root_locus", "root_locus_png"]
+
+_LAZY = {
+    "StrutFlexibility": ".flexibility", "load_flexibility": ".flexibility",
+    "LinearModel": ".linear", "linearize": ".linear",
+    "ModalAnalysis": ".modal", "modal_analysis": ".modal",
+    "FRF": ".frf", "frf": ".frf", "compliance": ".frf", "strut_plant": ".frf", "write_frf_csv": ".frf",
+    "bode_png": ".frf",
+    "ActiveDamping": ".damping", "active_damping": ".damping", "stability_margins": ".damping",
+    "root_locus": ".damping", "root_locus_png": ".damping",
+}
+__getattr__, __dir__ = attach(__name__, _LAZY, ())
