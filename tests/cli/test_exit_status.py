@@ -38,6 +38,9 @@ CASES = [
     (0, "workspace", ["workspace", "--resolution", "6", "-o", "{out}"]),
     (0, "design", ["design", "{spec_toml}", "-o", "{out}"]),
     (0, "export", ["export", "mjcf", "-o", "{out}.xml"]),
+    (0, "modes", ["modes", str(EXAMPLES / "isolation_hexapod.toml")]),
+    (0, "frf", ["frf", str(EXAMPLES / "isolation_hexapod.toml"), "--input", "F[2]", "--output", "x[2]",
+                "--points", "20", "-o", "{out}"]),
     (1, "ik", ["ik", "--position", "0,0,1.6"]),
     (1, "analyze", ["analyze", "--position", "0,0,1.6"]),
     (1, "fk", ["fk", "--legs", _legs([0, 0, 1.6])]),  # converges, to a pose beyond the stroke
@@ -62,6 +65,9 @@ CASES = [
     (2, "workspace", ["workspace", "--kind", "dexterous"]),
     (2, "design", ["design", "{tiny_toml}"]),
     (2, "export", ["export", "mjcf", str(EXAMPLES / "planar_3rpr.toml"), "--timestep", "-1"]),
+    (2, "modes", ["modes", str(EXAMPLES / "default_hexapod.toml")]),  # no [flexibility] table: no modes
+    (2, "frf", ["frf", str(EXAMPLES / "isolation_hexapod.toml"), "--input", "tau", "--output", "fs",
+                "--fmin", "10", "--fmax", "1"]),
 ]
 
 
@@ -133,6 +139,9 @@ ABORT_CASES = {
                ["forces", str(EXAMPLES / "trajectory.csv"), "-o", "{out}.csv"]),
     "report": ("parallel_robots.report.write_report", ["report", "--no-simulation", "-o", "{out}.html"]),
     "export": ("parallel_robots.mujoco_io.export_mjcf", ["export", "mjcf", "-o", "{out}.xml"]),
+    "frf": ("parallel_robots.vibration.response.write_frf_csv",
+            ["frf", str(EXAMPLES / "isolation_hexapod.toml"), "--input", "F[2]", "--output", "x[2]", "--points", "20",
+             "-o", "{out}"]),
 }
 
 
@@ -165,7 +174,8 @@ def test_ctrl_c_exits_130(command, monkeypatch, capsys):
 
     monkeypatch.setitem(cli.COMMANDS, command, interrupted)
     argv = {"forces": ["forces", "x.csv"], "design": ["design", "x.toml"], "export": ["export", "mjcf"],
-            "fk": ["fk", "--legs", "1,1,1,1,1,1"]}
+            "fk": ["fk", "--legs", "1,1,1,1,1,1"], "modes": ["modes", "x.toml"],
+            "frf": ["frf", "x.toml", "--input", "tau", "--output", "fs"]}
     assert main(argv.get(command, [command])) == 130
     assert capsys.readouterr().err == "parallel-robots: interrupted\n"
 

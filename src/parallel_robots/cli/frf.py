@@ -37,7 +37,7 @@ def register(sub) -> None:
 
 
 def _frequencies(args, lin):
-    from ..vibration.frf import default_frequencies
+    from ..vibration.response import default_frequencies
 
     if not 2 <= args.points <= 100000:
         raise CLIError(f"--points must be between 2 and 100000; got {args.points}")
@@ -61,7 +61,8 @@ def _coupling_png(r, path, title):
     for i in range(n):
         for j in range(n):
             if i != j:
-                ax.loglog(r.frequencies, mag[i, j], color="0.6", lw=0.7, label="off-diagonal" if (i, j) == (0, 1) else None)
+                ax.loglog(r.frequencies, mag[i, j], color="0.6", lw=0.7,
+                          label="off-diagonal" if (i, j) == (0, 1) else None)
     for i in range(n):
         ax.loglog(r.frequencies, mag[i, i], color="C0", lw=1.2, label="diagonal" if i == 0 else None)
     ax.set_xlabel("frequency [Hz]")
@@ -78,7 +79,7 @@ def run(args) -> Result:
     """The FRF outputs ← inputs of the linear model (open loop, or closed with ``--iff``/``--dvf``): frf.csv,
     bode.png (``control.bode_plot``), coupling.png for a square strut plant, root_locus.png with a law,
     summary.json."""
-    from ..vibration.frf import SIGNAL_GROUPS, bode_png, frf, signal_names, write_frf_csv
+    from ..vibration.response import SIGNAL_GROUPS, bode_png, frf, signal_names, write_frf_csv
 
     robot, lin, pj = linear_model(args)
     try:

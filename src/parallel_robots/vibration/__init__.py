@@ -22,9 +22,9 @@ from .._lazy import attach
 if TYPE_CHECKING:  # imported on first use (issue 15: `_lazy`)
     from .damping import ActiveDamping, active_damping, root_locus, root_locus_png, stability_margins
     from .flexibility import StrutFlexibility, load_flexibility
-    from .frf import FRF, bode_png, compliance, frf, strut_plant, write_frf_csv
     from .linear import LinearModel, linearize
     from .modal import ModalAnalysis, modal_analysis
+    from .response import FRF, bode_png, compliance, frf, strut_plant, write_frf_csv
 
 __all__ = ["StrutFlexibility", "load_flexibility", "LinearModel", "linearize", "ModalAnalysis", "modal_analysis",
            "FRF", "frf", "compliance", "strut_plant", "write_frf_csv", "bode_png", "ActiveDamping", "active_damping",
@@ -34,8 +34,8 @@ _LAZY = {
     "StrutFlexibility": ".flexibility", "load_flexibility": ".flexibility",
     "LinearModel": ".linear", "linearize": ".linear",
     "ModalAnalysis": ".modal", "modal_analysis": ".modal",
-    "FRF": ".frf", "frf": ".frf", "compliance": ".frf", "strut_plant": ".frf", "write_frf_csv": ".frf",
-    "bode_png": ".frf",
+    "FRF": ".response", "frf": ".response", "compliance": ".response", "strut_plant": ".response",
+    "write_frf_csv": ".response", "bode_png": ".response",
     "ActiveDamping": ".damping", "active_damping": ".damping", "stability_margins": ".damping",
     "root_locus": ".damping", "root_locus_png": ".damping",
 }

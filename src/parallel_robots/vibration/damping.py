@@ -12,7 +12,8 @@
 Both controllers are `control.StateSpace` objects whose inputs are the plant's sensor names and whose
 outputs are its ``tau[i]``; `close_loop` wires them with ``control.interconnect`` (by signal names).  The
 closed loop keeps the plant's signal names: its inputs ``F[j]`` and ``tau[i]`` (now a command added to the
-controller's output), and all of the plant's outputs.  The modes of the closed loop are read from its poles as in `modal`.
+controller's output), and all of the plant's outputs.  The modes of the closed loop are read from its poles
+as in `modal`.
 
 Stability margins are those of the loop broken at one strut with every other strut closed
 (``control.stability_margins`` of the SISO loop gain kᵢ(s) · [fsᵢ/τᵢ with the others closed]).  The root locus

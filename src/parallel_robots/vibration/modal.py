@@ -97,9 +97,9 @@ def mode_damping(A, pose_index, M, Phi):
     Notes
     -----
     Returns (ζ, damped frequency, poles, indices of the modes without an oscillatory pole, whose ζ is NaN
-    here and is filled in by `modal_analysis`).  Each pole λ (Im λ > 0) with eigenvector w is assigned to the mode i of largest |ηᵢ|, η = Φᵀ M w_x,
-    weighted by the share of w that is pose motion ([w_x; λ w_x] against w), so that the relaxation
-    poles of internal states rank below the structural poles.
+    here and is filled in by `modal_analysis`).  Each pole λ (Im λ > 0) with eigenvector w is assigned to
+    the mode i of largest |ηᵢ|, η = Φᵀ M w_x, weighted by the share of w that is pose motion ([w_x; λ w_x]
+    against w), so that the relaxation poles of internal states rank below the structural poles.
     """
     lam, W = np.linalg.eig(A)
     k = Phi.shape[1]
