@@ -112,8 +112,7 @@ class StrutFlexibility:
     @property
     def static_stiffness(self) -> np.ndarray:
         """(n,) the strut's static axial stiffness k k_s/(k + k_s) (k where k_s = inf)."""
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(np.isinf(self.k_s), self.k, self.k * self.k_s / (self.k + self.k_s))
+        return 1.0 / (1.0 / self.k + 1.0 / self.k_s)  # no overflow of k k_s; k where k_s = inf
 
     def to_dict(self) -> dict:
         """The ``[flexibility]`` table (lists; ``"inf"`` for a rigid sensor, as JSON has no inf)."""

@@ -206,8 +206,8 @@ class LinearModel:
                 Uu[j, j] = -(k + ks) / c
                 Ut[j, i] = 1.0 / c
             else:  # massless, undamped node: u = (τ + k_s δq)/(k + k_s)
-                Fx[i] = -k * ks / (k + ks) * J[i]
-                Ft[i, i] = ks / (k + ks)
+                Fx[i] = -J[i] / (1.0 / k + 1.0 / ks)
+                Ft[i, i] = 1.0 / (1.0 + k / ks)
         Minv = np.linalg.inv(self.M)
         A = np.zeros((ns, ns))
         A[:m, m:2 * m] = np.eye(m)
