@@ -66,6 +66,10 @@ def linear_model(args):
     else:
         native = pose(args, robot)
         pj = pose_json(*native)
+    ik = mech.inverse_kinematics(native)
+    if not (np.all(ik.reachable) and np.all(ik.within_limits)):
+        raise CLIError(f"the pose is outside the {mech.architecture}'s joint ranges (see `parallel-robots analyze` "
+                       "at this pose); the modes need a pose the robot can hold")
     for opt in ("iff", "dvf"):
         v = getattr(args, opt, None)
         if v is not None and not (math.isfinite(v) and v >= 0):

@@ -1,0 +1,83 @@
+"""Linear models and FRFs on flexible struts (issue 17), per family.
+
+Run: ``python benchmarks/vibration.py [--repeats N]``.  Prints the median wall time (and the minimum) of
+
+* `vibration.linearize` at the home pose (M from the protocol's kernels at V = 0, K_g by finite differences
+  of the static balance, or the Stewart-Gough closed form), and of `vibration.modal_analysis` on it;
+* an FRF of 1000 frequencies of the whole plant (F, τ → every output) by ``control.frequency_response``,
+  against a baseline measured in the same run: the same response by numpy, one batched complex solve
+  (jωI − A) X = B for all frequencies, then C X + D.  Both are checked equal (1e-9 relative) first.
+
+Targets (issue 17): linearisation ≤ 1 ms; an FRF of 1000 frequency points ≤ 50 ms.  Reported, not asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+STIFFNESS = {"stewart-gough": 2e6, "6-RUS": 5e4, "spherical-3-RUS": 5e3, "3-RPR": 1e6, "Delta": 2e3}
+
+
+def _median(fn, repeats):
+    fn()
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts), min(ts)
+
+
+def _numpy_frf(A, B, C, D, w):
+    n = A.shape[0]
+    X = np.linalg.solve(1j * w[:, None, None] * np.eye(n) - A, np.broadcast_to(B, (w.size,) + B.shape))
+    return C @ X + D
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=7)
+    args = ap.parse_args(argv)
+    import control
+
+    import parallel_robots as pr
+    import parallel_robots.architectures as arch
+    from parallel_robots.architectures.delta import delta_robot
+    from parallel_robots.vibration import StrutFlexibility, linearize, modal_analysis
+
+    models = {"stewart-gough": pr.default_hexapod(), "6-RUS": arch.rus_hexapod(),
+              "spherical-3-RUS": arch.spherical_rus(), "3-RPR": arch.planar_3rpr(), "Delta": delta_robot()}
+    print(f"{'family':>16} {'linearize [ms]':>15} {'modes [ms]':>11} {'FRF 1000 control [ms]':>22} "
+          f"{'numpy baseline [ms]':>20} {'ratio':>6}")
+    w = 2 * np.pi * np.logspace(-1, 3, 1000)
+    for name, model in models.items():
+        k = STIFFNESS[name]
+        flex = StrutFlexibility(k, 1e-3 * k)
+        lin = linearize(model, flex)
+        t_lin, _ = _median(lambda: linearize(model, flex), args.repeats)  # noqa: B023
+        t_modes, _ = _median(lambda: modal_analysis(lin), args.repeats)  # noqa: B023
+        sys = lin.sys
+        A, B, C, D = lin.matrices
+        H = np.asarray(control.frequency_response(sys, w, squeeze=False).complex)  # (out, in, f)
+        Hn = _numpy_frf(A, B, C, D, w)  # (f, out, in)
+        err = np.abs(np.moveaxis(Hn, 0, -1) - H).max() / np.abs(H).max()
+        if not err < 1e-9:
+            raise SystemExit(f"{name}: the FRF differs from the numpy baseline by {err:.3g} (relative)")
+        t_frf, _ = _median(lambda: control.frequency_response(sys, w), args.repeats)  # noqa: B023
+        t_np, _ = _median(lambda: _numpy_frf(A, B, C, D, w), args.repeats)  # noqa: B023
+        print(f"{name:>16} {1e3 * t_lin:15.3f} {1e3 * t_modes:11.3f} {1e3 * t_frf:22.2f} {1e3 * t_np:20.2f} "
+              f"{t_frf / t_np:6.2f}")
+    print("targets: linearize ≤ 1 ms; FRF of 1000 points ≤ 50 ms (reported, not asserted)")
+
+
+if __name__ == "__main__":
+    main()
