@@ -83,7 +83,7 @@ def _undamped(M, K):
 
 
 def mode_damping(A, pose_index, M, Phi):
-    """(ζ (k,), damped frequency (k,) Hz, poles) of the modes Φ (m, k) from a state matrix A.
+    """Damping ratios and damped frequencies of the modes Φ (m, k) from the poles of a state matrix A.
 
     Parameters
     ----------
@@ -94,12 +94,25 @@ def mode_damping(A, pose_index, M, Phi):
     Phi : ndarray (m, k)
         Mass-normalised mode shapes (Φᵀ M Φ = I).
 
+    Returns
+    -------
+    zeta : ndarray (k,)
+        −Re λ/|λ| of each mode's pole; NaN for a mode left without an oscillatory pole (overdamped; filled in
+        by `modal_analysis`).
+    damped : ndarray (k,)
+        |Im λ|/(2π), Hz.
+    poles : ndarray (N,) complex
+        Every eigenvalue of A, rad/s.
+    overdamped : ndarray of int
+        The modes without an oscillatory pole.
+
     Notes
     -----
-    Returns (ζ, damped frequency, poles, indices of the modes without an oscillatory pole, whose ζ is NaN
-    here and is filled in by `modal_analysis`).  Each pole λ (Im λ > 0) with eigenvector w is assigned to
-    the mode i of largest |ηᵢ|, η = Φᵀ M w_x, weighted by the share of w that is pose motion ([w_x; λ w_x]
-    against w), so that the relaxation poles of internal states rank below the structural poles.
+    The oscillatory poles (Im λ > 0) are assigned one-to-one to the modes (`scipy.optimize.linear_sum_assignment`)
+    by the weight |ηᵢ|/‖η‖ · s, with η = Φᵀ M w_x the modal coordinates of the pole's eigenvector w and s the
+    share of w that is pose motion ([w_x; λ w_x] against [w; λ w_x]): the relaxation poles of internal states
+    rank below the structural poles, and the two poles of a repeated frequency (a symmetric robot) go to its
+    two modes.
     """
     lam, W = np.linalg.eig(A)
     k = Phi.shape[1]
