@@ -38,9 +38,6 @@ CASES = [
     (0, "workspace", ["workspace", "--resolution", "6", "-o", "{out}"]),
     (0, "design", ["design", "{spec_toml}", "-o", "{out}"]),
     (0, "export", ["export", "mjcf", "-o", "{out}.xml"]),
-    (0, "modes", ["modes", str(EXAMPLES / "isolation_hexapod.toml")]),
-    (0, "frf", ["frf", str(EXAMPLES / "isolation_hexapod.toml"), "--input", "F[2]", "--output", "x[2]",
-                "--points", "20", "-o", "{out}"]),
     (1, "ik", ["ik", "--position", "0,0,1.6"]),
     (1, "analyze", ["analyze", "--position", "0,0,1.6"]),
     (1, "fk", ["fk", "--legs", _legs([0, 0, 1.6])]),  # converges, to a pose beyond the stroke
@@ -65,6 +62,10 @@ CASES = [
     (2, "workspace", ["workspace", "--kind", "dexterous"]),
     (2, "design", ["design", "{tiny_toml}"]),
     (2, "export", ["export", "mjcf", str(EXAMPLES / "planar_3rpr.toml"), "--timestep", "-1"]),
+    # issue 17 (at the end: the ids of the cases above are named in test_busy_machine)
+    (0, "modes", ["modes", str(EXAMPLES / "isolation_hexapod.toml")]),
+    (0, "frf", ["frf", str(EXAMPLES / "isolation_hexapod.toml"), "--input", "F[2]", "--output", "x[2]",
+                "--points", "20", "-o", "{out}"]),
     (2, "modes", ["modes", str(EXAMPLES / "default_hexapod.toml")]),  # no [flexibility] table: no modes
     (2, "frf", ["frf", str(EXAMPLES / "isolation_hexapod.toml"), "--input", "tau", "--output", "fs",
                 "--fmin", "10", "--fmax", "1"]),

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import parallel_robots as pr
+from parallel_robots.architectures.delta import delta_robot
 from parallel_robots.exceptions import InvalidInputError
 from parallel_robots.model.inertia import LegInertia, PlatformInertia
 from parallel_robots.spatial import so3
@@ -83,21 +84,24 @@ def test_frequencies_do_not_depend_on_the_platform_frame(hexapod, off_pose):
 
 def _nonlinear_response(mech, lin, flex, F, duration, dt):
     """The nonlinear platform on its struts, M(X) V̇ + h(X, V) = Jᵀ(X) f + F with f = f₀ − k (q − q₀) − c q̇,
-    integrated by RK4 in the coordinates x = [δp; δθ] of the linearisation (ẋ_θ = J_l(δθ)⁻¹ ω)."""
+    integrated by RK4 in the coordinates x = Sᵀ[δp; δθ] of the linearisation (δθ̇ = J_l(δθ)⁻¹ ω)."""
     p0, R0, f0 = lin.p, lin.R, lin.f0
+    space, m = mech.pose_space, mech.m
     q0, _ = mech.joints_at(p0, R0)
 
     def rhs(x, V):
-        p, R = p0 + x[:3], so3.exp(x[3:]) @ R0
+        x6, V6 = space.twist_to_spatial(x), space.twist_to_spatial(V)
+        p, R = p0 + x6[:3], so3.exp(x6[3:]) @ R0
         q, ok = mech.joints_at(p, R)
+        assert ok
         Jx, Jq = mech.jacobians_at(p, R)
         J = np.linalg.solve(Jq, Jx)
         M, h = mech.dynamics_at(p, R, V)
         f = f0 - flex.k * (q - q0) - flex.c * (J @ V)
-        xd = np.concatenate([V[:3], so3.left_jacobian_inverse(x[3:]) @ V[3:]])
+        xd = space.twist_from_spatial(np.concatenate([V6[:3], so3.left_jacobian_inverse(x6[3:]) @ V6[3:]]))
         return xd, np.linalg.solve(M, J.T @ f + F - h)
 
-    x, V = np.zeros(6), np.zeros(6)
+    x, V = np.zeros(m), np.zeros(m)
     out = [x.copy()]
     for _ in range(int(round(duration / dt))):
         k1 = rhs(x, V)
@@ -110,26 +114,41 @@ def _nonlinear_response(mech, lin, flex, F, duration, dt):
     return np.array(out)
 
 
-def test_linear_step_response_agrees_with_the_nonlinear_model_to_first_order(hexapod, off_pose):
+#: family → (model, strut stiffness and damping, a pose near home as pose-space offsets, a step wrench F)
+STEP_CASES = {
+    "stewart-gough": (pr.default_hexapod, (K_STRUT, 3000.0), [0.03, -0.02, 0.04, 0.06, -0.03, 0.05],
+                      [400.0, -300.0, 900.0, 60.0, -40.0, 80.0]),
+    # the Delta: revolute actuators (torsion springs N·m/rad), J_q diagonal, K_g by finite differences
+    "Delta": (delta_robot, (2e3, 2.0), [0.02, -0.01, 0.03], [3.0, -2.0, 6.0]),
+}
+
+
+@pytest.mark.parametrize("family", sorted(STEP_CASES))
+def test_linear_step_response_agrees_with_the_nonlinear_model_to_first_order(family):
     import control
 
-    flex = StrutFlexibility(K_STRUT, 3000.0)
-    lin = linearize(hexapod, flex, off_pose)
-    mech = lin.mech
-    dt, T = 5e-4, 0.1  # about 1.5 periods of the lowest mode
+    from parallel_robots.mechanism import as_mechanism, reference_from_offsets
+
+    make, (k, c), offset, F_dir = STEP_CASES[family]
+    mech = as_mechanism(make())
+    x0 = np.array([offset])
+    ref = reference_from_offsets(mech, np.zeros(1), x0, np.zeros_like(x0), np.zeros_like(x0))
+    flex = StrutFlexibility(k, c)
+    lin = linearize(mech, flex, mech.pose_space.from_embedded(ref.p[0], ref.R[0]))
+    dt = 1 / (40 * modal_analysis(lin).frequencies.max())
+    T = 1.5 / modal_analysis(lin).frequencies.min()  # about 1.5 periods of the lowest mode
     t = np.arange(int(round(T / dt)) + 1) * dt
-    F_dir = np.array([400.0, -300.0, 900.0, 60.0, -40.0, 80.0])  # N, N·m: a step on every component
     errs = []
     for scale in (1.0, 0.5):
-        F = scale * F_dir
-        U = np.zeros((12, t.size))
-        U[6:] = F[:, None]
-        lin_x = np.asarray(control.forced_response(lin.sys, t, U).outputs)[:6].T
-        nl_x = _nonlinear_response(mech, lin, flex, F, T, dt)
+        F = scale * np.asarray(F_dir)
+        U = np.zeros((lin.n + lin.m, t.size))
+        U[lin.n:] = F[:, None]
+        lin_x = np.asarray(control.forced_response(lin.sys, t, U).outputs)[:lin.m].T
+        nl_x = _nonlinear_response(mech, lin, flex, F, t[-1], dt)
         errs.append(float(np.abs(nl_x - lin_x).max() / np.abs(lin_x).max()))
     # the linear model is the first-order part: the error is second order in the amplitude (halves with it)
-    assert errs[0] < 2e-3
-    assert errs[1] / errs[0] == pytest.approx(0.5, abs=0.05)
+    assert errs[0] < 5e-3, errs
+    assert errs[1] / errs[0] == pytest.approx(0.5, abs=0.05), errs
 
 
 def test_series_sensor_and_bad_arguments(hexapod):

@@ -11,8 +11,8 @@
 
 Both controllers are `control.StateSpace` objects whose inputs are the plant's sensor names and whose
 outputs are its ``tau[i]``; `close_loop` wires them with ``control.interconnect`` (by signal names).  The
-closed loop keeps the plant's signal names: its inputs ``F[j]`` and ``tau[i]`` (now a command added to the
-controller's output), and all of the plant's outputs.  The modes of the closed loop are read from its poles
+closed loop keeps the plant's signal names: its inputs ``tau[i]`` (now a command added to the controller's
+output) and ``F[j]``, and all of the plant's outputs.  The modes of the closed loop are read from its poles
 as in `modal`.
 
 Stability margins are those of the loop broken at one strut with every other strut closed
@@ -102,8 +102,9 @@ def controller(law: str, gain, n: int, struts=None, cutoff_hz: float = 0.0):
 def close_loop(lin: LinearModel, ctrl):
     """The plant with ``ctrl`` closed around it (``control.interconnect``, signals connected by name).
 
-    The closed loop's inputs are ``F[j]`` and ``tau[i]``, now the actuator command added to the controller's
-    output (the input of an outer loop, or a disturbance); its outputs are the plant's (`LinearModel.output_names`).
+    The closed loop's inputs are those of the plant, ``tau[i]`` (now the actuator command added to the
+    controller's output: the input of an outer loop, or a disturbance) and ``F[j]``; its outputs are the
+    plant's (`LinearModel.output_names`).
     """
     control = require_control()
     n = lin.n
@@ -118,9 +119,9 @@ def close_loop(lin: LinearModel, ctrl):
         for i, k in slot.items():
             conns.append([f"plant.tau[{i}]", f"sum.t[{k}]"])
             conns.append([f"sum.c[{k}]", f"{ctrl.name}.tau[{i}]"])
-    inplist = [f"plant.F[{j}]" for j in range(lin.m)]
-    inplist += [f"sum.d[{slot[i]}]" if i in slot else f"plant.tau[{i}]" for i in range(n)]
-    inputs = [f"F[{j}]" for j in range(lin.m)] + [f"tau[{i}]" for i in range(n)]
+    inplist = [f"sum.d[{slot[i]}]" if i in slot else f"plant.tau[{i}]" for i in range(n)]
+    inplist += [f"plant.F[{j}]" for j in range(lin.m)]
+    inputs = lin.input_names  # the plant's order: tau[i], then F[j]
     return control.interconnect(syslist, connections=conns, inplist=inplist, inputs=inputs,
                                 outlist=[f"plant.{o}" for o in lin.output_names], outputs=lin.output_names,
                                 name=f"{ctrl.name}_closed")
@@ -135,7 +136,7 @@ class ActiveDamping:
     law : str
     gain : ndarray (n,)
     closed : control.StateSpace
-        From ``F[j]``, ``tau[i]`` to the plant's outputs (`close_loop`).
+        From ``tau[i]``, ``F[j]`` to the plant's outputs (`close_loop`).
     frequencies : ndarray (m,)
         The open loop's undamped natural frequencies, Hz (the modes are followed by their shapes).
     open_damping, damping_ratios : ndarray (m,)
