@@ -48,7 +48,6 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=7)
     args = ap.parse_args(argv)
     import control
-
     import parallel_robots as pr
     import parallel_robots.architectures as arch
     from parallel_robots.architectures.delta import delta_robot

@@ -126,7 +126,6 @@ STEP_CASES = {
 @pytest.mark.parametrize("family", sorted(STEP_CASES))
 def test_linear_step_response_agrees_with_the_nonlinear_model_to_first_order(family):
     import control
-
     from parallel_robots.mechanism import as_mechanism, reference_from_offsets
 
     make, (k, c), offset, F_dir = STEP_CASES[family]
