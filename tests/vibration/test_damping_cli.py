@@ -121,6 +121,13 @@ def test_frf_writes_png_and_csv_and_refuses_an_earlier_output_folder(tmp_path, c
     f, mag = np.loadtxt(out / "frf.csv", delimiter=",", skiprows=1, usecols=(0, 1), unpack=True)
     assert np.allclose(mag, np.abs(frf(lin, "F[2]", "x[2]", f).H[0, 0]), rtol=1e-12)
     assert d["pairs"][0]["peak_frequency_hz"] == pytest.approx(modal_analysis(lin).frequencies[5], rel=0.05)
+    # with IFF closed: the closed loop's FRF (its resonance peak lower), the root locus, the margins
+    out2 = tmp_path / "iff"
+    assert main([*argv[:6], "-o", str(out2), "--points", "50", "--json", "--iff", "40", "--cutoff", "0.5"]) == 0
+    d2 = json.loads(capsys.readouterr().out)
+    assert sorted(p.name for p in out2.iterdir()) == ["bode.png", "frf.csv", "root_locus.png", "summary.json"]
+    assert d2["loop"] == "IFF closed" and d2["active_damping"]["stable"] and len(d2["active_damping"]["margins"]) == 6
+    assert d2["pairs"][0]["peak_magnitude"] < 0.5 * d["pairs"][0]["peak_magnitude"]
     assert main(argv) == 2  # an earlier run's outputs are never replaced without --overwrite
     assert "exist (an earlier run's outputs)" in capsys.readouterr().err
     assert main(["frf", str(ISOLATION), "--input", "tau[9]", "--output", "x", "-o", str(tmp_path / "o2")]) == 2

@@ -213,8 +213,8 @@ def stability_margins(lin: LinearModel, law: str = "iff", gain=1.0, *, cutoff_hz
     -------
     list of dict
         ``{"strut", "gain_margin", "phase_margin_deg", "gain_crossover_hz", "phase_crossover_hz"}`` from
-        ``control.stability_margins`` of the loop's frequency response on 4000 log-spaced frequencies from 10⁻³
-        of the first mode to 10³ times the last (gain margin as a factor, inf when the phase never crosses
+        ``control.stability_margins`` of the loop's frequency response on 1500 log-spaced frequencies from 10⁻²
+        of the first mode to 10² times the last (gain margin as a factor, inf when the phase never crosses
         −180°; phase margin inf when |L| never crosses 1).
     """
     control = require_control()
@@ -223,7 +223,7 @@ def stability_margins(lin: LinearModel, law: str = "iff", gain=1.0, *, cutoff_hz
     out = []
     sensor = LAWS[law][0]
     f = np.sqrt(np.abs(_undamped(lin.M, lin.K)[0])) / (2 * np.pi)
-    omega = 2 * np.pi * np.logspace(np.log10(max(f.min(), 1e-6)) - 3, np.log10(max(f.max(), 1e-6)) + 3, 4000)
+    omega = 2 * np.pi * np.logspace(np.log10(max(f.min(), 1e-6)) - 2, np.log10(max(f.max(), 1e-6)) + 2, 1500)
     for i in range(n):
         others = [j for j in range(n) if j != i]
         sub = close_loop(lin, controller(law, g, n, struts=others, cutoff_hz=cutoff_hz)) if others else None
