@@ -62,6 +62,12 @@ def test_iff_gain_zero_is_the_open_loop_and_a_moderate_gain_damps_every_mode(iso
 def test_margins_and_strut_plant_coupling(isolation):
     m = stability_margins(isolation, "iff", 40.0, cutoff_hz=0.5)
     assert len(m) == 6 and all(x["phase_margin_deg"] > 30 for x in m)
+    # DVF without a series sensor: each loop (the others closed) is a driving point of a passive system, its
+    # phase within ±90°, so the phase margin is at least 90° (Preumont: collocated velocity feedback)
+    flex = isolation.flexibility
+    bare = linearize(isolation.mech, StrutFlexibility(flex.k, flex.c))
+    m = stability_margins(bare, "dvf", 1000.0)
+    assert all(90.0 <= x["phase_margin_deg"] <= 180.0 and x["gain_crossover_hz"] > 0 for x in m), m
     # the plant τ → fs: at high frequency each strut only feels its own actuator (fs → k_s/(k+k_s)... → 1)
     P = strut_plant(isolation, "fs", [0.5, 2e3])
     assert np.allclose(np.abs(np.diagonal(P.H[:, :, 1])), 1.0, rtol=1e-2)

@@ -215,7 +215,9 @@ def stability_margins(lin: LinearModel, law: str = "iff", gain=1.0, *, cutoff_hz
         ``{"strut", "gain_margin", "phase_margin_deg", "gain_crossover_hz", "phase_crossover_hz"}`` from
         ``control.stability_margins`` of the loop's frequency response on 1500 log-spaced frequencies from 10⁻²
         of the first mode to 10² times the last (gain margin as a factor, inf when the phase never crosses
-        −180°; phase margin inf when |L| never crosses 1).
+        −180°; phase margin inf when |L| never crosses 1).  The phase margin is 180° − |∠L(jω_c)| at the gain
+        crossover ω_c, the phase change either way that reaches −1 (``control.stability_margins`` measures it
+        one way only and reports a loop of phase +43° as −137°; collocated loops have leading phase).
     """
     control = require_control()
     n = lin.n
@@ -232,6 +234,8 @@ def stability_margins(lin: LinearModel, law: str = "iff", gain=1.0, *, cutoff_hz
         L = -ki[f"tau[{i}]", f"{sensor}[{i}]"] * Gii  # the loop gain with the minus sign of τ = −k y
         with np.errstate(all="ignore"):  # the FRD route: no high-order polynomials (they overflow)
             gm, pm, _sm, wpc, wgc, _wms = control.stability_margins(control.frd(L, omega), returnall=False)
+        if np.isfinite(wgc) and wgc > 0:  # the phase distance to −1 either way, 180° − |∠L(jω_c)| ∈ [0, 180]
+            pm = 180.0 - abs(float(np.degrees(np.angle(complex(np.squeeze(L(1j * wgc)))))))
         out.append({"strut": i, "gain_margin": float(gm), "phase_margin_deg": float(pm),
                     "gain_crossover_hz": float(wgc) / (2 * np.pi), "phase_crossover_hz": float(wpc) / (2 * np.pi)})
     return out
