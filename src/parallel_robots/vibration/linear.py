@@ -26,9 +26,10 @@ k_s = inf the struts add Jᵀ diag(k) J and Jᵀ diag(c) J; the total static sti
 K_g: for the Stewart-Gough platform the loaded term −Σ f₀ᵢ Gᵢ is the closed form of `stiffness.stiffness_matrix`
 (§4.8, errata 4.8) and only the gravity term −∂G/∂x is a central finite difference of the protocol's G; for the
 other families (no closed form on the protocol) the whole of K_g is a central finite difference of the
-protocol's static balance Jᵀ(X) f₀ − G(X) (steps 1e-6 L_c m and 1e-6 rad; error ~1e-9 relative).  K_g is
-symmetric at a static equilibrium (it is the Hessian of a potential); the small finite-difference asymmetry
-is reported (`LinearModel.asymmetry`) and K_g is symmetrised.
+protocol's static balance Jᵀ(X) f₀ − G(X) (steps 1e-6 L_c m and 1e-6 rad; on the Stewart-Gough platform the
+two routes agree to ~5e-11 of max |K_g|).  K_g is symmetric at a static equilibrium (it is the Hessian of a
+potential); the small finite-difference asymmetry is reported (`LinearModel.asymmetry`) and K_g is
+symmetrised.
 
 References
 ----------
