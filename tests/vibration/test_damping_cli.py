@@ -21,6 +21,7 @@ from parallel_robots.vibration import (
     linearize,
     load_flexibility,
     modal_analysis,
+    root_locus,
     stability_margins,
     strut_plant,
 )
@@ -50,6 +51,9 @@ def test_iff_gain_zero_is_the_open_loop_and_a_moderate_gain_damps_every_mode(iso
         ad = active_damping(isolation, "iff", 40.0, cutoff_hz=cutoff)
         assert np.all(ad.damping_ratios > ad.open_damping + 0.05), ad.damping_ratios
     assert ad.stable  # with the cut-off the loaded platform's slow pole stays stable
+    # the root locus (control.feedback over a gain grid) passes through the interconnected closed loop's poles
+    _, P = root_locus(isolation, "iff", [40.0], cutoff_hz=0.5)
+    assert np.allclose(np.sort_complex(P[0]), np.sort_complex(ad.poles), rtol=1e-8)
     # DVF on a strut without series sensor is a damper g in parallel with it: the plant with c + g
     flex = isolation.flexibility
     bare = linearize(isolation.mech, StrutFlexibility(flex.k, flex.c))

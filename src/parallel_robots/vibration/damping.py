@@ -245,8 +245,8 @@ def root_locus(lin: LinearModel, law: str = "iff", gains=None, *, cutoff_hz: flo
     """Closed-loop poles for the same gain on every strut: (gains (k,), poles (k, N) complex, rad/s)."""
     control = require_control()
     if gains is None:
-        f = np.sqrt(np.abs(_undamped(lin.M, lin.K)[0])) * 1.0
-        hi = 10 * float(np.max(f)) if law == "iff" else 10 * float(np.max(lin.flexibility.k)) / max(float(np.max(f)),
+        w = np.sqrt(np.abs(_undamped(lin.M, lin.K)[0]))  # rad/s
+        hi = 10 * float(np.max(w)) if law == "iff" else 10 * float(np.max(lin.flexibility.k)) / max(float(np.max(w)),
                                                                                                      1e-12)
         gains = np.concatenate([[0.0], np.logspace(np.log10(hi) - 4, np.log10(hi), 80)])
     gains = np.asarray(gains, dtype=float)
@@ -254,7 +254,8 @@ def root_locus(lin: LinearModel, law: str = "iff", gains=None, *, cutoff_hz: flo
     rows = []
     for g in gains:
         K = controller(law, g, lin.n, cutoff_hz=cutoff_hz)
-        cl = control.feedback(plant, K[[f"tau[{i}]" for i in range(lin.n)], K.input_labels], sign=-1)
+        # the controller carries the minus sign of τ = −k y: the loop is closed with sign +1
+        cl = control.feedback(plant, K[[f"tau[{i}]" for i in range(lin.n)], K.input_labels], sign=1)
         rows.append(np.sort_complex(cl.poles()))
     return gains, np.array(rows)
 
