@@ -62,6 +62,13 @@ CASES = [
     (2, "workspace", ["workspace", "--kind", "dexterous"]),
     (2, "design", ["design", "{tiny_toml}"]),
     (2, "export", ["export", "mjcf", str(EXAMPLES / "planar_3rpr.toml"), "--timestep", "-1"]),
+    # issue 17 (at the end: the ids of the cases above are named in test_busy_machine)
+    (0, "modes", ["modes", str(EXAMPLES / "isolation_hexapod.toml")]),
+    (0, "frf", ["frf", str(EXAMPLES / "isolation_hexapod.toml"), "--input", "F[2]", "--output", "x[2]",
+                "--points", "20", "-o", "{out}"]),
+    (2, "modes", ["modes", str(EXAMPLES / "default_hexapod.toml")]),  # no [flexibility] table: no modes
+    (2, "frf", ["frf", str(EXAMPLES / "isolation_hexapod.toml"), "--input", "tau", "--output", "fs",
+                "--fmin", "10", "--fmax", "1"]),
 ]
 
 
@@ -133,6 +140,9 @@ ABORT_CASES = {
                ["forces", str(EXAMPLES / "trajectory.csv"), "-o", "{out}.csv"]),
     "report": ("parallel_robots.report.write_report", ["report", "--no-simulation", "-o", "{out}.html"]),
     "export": ("parallel_robots.mujoco_io.export_mjcf", ["export", "mjcf", "-o", "{out}.xml"]),
+    "frf": ("parallel_robots.vibration.response.write_frf_csv",
+            ["frf", str(EXAMPLES / "isolation_hexapod.toml"), "--input", "F[2]", "--output", "x[2]", "--points", "20",
+             "-o", "{out}"]),
 }
 
 
@@ -165,7 +175,8 @@ def test_ctrl_c_exits_130(command, monkeypatch, capsys):
 
     monkeypatch.setitem(cli.COMMANDS, command, interrupted)
     argv = {"forces": ["forces", "x.csv"], "design": ["design", "x.toml"], "export": ["export", "mjcf"],
-            "fk": ["fk", "--legs", "1,1,1,1,1,1"]}
+            "fk": ["fk", "--legs", "1,1,1,1,1,1"], "modes": ["modes", "x.toml"],
+            "frf": ["frf", "x.toml", "--input", "tau", "--output", "fs"]}
     assert main(argv.get(command, [command])) == 130
     assert capsys.readouterr().err == "parallel-robots: interrupted\n"
 
