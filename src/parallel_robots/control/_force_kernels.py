@@ -48,6 +48,8 @@ loops of Figs. 32-33 something to do.
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 from numba import njit
 
@@ -317,16 +319,30 @@ def force_law(kind, a, b, par, p, R, V, q, qdot, pd, Rd, Vd, Vdd, Fdes_o, Fm_o, 
     return piv
 
 
+#: The force law: ``kind`` (F_*), G (5, 6, 6) the gain stack (G_KP, G_KD, G_KFP, G_KFI, G_MD).
+ForceLaw = namedtuple("ForceLaw", ["kind", "G"])
+#: Desired motion and wrenches at the K control samples: P (K, 3), R (K, 3, 3), V (K, 6), A (K, 6) = V̇_d;
+#: F_des (K, 6) the desired contact wrench at T in {A}; F_dist (K, 6) a disturbance at O_B; F_pres (K, 6) a
+#: prescribed environment wrench (ENV_WRENCH).
+ForceReference = namedtuple("ForceReference", ["P", "R", "V", "A", "F_des", "F_dist", "F_pres"])
+#: The environment (`env_wrench`): kind (ENV_*), params (12,), K_e, C_e (6, 6).
+Environment = namedtuple("Environment", ["kind", "params", "K_e", "C_e"])
+#: Tool and wrench sensors: r_B (3,) the tool point in {B} (m), R_BT (3, 3); ft_bw (rad/s; 0: unfiltered),
+#: ft_sign (±1), lc_bw (rad/s) the F/T and load-cell bandwidths; t_act (s) the actuator lag (0: ideal);
+#: noise_ft (K, 6), noise_lc (K, n) per-sample noise.
+ForceSensors = namedtuple("ForceSensors", ["r_B", "R_BT", "ft_bw", "ft_sign", "lc_bw", "t_act", "noise_ft",
+                                           "noise_lc"])
+#: Outputs: P (K+1, 3), R (K+1, 3, 3), V (K+1, 6); tau (K, n) commanded, tau_act (K, n) actuator forces; F_e
+#: (K, 6) contact wrench at T; F_ft (K, 6) F/T reading; F_hat (K, 6) the law's wrench estimate; status (K,).
+ForceOutput = namedtuple("ForceOutput", ["P", "R", "V", "tau", "tau_act", "F_e", "F_ft", "F_hat", "status"])
+
+
 @njit(cache=True)
-def force_loop(kind, feedback, a_p, b_p, par_p, a_c, b_c, par_c, p0, R0, V0, Pd, Rd, Vd, Vdd, Fdes, Fdist, Fpres,
-               G, env_kind, envp, Ke, Ce, rB, RBT, ft_bw, ft_sign, lc_bw, t_act, friction_comp, substeps, dt, period,
-               fmin, fmax, saturate, noise_p, noise_th, noise_v, noise_l, noise_ld, quant_l, noise_ft, noise_lc,
-               l_min, l_max, ax_b, ax_p, cos_b, cos_p, check_limits, carry,
-               P_out, R_out, V_out, tau_out, tact_out, Fe_out, Fft_out, Fhat_out, status_out):
+def force_loop(plant, ctl, fk, law, cfg, lim, sens, fsens, env, ref, p0, R0, V0, carry, out):
     """Sampled-data force control at ``period = substeps·dt`` (ZOH) on the RKMK4 plant at ``dt``.
 
-    Per control sample k: (1) sensors sample at t_k (pose + twist, or leg lengths/rates with
-    online FK warm-started at the previous estimate; F/T and load cells read their filter state,
+    Per control sample k: (1) sensors sample at t_k (pose + twist, or with ``fk`` leg lengths/rates
+    and online FK warm-started at the previous estimate; F/T and load cells read their filter state,
     last updated with the environment wrench and actuator forces of the plant step before t_k, so
     an unfiltered reading is one plant step old; noise given per sample); (2) ``force_law`` →
     τ_cmd, saturated; (3) for each of the ``substeps`` plant steps: F_e from the environment at
@@ -334,8 +350,23 @@ def force_loop(kind, feedback, a_p, b_p, par_p, a_c, b_c, par_c, p0, R0, V0, Pd,
     the sensor filters and the actuator lag advance exactly over dt, and one RKMK4 step of the
     plant with −F_e mapped to O_B.  ``carry`` (24 + 2n) = [ξ (6), F/T filter (6), load-cell filter
     (n), τ_act (n), p_est (3), R_est (9, row-major)] is read at the start and written at the end, so
-    a run split into chunks continues exactly.  Returns (status, samples done).
+    a run split into chunks continues exactly.  The arguments are named tuples: `SGModel`,
+    `LoopConfig`, `Limits`, `Sensors` of `control._kernels`, and `ForceLaw`, `ForceSensors`,
+    `Environment`, `ForceReference`, `ForceOutput` above.  Returns (status, samples done).
     """
+    kind, G = law.kind, law.G
+    a_p, b_p, par_p = plant.a, plant.b, plant.par
+    a_c, b_c, par_c = ctl.a, ctl.b, ctl.par
+    Pd, Rd, Vd, Vdd, Fdes, Fdist, Fpres = ref.P, ref.R, ref.V, ref.A, ref.F_des, ref.F_dist, ref.F_pres
+    env_kind, envp, Ke, Ce = env.kind, env.params, env.K_e, env.C_e
+    rB, RBT, ft_bw, ft_sign, lc_bw, t_act = fsens.r_B, fsens.R_BT, fsens.ft_bw, fsens.ft_sign, fsens.lc_bw, fsens.t_act
+    noise_ft, noise_lc = fsens.noise_ft, fsens.noise_lc
+    friction_comp, substeps, dt, period = cfg.friction_comp, cfg.substeps, cfg.dt, cfg.period
+    fmin, fmax, saturate = cfg.f_min, cfg.f_max, cfg.saturate
+    l_min, l_max, ax_b, ax_p, cos_b, cos_p, check_limits = (lim.l_min, lim.l_max, lim.ax_b, lim.ax_p, lim.cos_b,
+                                                            lim.cos_p, lim.check)
+    P_out, R_out, V_out, tau_out, tact_out = out.P, out.R, out.V, out.tau, out.tau_act
+    Fe_out, Fft_out, Fhat_out, status_out = out.F_e, out.F_ft, out.F_hat, out.status
     K = Pd.shape[0]
     n = a_p.shape[0]
     sub_P = np.empty((2, 3))
@@ -381,8 +412,7 @@ def force_loop(kind, feedback, a_p, b_p, par_p, a_c, b_c, par_c, p0, R0, V0, Pd,
         R = R_out[k]
         V = V_out[k]
         # ---- sensors
-        if not MK.motion_sensors(k, feedback, a_p, b_p, a_c, b_c, p, R, V, noise_p, noise_th, noise_v, noise_l,
-                                 noise_ld, quant_l, p_est, R_est, pm, Rm, Vm, lm, ldm):
+        if not MK.motion_sensors(k, sens, fk, plant, p, R, V, p_est, R_est, pm, Rm, Vm, lm, ldm):
             status_out[k] = -1.0
             return 2, k
         for i in range(n):

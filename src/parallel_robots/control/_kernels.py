@@ -20,6 +20,8 @@ Every law adds the modelled friction ĉ ⊙ l̇ (with l̇ measured) when ``frict
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 from numba import njit
 from numba import types as nt
@@ -48,6 +50,37 @@ JOINT_IDC = 12
 
 FB_POSE = 0  # pose and twist measured (Fig. 15)
 FB_LEGS = 1  # leg lengths and rates measured, online FK (Fig. 16)
+
+# The compiled loops take a few named tuples (issue 14) instead of dozens of positional arrays.
+#: A Stewart-Gough model: a (n, 3) base joints in {A} (m), b (n, 3) platform joints in {B} (m), par the packed
+#: inertial parameters (`dynamics.closed_form.pack_parameters`).  The plant, the controller's model, and the
+#: model of the online FK (``fk``: None for pose feedback, Fig. 15, so that the FK is not even compiled).
+SGModel = namedtuple("SGModel", ["a", "b", "par"])
+#: Sampling and actuation: ``substeps`` plant steps of ``dt`` (s) per control ``period`` (s); ``delay``: one
+#: sample of latency; ``saturate`` τ to [f_min, f_max] (n,) N; ``friction_comp``: add the model's ĉ ⊙ l̇.
+LoopConfig = namedtuple("LoopConfig", ["substeps", "dt", "period", "delay", "saturate", "f_min", "f_max",
+                                       "friction_comp"])
+#: Plant limits (stop events): ``check``; l_min, l_max (n,) m strokes; ax_b (n, 3) base joint axes in {A},
+#: ax_p (n, 3) platform joint axes in {B}; cos_b, cos_p (n,) cosines of the joint cone half-angles.
+Limits = namedtuple("Limits", ["check", "l_min", "l_max", "ax_b", "ax_p", "cos_b", "cos_p"])
+#: Motion sensors, noise per control sample k: noise_p (K, 3) m, noise_th (K, 3) rad, noise_v (K, 6) [m/s; rad/s],
+#: noise_l (K, n) m, noise_ld (K, n) m/s; quant_l the encoder resolution (m; 0: none).
+Sensors = namedtuple("Sensors", ["noise_p", "noise_th", "noise_v", "noise_l", "noise_ld", "quant_l"])
+#: Desired motion at the K control samples: P (K, 3), R (K, 3, 3), V (K, 6), A (K, 6) = V̇_d; F (K, 6) the
+#: disturbance wrench on the platform at O_B in {A}.
+Reference = namedtuple("Reference", ["P", "R", "V", "A", "F"])
+#: The motion law: ``kind`` (TASK_* or JOINT_*), Kp, Kd (6, 6); rob = [α, φ, ϵ, ‖[K_p K_d]‖] and Plow = BᵀP
+#: (6, 12) of the robust law.
+MotionLaw = namedtuple("MotionLaw", ["kind", "Kp", "Kd", "rob", "Plow"])
+#: The adaptive law's estimate θ̂ = [m, I_O,xx, I_O,yy, I_O,zz] (4,), updated in place; gamma_inv (4,) Γ⁻¹;
+#: lo, hi (4,) the projection box; rcB (3,) the CoM in {B} (m).
+Adaptation = namedtuple("Adaptation", ["theta", "gamma_inv", "lo", "hi", "rcB"])
+#: State carried from chunk to chunk (read at the start, written at the end): tau (n,) the last command,
+#: p_est (3,), R_est (3, 3) the online-FK estimate, V_prev (6,) the last measured twist.
+Carry = namedtuple("Carry", ["tau", "p_est", "R_est", "V_prev"])
+#: Outputs: P (K+1, 3), R (K+1, 3, 3), V (K+1, 6) the true plant state; tau (K, n) applied; pe (K, 3),
+#: Re (K, 3) the true error; status (K,) the pivot ratio of the law's J (−1: online FK failed); theta (K, 4).
+MotionOutput = namedtuple("MotionOutput", ["P", "R", "V", "tau", "pe", "Re", "status", "theta"])
 
 
 @njit(cache=True)
@@ -284,45 +317,54 @@ def _set_platform(par, theta, rcB):
 
 
 @njit(cache=True)
-def motion_sensors(k, feedback, a_p, b_p, a_c, b_c, p, R, V, noise_p, noise_th, noise_v, noise_l, noise_ld, quant_l,
-                   p_est, R_est, pm, Rm, Vm, lm, ldm):
+def motion_sensors(k, sens, fk, plant, p, R, V, p_est, R_est, pm, Rm, Vm, lm, ldm):
     """Sample the motion sensors at control sample k: leg lengths/rates (noise, quantisation) and
-    either the pose and twist (``FB_POSE``, noise) or their online-FK estimate warm-started at
-    ``p_est, R_est`` (``FB_LEGS``, which it updates).  Writes pm, Rm, Vm, lm, ldm; False if FK fails."""
-    n = a_p.shape[0]
+    either the pose and twist (``fk`` None: Fig. 15, noise) or their online-FK estimate on the
+    model ``fk`` warm-started at ``p_est, R_est`` (Fig. 16, which it updates).  Writes pm, Rm, Vm,
+    lm, ldm; False if the FK fails."""
+    n = plant.a.shape[0]
     J = np.empty((n, 6))
     lt = np.empty(n)
-    _jacobian_rows(a_p, b_p, p, R, J, lt)
+    _jacobian_rows(plant.a, plant.b, p, R, J, lt)
     for i in range(n):
         s = 0.0
         for j in range(6):
             s += J[i, j] * V[j]
-        lv = lt[i] + noise_l[k, i]
-        if quant_l > 0.0:
-            lv = quant_l * np.round(lv / quant_l)
+        lv = lt[i] + sens.noise_l[k, i]
+        if sens.quant_l > 0.0:
+            lv = sens.quant_l * np.round(lv / sens.quant_l)
         lm[i] = lv
-        ldm[i] = s + noise_ld[k, i]
-    if feedback == FB_POSE:
+        ldm[i] = s + sens.noise_ld[k, i]
+    if fk is None:
         for i in range(3):
-            pm[i] = p[i] + noise_p[k, i]
-        so3_exp_left_update_into(noise_th[k, 0], noise_th[k, 1], noise_th[k, 2], R, Rm)
+            pm[i] = p[i] + sens.noise_p[k, i]
+        so3_exp_left_update_into(sens.noise_th[k, 0], sens.noise_th[k, 1], sens.noise_th[k, 2], R, Rm)
         for i in range(6):
-            Vm[i] = V[i] + noise_v[k, i]
+            Vm[i] = V[i] + sens.noise_v[k, i]
         return True
+    else:
+        return _online_fk(fk, lm, ldm, p_est, R_est, pm, Rm, Vm)
+
+
+@njit(cache=True)
+def _online_fk(fk, lm, ldm, p_est, R_est, pm, Rm, Vm):
+    """Pose (pm, Rm) by Newton FK of the measured lengths warm-started at (p_est, R_est), which it
+    updates, and twist Vm = J⁻¹ l̇_m (Fig. 16); False if the FK fails."""
+    n = fk.a.shape[0]
     Jw = np.empty((n, 6))
     lw = np.empty(n)
     dxw = np.empty(n)
     Rtw = np.empty((3, 3))
     ptw = np.empty(3)
     ltw = np.empty(n)
-    st, it, res, pv = fk_newton(a_c, b_c, lm, p_est, R_est, 1e-12, 20, pm, Rm, Jw, lw, dxw, Rtw, ptw, ltw)
+    st, it, res, pv = fk_newton(fk.a, fk.b, lm, p_est, R_est, 1e-12, 20, pm, Rm, Jw, lw, dxw, Rtw, ptw, ltw)
     if st != 0 and res > 1e-6:
         return False
     for i in range(3):
         p_est[i] = pm[i]
         for j in range(3):
             R_est[i, j] = Rm[i, j]
-    _jacobian_rows(a_c, b_c, pm, Rm, Jw, lw)
+    _jacobian_rows(fk.a, fk.b, pm, Rm, Jw, lw)
     for i in range(n):
         Vm[i] = ldm[i]
     _solve_inplace(Jw, Vm, 6)
@@ -330,23 +372,31 @@ def motion_sensors(k, feedback, a_p, b_p, a_c, b_c, p, R, V, noise_p, noise_th, 
 
 
 @njit(cache=True)
-def closed_loop(kind, feedback, a_p, b_p, par_p, a_c, b_c, par_c, p0, R0, V0, Pd, Rd, Vd, Vdd, Fd, Kp, Kd, rob,
-                Plow, friction_comp, delay, substeps, dt, fmin, fmax, saturate, noise_p, noise_th, noise_v, noise_l,
-                noise_ld, quant_l, l_min, l_max, ax_b, ax_p, cos_b, cos_p, check_limits, carry_tau, carry_p, carry_R,
-                theta, gamma_inv, theta_lo, theta_hi, rcB, carry_V, period, theta_out,
-                P_out, R_out, V_out, tau_out, pe_out, Re_out, status_out):
-    """Discrete-time control at period ``substeps·dt`` with ZOH, plant by RKMK4 at ``dt``.
+def closed_loop(plant, ctl, fk, law, cfg, lim, sens, ref, p0, R0, V0, adapt, carry, out):
+    """Discrete-time control at period ``cfg.substeps·cfg.dt`` with ZOH, plant by RKMK4 at ``cfg.dt``.
 
-    Per control sample k: (1) sensors sample the plant at t_k (noise arrays are given per
-    sample, seeded outside); (2) the controller computes τ_k from them (pose feedback, or
-    leg feedback with online FK warm-started at the previous estimate); (3) τ is
-    saturated to [fmin, fmax]; (4) the plant integrates ``substeps`` steps with τ held —
-    τ_k itself, or τ_{k−1} with ``delay`` (one sample of latency).  Returns
-    (status, samples done); ``status_out[k]`` has the pivot ratio of the controller's J.
-    ``carry_tau`` (n,), ``carry_p`` (3,), ``carry_R`` (3, 3) hold the last commanded τ and the
-    online-FK estimate; they are read at the start and written at the end, so a run split
-    into chunks continues exactly.
+    Per control sample k: (1) sensors sample the plant at t_k (``sens``: noise per sample, seeded
+    outside); (2) the controller ``law`` computes τ_k from them on the model ``ctl`` (pose feedback,
+    or with ``fk`` leg feedback and online FK warm-started at the previous estimate); (3) τ is
+    saturated to [f_min, f_max]; (4) the plant integrates ``substeps`` steps with τ held — τ_k
+    itself, or τ_{k−1} with ``cfg.delay`` (one sample of latency).  Returns (status, samples done);
+    ``out.status[k]`` has the pivot ratio of the controller's J.  ``carry`` (`Carry`) and
+    ``adapt.theta`` are read at the start and written at the end, so a run split into chunks
+    continues exactly.  The arguments are the named tuples defined above.
     """
+    kind = law.kind
+    a_p, b_p, par_p = plant.a, plant.b, plant.par
+    a_c, b_c, par_c = ctl.a, ctl.b, ctl.par
+    Pd, Rd, Vd, Vdd, Fd = ref.P, ref.R, ref.V, ref.A, ref.F
+    Kp, Kd, rob, Plow = law.Kp, law.Kd, law.rob, law.Plow
+    friction_comp, delay, substeps, dt, period = cfg.friction_comp, cfg.delay, cfg.substeps, cfg.dt, cfg.period
+    fmin, fmax, saturate = cfg.f_min, cfg.f_max, cfg.saturate
+    l_min, l_max, ax_b, ax_p, cos_b, cos_p, check_limits = (lim.l_min, lim.l_max, lim.ax_b, lim.ax_p, lim.cos_b,
+                                                            lim.cos_p, lim.check)
+    carry_tau, carry_p, carry_R, carry_V = carry.tau, carry.p_est, carry.R_est, carry.V_prev
+    theta, gamma_inv, theta_lo, theta_hi, rcB = adapt.theta, adapt.gamma_inv, adapt.lo, adapt.hi, adapt.rcB
+    P_out, R_out, V_out, tau_out, pe_out, Re_out, status_out, theta_out = (out.P, out.R, out.V, out.tau, out.pe,
+                                                                           out.Re, out.status, out.theta)
     K = Pd.shape[0]
     n = a_p.shape[0]
     sub_P = np.empty((substeps + 1, 3))
@@ -391,8 +441,7 @@ def closed_loop(kind, feedback, a_p, b_p, par_p, a_c, b_c, par_c, p0, R0, V0, Pd
         R = R_out[k]
         V = V_out[k]
         # ---- sensors
-        if not motion_sensors(k, feedback, a_p, b_p, a_c, b_c, p, R, V, noise_p, noise_th, noise_v, noise_l, noise_ld,
-                              quant_l, p_est, R_est, pm, Rm, Vm, lm, ldm):
+        if not motion_sensors(k, sens, fk, plant, p, R, V, p_est, R_est, pm, Rm, Vm, lm, ldm):
             status_out[k] = -1.0
             return 2, k
         # ---- controller

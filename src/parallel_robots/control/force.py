@@ -326,25 +326,31 @@ def run_force_control(robot, traj, *, controller="direct_force", environment=Non
     n_chunks = 1 if progress is None else max(1, min(50, Kq // 100))
     bounds = np.linspace(0, Kq, n_chunks + 1).astype(int)
     feedback = MK.FB_LEGS if controller in _JOINT_FEEDBACK else MK.FB_POSE
-    args_robot = (robot.a_A, robot.b_B, pack_parameters(robot), model.a_A, model.b_B, pack_parameters(model))
+    plant = MK.SGModel(c(robot.a_A, dtype=float), c(robot.b_B, dtype=float), pack_parameters(robot))
+    ctl = MK.SGModel(c(model.a_A, dtype=float), c(model.b_B, dtype=float), pack_parameters(model))
+    fk = ctl if feedback == MK.FB_LEGS else None  # the online FK (Fig. 16) only with leg feedback
+    law = FK.ForceLaw(kind, G)
+    cfg = MK.LoopConfig(sub, dt, float(period), False, bool(saturate), robot.force_min, robot.force_max,
+                        bool(friction_compensation))
+    lim = MK.Limits(bool(check_limits), robot.l_min, robot.l_max, robot.base_joint_axis_A,
+                    robot.platform_joint_axis_B, cb, cp)
+    env = FK.Environment(env_kind, c(envp), c(Ke), c(Ce))
     st, k = 0, 0
     for j in range(n_chunks):
         s0, s1 = int(bounds[j]), int(bounds[j + 1])
         if s1 <= s0:
             continue
         seg = slice(s0, s1)
-        st, kc = FK.force_loop(kind, feedback, *args_robot, c(P[s0] if s0 else p0, dtype=float),
-                               c(RR[s0] if s0 else R0, dtype=float), c(V[s0] if s0 else V0, dtype=float),
-                               c(traj.p[seg]), c(traj.R[seg]), c(traj.V[seg]), c(traj.V_dot[seg]), c(Fdes[seg]),
-                               c(Fdist[seg]), c(Fpres[seg]), G, env_kind, c(envp), c(Ke), c(Ce), c(tool.r_B),
-                               c(tool.R_BT), float(sensors.ft_bandwidth), float(sensors.ft_sign),
-                               float(sensors.load_cell_bandwidth),
-                               float(t_act), bool(friction_compensation), sub, dt, float(period), robot.force_min,
-                               robot.force_max, bool(saturate), c(npos[seg]), c(nth[seg]), c(nv[seg]), c(nl[seg]),
-                               c(nld[seg]), float(ns.quantization), c(nft[seg]), c(nlc[seg]), robot.l_min, robot.l_max,
-                               robot.base_joint_axis_A, robot.platform_joint_axis_B, cb, cp, bool(check_limits),
-                               carry, P[s0:s1 + 1], RR[s0:s1 + 1], V[s0:s1 + 1], tau[seg], tact[seg], Fe[seg],
-                               Fft[seg], Fh[seg], stat[seg])
+        sens = MK.Sensors(c(npos[seg]), c(nth[seg]), c(nv[seg]), c(nl[seg]), c(nld[seg]), float(ns.quantization))
+        fsens = FK.ForceSensors(c(tool.r_B), c(tool.R_BT), float(sensors.ft_bandwidth), float(sensors.ft_sign),
+                                float(sensors.load_cell_bandwidth), float(t_act), c(nft[seg]), c(nlc[seg]))
+        ref = FK.ForceReference(c(traj.p[seg]), c(traj.R[seg]), c(traj.V[seg]), c(traj.V_dot[seg]), c(Fdes[seg]),
+                                c(Fdist[seg]), c(Fpres[seg]))
+        out = FK.ForceOutput(P[s0:s1 + 1], RR[s0:s1 + 1], V[s0:s1 + 1], tau[seg], tact[seg], Fe[seg], Fft[seg],
+                             Fh[seg], stat[seg])
+        st, kc = FK.force_loop(plant, ctl, fk, law, cfg, lim, sens, fsens, env, ref,
+                               c(P[s0] if s0 else p0, dtype=float), c(RR[s0] if s0 else R0, dtype=float),
+                               c(V[s0] if s0 else V0, dtype=float), carry, out)
         k = s0 + kc
         if progress is not None:
             progress(s1 / Kq)

@@ -434,23 +434,29 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
     # run in chunks so that long runs can report progress; the kernel carries its state across
     n_chunks = 1 if progress is None else max(1, min(50, Kq // 100))
     bounds = np.linspace(0, Kq, n_chunks + 1).astype(int)
-    args_robot = (robot.a_A, robot.b_B, pack_parameters(robot), model.a_A, model.b_B, pack_parameters(model))
+    plant = K.SGModel(c(robot.a_A, dtype=float), c(robot.b_B, dtype=float), pack_parameters(robot))
+    ctl = K.SGModel(c(model.a_A, dtype=float), c(model.b_B, dtype=float), pack_parameters(model))
+    fk = None if feedback == "pose" else ctl  # Fig. 15 / Fig. 16: the online FK only with leg feedback
+    law = K.MotionLaw(kind, Kp, Kd, rob, Plow)
+    cfg = K.LoopConfig(sub, dt, float(period), bool(delay), bool(saturate), robot.force_min, robot.force_max,
+                       bool(friction_compensation))
+    lim = K.Limits(bool(check_limits), robot.l_min, robot.l_max, robot.base_joint_axis_A,
+                   robot.platform_joint_axis_B, cb, cp)
+    adapt = K.Adaptation(theta, gamma_inv, lo, hi, rcB)
+    carry = K.Carry(carry_tau, carry_p, carry_R, carry_V)
     st, k = 0, 0
     for j in range(n_chunks):
         s0, s1 = int(bounds[j]), int(bounds[j + 1])
         if s1 <= s0:
             continue
         seg = slice(s0, s1)
-        st, kc = K.closed_loop(kind, K.FB_POSE if feedback == "pose" else K.FB_LEGS, *args_robot,
-                               c(P[s0] if s0 else p0, dtype=float), c(RR[s0] if s0 else R0, dtype=float),
-                               c(V[s0] if s0 else V0, dtype=float), c(traj.p[seg]), c(traj.R[seg]), c(traj.V[seg]),
-                               c(traj.V_dot[seg]), c(Fd[seg]), Kp, Kd, rob, Plow, bool(friction_compensation),
-                               bool(delay), sub, dt, robot.force_min, robot.force_max, bool(saturate), c(npos[seg]),
-                               c(nth[seg]), c(nv[seg]), c(nl[seg]), c(nld[seg]), float(ns.quantization), robot.l_min,
-                               robot.l_max, robot.base_joint_axis_A, robot.platform_joint_axis_B, cb, cp,
-                               bool(check_limits), carry_tau, carry_p, carry_R, theta, gamma_inv, lo, hi, rcB,
-                               carry_V, float(period), theta_out[seg], P[s0:s1 + 1], RR[s0:s1 + 1],
-                               V[s0:s1 + 1], tau[seg], pe[seg], Re[seg], stat[seg])
+        sens = K.Sensors(c(npos[seg]), c(nth[seg]), c(nv[seg]), c(nl[seg]), c(nld[seg]), float(ns.quantization))
+        ref = K.Reference(c(traj.p[seg]), c(traj.R[seg]), c(traj.V[seg]), c(traj.V_dot[seg]), c(Fd[seg]))
+        out = K.MotionOutput(P[s0:s1 + 1], RR[s0:s1 + 1], V[s0:s1 + 1], tau[seg], pe[seg], Re[seg], stat[seg],
+                             theta_out[seg])
+        st, kc = K.closed_loop(plant, ctl, fk, law, cfg, lim, sens, ref, c(P[s0] if s0 else p0, dtype=float),
+                               c(RR[s0] if s0 else R0, dtype=float), c(V[s0] if s0 else V0, dtype=float), adapt,
+                               carry, out)
         k = s0 + kc
         if progress is not None:
             progress(s1 / Kq)
