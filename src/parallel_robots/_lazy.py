@@ -9,6 +9,11 @@ A public function named like the submodule that defines it (``dynamics.simulate`
 ``differential.jacobian``) stays the function, as with eager imports: the import system
 binds the submodule on its package after loading it, and the package's module class
 replaces that binding by the function.
+
+`KernelModule` does the same for a compiled-kernel module that a numpy-level module calls:
+``_kernels = KernelModule(load)`` stands in for it until the first attribute read, when ``load``
+imports the kernels (and numba) and rebinds the module's global name to the real module, so later
+reads cost a plain global lookup.
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ import importlib
 import sys
 import types
 
-__all__ = ["attach"]
+__all__ = ["attach", "KernelModule"]
 
 
 class _LazyPackage(types.ModuleType):
@@ -65,3 +70,19 @@ def attach(package: str, names: dict[str, str], submodules: tuple[str, ...] = ()
         return sorted(set(mod.__dict__) | set(names) | subs)
 
     return __getattr__, __dir__
+
+
+class KernelModule:
+    """Stand-in for a compiled-kernel module until its first use (see the module docstring).
+
+    ``load()`` imports the module, binds it to the caller's global name (``global _kernels;
+    from . import _kernels``) and returns it; every attribute read of the stand-in goes through it.
+    """
+
+    __slots__ = ("_load",)
+
+    def __init__(self, load):
+        self._load = load
+
+    def __getattr__(self, name: str):
+        return getattr(self._load(), name)

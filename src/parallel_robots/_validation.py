@@ -2,12 +2,14 @@
 
 Inner numba kernels trust their inputs; everything a user passes goes through one of
 these helpers first.  Messages name the argument, what was expected and what was got.
+
+The two compiled loops (the finiteness and rotation tests) live in `_validation_kernels` and are
+imported at their first call: importing this module imports no numba.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from .exceptions import DimensionError, InvalidInputError
 
@@ -65,33 +67,27 @@ def as_float_array(x, name: str) -> np.ndarray:
     return arr
 
 
-@njit(cache=True)
 def _first_nonfinite(flat):
-    """Index of the first NaN/inf of a 1-D array, or -1 (compiled: no temporary arrays)."""
-    for i in range(flat.shape[0]):
-        if not np.isfinite(flat[i]):
-            return i
-    return -1
+    """Index of the first NaN/inf of a 1-D array, or -1: `_validation_kernels.first_nonfinite`.
 
-
-@njit(cache=True, fastmath={"contract"})
-def _first_bad_rotation(Rs, tol):
-    """First k with R_k non-finite, not orthonormal or det ≠ 1 (beyond tol), or -1.
-
-    Returns (k, max|RᵀR − I|, det) of that matrix.  Any NaN/inf entry makes det NaN or
-    inf, so the det test also rejects non-finite matrices (no separate pass needed).
+    The compiled check is imported at the first call, which rebinds this name to it, so that
+    importing `_validation` imports no numba (issue 15: ``parallel-robots info`` compiles nothing).
     """
-    for k in range(Rs.shape[0]):
-        a0, a1, a2 = Rs[k, 0, 0], Rs[k, 1, 0], Rs[k, 2, 0]
-        b0, b1, b2 = Rs[k, 0, 1], Rs[k, 1, 1], Rs[k, 2, 1]
-        c0, c1, c2 = Rs[k, 0, 2], Rs[k, 1, 2], Rs[k, 2, 2]
-        e = max(abs(a0 * a0 + a1 * a1 + a2 * a2 - 1.0), abs(b0 * b0 + b1 * b1 + b2 * b2 - 1.0),
-                abs(c0 * c0 + c1 * c1 + c2 * c2 - 1.0), abs(a0 * b0 + a1 * b1 + a2 * b2),
-                abs(a0 * c0 + a1 * c1 + a2 * c2), abs(b0 * c0 + b1 * c1 + b2 * c2))
-        det = a0 * (b1 * c2 - b2 * c1) - b0 * (a1 * c2 - a2 * c1) + c0 * (a1 * b2 - a2 * b1)
-        if not (abs(det - 1.0) <= tol and e <= tol):
-            return k, e, det
-    return -1, 0.0, 1.0
+    global _first_nonfinite
+    from ._validation_kernels import first_nonfinite as _first_nonfinite
+
+    return _first_nonfinite(flat)
+
+
+def _first_bad_rotation(Rs, tol):
+    """First k with R_k not a rotation, or -1, and its error: `_validation_kernels.first_bad_rotation`.
+
+    Imported at the first call like `_first_nonfinite`.
+    """
+    global _first_bad_rotation
+    from ._validation_kernels import first_bad_rotation as _first_bad_rotation
+
+    return _first_bad_rotation(Rs, tol)
 
 
 def check_finite(arr: np.ndarray, name: str) -> np.ndarray:

@@ -326,3 +326,34 @@ def test_no_import_cycles_even_lazy():
 def test_no_private_names_across_subpackages():
     bad = private_imports()
     assert not bad, "private names used outside their subpackage:\n" + "\n".join(bad)
+
+
+def test_import_and_info_load_no_numba():
+    # issue 15: `import parallel_robots`, the spatial and validation modules and `parallel-robots info` on a
+    # Stewart-Gough robot import neither numba nor scipy (their import alone costs more than the 0.5 s target);
+    # an eager `from numba import njit` or `from . import _kernels` at module level on that path fails here
+    import subprocess
+    import sys
+
+    examples = ROOT.parent.parent / "examples"
+    script = (
+        "import contextlib, io, sys\n"
+        "import parallel_robots\n"
+        "import parallel_robots._validation, parallel_robots.spatial.so3, parallel_robots.spatial.se3\n"
+        "import parallel_robots.spatial.euler, parallel_robots.spatial.quaternion\n"
+        "heavy = lambda: sorted(m for m in ('numba', 'scipy') if m in sys.modules)\n"
+        "assert not heavy(), ('import', heavy())\n"
+        "from parallel_robots.cli import main\n"
+        "for argv in (['info'], ['info', '--json'], ['info', sys.argv[1]]):\n"
+        "    with contextlib.redirect_stdout(io.StringIO()) as out:\n"
+        "        assert main(argv) == 0, argv\n"
+        "    assert not heavy(), (argv, heavy())\n"
+        "assert 'pitch-roll-yaw' in out.getvalue()\n"
+        # the kernels still load when a function needs them, and rebind the stand-in to the module
+        "from parallel_robots.spatial import so3\n"
+        "assert abs(so3.log(so3.rot_z(0.5))[2] - 0.5) < 1e-15 and 'numba' in sys.modules\n"
+        "assert so3._kernels is sys.modules['parallel_robots.spatial._kernels']\n"
+    )
+    r = subprocess.run([sys.executable, "-c", script, str(examples / "three_six.toml")], capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr

@@ -150,3 +150,25 @@ def test_errors():
         slerp([0.0, 0.0, 0.0, 0.0], [1.0, 0, 0, 0], 0.5)
     with pytest.raises(InvalidInputError, match="R must be a rotation"):
         quat_from_matrix(np.diag([1.0, -1.0, 1.0]), scalar_first=True)
+
+
+def test_unchecked_conversions_match_the_checked_ones(rng):
+    # issue 15: check=False (the CLI's pose lines, on rotations its sources already checked) skips only the
+    # rotation / finiteness test: the same numbers on rotations, the shape test kept, a non-rotation let through
+    from parallel_robots.exceptions import DimensionError
+    from parallel_robots.spatial import log, matrix_to_euler, rotvec_from_quat
+
+    R = random_rotations(rng, 50)
+    q = quat_from_matrix(R, scalar_first=True)
+    np.testing.assert_array_equal(quat_from_matrix(R, scalar_first=True, check=False), q)
+    np.testing.assert_array_equal(rotvec_from_quat(q, scalar_first=True, check=False),
+                                  rotvec_from_quat(q, scalar_first=True))
+    np.testing.assert_allclose(rotvec_from_quat(q, scalar_first=True, check=False), log(R), atol=1e-12)
+    np.testing.assert_array_equal(matrix_to_euler(R, "xyz", check=False), matrix_to_euler(R, "xyz"))
+    with pytest.raises(DimensionError, match="R must have shape"):
+        quat_from_matrix(np.eye(4), scalar_first=True, check=False)
+    with pytest.raises(DimensionError, match="R must have shape"):
+        matrix_to_euler(np.eye(2), "xyz", check=False)
+    with pytest.raises(InvalidInputError, match="rotation"):
+        quat_from_matrix(2.0 * np.eye(3), scalar_first=True)
+    assert quat_from_matrix(2.0 * np.eye(3), scalar_first=True, check=False).shape == (4,)

@@ -339,13 +339,20 @@ def table(rows, headers) -> str:
 
 
 def fmt_pose(p, R) -> str:
-    """Three lines: the position, the rotation vector and the fixed x-y-z angles of a pose."""
-    from ..spatial import euler, so3
+    """Three lines: the position, the rotation vector and the fixed x-y-z angles of a pose.
+
+    ``R`` is a rotation already checked by its source (the model's home rotation, `pose`, a solver's result),
+    so it is not checked again; the rotation vector is taken through the quaternion (θŝ = 2 log q, equal to
+    `spatial.so3.log` except for the sign of ŝ at exactly θ = π).  Both are numpy code: ``info`` imports no
+    numba (issue 15).
+    """
+    from ..spatial import euler, quaternion
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        ang = np.degrees(euler.matrix_to_euler(R, "xyz")) + 0.0
-    w = so3.log(R) + 0.0
+        ang = np.degrees(euler.matrix_to_euler(R, "xyz", check=False)) + 0.0
+    w = quaternion.rotvec_from_quat(quaternion.quat_from_matrix(R, scalar_first=True, check=False),
+                                    scalar_first=True, check=False) + 0.0
     return (f"position [m]        : {np.array2string(np.asarray(p), precision=6, suppress_small=True)}\n"
             f"rotation vector [°] : {np.array2string(np.degrees(w), precision=4, suppress_small=True)}\n"
             f"pitch-roll-yaw [°]  : {np.array2string(ang, precision=4, suppress_small=True)}  (fixed x-y-z)")

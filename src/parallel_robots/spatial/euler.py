@@ -256,7 +256,8 @@ def _solve(R, axes, fix_first, branch, prev, tol):
     return out, degenerate
 
 
-def matrix_to_euler(R, seq, *, intrinsic=None, degrees=False, branch=None, previous=None, gimbal_tol=GIMBAL_TOL):
+def matrix_to_euler(R, seq, *, intrinsic=None, degrees=False, branch=None, previous=None, gimbal_tol=GIMBAL_TOL,
+                    check=True):
     """Euler / Tait-Bryan angles of a rotation matrix (inverse of `euler_to_matrix`).
 
     Parameters
@@ -280,6 +281,10 @@ def matrix_to_euler(R, seq, *, intrinsic=None, degrees=False, branch=None, previ
         by a multiple of 2π to be nearest to it, giving continuous angles along a smooth motion (§2.1g).
     gimbal_tol : float, optional
         Gimbal-lock threshold on |cos β| (Tait-Bryan) or |sin β| (proper); default `GIMBAL_TOL` = 1e-10.
+    check : bool, optional
+        Check that ``R`` is a rotation (default).  False skips that test (not the shape test) for a matrix
+        already known to be one, e.g. a model's validated home rotation; the test is a compiled loop, so
+        skipping it imports no numba.  The angles of a matrix that is not a rotation are then meaningless.
 
     Returns
     -------
@@ -330,7 +335,7 @@ def matrix_to_euler(R, seq, *, intrinsic=None, degrees=False, branch=None, previ
     euler_to_matrix
     """
     name, is_intr = parse_seq(seq, intrinsic)
-    R = as_rotations(R, "R")
+    R = as_rotations(R, "R") if check else as_matrices(R, "R", (3, 3), finite=False)
     tol = as_positive_scalar(gimbal_tol, "gimbal_tol")
     if previous is not None and branch is not None:
         raise InvalidInputError("give either branch or previous, not both (previous selects the branch per sample)")

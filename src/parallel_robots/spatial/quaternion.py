@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from .._validation import as_rotations, as_vectors, broadcast_batch
+from .._validation import as_matrices, as_rotations, as_vectors, broadcast_batch
 from ..exceptions import ConventionError, InvalidInputError
 from ._common import as_angles
 
@@ -56,7 +56,7 @@ def _canonical(q: np.ndarray) -> np.ndarray:
     return np.where((lead < 0.0)[..., None], -q, q)
 
 
-def quat_from_matrix(R, *, scalar_first):
+def quat_from_matrix(R, *, scalar_first, check=True):
     """Unit quaternion of a rotation matrix.
 
     Parameters
@@ -65,6 +65,10 @@ def quat_from_matrix(R, *, scalar_first):
         Rotation matrix (checked).
     scalar_first : bool
         Required.  True → ``[w, x, y, z]``; False → ``[x, y, z, w]``.
+    check : bool, optional
+        Check that ``R`` is a rotation (default).  False skips that test (not the shape test) for a matrix
+        already known to be one; the test is a compiled loop, so skipping it imports no numba.  The result for
+        a matrix that is not a rotation is then meaningless.
 
     Returns
     -------
@@ -100,7 +104,7 @@ def quat_from_matrix(R, *, scalar_first):
     array([0.707107, 0.      , 0.      , 0.707107])
     """
     sf = _check_order(scalar_first)
-    R = as_rotations(R, "R")
+    R = as_rotations(R, "R") if check else as_matrices(R, "R", (3, 3), finite=False)
     r = R.reshape(-1, 3, 3)
     tr = r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2]
     cand = np.stack([tr, r[:, 0, 0], r[:, 1, 1], r[:, 2, 2]], axis=-1)
@@ -276,7 +280,7 @@ def quat_conjugate(q, *, scalar_first):
     return q
 
 
-def rotvec_from_quat(q, *, scalar_first):
+def rotvec_from_quat(q, *, scalar_first, check=True):
     """Rotation vector θŝ of a quaternion (its logarithm, doubled).
 
     Parameters
@@ -285,6 +289,9 @@ def rotvec_from_quat(q, *, scalar_first):
         Non-zero quaternion (it need not be normalised: the result depends on its direction only).
     scalar_first : bool
         Component order of ``q`` (see the module docstring).
+    check : bool, optional
+        Check that ``q`` is finite (default).  False skips that test (a compiled loop: skipping it imports no
+        numba) for a quaternion known to be finite, e.g. one from `quat_from_matrix`.
 
     Returns
     -------
@@ -311,7 +318,7 @@ def rotvec_from_quat(q, *, scalar_first):
     [0.0, 3.141592653589793, 0.0]
     """
     sf = _check_order(scalar_first)
-    q = _to_wxyz(as_vectors(q, "q", 4), sf)
+    q = _to_wxyz(as_vectors(q, "q", 4, finite=check), sf)
     if np.any(np.max(np.abs(q), axis=-1) == 0.0):
         raise InvalidInputError("q must be a non-zero quaternion; got a zero quaternion")
     q = np.where((q[..., :1] < 0.0), -q, q)

@@ -23,11 +23,22 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._lazy import KernelModule
 from .._validation import ROTATION_TOL, as_matrices, as_rotations, as_vectors, broadcast_batch
 from ..exceptions import ConventionError, InvalidInputError
-from . import _kernels
 from ._common import as_angles, unit
 from .so3 import AXIS_AT_ZERO
+
+
+def _load_kernels():
+    """Import the numba kernels at the first call that needs them (issue 15: importing `se3` imports no numba)."""
+    global _kernels
+    from . import _kernels
+
+    return _kernels
+
+
+_kernels = KernelModule(_load_kernels)
 
 __all__ = [
     "ScrewDisplacement",

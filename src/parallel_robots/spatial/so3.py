@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._lazy import KernelModule
 from .._validation import (
     ROTATION_TOL,
     as_matrices,
@@ -28,10 +29,20 @@ from .._validation import (
     broadcast_batch,
 )
 from ..exceptions import DimensionError, InvalidInputError
-from . import _kernels
 from ._common import as_angles as _as_angles
 from ._common import elementary as _elementary
 from ._common import unit as _unit
+
+
+def _load_kernels():
+    """Import the numba kernels at the first call that needs them (issue 15: importing `so3` imports no numba)."""
+    global _kernels
+    from . import _kernels
+
+    return _kernels
+
+
+_kernels = KernelModule(_load_kernels)
 
 __all__ = [
     "hat",
