@@ -647,13 +647,17 @@ def _eval_noft(z, tau, geom, aT, bT, sT, da, db, ds, Am, Mm, c, F, J, Ft, rw):
         eval_legs(z, tau, Am, Mm, sT, ds, c, F, J, Ft, rw)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _clu_r(A, piv, dinv, n):
     """`_clu` that also stores the reciprocal pivots in ``dinv`` (for `_lu_solve_r`).
 
     numba's complex division is the careful scaled algorithm with branches; the tracker solves
     about three times per factorisation, so dividing once per pivot here and multiplying in the
     solves makes a factorisation with three solves ~1.3× faster (measured).
+
+    Not inline, nor is `_lu_solve_r`: `track_path` calls them at three and four sites, and
+    numba's IR inlining compiled a copy for each (issue 15: 9.5 → 6.1 s of CPU for
+    `track_path`'s first compile; the solve time is unchanged within the noise).
     """
     amax = 0.0
     for i in range(n):
@@ -694,7 +698,7 @@ def _clu_r(A, piv, dinv, n):
     return pmin / amax
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _lu_solve_r(A, piv, dinv, x, n):
     """`_kernels._lu_solve` with the reciprocal pivots of `_clu_r` (x overwritten)."""
     for c in range(n):

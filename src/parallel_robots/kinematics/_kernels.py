@@ -68,7 +68,7 @@ def _pose_passes(px, py, pz, r00, r01, r02, r10, r11, r12, r20, r21, r22, tol):
 
     |pᵢ| ≤ MAX_POSITION, max|RᵀR − I| ≤ tol and |det R − 1| ≤ tol: the tests of
     `_validation.check_bounded` and `as_rotations` (same arithmetic as
-    `_validation._first_bad_rotation`).  NaN/inf fail every comparison (and make det
+    `_validation_kernels.first_bad_rotation`).  NaN/inf fail every comparison (and make det
     NaN/inf), so non-finite poses fail too.  ``&`` rather than ``and``: no branches, so
     a kernel can fold it into its loop at ~1 ns per pose.
     """

@@ -10,15 +10,27 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._lazy import KernelModule
 from .._validation import MAX_POSITION, ROTATION_TOL, as_rotations, as_vectors, check_bounded
 from ..exceptions import DimensionError, InvalidInputError, UnreachablePoseError
 from ..model.robot import ParallelRobot
 from . import _kernels as K
 from ._common import F64, ND, SHAPE_P, SHAPE_R, flat_poses, unflatten
-from ._single import leg_kinematics_one, leg_lengths_one
 
 _empty = np.empty
 _new = object.__new__
+
+
+def _load_single():
+    """Import the single-pose kernels at the first single-pose call: their explicit signatures compile at import,
+    and a command that never takes the one-pose path (``fk --all``) does not pay for them (issue 15)."""
+    global _single
+    from . import _single
+
+    return _single
+
+
+_single = KernelModule(_load_single)
 
 __all__ = ["leg_lengths", "inverse_kinematics", "LegKinematics", "feasibility", "FeasibilityReport"]
 
@@ -94,7 +106,7 @@ def leg_lengths(robot, p, R, *, out=None, check=True) -> np.ndarray:
             and p.shape == SHAPE_P and R.shape == SHAPE_R and p.dtype == F64 and R.dtype == F64):
         # one pose: check and compute in one compiled call (issue 15); a rejected pose
         # takes the general path below, which raises the named error
-        l, ok = leg_lengths_one(robot._kernel_ab, p, R, ROTATION_TOL)
+        l, ok = _single.leg_lengths_one(robot._kernel_ab, p, R, ROTATION_TOL)
         if ok:
             return l
     # shapes here; values (finite p, R a rotation) are checked inside the compiled kernel
@@ -152,7 +164,7 @@ def inverse_kinematics(robot, p, R) -> LegKinematics:
         l = _empty(n)
         s = _empty((n, 3))
         bA = _empty((n, 3))
-        if leg_kinematics_one(robot._kernel_ab, p, R, ROTATION_TOL, d, l, s, bA):
+        if _single.leg_kinematics_one(robot._kernel_ab, p, R, ROTATION_TOL, d, l, s, bA):
             out = _new(LegKinematics)
             f = out.__dict__  # a frozen dataclass: fill its fields without the per-field __init__
             f["d"] = d
