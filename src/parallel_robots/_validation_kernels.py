@@ -2,18 +2,23 @@
 
 `_validation` imports them at their first call, so that importing the validation helpers (and
 with them the spatial modules, the model and the CLI's ``info``) imports no numba.  Inputs are
-trusted: contiguous float64 arrays of the shapes named below.
+trusted: float64 arrays of the shapes named below.
+
+Explicit signatures (read-only arrays, which writable ones convert to; any layout for the
+rotations): each check compiles once at its first use, whatever arrays the callers pass
+(issue 15: the rotation check was compiled three times by the simulate report).
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba import types as nt
 
 __all__ = ["first_nonfinite", "first_bad_rotation"]
 
 
-@njit(cache=True)
+@njit([nt.int64(nt.Array(nt.float64, 1, "C", readonly=True))], cache=True)
 def first_nonfinite(flat):
     """Index of the first NaN/inf of a 1-D array, or -1 (compiled: no temporary arrays)."""
     for i in range(flat.shape[0]):
@@ -22,7 +27,8 @@ def first_nonfinite(flat):
     return -1
 
 
-@njit(cache=True, fastmath={"contract"})
+@njit([nt.Tuple((nt.int64, nt.float64, nt.float64))(nt.Array(nt.float64, 3, "A", readonly=True), nt.float64)],
+      cache=True, fastmath={"contract"})
 def first_bad_rotation(Rs, tol):
     """First k with R_k non-finite, not orthonormal or det ≠ 1 (beyond tol), or -1.
 

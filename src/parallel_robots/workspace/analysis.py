@@ -143,16 +143,30 @@ def _kernel_args(robot, singularity_margin, length_scale, singularity_measure="f
 
 
 def _classify(args, pf, Rf):
-    """Run the kernel on flat (N, 3), (N, 3, 3) poses: (codes int8, index int64, measure)."""
+    """Run the kernel on flat (N, 3), (N, 3, 3) poses: (codes int8, index int64, measure).
+
+    The arguments have the types of the grid sweep's call (`sweep._run_chunk`): C-contiguous read-only
+    poses, and the leg/pair index and orientation row in the smallest integer types, so that both share
+    one specialisation of `_kernels.classify_range` (issue 15: each one compiled for ~1.6 s of CPU).
+    """
+    from .sweep import _small_int
+
     a, b, *rest = args
     N = pf.shape[0]
     codes = np.empty(N, dtype=np.int8)
-    index = np.empty(N, dtype=np.int64)
-    orient = np.empty(N, dtype=np.int64)
+    index = np.empty(N, dtype=_small_int(max(rest[6].shape[0], a.shape[0])))
+    orient = np.empty(N, dtype=np.int8)  # −1 in MODE_LIST
     margin = np.empty(N)
-    K.classify_range(a, b, K.MODE_LIST, pf, _NO_AXIS, _NO_AXIS, _NO_AXIS, Rf, 0, N, 1, 1, *rest, codes, index, orient,
-                     margin)
-    return codes, index, margin
+    K.classify_range(a, b, K.MODE_LIST, _read_only(pf), _NO_AXIS, _NO_AXIS, _NO_AXIS, _read_only(Rf), 0, N, 1, 1,
+                     *rest, codes, index, orient, margin)
+    return codes, index.astype(np.int64), margin
+
+
+def _read_only(x: np.ndarray) -> np.ndarray:
+    """A C-contiguous read-only view of ``x`` (a copy only when ``x`` is not C-contiguous)."""
+    v = np.ascontiguousarray(x).view()
+    v.flags.writeable = False
+    return v
 
 
 _NO_AXIS = np.zeros(1)  # grid axes are unused in MODE_LIST

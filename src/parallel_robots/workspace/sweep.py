@@ -228,7 +228,8 @@ def _small_int(n: int):
     return np.int64
 
 
-_NO_P = np.zeros((1, 3))  # pose list unused in the grid modes
+_NO_P = np.zeros((1, 3))  # pose list unused in the grid modes (read-only: the type of `analysis._classify`'s poses)
+_NO_P.flags.writeable = False
 _NO_MARGIN = np.empty(0)  # the sweeps keep no singularity measure
 
 
