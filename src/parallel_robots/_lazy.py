@@ -14,15 +14,20 @@ replaces that binding by the function.
 ``_kernels = KernelModule(load)`` stands in for it until the first attribute read, when ``load``
 imports the kernels (and numba) and rebinds the module's global name to the real module, so later
 reads cost a plain global lookup.
+
+`compile_once` gives a kernel the behaviour of ``njit([signature])`` (one compiled version, to which
+every array a caller passes converts) at its first use rather than at import, so that a command
+compiles only the explicit-signature kernels it calls.
 """
 
 from __future__ import annotations
 
 import importlib
 import sys
+import threading
 import types
 
-__all__ = ["attach", "KernelModule"]
+__all__ = ["attach", "KernelModule", "compile_once"]
 
 
 class _LazyPackage(types.ModuleType):
@@ -86,3 +91,19 @@ class KernelModule:
 
     def __getattr__(self, name: str):
         return getattr(self._load(), name)
+
+
+def compile_once(kernel, signature):
+    """Compile ``kernel`` (a numba dispatcher) for ``signature`` only, or load it from numba's cache; return it.
+
+    Afterwards the dispatcher compiles nothing more: arguments of other array layouts or write
+    flags convert to the signature's types, as with ``njit([signature])``.
+    """
+    with _COMPILE_ONCE:  # two threads' first calls: the second finds it compiled
+        if tuple(signature.args) not in kernel.overloads:
+            kernel.compile(signature)
+        kernel.disable_compile()
+    return kernel
+
+
+_COMPILE_ONCE = threading.Lock()

@@ -70,12 +70,15 @@ def as_float_array(x, name: str) -> np.ndarray:
 def _first_nonfinite(flat):
     """Index of the first NaN/inf of a 1-D array, or -1: `_validation_kernels.first_nonfinite`.
 
-    The compiled check is imported at the first call, which rebinds this name to it, so that
-    importing `_validation` imports no numba (issue 15: ``parallel-robots info`` compiles nothing).
+    The compiled check is imported (and compiled for its signature) at the first call, which rebinds
+    this name to it, so that importing `_validation` imports no numba (issue 15: ``parallel-robots
+    info`` compiles nothing).
     """
     global _first_nonfinite
-    from ._validation_kernels import first_nonfinite as _first_nonfinite
+    from ._lazy import compile_once
+    from ._validation_kernels import FIRST_NONFINITE, first_nonfinite
 
+    _first_nonfinite = compile_once(first_nonfinite, FIRST_NONFINITE)
     return _first_nonfinite(flat)
 
 
@@ -85,8 +88,10 @@ def _first_bad_rotation(Rs, tol):
     Imported at the first call like `_first_nonfinite`.
     """
     global _first_bad_rotation
-    from ._validation_kernels import first_bad_rotation as _first_bad_rotation
+    from ._lazy import compile_once
+    from ._validation_kernels import FIRST_BAD_ROTATION, first_bad_rotation
 
+    _first_bad_rotation = compile_once(first_bad_rotation, FIRST_BAD_ROTATION)
     return _first_bad_rotation(Rs, tol)
 
 

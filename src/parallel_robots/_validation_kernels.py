@@ -4,9 +4,10 @@
 with them the spatial modules, the model and the CLI's ``info``) imports no numba.  Inputs are
 trusted: float64 arrays of the shapes named below.
 
-Explicit signatures (read-only arrays, which writable ones convert to; any layout for the
-rotations): each check compiles once at its first use, whatever arrays the callers pass
-(issue 15: the rotation check was compiled three times by the simulate report).
+Each check has one signature (read-only arrays, which writable ones convert to; any layout for
+the rotations), compiled by `_lazy.compile_once` at the check's first use: one compile whatever
+arrays the callers pass (issue 15: the rotation check was compiled three times by the simulate
+report), and none for a check a command never makes.
 """
 
 from __future__ import annotations
@@ -15,10 +16,16 @@ import numpy as np
 from numba import njit
 from numba import types as nt
 
-__all__ = ["first_nonfinite", "first_bad_rotation"]
+__all__ = ["first_nonfinite", "first_bad_rotation", "FIRST_NONFINITE", "FIRST_BAD_ROTATION"]
+
+#: Signature of `first_nonfinite`: (n,) float64 -> index.
+FIRST_NONFINITE = nt.int64(nt.Array(nt.float64, 1, "C", readonly=True))
+#: Signature of `first_bad_rotation`: (N, 3, 3) float64, tol -> (index, max|RᵀR − I|, det).
+FIRST_BAD_ROTATION = nt.Tuple((nt.int64, nt.float64, nt.float64))(nt.Array(nt.float64, 3, "A", readonly=True),
+                                                                   nt.float64)
 
 
-@njit([nt.int64(nt.Array(nt.float64, 1, "C", readonly=True))], cache=True)
+@njit(cache=True)
 def first_nonfinite(flat):
     """Index of the first NaN/inf of a 1-D array, or -1 (compiled: no temporary arrays)."""
     for i in range(flat.shape[0]):
@@ -27,8 +34,7 @@ def first_nonfinite(flat):
     return -1
 
 
-@njit([nt.Tuple((nt.int64, nt.float64, nt.float64))(nt.Array(nt.float64, 3, "A", readonly=True), nt.float64)],
-      cache=True, fastmath={"contract"})
+@njit(cache=True, fastmath={"contract"})
 def first_bad_rotation(Rs, tol):
     """First k with R_k non-finite, not orthonormal or det ≠ 1 (beyond tol), or -1.
 

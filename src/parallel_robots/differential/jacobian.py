@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._lazy import KernelModule
 from .._validation import MAX_ACCELERATION, MAX_TWIST, ROTATION_TOL, as_vectors, check_bounded
 from ..kinematics import _kernels as K
 from ..kinematics.checks import F64, ND, SHAPE_P, SHAPE_R, check_robot, flat_poses, unflatten
@@ -17,15 +16,15 @@ from ..model.robot import ParallelRobot
 from .conditioning import DEFAULT_SINGULARITY_THRESHOLD, check_conditioning
 
 
-def _load_single():
-    """Import the single-pose kernels at the first single-pose call (see `kinematics.inverse`; issue 15)."""
-    global _single
-    from ..kinematics import _single
+def _jacobian_one(ab, p, R, tol):
+    """`kinematics._single.jacobian_one`, compiled for its signature at the first call, which rebinds this name
+    to it (issue 15: a command compiles only the single-pose kernels it calls)."""
+    global _jacobian_one
+    from .._lazy import compile_once
+    from ..kinematics._single import JACOBIAN_ONE, jacobian_one
 
-    return _single
-
-
-_single = KernelModule(_load_single)
+    _jacobian_one = compile_once(jacobian_one, JACOBIAN_ONE)
+    return _jacobian_one(ab, p, R, tol)
 
 __all__ = [
     "jacobian",
@@ -82,7 +81,7 @@ def jacobian(robot, p, R) -> np.ndarray:
             and R.shape == SHAPE_R and p.dtype == F64 and R.dtype == F64):
         # one pose: check and compute in one compiled call (issue 15); a rejected pose
         # takes the general path below, which raises the named error
-        J, ok = _single.jacobian_one(robot._kernel_ab, p, R, ROTATION_TOL)
+        J, ok = _jacobian_one(robot._kernel_ab, p, R, ROTATION_TOL)
         if ok:
             return J
     batch, pf, Rf, _ = flat_poses(robot, p, R)

@@ -9,7 +9,9 @@ validators raise the usual named error.  The arithmetic is the batch kernels' (t
 inline helpers), so both paths give bit-identical results.
 
 Explicit signatures (read-only, any layout, which writable and strided arrays convert
-to): each kernel compiles once, whatever arrays the caller passes.
+to): each kernel compiles once, whatever arrays the caller passes.  `_lazy.compile_once`
+compiles a kernel for its signature (``LEG_LENGTHS_ONE``, ...) at its first use, not at
+import: a command compiles only the single-pose kernels it calls (issue 15).
 """
 
 from __future__ import annotations
@@ -26,6 +28,13 @@ _AB = nt.Array(nt.float64, 2, "C", readonly=True)
 _W1 = nt.float64[::1]
 _W2 = nt.float64[:, ::1]
 
+#: Signature of `leg_lengths_one`.
+LEG_LENGTHS_ONE = nt.Tuple((_W1, nt.boolean))(_AB, _V, _M, nt.float64)
+#: Signature of `leg_kinematics_one`.
+LEG_KINEMATICS_ONE = nt.boolean(_AB, _V, _M, nt.float64, _W2, _W1, _W2, _W2)
+#: Signature of `jacobian_one`.
+JACOBIAN_ONE = nt.Tuple((_W2, nt.boolean))(_AB, _V, _M, nt.float64)
+
 
 @njit(cache=True, fastmath={"contract"})
 def pose_ok(p, R, tol):
@@ -40,7 +49,7 @@ def pose_ok(p, R, tol):
                         R[2, 2], tol)
 
 
-@njit([nt.Tuple((_W1, nt.boolean))(_AB, _V, _M, nt.float64)], cache=True, fastmath={"contract"})
+@njit(cache=True, fastmath={"contract"})
 def leg_lengths_one(ab, p, R, tol):
     """Leg lengths (n,) at one pose (eq. 14), and whether the pose passed the checks."""
     n = ab.shape[0]
@@ -52,7 +61,7 @@ def leg_lengths_one(ab, p, R, tol):
     return out, True
 
 
-@njit([nt.boolean(_AB, _V, _M, nt.float64, _W2, _W1, _W2, _W2)], cache=True)
+@njit(cache=True)
 def leg_kinematics_one(ab, p, R, tol, d, l, s, bA):
     """d (n, 3), l (n,), ŝ (n, 3), b in {A} (n, 3) at one pose (eqs. 13-14) into the given arrays.
 
@@ -65,7 +74,7 @@ def leg_kinematics_one(ab, p, R, tol, d, l, s, bA):
     return True
 
 
-@njit([nt.Tuple((_W2, nt.boolean))(_AB, _V, _M, nt.float64)], cache=True)
+@njit(cache=True)
 def jacobian_one(ab, p, R, tol):
     """J (n, 6) at one pose (eq. 33), and the check flag."""
     n = ab.shape[0]

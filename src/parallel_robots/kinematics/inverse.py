@@ -10,7 +10,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._lazy import KernelModule
 from .._validation import MAX_POSITION, ROTATION_TOL, as_rotations, as_vectors, check_bounded
 from ..exceptions import DimensionError, InvalidInputError, UnreachablePoseError
 from ..model.robot import ParallelRobot
@@ -21,16 +20,28 @@ _empty = np.empty
 _new = object.__new__
 
 
-def _load_single():
-    """Import the single-pose kernels at the first single-pose call: their explicit signatures compile at import,
-    and a command that never takes the one-pose path (``fk --all``) does not pay for them (issue 15)."""
-    global _single
-    from . import _single
+def _leg_lengths_one(ab, p, R, tol):
+    """`_single.leg_lengths_one`, compiled for its signature at the first call, which rebinds this name to it.
 
-    return _single
+    A command that never takes the one-pose path (``fk --all``) compiles none of the single-pose kernels
+    (issue 15).
+    """
+    global _leg_lengths_one
+    from .._lazy import compile_once
+    from ._single import LEG_LENGTHS_ONE, leg_lengths_one
+
+    _leg_lengths_one = compile_once(leg_lengths_one, LEG_LENGTHS_ONE)
+    return _leg_lengths_one(ab, p, R, tol)
 
 
-_single = KernelModule(_load_single)
+def _leg_kinematics_one(ab, p, R, tol, d, l, s, bA):
+    """`_single.leg_kinematics_one`, compiled at the first call like `_leg_lengths_one`."""
+    global _leg_kinematics_one
+    from .._lazy import compile_once
+    from ._single import LEG_KINEMATICS_ONE, leg_kinematics_one
+
+    _leg_kinematics_one = compile_once(leg_kinematics_one, LEG_KINEMATICS_ONE)
+    return _leg_kinematics_one(ab, p, R, tol, d, l, s, bA)
 
 __all__ = ["leg_lengths", "inverse_kinematics", "LegKinematics", "feasibility", "FeasibilityReport"]
 
@@ -106,7 +117,7 @@ def leg_lengths(robot, p, R, *, out=None, check=True) -> np.ndarray:
             and p.shape == SHAPE_P and R.shape == SHAPE_R and p.dtype == F64 and R.dtype == F64):
         # one pose: check and compute in one compiled call (issue 15); a rejected pose
         # takes the general path below, which raises the named error
-        l, ok = _single.leg_lengths_one(robot._kernel_ab, p, R, ROTATION_TOL)
+        l, ok = _leg_lengths_one(robot._kernel_ab, p, R, ROTATION_TOL)
         if ok:
             return l
     # shapes here; values (finite p, R a rotation) are checked inside the compiled kernel
@@ -164,7 +175,7 @@ def inverse_kinematics(robot, p, R) -> LegKinematics:
         l = _empty(n)
         s = _empty((n, 3))
         bA = _empty((n, 3))
-        if _single.leg_kinematics_one(robot._kernel_ab, p, R, ROTATION_TOL, d, l, s, bA):
+        if _leg_kinematics_one(robot._kernel_ab, p, R, ROTATION_TOL, d, l, s, bA):
             out = _new(LegKinematics)
             f = out.__dict__  # a frozen dataclass: fill its fields without the per-field __init__
             f["d"] = d
