@@ -9,15 +9,25 @@ A public function named like the submodule that defines it (``dynamics.simulate`
 ``differential.jacobian``) stays the function, as with eager imports: the import system
 binds the submodule on its package after loading it, and the package's module class
 replaces that binding by the function.
+
+`KernelModule` does the same for a compiled-kernel module that a numpy-level module calls:
+``_kernels = KernelModule(load)`` stands in for it until the first attribute read, when ``load``
+imports the kernels (and numba) and rebinds the module's global name to the real module, so later
+reads cost a plain global lookup.
+
+`compile_once` gives a kernel the behaviour of ``njit([signature])`` (one compiled version, to which
+every array a caller passes converts) at its first use rather than at import, so that a command
+compiles only the explicit-signature kernels it calls.
 """
 
 from __future__ import annotations
 
 import importlib
 import sys
+import threading
 import types
 
-__all__ = ["attach"]
+__all__ = ["attach", "KernelModule", "compile_once"]
 
 
 class _LazyPackage(types.ModuleType):
@@ -65,3 +75,35 @@ def attach(package: str, names: dict[str, str], submodules: tuple[str, ...] = ()
         return sorted(set(mod.__dict__) | set(names) | subs)
 
     return __getattr__, __dir__
+
+
+class KernelModule:
+    """Stand-in for a compiled-kernel module until its first use (see the module docstring).
+
+    ``load()`` imports the module, binds it to the caller's global name (``global _kernels;
+    from . import _kernels``) and returns it; every attribute read of the stand-in goes through it.
+    """
+
+    __slots__ = ("_load",)
+
+    def __init__(self, load):
+        self._load = load
+
+    def __getattr__(self, name: str):
+        return getattr(self._load(), name)
+
+
+def compile_once(kernel, signature):
+    """Compile ``kernel`` (a numba dispatcher) for ``signature`` only, or load it from numba's cache; return it.
+
+    Afterwards the dispatcher compiles nothing more: arguments of other array layouts or write
+    flags convert to the signature's types, as with ``njit([signature])``.
+    """
+    with _COMPILE_ONCE:  # two threads' first calls: the second finds it compiled
+        if tuple(signature.args) not in kernel.overloads:
+            kernel.compile(signature)
+        kernel.disable_compile()
+    return kernel
+
+
+_COMPILE_ONCE = threading.Lock()

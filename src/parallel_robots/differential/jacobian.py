@@ -11,10 +11,20 @@ import numpy as np
 
 from .._validation import MAX_ACCELERATION, MAX_TWIST, ROTATION_TOL, as_vectors, check_bounded
 from ..kinematics import _kernels as K
-from ..kinematics._single import jacobian_one
 from ..kinematics.checks import F64, ND, SHAPE_P, SHAPE_R, check_robot, flat_poses, unflatten
 from ..model.robot import ParallelRobot
 from .conditioning import DEFAULT_SINGULARITY_THRESHOLD, check_conditioning
+
+
+def _jacobian_one(ab, p, R, tol):
+    """`kinematics._single.jacobian_one`, compiled for its signature at the first call, which rebinds this name
+    to it (issue 15: a command compiles only the single-pose kernels it calls)."""
+    global _jacobian_one
+    from .._lazy import compile_once
+    from ..kinematics._single import JACOBIAN_ONE, jacobian_one
+
+    _jacobian_one = compile_once(jacobian_one, JACOBIAN_ONE)
+    return _jacobian_one(ab, p, R, tol)
 
 __all__ = [
     "jacobian",
@@ -71,7 +81,7 @@ def jacobian(robot, p, R) -> np.ndarray:
             and R.shape == SHAPE_R and p.dtype == F64 and R.dtype == F64):
         # one pose: check and compute in one compiled call (issue 15); a rejected pose
         # takes the general path below, which raises the named error
-        J, ok = jacobian_one(robot._kernel_ab, p, R, ROTATION_TOL)
+        J, ok = _jacobian_one(robot._kernel_ab, p, R, ROTATION_TOL)
         if ok:
             return J
     batch, pf, Rf, _ = flat_poses(robot, p, R)
