@@ -22,8 +22,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import statistics
-import time
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -32,18 +30,10 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 from scipy import signal  # noqa: E402
 
+from _timing import median_min  # noqa: E402
+
 BASE_SAMPLES = 1000
 TARGET_US = 5.0
-
-
-def _median(fn, repeats):
-    fn()
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
 
 
 def _channels(wo):
@@ -106,15 +96,15 @@ def main(argv=None):
               np.max(np.abs(ref[:, 3:] - o.attitude[:BASE_SAMPLES])))
     if not err <= 1e-9:
         raise SystemExit(f"baseline and kernel differ by {err:.3g}")
-    t_wo = _median(lambda: wo.run(f, w), a.repeats) / T * 1e6
-    t_cl = _median(lambda: clamp_poses(mech, o.translation, o.attitude, tel.dt), a.repeats) / T * 1e6
-    t_base = _median(lambda: python_washout(wo, u), max(1, a.repeats // 2)) / BASE_SAMPLES * 1e6
+    t_wo = median_min(lambda: wo.run(f, w), a.repeats)[0] / T * 1e6
+    t_cl = median_min(lambda: clamp_poses(mech, o.translation, o.attitude, tel.dt), a.repeats)[0] / T * 1e6
+    t_base = median_min(lambda: python_washout(wo, u), max(1, a.repeats // 2))[0] / BASE_SAMPLES * 1e6
     cl = clamp_poses(mech, o.translation, o.attitude, tel.dt)
     # a clamp-heavy case: aggressive gains, the requests leave the workspace often
     hard = ClassicalWashout({"force_scale": 3.0, "rate_scale": 3.0, "translation_omega": 1.0, "translation_limit": 3.0,
                              "rotation_limit_deg": 80.0, "tilt_max_deg": 45.0, "tilt_rate_limit_deg_s": 40.0}, tel.dt)
     oh = hard.run(f[:2000], w[:2000])
-    t_hard = _median(lambda: clamp_poses(mech, oh.translation, oh.attitude, tel.dt), 1) / 2000 * 1e6
+    t_hard = median_min(lambda: clamp_poses(mech, oh.translation, oh.attitude, tel.dt), 1)[0] / 2000 * 1e6
     n_hard = int(clamp_poses(mech, oh.translation, oh.attitude, tel.dt).clamped.sum())
     load = os.getloadavg()[0]
     print(f"motion cueing, default hexapod, {T} samples at {1 / tel.dt:g} Hz ({cl.clamped.sum()} clamped); "

@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
-import time
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -27,17 +25,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
+from _timing import median_min  # noqa: E402
+
 DURATION, PERIOD, BASE = 10.0, 1e-3, 0.5
-
-
-def _median(fn, repeats):
-    fn()
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts), min(ts)
 
 
 def _python_loop(mm, mech, ref, kb):
@@ -80,18 +70,18 @@ def main():
     for name, model in models:
         mech = mm.as_mechanism(model)
         ref, _ = mm.periodic_motion(mech, duration=DURATION, period=PERIOD)
-        med, mn = _median(lambda mech=mech, ref=ref: mm.run_closed_loop(mech, ref, controller="task_idc", Kp=400.0,
+        med, mn = median_min(lambda mech=mech, ref=ref: mm.run_closed_loop(mech, ref, controller="task_idc", Kp=400.0,
                                                                          Kd=40.0), args.repeats)
         if name == "stewart-gough":
             traj = Trajectory(ref.t, ref.p, ref.R, ref.V, ref.A)
-            bmed, bmn = _median(lambda model=model, traj=traj: control.run_motion_control(
+            bmed, bmn = median_min(lambda model=model, traj=traj: control.run_motion_control(
                 model, traj, controller="task_idc", Kp=400.0, Kd=40.0), args.repeats)
             label = "SG compiled loop"
             ratio = med / bmed
             target = f"≤ 0.15 s: {'met' if med <= 0.15 else 'MISSED'}; ratio old/new {bmed / med:.2f}"
         else:
             kb = int(round(BASE / PERIOD))
-            bmed, bmn = _median(lambda mech=mech, ref=ref, kb=kb: _python_loop(mm, mech, ref, kb), 1)
+            bmed, bmn = median_min(lambda mech=mech, ref=ref, kb=kb: _python_loop(mm, mech, ref, kb), 1)
             bmed *= DURATION / BASE
             bmn *= DURATION / BASE
             label = "Python loop ×20"

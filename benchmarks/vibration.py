@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
-import time
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -24,17 +22,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
+from _timing import median_min  # noqa: E402
+
 STIFFNESS = {"stewart-gough": 2e6, "6-RUS": 5e4, "spherical-3-RUS": 5e3, "3-RPR": 1e6, "Delta": 2e3}
-
-
-def _median(fn, repeats):
-    fn()
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts), min(ts)
 
 
 def _numpy_frf(A, B, C, D, w):
@@ -62,8 +52,8 @@ def main(argv=None):
         k = STIFFNESS[name]
         flex = StrutFlexibility(k, 1e-3 * k)
         lin = linearize(model, flex)
-        t_lin, _ = _median(lambda: linearize(model, flex), args.repeats)  # noqa: B023
-        t_modes, _ = _median(lambda: modal_analysis(lin), args.repeats)  # noqa: B023
+        t_lin, _ = median_min(lambda: linearize(model, flex), args.repeats)  # noqa: B023
+        t_modes, _ = median_min(lambda: modal_analysis(lin), args.repeats)  # noqa: B023
         sys = lin.sys
         A, B, C, D = lin.matrices
         H = np.asarray(control.frequency_response(sys, w, squeeze=False).complex)  # (out, in, f)
@@ -71,8 +61,8 @@ def main(argv=None):
         err = np.abs(np.moveaxis(Hn, 0, -1) - H).max() / np.abs(H).max()
         if not err < 1e-9:
             raise SystemExit(f"{name}: the FRF differs from the numpy baseline by {err:.3g} (relative)")
-        t_frf, _ = _median(lambda: control.frequency_response(sys, w), args.repeats)  # noqa: B023
-        t_np, _ = _median(lambda: _numpy_frf(A, B, C, D, w), args.repeats)  # noqa: B023
+        t_frf, _ = median_min(lambda: control.frequency_response(sys, w), args.repeats)  # noqa: B023
+        t_np, _ = median_min(lambda: _numpy_frf(A, B, C, D, w), args.repeats)  # noqa: B023
         print(f"{name:>16} {1e3 * t_lin:15.3f} {1e3 * t_modes:11.3f} {1e3 * t_frf:22.2f} {1e3 * t_np:20.2f} "
               f"{t_frf / t_np:6.2f}")
     print("targets: linearize ≤ 1 ms; FRF of 1000 points ≤ 50 ms (reported, not asserted)")
