@@ -335,7 +335,7 @@ def test_import_and_info_load_no_numba():
     import subprocess
     import sys
 
-    examples = ROOT.parent.parent / "examples"
+    examples = Path(__file__).resolve().parents[2] / "examples"  # the checkout's, also when installed
     script = (
         "import contextlib, io, sys\n"
         "import parallel_robots\n"
