@@ -31,8 +31,8 @@ def _short(v) -> str:
     return r if len(r) <= 60 else r[:57] + "..."
 
 
-def read_toml(path, error_cls, what: str) -> dict:
-    """The parsed TOML of ``path``; every failure is an ``error_cls`` naming the file.
+def read_text(path, error_cls, what: str) -> str:
+    """The UTF-8 text of ``path`` (a leading BOM dropped); every failure is an ``error_cls`` naming the file.
 
     Parameters
     ----------
@@ -40,7 +40,7 @@ def read_toml(path, error_cls, what: str) -> dict:
     error_cls : type
         The format's input-error class.
     what : str
-        The kind of file, for messages ("scenario file", "design spec").
+        The kind of file, for messages ("scenario file", "telemetry file").
     """
     p = Path(path)
     try:
@@ -56,12 +56,16 @@ def read_toml(path, error_cls, what: str) -> dict:
     except UnicodeDecodeError as exc:
         line = raw[:exc.start].count(b"\n") + 1
         raise error_cls(f"{p}: not a UTF-8 text file (byte 0x{raw[exc.start]:02x} at line {line})") from None
-    if text.startswith("\ufeff"):
-        text = text[1:]
+    return text[1:] if text.startswith("\ufeff") else text
+
+
+def read_toml(path, error_cls, what: str) -> dict:
+    """The parsed TOML of ``path``; every failure is an ``error_cls`` naming the file (see `read_text`)."""
+    text = read_text(path, error_cls, what)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise error_cls(f"{p}: TOML syntax error: {' '.join(str(exc).split())}") from None
+        raise error_cls(f"{Path(path)}: TOML syntax error: {' '.join(str(exc).split())}") from None
 
 
 class Fields:

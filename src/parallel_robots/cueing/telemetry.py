@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._schema import read_text
 from ..exceptions import InvalidInputError
 
 __all__ = ["COLUMNS", "Telemetry", "TelemetryError", "load_telemetry", "write_telemetry", "example_telemetry",
@@ -103,17 +104,8 @@ def load_telemetry(path) -> Telemetry:
         column named), fewer than 2 rows, a non-increasing or non-uniform ``t``.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise TelemetryError(f"{p}: cannot read the telemetry file: no such file") from None
-    except IsADirectoryError:
-        raise TelemetryError(f"{p}: is a directory, not a telemetry file") from None
-    except UnicodeDecodeError:
-        raise TelemetryError(f"{p}: not a UTF-8 text file") from None
-    except OSError as exc:
-        raise TelemetryError(f"{p}: cannot read the telemetry file: {exc.strerror or exc}") from None
-    rows = [(i + 1, r) for i, r in enumerate(csv.reader(text.lstrip("\ufeff").splitlines()))
+    text = read_text(p, TelemetryError, "telemetry file")
+    rows = [(i + 1, r) for i, r in enumerate(csv.reader(text.splitlines()))
             if r and not r[0].lstrip().startswith("#") and any(c.strip() for c in r)]
     if not rows:
         raise TelemetryError(f"{p}: empty file; expected a header line {','.join(COLUMNS)}")
