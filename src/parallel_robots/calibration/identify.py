@@ -205,6 +205,18 @@ class CalibrationResult:
                                 tool_frame=G_BT if ("tool" in pm.frames or not _is_eye(G_BT)) else None,
                                 provenance=dict(method=self.method, **provenance))
 
+    def predicted_accuracy(self, p_AB, R_AB) -> np.ndarray:
+        """(K, 2) predicted standard error of the calibrated tool pose at K platform poses: position (m) and
+        orientation (rad), √trace of the blocks of S Σ_θ Sᵀ (S = `pose_sensitivity`, first order)."""
+        self._require()
+        S = pose_sensitivity(self.parameters, self.theta, p_AB, R_AB)
+        C = S @ self.covariance @ S.transpose(0, 2, 1)
+        out = np.zeros((S.shape[0], 2))
+        out[:, 0] = np.sqrt(np.maximum(np.trace(C[:, :3, :3], axis1=1, axis2=2), 0.0))
+        if C.shape[1] == 6:
+            out[:, 1] = np.sqrt(np.maximum(np.trace(C[:, 3:, 3:], axis1=1, axis2=2), 0.0))
+        return out
+
     def summary(self) -> dict:
         """JSON-ready summary: status, residuals, errors, the identified corrections and σ, observability."""
         pm = self.parameters
@@ -670,7 +682,8 @@ def calibrate(robot, meas, *, method: str = "inverse", noise: Noise | None = Non
         Singular values below rank_tol · σ_max count as unidentifiable.
     max_iter : int
     tol : float
-        Converged when the scaled step is below tol (m).
+        Converged when the scaled step is below tol·L (m), or when the decrease of the whitened cost it
+        predicts is below 1e-13 of the cost (the round-off of the cost is ~1e-16 of it).
 
     Returns
     -------
@@ -828,12 +841,10 @@ def _solve(pm, theta, ms_all, used, method, noise, loss, rank_tol, redundancy, m
     status = CalibrationStatus.MAX_ITERATIONS
 
     def cost(th, w):
+        # with the whitening frozen at the linearisation point (the weights are re-evaluated at the next
+        # iteration): the fixed point is the weighted least-squares solution of the noise at θ̂
         e, _, _ = _residual_only(pm, th, ms, method)
-        if method == "inverse":
-            _, _, W = identification_jacobian(pm, th, ms, method=method, noise=noise)
-        else:
-            W = W_last
-        we = np.einsum("kij,kj->ki", W, e)
+        we = np.einsum("kij,kj->ki", W_last, e)
         return float(np.sum(w * np.sum(we * we, axis=1)))
 
     it = 0
@@ -853,6 +864,9 @@ def _solve(pm, theta, ms_all, used, method, noise, loss, rank_tol, redundancy, m
             return base, it, obs, d2, rows_w, CalibrationStatus.REDUNDANT
         step = -obs.solve(rf)
         c0 = float(rf @ rf)
+        # the decrease of the whitened cost the step predicts, ‖A δ‖²: below 1e-13 of the cost it is
+        # round-off (a χ² change of 1 is the statistical scale), and the fit has converged
+        gain = float(np.sum((obs.U[:, :obs.rank].T @ rf) ** 2))
         lam = 1.0
         accepted = False
         for _ in range(30):
@@ -869,7 +883,7 @@ def _solve(pm, theta, ms_all, used, method, noise, loss, rank_tol, redundancy, m
         if accepted:
             theta = th_new
         small = float(np.max(np.abs(lam * step))) if step.size else 0.0
-        if not accepted or small < tol * pm.mechanism.length_scale:
+        if not accepted or small < tol * pm.mechanism.length_scale or gain < 1e-13 * c0:
             status = CalibrationStatus.CONVERGED
             break
     # final whitened residuals and SVD at θ̂
