@@ -424,7 +424,7 @@ def _noise_map(pm, ms, method, sig):
     N, q = len(ms), sig.size
     cols = []
     for j in range(q):
-        h = 1e-6  # in units of σ: a step of 1e-6 σ (the residual is smooth; error ~ h²)
+        h = 1e-3  # in units of σ (1e-8 m for 10 µm): round-off ~1e-16 m / 1e-8 m, truncation ~h² of a smooth map
         zp = np.zeros((N, q))
         zp[:, j] = h * sig[j]
         ep, _, _ = _residual_only(pm, pm.nominal, _noisy(pm, ms, zp), method)
