@@ -73,13 +73,17 @@ def _why(e: OSError) -> str:
     return e.strerror or type(e).__name__
 
 
-def atomic_write(path, writer: Callable, *, text: bool = False) -> Path:
+def atomic_write(path, writer: Callable, *, text: bool = False, exclusive: bool = False) -> Path:
     """Write ``path`` atomically; ``writer(fh)`` fills the open file (binary, or text UTF-8 with ``text``).
+
+    With ``exclusive`` the finished file is linked into place only if ``path`` does not exist then
+    (a file another run created meanwhile is never replaced).
 
     Raises
     ------
     OutputError
-        The file cannot be written (the message names ``path`` and the reason).
+        The file cannot be written (the message names ``path`` and the reason), or, with
+        ``exclusive``, it exists.
     """
     p = Path(path)
     try:
@@ -99,7 +103,14 @@ def atomic_write(path, writer: Callable, *, text: bool = False) -> Path:
             raw.flush()
             os.fchmod(raw.fileno(), 0o666 & ~_umask())
             os.fsync(raw.fileno())
-        os.replace(tmp, p)
+        if exclusive:
+            try:
+                os.link(tmp, p)
+            except FileExistsError:
+                raise OutputError(f"{p} exists (created while this run computed); nothing was replaced") from None
+            os.unlink(tmp)
+        else:
+            os.replace(tmp, p)
     except BaseException as exc:
         if os.path.exists(tmp):
             os.unlink(tmp)

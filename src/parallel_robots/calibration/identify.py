@@ -145,6 +145,10 @@ class CalibrationResult:
     noise : Noise or None
         The given noise model; None = unknown (unit weights, covariance scaled by the variance factor).
     message : str
+    labels : tuple of str (N,)
+        The measurements' labels (`measurements.Measurements.labels`, or ``#k``).
+    lines : ndarray (N,) int
+        Their lines in the measurement file (0: not from a file).
     """
 
     status: CalibrationStatus
@@ -166,6 +170,8 @@ class CalibrationResult:
     variance_factor: float
     noise: Noise | None
     message: str
+    labels: tuple = ()
+    lines: np.ndarray | None = None
 
     @property
     def converged(self) -> bool:
@@ -714,7 +720,8 @@ def calibrate(robot, meas, *, method: str = "inverse", noise: Noise | None = Non
         return CalibrationResult(status, method, pm, th, np.zeros((P, P)), np.zeros(P), _rms(e0), _rms(e0), e0, e0,
                                  _safe_pose_errors(pm, theta0, ms), _safe_pose_errors(pm, theta0, ms),
                                  np.ones(N, bool) if used is None else used, tuple(dropped), it,
-                                 obs if obs is not None else Observability.empty(pm), float("nan"), noise, msg)
+                                 obs if obs is not None else Observability.empty(pm), float("nan"), noise, msg,
+                                 ms.labels, ms.lines)
 
     if N * r_dim < free_idx.size:
         return fail(CalibrationStatus.TOO_FEW_MEASUREMENTS,
@@ -769,7 +776,7 @@ def calibrate(robot, meas, *, method: str = "inverse", noise: Noise | None = Non
                              _safe_pose_errors(pm, theta, ms), used, tuple(dropped), total_it, obs, vf_fit, noise,
                              "converged" + (f"; {len(dropped)} outlier(s) dropped" if dropped else "")
                              + ("; redundant combinations fixed at their least change: " + obs.redundancy_text()
-                                if obs.redundant else ""))
+                                if obs.redundant else ""), ms.labels, ms.lines)
 
 
 def _robust_variance_factor(chi2s, r_dim, pm):

@@ -109,7 +109,8 @@ class ParameterModel:
         The nominal robot under the protocol.
     names : tuple of str, (P,)
     nominal : ndarray (P,)
-        Nominal θ₀: the drawing's limb parameters, zero offsets and zero frame perturbations.
+        Nominal θ₀: the drawing's limb parameters, the nominal offsets (0 unless given) and zero
+        frame perturbations.
     units : tuple of str, (P,)
         ``"m"`` or ``"rad"``.
     scale : ndarray (P,)
@@ -229,7 +230,7 @@ def _pose_matrix(G, name):
     return G
 
 
-def parameter_model(robot, *, frames=(), tracker=None, tool=None, free=None) -> ParameterModel:
+def parameter_model(robot, *, frames=(), tracker=None, tool=None, offsets=None, free=None) -> ParameterModel:
     """The calibration parameters of ``robot`` (issue 18; see the module docstring).
 
     Parameters
@@ -241,6 +242,8 @@ def parameter_model(robot, *, frames=(), tracker=None, tool=None, free=None) -> 
         ``tool`` (or {B}).
     tracker, tool : array_like (4, 4), optional
         Nominal ᵂG_A and ᴮG_T (default I).
+    offsets : array_like (n,), optional
+        Nominal joint offsets δ₀ (default 0), e.g. those of an earlier calibration's table.
     free : (P,) bool or list of names, optional
         Parameters to identify (default: all).
 
@@ -272,8 +275,13 @@ def parameter_model(robot, *, frames=(), tracker=None, tool=None, free=None) -> 
         raise InvalidInputError(f"frames: a frame is named twice in {frames}")
     frames = tuple(f for f in ("tracker", "tool") if f in frames)
     hook = hook_cls(mech)
-    vals = np.asarray(hook.values(), dtype=float)
+    vals = np.array(hook.values(), dtype=float)
     n, k = vals.shape
+    if offsets is not None:
+        off = np.asarray(offsets, dtype=float)
+        if off.shape != (n,) or not np.all(np.isfinite(off)):
+            raise InvalidInputError(f"offsets must be {n} finite numbers (m or rad); got shape {off.shape}")
+        vals[:, hook.offset_slot] = off
     names, units, limb, slot = [], [], [], []
     for i in range(n):
         for s, (nm, u) in enumerate(zip(hook.slots, hook.units, strict=True)):

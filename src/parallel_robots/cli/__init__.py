@@ -1,5 +1,5 @@
 """Command-line interface: ``parallel-robots info | ik | fk | analyze | forces | modes | frf | simulate | report |
-compare | workspace | design | export | cue``.
+compare | workspace | design | export | cue | calibrate``.
 
 One module per command (`info`, `ik`, ...), each with ``register(subparsers)`` (its sub-parser),
 ``run(args)`` (the computation, returning a `Result` whose ``data`` is exactly the ``--json`` output
@@ -22,7 +22,23 @@ import sys
 
 from .. import __version__, _progress
 from ..exceptions import ParallelRobotsError
-from . import analyze, compare, cue, design, export, fk, forces, frf, ik, info, modes, report, simulate, workspace
+from . import (
+    analyze,
+    calibrate,
+    compare,
+    cue,
+    design,
+    export,
+    fk,
+    forces,
+    frf,
+    ik,
+    info,
+    modes,
+    report,
+    simulate,
+    workspace,
+)
 from ._common import (
     ARGV,
     EXIT_ABORTED,
@@ -46,7 +62,7 @@ __all__ = ["main", "build_parser", "exit_status_table", "EXIT_STATUS", "EXIT_OK"
 #: The command modules, in the order of ``--help``.
 MODULES = {m.__name__.rsplit(".", 1)[-1]: m
            for m in (info, ik, fk, analyze, forces, modes, frf, simulate, report, compare, workspace, design, export,
-                     cue)}
+                     cue, calibrate)}
 
 #: command name -> its ``run(args) -> Result``.
 COMMANDS = {name: m.run for name, m in MODULES.items()}

@@ -39,9 +39,11 @@ EXIT_STATUS = (
     (EXIT_FAILURE, "`design`", "no evaluated design meets the spec (the outputs are still written)"),
     (EXIT_FAILURE, "`workspace`", "no pose of the grid is feasible: the workspace is empty (the outputs are still "
                                   "written)"),
+    (EXIT_FAILURE, "`calibrate`", "the calibration did not converge, or parameter combinations cannot be identified "
+                                  "from the measurements (the report is still written and names them; no robot file)"),
     (EXIT_USAGE, "every command", "bad input: an option, an input file, or an output file or folder that cannot be "
                                   "used or is locked by another run; found before any computation, nothing written"),
-    (EXIT_ABORTED, "`simulate`, `workspace`, `design`, `forces`, `report`, `export`, `frf`, `cue`",
+    (EXIT_ABORTED, "`simulate`, `workspace`, `design`, `forces`, `report`, `export`, `frf`, `cue`, `calibrate`",
      "the run could not finish: the Dask scheduler was lost, or the outputs could not be written (nothing "
      "half-written is left; a sweep's finished chunks are kept for `--resume`)"),
     (EXIT_INTERRUPTED, "every command", "interrupted (Ctrl-C); nothing half-written is left"),
