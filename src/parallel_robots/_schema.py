@@ -6,10 +6,14 @@ format's input-error class with a one-line message ``"<file>: <dotted.key>: <wha
 <what is allowed>"`` (the style of `model.io`, whose robot files set the standard).
 `read_toml` reads a file with the same care: a missing or unreadable file, bytes that are not
 UTF-8 (with the line of the first bad byte) and TOML syntax errors all name the file.
+`read_csv_records` and `csv_float` do the same for the CSV formats (telemetry, calibration
+measurements): comments, the header, one record per line, cells that are finite numbers; every
+error names the file, the line and (for a cell) the column.
 """
 
 from __future__ import annotations
 
+import csv
 import difflib
 import math
 import numbers
@@ -66,6 +70,71 @@ def read_toml(path, error_cls, what: str) -> dict:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise error_cls(f"{Path(path)}: TOML syntax error: {' '.join(str(exc).split())}") from None
+
+
+def read_csv_records(path, error_cls, what: str, expected: str):
+    """The header and the data records of a CSV file; every failure is an ``error_cls`` naming the file.
+
+    The text is read by `read_text` (UTF-8, a leading BOM dropped).  Lines are split at LF (a CR
+    before it is dropped, so CRLF files read the same); blank lines and lines whose first non-blank
+    character is ``#`` are skipped; every other line is one record (``csv`` strict quoting, comma
+    separated, no quoted field spanning lines), each cell stripped of surrounding blanks.  The first
+    record is the header, whose names must be unique.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    error_cls : type
+        The format's input-error class.
+    what : str
+        The kind of file, for messages ("telemetry file").
+    expected : str
+        What the header must name, for the message of a file without one.
+
+    Returns
+    -------
+    header_line : int
+        1-based line number of the header.
+    header : list of str
+    body : list of (int, list of str)
+        The data records with their 1-based line numbers (not checked against the header's width).
+    """
+    p = Path(path)
+    text = read_text(p, error_cls, what)
+    records = []
+    for i, line in enumerate(text.split("\n"), start=1):
+        line = line.removesuffix("\r")
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        try:
+            cells = next(csv.reader([line], strict=True))
+        except csv.Error as exc:
+            raise error_cls(f"{p}: line {i}: malformed CSV ({exc}); fields are separated by commas, "
+                            'quotes (") only around a whole field') from None
+        records.append((i, [c.strip() for c in cells]))
+    if not records:
+        raise error_cls(f"{p}: empty file (no header line: only comments or blank lines); expected a header "
+                        f"naming {expected}")
+    hline, header = records[0]
+    first: dict[str, int] = {}
+    for k, name in enumerate(header, start=1):
+        if name in first:
+            raise error_cls(f"{p}: line {hline}, column {k}: duplicate column {name!r} (also column {first[name]}); "
+                            "each column is named once")
+        first[name] = k
+    return hline, header, records[1:]
+
+
+def csv_float(cell: str, source, line: int, column: str, error_cls) -> float:
+    """The finite number in one CSV cell, else an ``error_cls`` naming ``source``, ``line`` and ``column``."""
+    try:
+        x = float(cell)
+    except ValueError:
+        raise error_cls(f"{source}: line {line}, column {column}: {_short(cell)} is not a number") from None
+    if not math.isfinite(x):
+        raise error_cls(f"{source}: line {line}, column {column}: {_short(cell)} is not finite; values must be "
+                        "finite numbers (a value beyond ±1.8e308 reads as inf)")
+    return x
 
 
 class Fields:

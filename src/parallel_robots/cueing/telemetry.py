@@ -20,14 +20,13 @@ line and the column; NaN and inf are rejected, as are a non-uniform or non-incre
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .._schema import read_text
+from .._schema import csv_float, read_csv_records
 from ..exceptions import InvalidInputError
 
 __all__ = ["COLUMNS", "Telemetry", "TelemetryError", "load_telemetry", "write_telemetry", "example_telemetry",
@@ -104,22 +103,12 @@ def load_telemetry(path) -> Telemetry:
         column named), fewer than 2 rows, a non-increasing or non-uniform ``t``.
     """
     p = Path(path)
-    text = read_text(p, TelemetryError, "telemetry file")
-    rows = [(i + 1, r) for i, r in enumerate(csv.reader(text.splitlines()))
-            if r and not r[0].lstrip().startswith("#") and any(c.strip() for c in r)]
-    if not rows:
-        raise TelemetryError(f"{p}: empty file; expected a header line {','.join(COLUMNS)}")
-    hline, header = rows[0]
-    header = [h.strip() for h in header]
+    hline, header, body = read_csv_records(p, TelemetryError, "telemetry file", ",".join(COLUMNS))
     for c in COLUMNS:
         if c not in header:
             raise TelemetryError(f"{p}: line {hline}: missing column {c!r}; the header must name "
                                  f"{', '.join(COLUMNS)}")
-    dup = sorted({h for h in header if header.count(h) > 1})
-    if dup:
-        raise TelemetryError(f"{p}: line {hline}: duplicate column {dup[0]!r}")
     idx = [header.index(c) for c in COLUMNS]
-    body = rows[1:]
     if len(body) < 2:
         raise TelemetryError(f"{p}: needs at least 2 samples; got {len(body)}")
     if len(body) > MAX_SAMPLES:
@@ -129,14 +118,7 @@ def load_telemetry(path) -> Telemetry:
         if len(r) != len(header):
             raise TelemetryError(f"{p}: line {line}: {len(r)} fields, the header has {len(header)}")
         for j, (c, i) in enumerate(zip(COLUMNS, idx, strict=True)):
-            cell = r[i].strip()
-            try:
-                x = float(cell)
-            except ValueError:
-                raise TelemetryError(f"{p}: line {line}, column {c}: {cell!r} is not a number") from None
-            if not math.isfinite(x):
-                raise TelemetryError(f"{p}: line {line}, column {c}: {cell!r}; values must be finite numbers")
-            data[k, j] = x
+            data[k, j] = csv_float(r[i], p, line, c, TelemetryError)
     _check_time(data[:, 0], str(p), [line for line, _ in body])
     return Telemetry(data[:, 0], data[:, 1:4], data[:, 4:7], source=str(p))
 
