@@ -8,16 +8,18 @@ the file and the dotted key (`RobotFileContext`), and the TOML writer of the rob
 
 from __future__ import annotations
 
+import datetime
 import difflib
 import json
 import math
+import re
 
 import numpy as np
 
 from .exceptions import RobotFileError
 
-__all__ = ["SCHEMA_VERSION", "RobotFileContext", "FLEXIBILITY_KEYS", "flexibility_table", "all_numbers", "compact",
-           "toml_value", "toml_text"]
+__all__ = ["SCHEMA_VERSION", "RobotFileContext", "FLEXIBILITY_KEYS", "flexibility_table", "CALIBRATION_KEYS",
+           "FRAME_KEYS", "PROVENANCE_KEYS", "calibration_table", "all_numbers", "compact", "toml_value", "toml_text"]
 
 SCHEMA_VERSION = 1
 
@@ -114,6 +116,100 @@ def flexibility_table(c: RobotFileContext, t, n: int | None = None) -> dict:
             allowed = f"{'> 0' if strict else '≥ 0'}{', finite' if finite else ' (inf = rigid)'}"
             raise c.err(name, f"must be {allowed}; got {x!r} ({FLEXIBILITY_KEYS[key]})")
         out[key] = arr
+    return out
+
+
+#: The keys of the optional ``[calibration]`` table of every robot file (issue 18, `calibration`).
+CALIBRATION_KEYS = {
+    "joint_offset": "n numbers (m or rad): the model's joint value q = reading + joint_offset (required)",
+    "tracker_frame": "a table {position, rotation_vector}: the pose of {A} in the tracker frame {W} (optional)",
+    "tool_frame": "a table {position, rotation_vector}: the pose of the tool frame {T} in {B} (optional)",
+    "provenance": "a table: how the calibration was made (optional)",
+}
+#: The keys of ``[calibration.tracker_frame]`` and ``[calibration.tool_frame]`` (both required there).
+FRAME_KEYS = {
+    "position": "3 finite numbers (m): the frame's origin",
+    "rotation_vector": "3 finite numbers (rad): the frame's rotation θŝ, norm θ ≤ π",
+}
+#: The keys of ``[calibration.provenance]`` (all optional).
+PROVENANCE_KEYS = {
+    "method": "'inverse' or 'forward' (the identification method)",
+    "measurements": "a string (the measurement file's name)",
+    "sha256": "64 hexadecimal digits (the measurement file's SHA-256)",
+    "poses_used": "an integer ≥ 0",
+    "poses_dropped": "an integer ≥ 0 (outliers)",
+    "rms_residual": "a finite number ≥ 0 (the identification's RMS residual)",
+    "date": "a string, an ISO 8601 date or date-time (quoted)",
+}
+_SHA256 = re.compile(r"^[0-9a-fA-F]{64}$")
+
+
+def _vector3(c: RobotFileContext, v, key: str, what: str) -> np.ndarray:
+    if not isinstance(v, list) or len(v) != 3 or not all_numbers(v) or not all(math.isfinite(x) for x in v):
+        raise c.err(key, f"must be {what}; got {v!r}")
+    return np.array(v, dtype=np.float64)
+
+
+def calibration_table(c: RobotFileContext, t, n: int | None = None) -> dict:
+    """The checked ``[calibration]`` table of a robot file (issue 18; keys `CALIBRATION_KEYS`).
+
+    Returns ``{"joint_offset": (n,) array, "tracker_frame": (position (3,), rotation_vector (3,)) or None,
+    "tool_frame": the same or None, "provenance": dict}`` (the provenance values as read).  With ``n``,
+    ``joint_offset`` must have exactly n entries.  Errors are `RobotFileError` naming the file, the dotted
+    key, what was wrong and what is allowed; unknown keys are rejected with the allowed ones listed.
+    Pure Python (no compiled code): every robot file passes through it in `model.io.load_robot`.
+    """
+    c.table(t, "calibration", set(CALIBRATION_KEYS))
+    if "joint_offset" not in t:
+        raise c.err("calibration.joint_offset", f"is required ({CALIBRATION_KEYS['joint_offset']})")
+    v = t["joint_offset"]
+    what = "a list of finite numbers, one per actuated joint" + (f" ({n})" if n is not None else "") + " (m or rad)"
+    if (not isinstance(v, list) or not v or not all_numbers(v) or any(isinstance(x, list) for x in v)
+            or not all(math.isfinite(x) for x in v)):
+        raise c.err("calibration.joint_offset", f"must be {what}; got {v!r}")
+    if n is not None and len(v) != n:
+        raise c.err("calibration.joint_offset", f"must have one value per actuated joint ({n}); got {len(v)}")
+    out: dict = {"joint_offset": np.array(v, dtype=np.float64)}
+    for frame in ("tracker_frame", "tool_frame"):
+        key = f"calibration.{frame}"
+        if frame not in t:
+            out[frame] = None
+            continue
+        f = c.table(t[frame], key, set(FRAME_KEYS))
+        for k in FRAME_KEYS:
+            if k not in f:
+                raise c.err(f"{key}.{k}", f"is required ({FRAME_KEYS[k]})")
+        pos = _vector3(c, f["position"], f"{key}.position", FRAME_KEYS["position"])
+        rv = _vector3(c, f["rotation_vector"], f"{key}.rotation_vector", FRAME_KEYS["rotation_vector"])
+        theta = math.hypot(*rv.tolist())
+        if theta > math.pi * (1.0 + 1e-12):
+            raise c.err(f"{key}.rotation_vector", f"must have norm θ ≤ π (the same rotation has a rotation vector "
+                                                  f"of norm ≤ π); got norm {theta!r}")
+        out[frame] = (pos, rv)
+    prov: dict = {}
+    if "provenance" in t:
+        pv = c.table(t["provenance"], "calibration.provenance", set(PROVENANCE_KEYS))
+        for k, x in pv.items():
+            key = f"calibration.provenance.{k}"
+            if k == "method":
+                ok = x in ("inverse", "forward")
+            elif k in ("measurements", "date"):
+                ok = isinstance(x, str) and bool(x.strip())
+            elif k == "sha256":
+                ok = isinstance(x, str) and bool(_SHA256.match(x))
+            elif k in ("poses_used", "poses_dropped"):
+                ok = isinstance(x, int) and not isinstance(x, bool) and x >= 0
+            else:  # rms_residual
+                ok = all_numbers(x) and not isinstance(x, list) and math.isfinite(x) and x >= 0
+            if ok and k == "date":
+                try:
+                    datetime.datetime.fromisoformat(x.replace("Z", "+00:00"))
+                except ValueError:
+                    ok = False
+            if not ok:
+                raise c.err(key, f"must be {PROVENANCE_KEYS[k]}; got {x!r}")
+            prov[k] = x
+    out["provenance"] = prov
     return out
 
 

@@ -64,6 +64,16 @@ a ``_deg`` suffix, in degrees; every key not listed here is an error)::
     series_stiffness = 5.0e7        # force sensor in series (default inf = rigid)
     # units: N/m, N·s/m for prismatic actuators; N·m/rad, N·m·s/rad for revolute ones.  The table is
     # checked here and read by `vibration.load_flexibility`; `save_robot` does not write it.
+
+    [calibration]                   # optional, every architecture (`calibration`, issue 18)
+    joint_offset = [0.0, ...]       # n numbers (m or rad): model joint q = reading + joint_offset
+    [calibration.tracker_frame]     # optional: pose of {A} in the tracker frame {W}
+    position = [0.0, 0.0, 0.0]      # m
+    rotation_vector = [0.0, 0.0, 0.0]  # rad, norm ≤ π
+    [calibration.tool_frame]        # optional: pose of the tool frame {T} in {B} (same keys)
+    [calibration.provenance]        # optional: method, measurements, sha256, poses_used, poses_dropped,
+                                    # rms_residual, date (see `_robotfile.PROVENANCE_KEYS`)
+    # checked here and read by `calibration.load_calibration`; `calibration.save_calibrated` writes it.
 """
 
 from __future__ import annotations
@@ -75,7 +85,7 @@ from pathlib import Path
 import numpy as np
 
 from .._files import atomic_write
-from .._robotfile import SCHEMA_VERSION, RobotFileContext, compact, flexibility_table, toml_text
+from .._robotfile import SCHEMA_VERSION, RobotFileContext, calibration_table, compact, flexibility_table, toml_text
 from ..exceptions import GeometryError, RobotFileError
 from .inertia import LegInertia, PlatformInertia
 from .presets import symmetric_points
@@ -292,6 +302,9 @@ def load_robot(path) -> ParallelRobot:
     if "flexibility" in data:  # issue 17: the struts' springs and dampers, read by `vibration.load_flexibility`
         flexibility_table(RobotFileContext(str(p)), data["flexibility"])
         data = {k: v for k, v in data.items() if k != "flexibility"}
+    if "calibration" in data:  # issue 18: joint offsets and frames, read by `calibration.load_calibration`
+        calibration_table(RobotFileContext(str(p)), data["calibration"])
+        data = {k: v for k, v in data.items() if k != "calibration"}
     if "architecture" in data:  # issue 8: other architectures have their own schema
         if data["architecture"] != "stewart-gough":
             from ..architectures.io import architecture_from_dict
