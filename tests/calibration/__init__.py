@@ -1,0 +1,1 @@
+"""Tests of the calibration subpackage (issue 18)."""
