@@ -173,3 +173,26 @@ def test_table_arguments_are_checked():
         calibration_to_toml({"joint_offset": [0.0]})
     with pytest.raises(RobotFileError, match=r"nope\.toml: cannot read the robot file: no such file"):
         load_calibration("nope.toml")
+
+
+def test_the_examples_of_the_docs_read(tmp_path):
+    """docs/calibration.md: its CSV example loads for a hexapod and its [calibration] example is a valid table."""
+    from parallel_robots.calibration.measurements import load_measurements
+
+    doc = (EXAMPLES.parent / "docs" / "calibration.md").read_text(encoding="utf-8")
+    (csv_text,) = re.findall(r"```csv\n(.*?)```", doc, re.S)
+    (toml_text,) = re.findall(r"```toml\n(.*?)```", doc, re.S)
+    m = load_measurements(_write(tmp_path / "poses.csv", csv_text), n_joints=6, pose_space="SE3")
+    assert m.labels == ("P01", "P02") and m.lines.tolist() == [3, 4]
+    np.testing.assert_allclose(m.rotation[1], Rotation.from_rotvec([0, 0, -0.2001]).as_matrix(), atol=1e-15)
+    robot = (EXAMPLES / "default_hexapod.toml").read_text(encoding="utf-8")
+    p = _write(tmp_path / "cal.toml", robot + "\n" + toml_text)
+    t = load_calibration(p, 6)
+    pr.load_robot(p)
+    assert t.provenance["poses_used"] == 48 and t.tracker_frame[2, 3] == 0.031
+    np.testing.assert_allclose(t.tracker_frame[:3, :3], Rotation.from_rotvec([0, 0, 1.5708]).as_matrix(), atol=1e-15)
+
+
+def _write(path, text):
+    path.write_text(text, encoding="utf-8")
+    return path

@@ -248,6 +248,15 @@ class Measurements:
 
         Integer indices keep their order (negative ones count from the end) and must not repeat (the
         labels stay unique).  The selection must keep at least one row.
+
+        Parameters
+        ----------
+        index : array_like of bool (N,) or of int
+
+        Returns
+        -------
+        Measurements
+            The same source; ``labels`` and ``lines`` follow the rows.
         """
         N = len(self)
         idx = np.asarray(index)
@@ -321,6 +330,11 @@ def load_measurements(path, *, n_joints, pose_space) -> Measurements:
         names the file, the line and the column.
     InvalidInputError
         ``n_joints`` or ``pose_space`` is not valid (named).
+
+    References
+    ----------
+    Taghirad §2.1b, eq. (3) (rotation matrix of a screw axis and angle; errata 2.3, C-8 for θŝ) and
+    Euler parameters (the quaternion); §3 (the actuated joint variables q).
     """
     n = _n_joints(n_joints)
     space = _space(pose_space)
@@ -462,6 +476,10 @@ def write_measurements(path, readings, position=None, rotation=None, *, labels=N
         A bad argument (named).
     OutputError
         ``path`` exists (without ``overwrite``) or cannot be written.
+
+    References
+    ----------
+    Taghirad §2.1b (rotation vector θŝ, errata C-8, and Euler parameters of a rotation matrix).
     """
     if isinstance(readings, Measurements):
         if position is not None or rotation is not None:

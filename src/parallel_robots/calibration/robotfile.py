@@ -197,6 +197,10 @@ def load_calibration(path, n: int | None = None) -> CalibrationTable | None:
     RobotFileError
         Unreadable file, TOML syntax error, or a bad key or value in ``[calibration]`` (the message
         names the file and the dotted key, what was wrong and what is allowed).
+
+    References
+    ----------
+    Taghirad §2.2, eq. (22) (the homogeneous transforms of the frames); §2.1b, errata C-8 (θŝ).
     """
     p = Path(path)
     data = read_toml(p, RobotFileError, "robot file")
@@ -210,6 +214,19 @@ def calibration_to_toml(table: CalibrationTable) -> str:
 
     Every float is written as its ``repr``, the frames as their stored rotation vectors, so that
     `load_calibration` gives back an equal table (arrays bit-equal).
+
+    Parameters
+    ----------
+    table : CalibrationTable
+
+    Returns
+    -------
+    str
+        ``[calibration]`` and its sub-tables, each after a comment line.
+
+    References
+    ----------
+    Taghirad §2.1b, errata C-8 (the rotation vectors θŝ the file stores).
     """
     if not isinstance(table, CalibrationTable):
         raise InvalidInputError(f"table: must be a CalibrationTable; got {type(table).__name__}")
@@ -255,6 +272,10 @@ def save_calibrated(model, table: CalibrationTable, path, *, overwrite: bool = F
         ``table`` is not a CalibrationTable or has the wrong number of joint offsets.
     OutputError
         ``path`` exists (without ``overwrite``) or cannot be written.
+
+    References
+    ----------
+    Taghirad §2.2, eq. (22) (frames as homogeneous transforms); §3.1 (the architectures).
     """
     from ..architectures import is_architecture
 
