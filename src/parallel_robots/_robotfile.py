@@ -144,9 +144,24 @@ PROVENANCE_KEYS = {
 _SHA256 = re.compile(r"^[0-9a-fA-F]{64}$")
 
 
+def _short(v) -> str:
+    r = repr(v)
+    return r if len(r) <= 60 else r[:57] + "..."
+
+
+def _finite(x) -> bool:
+    """A finite int or float, not a boolean (TOML integers beyond a float's range are not)."""
+    if isinstance(x, bool) or not isinstance(x, int | float):
+        return False
+    try:
+        return math.isfinite(float(x))
+    except OverflowError:
+        return False
+
+
 def _vector3(c: RobotFileContext, v, key: str, what: str) -> np.ndarray:
-    if not isinstance(v, list) or len(v) != 3 or not all_numbers(v) or not all(math.isfinite(x) for x in v):
-        raise c.err(key, f"must be {what}; got {v!r}")
+    if not isinstance(v, list) or len(v) != 3 or not all(_finite(x) for x in v):
+        raise c.err(key, f"must be {what}; got {_short(v)}")
     return np.array(v, dtype=np.float64)
 
 
@@ -164,9 +179,8 @@ def calibration_table(c: RobotFileContext, t, n: int | None = None) -> dict:
         raise c.err("calibration.joint_offset", f"is required ({CALIBRATION_KEYS['joint_offset']})")
     v = t["joint_offset"]
     what = "a list of finite numbers, one per actuated joint" + (f" ({n})" if n is not None else "") + " (m or rad)"
-    if (not isinstance(v, list) or not v or not all_numbers(v) or any(isinstance(x, list) for x in v)
-            or not all(math.isfinite(x) for x in v)):
-        raise c.err("calibration.joint_offset", f"must be {what}; got {v!r}")
+    if not isinstance(v, list) or not v or not all(_finite(x) for x in v):
+        raise c.err("calibration.joint_offset", f"must be {what}; got {_short(v)}")
     if n is not None and len(v) != n:
         raise c.err("calibration.joint_offset", f"must have one value per actuated joint ({n}); got {len(v)}")
     out: dict = {"joint_offset": np.array(v, dtype=np.float64)}
@@ -200,14 +214,14 @@ def calibration_table(c: RobotFileContext, t, n: int | None = None) -> dict:
             elif k in ("poses_used", "poses_dropped"):
                 ok = isinstance(x, int) and not isinstance(x, bool) and x >= 0
             else:  # rms_residual
-                ok = all_numbers(x) and not isinstance(x, list) and math.isfinite(x) and x >= 0
+                ok = _finite(x) and x >= 0
             if ok and k == "date":
                 try:
                     datetime.datetime.fromisoformat(x.replace("Z", "+00:00"))
                 except ValueError:
                     ok = False
             if not ok:
-                raise c.err(key, f"must be {PROVENANCE_KEYS[k]}; got {x!r}")
+                raise c.err(key, f"must be {PROVENANCE_KEYS[k]}; got {_short(x)}")
             prov[k] = x
     out["provenance"] = prov
     return out

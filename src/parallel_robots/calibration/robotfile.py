@@ -123,8 +123,8 @@ class CalibrationTable:
     def __post_init__(self):
         try:
             off = np.array(self.joint_offset, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise InvalidInputError(f"joint_offset: must be n numbers; got {self.joint_offset!r}") from None
+        except (TypeError, ValueError, OverflowError):
+            raise InvalidInputError(f"joint_offset: must be n finite numbers; got {self.joint_offset!r}") from None
         if off.ndim != 1 or off.size < 1:
             raise DimensionError(f"joint_offset: must be an (n,) array with n ≥ 1; got shape {off.shape}")
         if not np.all(np.isfinite(off)):
