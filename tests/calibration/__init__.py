@@ -1,1 +1,0 @@
-"""Tests of the calibration subpackage (issue 18)."""
