@@ -29,8 +29,10 @@ the column, what was wrong and what is allowed.  `write_measurements` writes the
 atomically, with every float as its ``repr``: readings and positions load back bit-exactly, and so
 do the written rotation-vector (or quaternion, or ``phi``) values; a rotation given as a matrix R
 loads back as exp(w) with w its rotation vector, within 2e-15 of R (measured: 1.1e-15 at most over
-all angles, near π included; the conversion goes through the quaternion, `quaternion.quat_from_matrix`
-and `quaternion.rotvec_from_quat`, which stay accurate near θ = π).
+all angles, near π included, for R orthonormal to rounding, and 1.9e-15 for the composed rotations of
+`identify.synthetic_measurements`; a matrix off orthonormality by ε comes back orthonormal, about ε
+further).  The conversion goes through the quaternion, `quaternion.quat_from_matrix` and
+`quaternion.rotvec_from_quat`, which stay accurate near θ = π.
 
 References
 ----------
