@@ -25,6 +25,8 @@ def _legs(p, R=None):
     return ",".join(repr(float(x)) for x in pr.leg_lengths(r, np.asarray(p, float), np.eye(3) if R is None else R))
 
 
+_CAL = [str(EXAMPLES / "default_hexapod.toml"), str(EXAMPLES / "calibration_measurements.csv")]
+
 #: (code, command, argv): the cases that realise every row of EXIT_STATUS.  ``{name}`` is an input file.
 CASES = [
     (0, "info", ["info"]),
@@ -72,6 +74,11 @@ CASES = [
     # issue 19
     (0, "cue", ["cue", str(EXAMPLES / "telemetry_drive.csv"), "-o", "{out}"]),
     (2, "cue", ["cue", str(EXAMPLES / "delta.toml"), "-o", "{out}"]),  # a robot file is not a telemetry
+    # issue 18
+    (0, "calibrate", ["calibrate", *_CAL, "-o", "{out}.toml"]),
+    (1, "calibrate", ["calibrate", *_CAL, "-o", "{out}.toml", "--frames", "tracker"]),  # tracker + all base joints
+    (2, "calibrate", ["calibrate", str(EXAMPLES / "default_hexapod.toml"), str(EXAMPLES / "telemetry_drive.csv"),
+                      "-o", "{out}.toml"]),  # a telemetry is not a measurement file
 ]
 
 
@@ -147,6 +154,7 @@ ABORT_CASES = {
             ["frf", str(EXAMPLES / "isolation_hexapod.toml"), "--input", "F[2]", "--output", "x[2]", "--points", "20",
              "-o", "{out}"]),
     "cue": ("parallel_robots.cueing.pipeline.write_cue", ["cue", str(EXAMPLES / "telemetry_drive.csv"), "-o", "{out}"]),
+    "calibrate": ("parallel_robots.calibration.robotfile.atomic_write", ["calibrate", *_CAL, "-o", "{out}.toml"]),
 }
 
 
@@ -181,7 +189,7 @@ def test_ctrl_c_exits_130(command, monkeypatch, capsys):
     argv = {"forces": ["forces", "x.csv"], "design": ["design", "x.toml"], "export": ["export", "mjcf"],
             "fk": ["fk", "--legs", "1,1,1,1,1,1"], "modes": ["modes", "x.toml"],
             "frf": ["frf", "x.toml", "--input", "tau", "--output", "fs"],
-            "cue": ["cue", "x.csv", "-o", "x"]}
+            "cue": ["cue", "x.csv", "-o", "x"], "calibrate": ["calibrate", "x.toml", "y.csv", "-o", "z.toml"]}
     assert main(argv.get(command, [command])) == 130
     assert capsys.readouterr().err == "parallel-robots: interrupted\n"
 

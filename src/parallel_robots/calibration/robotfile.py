@@ -300,4 +300,5 @@ def save_calibrated(model, table: CalibrationTable, path, *, overwrite: bool = F
         raise InvalidInputError("model: its robot file text already holds a [calibration] table")
     text = text.rstrip("\n") + "\n\n" + calibration_to_toml(table)
     p = check_output_file(path, overwrite=overwrite)
-    return atomic_write(p, lambda fh: fh.write(text), text=True)
+    # exclusive: a file another run created between the check and the write is never replaced
+    return atomic_write(p, lambda fh: fh.write(text), text=True, exclusive=not overwrite)

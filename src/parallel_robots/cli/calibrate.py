@@ -106,7 +106,7 @@ def run(args) -> Result:
                         outlier_alpha=args.outlier_alpha or None,
                         redundancy="min-norm" if args.min_norm else "error")
         digest = hashlib.sha256(Path(args.measurements).read_bytes()).hexdigest()
-        extra = {"robot": str(args.robot), "measurements": str(args.measurements), "sha256": digest,
+        extra = {"robot": str(args.robot), "measurement_file": str(args.measurements), "sha256": digest,
                  "output": str(out) if res.converged else None}
         paths = write_report(res, of.staging, extra=extra)
         if res.converged:
