@@ -209,6 +209,15 @@ class DeltaRobot:
     gravity : array_like (3,)
         m/s² in {A} (errata C-9); the Delta usually hangs: base at z = 0, platform below.
     name : str
+    arm_geometry : array_like (3, 8), optional
+        As-built geometry per arm (e.g. a calibrated robot, issue 18), one row
+        ``[a_x, a_y, a_z, e_x, e_y, e_z, L_a, L_b]``: the crank pivot aᵢ in {A} (m), the
+        platform joint eᵢ relative to the platform centre (m, axes of {A}), the arm and
+        forearm lengths (m, > 0).  It replaces the symmetric layout of ``base_radius``,
+        ``platform_radius``, ``arm_length`` and ``forearm_length`` (kept as the drawing's
+        values) in every analysis; the crank directions r̂ᵢ, ŵᵢ stay at 0°, 120°, 240°.
+        Default None: the symmetric layout.  The per-arm values are the attributes
+        ``crank_pivots``, ``platform_points``, ``arm_lengths``, ``forearm_lengths`` either way.
 
     Raises
     ------
@@ -238,6 +247,7 @@ class DeltaRobot:
     inertia: DeltaInertia | None = None
     gravity: np.ndarray | tuple = (0.0, 0.0, -9.81)
     name: str = "Delta"
+    arm_geometry: np.ndarray | None = None
     architecture: str = field(default="Delta", init=False)
     n_linear = 3
 
@@ -286,12 +296,22 @@ class DeltaRobot:
         # geometry per arm
         r_hat = np.stack([np.cos(_ANGLES), np.sin(_ANGLES), np.zeros(3)], axis=1)
         w_hat = np.stack([-np.sin(_ANGLES), np.cos(_ANGLES), np.zeros(3)], axis=1)
-        s(self, "crank_pivots", _ro(self.base_radius * r_hat))
+        ag = _arm_geometry(self.arm_geometry)
+        if ag is None:
+            s(self, "crank_pivots", _ro(self.base_radius * r_hat))
+            s(self, "platform_points", _ro(self.platform_radius * r_hat))
+            s(self, "arm_lengths", _ro(np.full(3, self.arm_length)))
+            s(self, "forearm_lengths", _ro(np.full(3, self.forearm_length)))
+        else:
+            s(self, "arm_geometry", _ro(ag))
+            s(self, "crank_pivots", _ro(ag[:, 0:3]))
+            s(self, "platform_points", _ro(ag[:, 3:6]))
+            s(self, "arm_lengths", _ro(ag[:, 6]))
+            s(self, "forearm_lengths", _ro(ag[:, 7]))
         s(self, "crank_zero", _ro(r_hat))
         s(self, "crank_axes", _ro(w_hat))
-        s(self, "platform_points", _ro(self.platform_radius * r_hat))
         s(self, "characteristic_length", float(self.platform_radius) or 1.0)  # unused: J_x has no angular column
-        s(self, "_jq_scale", np.full(3, 2.0 * self.arm_length * self.forearm_length))
+        s(self, "_jq_scale", 2.0 * self.arm_lengths * self.forearm_lengths)
         s(self, "_desc", self._build_desc(br))
         s(self, "home_position", _ro(X0))
         s(self, "home_rotation", _ro(np.eye(3)))
@@ -308,7 +328,8 @@ class DeltaRobot:
                                 f"crank_range [{math.degrees(cr[i, 0]):.1f}°, {math.degrees(cr[i, 1]):.1f}°]")
         s(self, "home_crank_angles", _ro(q0))
         C, d, _ = self._arm_vectors(X0[None], q0[None])
-        s(self, "_cone_axis", np.ascontiguousarray(d[0] / self.forearm_length))  # (3, 3) home forearm directions
+        # (3, 3) home forearm directions
+        s(self, "_cone_axis", np.ascontiguousarray(d[0] / self.forearm_lengths[:, None]))
         rep = self.classify_singularity(X0)
         if rep.kind != "regular":
             raise GeometryError(f"the home position is a {rep.kind} singularity (inverse measure "
@@ -405,8 +426,8 @@ class DeltaRobot:
         arms[:, 6:9] = self.crank_axes
         arms[:, 9:12] = self.platform_points
         arms[:, 12] = branch
-        arms[:, 13] = self.arm_length
-        arms[:, 14] = self.forearm_length
+        arms[:, 13] = self.arm_lengths
+        arms[:, 14] = self.forearm_lengths
         glob = np.zeros(5)
         glob[1:4] = self.gravity
         ine = self.inertia
@@ -453,8 +474,9 @@ class DeltaRobot:
         """Elbows C, forearm vectors d = p + e − C and t = ∂C/∂θ, each (N, 3, 3) (numpy, for the analyses)."""
         c, s_ = np.cos(Q)[..., None], np.sin(Q)[..., None]
         k_hat = np.cross(self.crank_axes, self.crank_zero)
-        C = self.crank_pivots + self.arm_length * (c * self.crank_zero + s_ * k_hat)
-        t = self.arm_length * (-s_ * self.crank_zero + c * k_hat)
+        La = self.arm_lengths[:, None]
+        C = self.crank_pivots + La * (c * self.crank_zero + s_ * k_hat)
+        t = La * (-s_ * self.crank_zero + c * k_hat)
         d = P[:, None, :] + self.platform_points - C
         return C, d, t
 
@@ -468,7 +490,7 @@ class DeltaRobot:
     def _cone_cosines(self, P, Q):
         """cos of the ball-joint angles at the elbow (cc) and at the platform (cp), (N, 3) each."""
         _, d, _ = self._arm_vectors(P, np.nan_to_num(Q))
-        n = d / self.forearm_length
+        n = d / self.forearm_lengths[:, None]
         n0 = self._cone_axis
         cp = np.sum(n * n0, axis=-1)
         # elbow end: the home direction turned with the arm about ŵ by θ − θ_home (Rodrigues)
@@ -708,11 +730,13 @@ class DeltaRobot:
     def forward_kinematics_all(self, q, *, tol=1e-10):
         """Both assembly modes: the intersection of three spheres (§3.1, §3.3d; beyond the book).
 
-        The platform centre p lies on the three spheres of radius L_b centred at
+        The platform centre p lies on the three spheres of radius L_b,i centred at
         c_i = C_i(θ_i) − e_i.  Subtracting the sphere equations leaves p on the line
-        through the circumcentre O of the c_i along n = (c_2 − c_1) × (c_3 − c_1):
-        p = O ± √(L_b² − ρ²) n/‖n‖, with ρ the circumradius (Williams, "The Delta parallel
-        robot: kinematics solutions", the three-sphere intersection).  Each mode is
+        through O along n = a × b (a = c_2 − c_1, b = c_3 − c_1), O − c_1 the point of the
+        plane of the c_i with (O − c_1)·a = h_a = (‖a‖² + L_b,1² − L_b,2²)/2 and
+        (O − c_1)·b = h_b (likewise): O = c_1 + (h_a b − h_b a) × n / ‖n‖² (the circumcentre
+        for equal forearms); p = O ± √(L_b,1² − ‖O − c_1‖²) n/‖n‖ (Williams, "The Delta
+        parallel robot: kinematics solutions", the three-sphere intersection).  Each mode is
         polished by Newton and kept if every loop closes to ``tol``.
 
         Parameters
@@ -720,7 +744,7 @@ class DeltaRobot:
         q : array_like (3,)
             Crank angles, rad.
         tol : float
-            Relative constraint tolerance max |f_i| / L_b².
+            Relative constraint tolerance max |f_i| / L_b,i².
 
         Returns
         -------
@@ -745,28 +769,32 @@ class DeltaRobot:
         a = c[1] - c[0]
         b = c[2] - c[0]
         n = np.cross(a, b)
-        scale = max(float(np.max(np.linalg.norm(c - c.mean(axis=0), axis=1))), self.forearm_length)
+        Lb = self.forearm_lengths
+        scale = max(float(np.max(np.linalg.norm(c - c.mean(axis=0), axis=1))), float(np.max(Lb)))
         nn = float(n @ n)
         if nn <= (1e-12 * scale ** 2) ** 2:
             raise SingularityError("forward_kinematics_all: the three sphere centres C_i − e_i are collinear: the "
                                    "solutions form a circle (a forward-singular self-motion) or none")
-        O = c[0] + np.cross(float(a @ a) * b - float(b @ b) * a, n) / (2.0 * nn)
+        L2s = Lb * Lb
+        ha = float(a @ a) + (L2s[0] - L2s[1])
+        hb = float(b @ b) + (L2s[0] - L2s[2])
+        O = c[0] + np.cross(ha * b - hb * a, n) / (2.0 * nn)
         rho2 = float((O - c[0]) @ (O - c[0]))
-        L2 = self.forearm_length ** 2
+        L2 = float(L2s[0])
         disc = L2 - rho2
         if disc < -1e-12 * L2:
             return np.zeros((0, 3))
         nh = n / math.sqrt(nn)
         s = math.sqrt(max(disc, 0.0))
-        cands = [O] if s <= 1e-9 * self.forearm_length else [O - s * nh, O + s * nh]
+        cands = [O] if s <= 1e-9 * float(Lb[0]) else [O - s * nh, O + s * nh]
         sols = []
         for X0 in cands:
             p = np.empty(3)
             st, _, res = DK.delta_fk_newton(self._desc, th, _c(X0), 1e-15, 4, p)
             if not (np.all(np.isfinite(p)) and res <= 1e-15 * 10):
                 p = X0.copy()  # Newton cannot improve (tangent spheres: J_x singular there)
-            f = np.sum((p - c) ** 2, axis=1) - L2
-            if np.max(np.abs(f)) / L2 <= tol:
+            f = (np.sum((p - c) ** 2, axis=1) - L2s) / L2s
+            if np.max(np.abs(f)) <= tol:
                 sols.append(p)
         sols.sort(key=lambda x: (round(float(x[2]), 12), float(x[0]), float(x[1])))
         return np.array(sols).reshape(-1, 3)
@@ -900,8 +928,14 @@ class DeltaRobot:
             raise InvalidInputError(f"resolution must be an integer in [2, 400]; got {resolution!r}")
         margin = as_positive_scalar(singularity_margin, "singularity_margin", allow_zero=True)
         if bounds is None:
-            reach = self.base_radius + self.arm_length + self.forearm_length
-            zr = self.arm_length + self.forearm_length
+            if self.arm_geometry is None:
+                reach = self.base_radius + self.arm_length + self.forearm_length
+                zr = self.arm_length + self.forearm_length
+            else:
+                c = self.crank_pivots - self.platform_points
+                L = self.arm_lengths + self.forearm_lengths
+                reach = float(np.max(np.linalg.norm(c[:, :2], axis=1) + L))
+                zr = float(np.max(np.abs(c[:, 2]) + L))
             bounds = np.array([[-reach, reach], [-reach, reach], [-zr, zr]])
         else:
             bounds = as_matrices(bounds, "bounds", (3, 2))
@@ -1017,7 +1051,7 @@ class DeltaRobot:
         C, _, _ = self._arm_vectors(P, Q)
         ine = self.inertia
         g = self.gravity
-        u = (C - self.crank_pivots) / self.arm_length
+        u = (C - self.crank_pivots) / self.arm_lengths[:, None]
         mp = ine.platform_mass + ine.payload_mass
         U = -mp * (P @ g)
         U = U - np.sum(ine.crank_mass * ((self.crank_pivots + ine.crank_com[:, None] * u) @ g), axis=-1)
@@ -1130,7 +1164,7 @@ def delta_robot(**overrides) -> DeltaRobot:
 
 # ----------------------------------------------------------------------------- robot file
 _TOP = {"architecture", "name", "schema", "geometry", "limits", "actuators", "inertia", "home"}
-_GEOM = {"base_radius", "platform_radius", "arm_length", "forearm_length", "forearm_width", "branch"}
+_GEOM = {"base_radius", "platform_radius", "arm_length", "forearm_length", "forearm_width", "branch", "arm_geometry"}
 _LIM = {"crank_range", "crank_range_deg", "joint_max_angle", "joint_max_angle_deg", "speed_limit"}
 _ACT = {"stiffness", "torque"}
 _INE = {"gravity", "platform_mass", "payload_mass", "crank_inertia", "crank_mass", "crank_com", "rod_mass"}
@@ -1152,6 +1186,9 @@ def delta_from_dict(data: dict, source: str = "<dict>") -> DeltaRobot:
         forearm_length = 0.8       # L_b
         forearm_width = 0.05       # distance between the two rods (MJCF only)
         branch = [1.0, 1.0, 1.0]   # elbow branch σ_i = sign(J_q,ii), or one number
+        # optional, as built (e.g. calibrated): per arm [a_x, a_y, a_z, e_x, e_y, e_z, L_a, L_b]
+        # replacing the symmetric layout of the four numbers above (`DeltaRobot.arm_geometry`)
+        arm_geometry = [[0.2, 0.0, 0.0, 0.05, 0.0, 0.0, 0.3, 0.8], ...]
         [home]
         position = [0.0, 0.0, -0.75]
         [limits]
@@ -1224,6 +1261,9 @@ def delta_from_dict(data: dict, source: str = "<dict>") -> DeltaRobot:
         kw["forearm_width"] = num(g["forearm_width"], "geometry.forearm_width")
     if "branch" in g:
         kw["branch"] = num(g["branch"], "geometry.branch", [(), (3,)], "+1 or -1, or 3 of them")
+    if "arm_geometry" in g:
+        kw["arm_geometry"] = num(g["arm_geometry"], "geometry.arm_geometry", [(3, 8)],
+                                 "3 rows [a_x, a_y, a_z, e_x, e_y, e_z, L_a, L_b] (m)")
     hm = c.table(data.get("home", {}), "home", {"position"})
     if "position" not in hm:
         raise c.err("home.position", "is required: the platform centre at home, [x, y, z] in m")
@@ -1264,6 +1304,25 @@ def delta_from_dict(data: dict, source: str = "<dict>") -> DeltaRobot:
         raise RobotFileError(f"{source}: {exc}") from None
 
 
+def _arm_geometry(ag):
+    """The validated (3, 8) `DeltaRobot.arm_geometry` (or None)."""
+    if ag is None:
+        return None
+    what = "3 rows [a_x, a_y, a_z, e_x, e_y, e_z, L_a, L_b] (m)"
+    try:
+        a = np.array(ag, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise GeometryError(f"arm_geometry must be {what}; got {ag!r}") from None
+    if a.shape != (3, 8):
+        raise GeometryError(f"arm_geometry must be {what}; got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise GeometryError(f"arm_geometry must be finite; got {a.tolist()}")
+    if np.any(a[:, 6:8] <= 0):
+        raise GeometryError(f"arm_geometry: the arm and forearm lengths L_a, L_b (columns 7 and 8) must be > 0 (m); "
+                            f"got {a[:, 6:8].tolist()}")
+    return a
+
+
 def _compact3(a):
     a = np.asarray(a, float)
     if np.all(a == a[0]):
@@ -1295,6 +1354,8 @@ def delta_to_dict(model: DeltaRobot) -> dict:
     d["geometry"] = {"base_radius": model.base_radius, "platform_radius": model.platform_radius,
                      "arm_length": model.arm_length, "forearm_length": model.forearm_length,
                      "forearm_width": model.forearm_width, "branch": model.branch.tolist()}
+    if model.arm_geometry is not None:
+        d["geometry"]["arm_geometry"] = model.arm_geometry.tolist()
     d["home"] = {"position": model.home.tolist()}
     d["limits"] = {"crank_range": _compact3(model.crank_range), "joint_max_angle": model.joint_max_angle,
                    "speed_limit": model.speed_limit}
@@ -1445,7 +1506,7 @@ def delta_to_mjcf(model: DeltaRobot, timestep: float = 1e-3) -> str:
     ine = model.inertia
     lay = delta_mjcf_layout(model)
     eps = 1e-9
-    La, Lb, W = model.arm_length, model.forearm_length, model.forearm_width
+    W = model.forearm_width
     rad = max(min(0.1 * W, 0.01), 1e-4)
     safe = model.name.replace('"', "'").replace("<", "(").replace("&", "+")
     out = [f'<mujoco model="{safe}">',
@@ -1453,6 +1514,7 @@ def delta_to_mjcf(model: DeltaRobot, timestep: float = 1e-3) -> str:
            f'  <option timestep="{timestep!r}" gravity="{_v(model.gravity)}"/>',
            "  <worldbody>"]
     for i in range(3):
+        La, Lb = float(model.arm_lengths[i]), float(model.forearm_lengths[i])
         Ra = lay["arm_rotation"][i]
         ma = max(float(ine.crank_mass[i]), eps)
         Ic = max(float(ine.crank_inertia[i] - ine.crank_mass[i] * ine.crank_com[i] ** 2), eps)

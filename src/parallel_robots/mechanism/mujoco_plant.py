@@ -177,7 +177,7 @@ def _delta_state(mj, mjm, mech, p, V):
             s = (B - C) / np.linalg.norm(B - C)
             Rrod = _rot_from_to(base[:, 2], s) @ base
             vC = thd[i] * np.cross(w, C - pivot)
-            sd = (V - vC) / float(model.forearm_length)
+            sd = (V - vC) / float(model.forearm_lengths[i])
             w_rod = np.cross(s, sd)
             k = mjm.jnt_qposadr[mjm.joint(f"ball{i}{j}").id]
             kv = mjm.jnt_dofadr[mjm.joint(f"ball{i}{j}").id]
