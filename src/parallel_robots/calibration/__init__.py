@@ -14,6 +14,7 @@ See docs/calibration.md.
 
 from __future__ import annotations
 
+from ._family_hooks import default_free  # noqa: F401  (registers the 6-RUS and Delta hooks)
 from .identify import (
     CalibrationResult,
     CalibrationStatus,
