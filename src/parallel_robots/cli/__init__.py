@@ -1,5 +1,5 @@
 """Command-line interface: ``parallel-robots info | ik | fk | analyze | forces | modes | frf | simulate | report |
-compare | workspace | design | export | cue | calibration-poses | tolerance``.
+compare | workspace | design | export | cue | calibrate | calibration-poses | tolerance``.
 
 One module per command (`info`, `ik`, ...), each with ``register(subparsers)`` (its sub-parser),
 ``run(args)`` (the computation, returning a `Result` whose ``data`` is exactly the ``--json`` output
@@ -24,6 +24,7 @@ from .. import __version__, _progress
 from ..exceptions import ParallelRobotsError
 from . import (
     analyze,
+    calibrate,
     calibration_poses,
     compare,
     cue,
@@ -63,7 +64,7 @@ __all__ = ["main", "build_parser", "exit_status_table", "EXIT_STATUS", "EXIT_OK"
 #: The command modules, in the order of ``--help`` (a module ``a_b`` is the command ``a-b``).
 MODULES = {m.__name__.rsplit(".", 1)[-1].replace("_", "-"): m
            for m in (info, ik, fk, analyze, forces, modes, frf, simulate, report, compare, workspace, design, export,
-                     cue, calibration_poses, tolerance)}
+                     cue, calibrate, calibration_poses, tolerance)}
 
 #: command name -> its ``run(args) -> Result``.
 COMMANDS = {name: m.run for name, m in MODULES.items()}
