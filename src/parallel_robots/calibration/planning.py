@@ -7,8 +7,9 @@ covariance (Aᵀ A)⁻¹ of the whitened scaled identification Jacobian A of the
 `plan_poses` chooses ``n`` poses among random *feasible* candidates:
 
 1. **candidates** — poses around the home pose drawn uniformly in a box of offsets (`default_bounds`:
-   ±half the smallest actuator stroke in x, y and z for prismatic actuators, else ±0.1 L, and ±15° per
-   component of the rotation vector), kept only where `Mechanism.inverse_kinematics(pose).within_limits`
+   ±half the smallest actuator stroke in x, y and z for prismatic actuators, else ±half the home
+   distance, shrunk until a quarter of the box is feasible, and ±15° per component of the rotation
+   vector), kept only where `Mechanism.inverse_kinematics(pose).within_limits`
    holds (for the Stewart–Gough platform `kinematics.feasibility`: stroke, passive-joint cones, leg
    collisions);
 2. **blocks** — for every candidate k, the whitened scaled rows Bₖ = Wₖ Aₖ diag(scale) (r × F) of the
@@ -44,8 +45,11 @@ __all__ = ["PosePlan", "plan_poses", "write_plan", "default_bounds", "sample_fea
 
 #: random subsets of the candidates whose median index is the plan's comparison (`PosePlan.random_value`)
 RANDOM_DRAWS = 20
-#: H counts as full rank when λ_min > FULL_RANK λ_max (σ_min / σ_max > 1e-6)
-FULL_RANK = 1e-12
+#: H counts as full rank when λ_min > FULL_RANK λ_max (σ_min / σ_max > 3e-8; the eigenvalues of H are
+#: accurate to ~1e-16 λ_max); the plan itself is checked by the engine's SVD (`observability`)
+FULL_RANK = 1e-15
+#: `default_bounds` shrinks its box until this fraction of random poses in it is feasible
+FEASIBLE_FRACTION = 0.25
 _ROT_DEFAULT = math.radians(15.0)  # rad, default half-width of each rotation-vector component
 
 
@@ -128,19 +132,42 @@ class PosePlan:
 def default_bounds(mech) -> np.ndarray:
     """The default sampling box of `plan_poses`: (k, 2) offsets [lo, hi] from the home pose.
 
-    x, y, z: ± half the smallest actuator stroke (prismatic actuators; m), or ± 0.1 L (revolute, L =
-    `Mechanism.length_scale`); on SE(3) also rx, ry, rz: ± 15° (rad) per rotation-vector component.
+    x, y, z: ± h, starting from half the smallest actuator stroke (prismatic actuators; m) or half the
+    distance of the home position from O_A (revolute; at least L = `Mechanism.length_scale`), halved
+    (at most 6 times) until at least `FEASIBLE_FRACTION` of 256 seeded random poses of the box are
+    feasible; on SE(3) also rx, ry, rz: ± 15° (rad) per rotation-vector component.
     """
+    L = mech.length_scale
+    p0 = np.asarray(mech.home_embedded[0], dtype=float)
+    h = max(0.5 * float(np.linalg.norm(p0)), L)
     if mech.actuator_kind == "prismatic":
         ql = np.asarray(mech.q_limits, dtype=float)
         stroke = ql[:, 1] - ql[:, 0]
-        h = 0.5 * float(np.min(stroke)) if np.all(np.isfinite(stroke)) else 0.1 * mech.length_scale
-    else:
-        h = 0.1 * mech.length_scale
-    rows = [[-h, h]] * 3
-    if mech.pose_space is PoseSpace.SE3:
-        rows += [[-_ROT_DEFAULT, _ROT_DEFAULT]] * 3
-    return np.array(rows, dtype=float)
+        if np.all(np.isfinite(stroke)):
+            h = 0.5 * float(np.min(stroke))
+    rot = [[-_ROT_DEFAULT, _ROT_DEFAULT]] * 3 if mech.pose_space is PoseSpace.SE3 else []
+    for _ in range(7):
+        box = np.array([[-h, h]] * 3 + rot, dtype=float)
+        _, _, ok = _feasible_draws(mech, box, 256, np.random.default_rng(0))
+        if ok.mean() >= FEASIBLE_FRACTION:
+            break
+        h *= 0.5
+    return box
+
+
+def _feasible_draws(mech, b, m, rng):
+    """m uniform poses of the box b (offsets from home) and their feasibility: (p, R, ok)."""
+    from ..spatial import so3
+
+    p0, R0 = mech.home_embedded
+    u = rng.uniform(b[:, 0], b[:, 1], (m, b.shape[0]))
+    p = p0 + u[:, :3]
+    R = so3.exp(u[:, 3:]) @ R0 if b.shape[0] == 6 else np.broadcast_to(R0, (m, 3, 3)).copy()
+    native = (p, R) if mech.pose_space is PoseSpace.SE3 else p
+    ik = mech.inverse_kinematics(native)
+    ok = np.asarray(ik.within_limits, dtype=bool).reshape(m, -1).all(axis=1)
+    ok &= np.asarray(ik.reachable, dtype=bool).reshape(m, -1).all(axis=1)
+    return p, R, ok
 
 
 def _check_bounds(mech, bounds) -> np.ndarray:
@@ -183,7 +210,6 @@ def sample_feasible_poses(mech, count: int, *, bounds=None, rng=None, max_draws:
         Poses drawn.
     """
     from ..mechanism import Mechanism, as_mechanism
-    from ..spatial import so3
 
     mech = mech if isinstance(mech, Mechanism) else as_mechanism(mech)
     if mech.pose_space not in (PoseSpace.SE3, PoseSpace.R3):
@@ -194,18 +220,11 @@ def sample_feasible_poses(mech, count: int, *, bounds=None, rng=None, max_draws:
     b = _check_bounds(mech, bounds)
     rng = np.random.default_rng(rng)
     limit = 50 * int(count) + 1000 if max_draws is None else int(max_draws)
-    p0, R0 = mech.home_embedded
     ps, Rs, got, draws = [], [], 0, 0
     while got < count and draws < limit:
         m = min(max(2 * (count - got), 64), limit - draws)
-        u = rng.uniform(b[:, 0], b[:, 1], (m, b.shape[0]))
+        p, R, ok = _feasible_draws(mech, b, m, rng)
         draws += m
-        p = p0 + u[:, :3]
-        R = so3.exp(u[:, 3:]) @ R0 if b.shape[0] == 6 else np.broadcast_to(R0, (m, 3, 3)).copy()
-        native = (p, R) if mech.pose_space is PoseSpace.SE3 else p
-        ik = mech.inverse_kinematics(native)
-        ok = np.asarray(ik.within_limits, dtype=bool).reshape(m, -1).all(axis=1)
-        ok &= np.asarray(ik.reachable, dtype=bool).reshape(m, -1).all(axis=1)
         ps.append(p[ok])
         Rs.append(R[ok])
         got += int(ok.sum())
@@ -422,9 +441,9 @@ def plan_poses(robot_or_pm, n: int, *, candidates: int = 2000, index: str = "O1"
     B = candidate_blocks(pm, p, R, method=method, noise=noise)
     M = n * r
     Hpool = np.einsum("kri,krj->ij", B, B)
-    lam = np.linalg.eigvalsh(Hpool)
-    if not lam[0] > FULL_RANK * lam[-1]:
-        obs = observability(pm, B.reshape(-1, F))
+    pool = observability(pm, B.reshape(-1, F))
+    if pool.redundant:
+        obs = pool
         raise InvalidInputError("the free parameters cannot all be identified from any of the candidate poses: "
                                 f"{obs.redundancy_text()}; leave those out of the free parameters")
     ridge = 1e-6 * float(np.trace(Hpool)) / (F * K)

@@ -22,14 +22,17 @@ def register(sub) -> None:
                    help="observability index to maximise (default O1, D-optimal)")
     p.add_argument("--method", choices=("inverse", "forward"), default="inverse",
                    help="identification method the poses are planned for (default inverse)")
+    p.add_argument("--fix", metavar="NAMES", default="",
+                   help="comma-separated parameters not to plan for (kept nominal; e.g. e* for a Delta's platform "
+                        "joints, whose full set is redundant)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed of the candidates (default 0)")
     p.add_argument("--overwrite", action="store_true", help="replace POSES.csv")
     p.add_argument("--json", action="store_true", help="machine-readable JSON output")
 
 
 def run(args) -> Result:
-    """Check the options and the output file (exit 2 before any work), plan the poses (`calibration.planning`),
-    write the CSV."""
+    """Check the options, the robot and the output file (exit 2 before any work), plan the poses
+    (`calibration.planning.plan_poses`), write the CSV (`calibration.planning.write_plan`)."""
     if args.poses < 1:
         raise CLIError(f"-n must be ≥ 1; got {args.poses}")
     if args.candidates < args.poses:
@@ -37,11 +40,14 @@ def run(args) -> Result:
     if args.seed < 0:
         raise CLIError(f"--seed must be ≥ 0; got {args.seed}")
     robot = robot_of(args.robot)
-    check_output_file(args.output, args.overwrite)
+    from ..calibration import parameter_model
     from ..calibration.planning import plan_poses, write_plan
     from ..spatial import so3
+    from .calibrate import _free
 
-    plan = plan_poses(robot, args.poses, candidates=args.candidates, index=args.index, method=args.method,
+    pm = _free(parameter_model(robot), args.fix)
+    check_output_file(args.output, args.overwrite)
+    plan = plan_poses(pm, args.poses, candidates=args.candidates, index=args.index, method=args.method,
                       rng=args.seed)
     path = write_plan(plan, args.output, overwrite=args.overwrite)
     d = plan.summary()
