@@ -43,7 +43,8 @@ EXIT_STATUS = (
                                   "from the measurements (the report is still written and names them; no robot file)"),
     (EXIT_USAGE, "every command", "bad input: an option, an input file, or an output file or folder that cannot be "
                                   "used or is locked by another run; found before any computation, nothing written"),
-    (EXIT_ABORTED, "`simulate`, `workspace`, `design`, `forces`, `report`, `export`, `frf`, `cue`, `calibrate`",
+    (EXIT_ABORTED, "`simulate`, `workspace`, `design`, `forces`, `report`, `export`, `frf`, `cue`, `calibrate`, "
+                   "`calibration-poses`, `tolerance`",
      "the run could not finish: the Dask scheduler was lost, or the outputs could not be written (nothing "
      "half-written is left; a sweep's finished chunks are kept for `--resume`)"),
     (EXIT_INTERRUPTED, "every command", "interrupted (Ctrl-C); nothing half-written is left"),
