@@ -479,11 +479,14 @@ class ExactComparison:
     status: list
 
     def relative_difference(self) -> dict:
-        """max |exact − linear| / max |linear| over samples and poses, per column (JSON-ready)."""
+        """max |exact − linear| / max |linear| over samples and poses, per column (JSON-ready; None for a column
+        whose exact values all failed, the samples of a failed calibration are left out)."""
         out = {}
         for j, nm in enumerate(("position_before", "rotation_before", "position_after", "rotation_after")):
-            den = float(np.max(np.abs(self.linear[..., j])))
-            out[nm] = float(np.max(np.abs(self.exact[..., j] - self.linear[..., j])) / den) if den > 0 else 0.0
+            ok = np.isfinite(self.exact[..., j])
+            den = float(np.max(np.abs(self.linear[..., j][ok]))) if ok.any() else 0.0
+            out[nm] = (float(np.max(np.abs(self.exact[..., j][ok] - self.linear[..., j][ok])) / den)
+                       if den > 0 else (0.0 if ok.any() else None))
         return out
 
 
