@@ -410,6 +410,11 @@ def plan_poses(robot_or_pm, n: int, *, candidates: int = 2000, index: str = "O1"
     InvalidInputError
         A bad argument; fewer feasible candidates than n; n too small for the free parameters; free
         parameters that no pose can identify (named: a redundant selection).
+
+    References
+    ----------
+    Taghirad §3.3 eq. (13) (the inverse kinematics behind the identification Jacobian); Sun & Hollerbach,
+    ICRA 2008 (indices O1–O5); Mitchell, Technometrics 16 (1974) (DETMAX exchange); beyond the book: issue 18.
     """
     pm = robot_or_pm if isinstance(robot_or_pm, ParameterModel) else parameter_model(robot_or_pm)
     if index not in INDICES:
@@ -483,7 +488,12 @@ def write_plan(plan: PosePlan, path, overwrite: bool = False):
 
     Columns: a label, the commanded readings (the nominal inverse kinematics, m or rad) and the nominal
     tool pose in the tracker's frame {W} (position m, rotation vector rad) — to be replaced with the
-    measured pose at each commanded reading.  Returns the path written.
+    measured pose at each commanded reading.  Returns the path written; never replaces a file unless
+    ``overwrite`` (`_files.OutputError`).
+
+    References
+    ----------
+    Beyond the book: issue 18 (the measurement file of docs/calibration.md).
     """
     from .measurements import write_measurements
 

@@ -656,6 +656,17 @@ def tolerance_analysis(spec: ToleranceSpec, *, executor=None, progress=None) -> 
     InvalidInputError
         The planner cannot find the poses (`planning.plan_poses`), no evaluation pose is feasible, or an
         exact sample fails.
+
+    Notes
+    -----
+    Cost: one matrix product (2 · chunk, P) × (P, 6 Nw) per chunk and the norms; 10⁴ samples × 10³ poses
+    take ~2–3 s on one core (benchmarks/calibration.py).  The per-pose percentiles keep 4 float32 per
+    sample and pose (160 MB at 10⁴ × 10³).
+
+    References
+    ----------
+    Taghirad §3.3 eq. (13) and §4.3 eq. (25) (the kinematics and Jacobians behind S and A); beyond the book:
+    issue 18 (the linearised error model of kinematic calibration).
     """
     from ..executors import Executor, get_executor
     from .planning import plan_poses, sample_feasible_poses
