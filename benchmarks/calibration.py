@@ -68,7 +68,8 @@ def main(argv=None):
         assert res.converged, res.message
         err = float(np.max(np.abs(res.theta - theta)))
         t, mn = median_min(lambda m=method: C.calibrate(pm, meas, method=m, noise=noise), args.repeats)
-        _row(f"calibrate 50 poses, {method} ({res.iterations} it., |θ̂-θ|max {1e6 * err:.1f} µm)", t, mn, t_ls)
+        _row(f"calibrate 50 poses, {method} ({res.iterations} it., |θ̂-θ|max {1e6 * err:.0f} µm, σ̂max "
+             f"{1e6 * float(res.std.max()):.0f} µm)", t, mn, t_ls)
 
     ms40 = nominal_measurements(pm, plan.position[:40], plan.rotation[:40])
 
