@@ -133,6 +133,16 @@ def test_spec_errors_are_named(change, message):
         tolerance_spec_from_dict(d, source="<t>")
 
 
+def test_the_robot_path_is_relative_to_the_spec_file():
+    from pathlib import Path
+
+    examples = Path(__file__).resolve().parents[2] / "examples"
+    spec = tolerance_spec_from_dict({"robot": "rus_hexapod.toml", "tolerances": {"base_joint": {"sigma": 1e-4}}},
+                                    source="<t>", base_dir=examples)
+    assert spec.robot_path == str(examples / "rus_hexapod.toml")
+    assert spec.parameters.mechanism.architecture == "6-RUS" and int(np.sum(spec.kind > 0)) == 18
+
+
 def test_the_output_files(result, tmp_path):
     paths = T.write_tolerance(result, tmp_path)
     assert [p.name for p in paths] == list(T.TOLERANCE_FILES)

@@ -50,6 +50,6 @@ def test_mutated_specs_load_or_fail_with_a_named_error(tmp_path_factory, rnd, ra
             assert re.match(rf"{re.escape(str(path))}: [A-Za-z_\"][\w.\"]*: ", str(exc)), f"{what}: {exc}"
         return
     # what a spec that loads implies is bounded and finite
-    assert spec.samples * spec.workspace_poses <= 5e7 and spec.poses <= spec.candidates <= 200_000
+    assert spec.samples * spec.workspace_poses <= 5e7 and spec.poses <= spec.candidates <= 50_000
     assert all(math.isfinite(w) and w >= 0 for w in spec.width) and spec.std.max() > 0
     assert spec.noise.position > 0 and spec.noise.rotation > 0 and 0 <= spec.exact <= spec.chunk

@@ -48,6 +48,8 @@ RANDOM_DRAWS = 20
 #: H counts as full rank when λ_min > FULL_RANK λ_max (σ_min / σ_max > 3e-8; the eigenvalues of H are
 #: accurate to ~1e-16 λ_max); the plan itself is checked by the engine's SVD (`observability`)
 FULL_RANK = 1e-15
+#: the largest candidate pool (its blocks take r · F · 8 bytes each: 100 MB at 50 000 for the hexapod)
+MAX_CANDIDATES = 50_000
 #: `default_bounds` shrinks its box until this fraction of random poses in it is feasible
 FEASIBLE_FRACTION = 0.25
 _ROT_DEFAULT = math.radians(15.0)  # rad, default half-width of each rotation-vector component
@@ -390,7 +392,7 @@ def plan_poses(robot_or_pm, n: int, *, candidates: int = 2000, index: str = "O1"
         the pose-space dimension for the forward method; F free parameters).
     candidates : int, keyword-only
         Feasible candidate poses to choose from (drawn until this many are found, at most 50×
-        as many draws).
+        as many draws; at most `MAX_CANDIDATES`).
     index : {"O1", "O2", "O3", "O4", "O5"}, keyword-only
         The criterion (`observability` docstring; O1 is D-optimality).
     method : {"inverse", "forward"}, keyword-only
@@ -436,6 +438,9 @@ def plan_poses(robot_or_pm, n: int, *, candidates: int = 2000, index: str = "O1"
                                 f"parameters: plan at least {math.ceil(F / r)} poses")
     if candidates < n:
         raise InvalidInputError(f"candidates = {candidates} is fewer than n = {n}")
+    if candidates > MAX_CANDIDATES:
+        raise InvalidInputError(f"candidates = {candidates} exceeds {MAX_CANDIDATES} (the per-candidate blocks are "
+                                "kept in memory); a few thousand are plenty")
     rng = np.random.default_rng(rng)
     b = _check_bounds(mech, bounds)
     p, R, draws = sample_feasible_poses(mech, int(candidates), bounds=b, rng=rng)

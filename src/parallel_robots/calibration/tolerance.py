@@ -202,6 +202,7 @@ def tolerance_spec_from_dict(d: dict, *, source: str = "<tolerance spec>", base_
     """A `ToleranceSpec` from the parsed TOML ``d`` (see `load_tolerance_spec`)."""
     from .._schema import Fields
     from ..model import default_hexapod
+    from .planning import MAX_CANDIDATES
 
     F = Fields(source, ToleranceSpecError)
     F.table(d, "", allowed=_TOP)
@@ -285,8 +286,8 @@ def tolerance_spec_from_dict(d: dict, *, source: str = "<tolerance spec>", base_
     poses = F.integer(meas.get("poses", max(40, need)), "measurement.poses", lo=need, hi=10_000,
                       what=f"an integer in [{need}, 10000] (the {n_limb} limb parameters need ≥ {need} poses of {r} "
                            "equations)")
-    cand = F.integer(meas.get("candidates", max(2000, poses)), "measurement.candidates", lo=poses, hi=200_000,
-                     what=f"an integer in [{poses} (measurement.poses), 200000]")
+    cand = F.integer(meas.get("candidates", max(2000, poses)), "measurement.candidates", lo=poses,
+                     hi=MAX_CANDIDATES, what=f"an integer in [{poses} (measurement.poses), {MAX_CANDIDATES}]")
 
     ws = F.table(d.get("workspace", {}), "workspace", allowed=_WS)
     wposes = F.integer(ws.get("poses", 1000), "workspace.poses", lo=1, hi=1_000_000)
