@@ -37,7 +37,7 @@ SPEC = Path(__file__).resolve().parents[1] / "examples" / "tolerance_hexapod.tom
 
 def _row(name, med, mn, base=None, unit="ms", k=1e3):
     ratio = f"{med / base:9.2f}" if base else " " * 9
-    print(f"{name:<58} {k * med:10.3f} {k * mn:10.3f} {unit:>3} {ratio}")
+    print(f"{name:<66} {k * med:10.3f} {k * mn:10.3f} {unit:>3} {ratio}")
 
 
 def main(argv=None):
@@ -58,7 +58,7 @@ def main(argv=None):
     theta = np.array(pm.nominal)
     theta[: pm.n_limb_parameters] += rng.uniform(-1e-3, 1e-3, pm.n_limb_parameters)
     meas = C.synthetic_measurements(pm, theta, plan.position, plan.rotation, noise=noise, rng=rng)
-    print(f"{'':<58} {'median':>10} {'min':>10} {'':>3} {'ratio':>9}")
+    print(f"{'':<66} {'median':>10} {'min':>10} {'':>3} {'ratio':>9}")
     A = rng.standard_normal((300, 42))
     b = rng.standard_normal(300)
     t_ls, m_ls = median_min(lambda: np.linalg.lstsq(A, b, rcond=None), args.repeats)
