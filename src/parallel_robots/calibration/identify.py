@@ -695,6 +695,15 @@ def calibrate(robot, meas, *, method: str = "inverse", noise: Noise | None = Non
     -------
     CalibrationResult
     """
+    from .._blas import single_threaded
+
+    with single_threaded():  # small dense problems: OpenBLAS threads only wait for each other on busy cores
+        return _calibrate(robot, meas, method, noise, frames, tracker, tool, free, loss, outlier_alpha,
+                          max_outlier_fraction, redundancy, rank_tol, max_iter, tol)
+
+
+def _calibrate(robot, meas, method, noise, frames, tracker, tool, free, loss, outlier_alpha, max_outlier_fraction,
+               redundancy, rank_tol, max_iter, tol):
     pm = robot if isinstance(robot, ParameterModel) else parameter_model(robot, frames=frames, tracker=tracker,
                                                                        tool=tool, free=free)
     if method not in ("inverse", "forward"):
