@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..kinematics._kernels import solve_inplace as _solve_inplace
 from ..mechanism._compiled import mech_ik, mech_jacobians
 from ..spatial._kernels import so3_exp_left_update_into
 
@@ -35,26 +36,45 @@ def ik_many(desc, P, R, Q, ok):
 
 @njit(cache=True)
 def _sens(desc, p, R, q, Jx, Jq, out):
+    """out = J_q⁻¹ J_x (n, m) by Gaussian elimination with partial pivoting (no LAPACK: it compiles in a
+    fraction of the time); False where J_q is singular."""
     mech_jacobians(desc, p, R, q, Jx, Jq)
     n = Jq.shape[0]
-    # J_q is diagonal or the identity for every registered family with a calibration hook, but a
-    # full J_q is solved too (LU without pivoting failures is not assumed: numpy's solve)
-    diag = True
+    m = Jx.shape[1]
     for i in range(n):
-        for j in range(n):
-            if i != j and Jq[i, j] != 0.0:
-                diag = False
-    if diag:
-        for i in range(n):
-            d = Jq[i, i]
-            if d == 0.0:
-                return False
-            for j in range(Jx.shape[1]):
-                out[i, j] = Jx[i, j] / d
-    else:
-        if abs(np.linalg.det(Jq)) == 0.0:
+        for j in range(m):
+            out[i, j] = Jx[i, j]
+    for c in range(n):
+        piv = c
+        pv = abs(Jq[c, c])
+        for r in range(c + 1, n):
+            if abs(Jq[r, c]) > pv:
+                pv = abs(Jq[r, c])
+                piv = r
+        if not (pv > 0.0):
             return False
-        out[:, :] = np.linalg.solve(Jq, Jx)
+        if piv != c:
+            for j in range(n):
+                t = Jq[c, j]
+                Jq[c, j] = Jq[piv, j]
+                Jq[piv, j] = t
+            for j in range(m):
+                t = out[c, j]
+                out[c, j] = out[piv, j]
+                out[piv, j] = t
+        for r in range(c + 1, n):
+            f = Jq[r, c] / Jq[c, c]
+            if f != 0.0:
+                for j in range(c, n):
+                    Jq[r, j] -= f * Jq[c, j]
+                for j in range(m):
+                    out[r, j] -= f * out[c, j]
+    for c in range(n - 1, -1, -1):
+        for j in range(m):
+            v = out[c, j]
+            for k in range(c + 1, n):
+                v -= Jq[c, k] * out[k, j]
+            out[c, j] = v / Jq[c, c]
     return True
 
 
@@ -84,6 +104,9 @@ def fk_many(desc, idx, Qt, P0, R0, tol, max_iter, P, R, status, iters):
     Jq = np.empty((n, n))
     Sk = np.empty((n, m))
     Rn = np.empty((3, 3))
+    r = np.empty(n)
+    dV = np.empty(n)
+    v = np.empty(6)
     for k in range(K):
         for i in range(3):
             P[k, i] = P0[k, i]
@@ -100,13 +123,15 @@ def fk_many(desc, idx, Qt, P0, R0, tol, max_iter, P, R, status, iters):
                 status[k] = FK_SINGULAR
                 iters[k] = it
                 break
-            r = Qt[k] - q
-            if abs(np.linalg.det(Sk)) < 1e-300:
+            for i in range(n):
+                r[i] = Qt[k, i] - q[i]
+                dV[i] = r[i]
+            if _solve_inplace(Sk, dV, n) == 0.0:
                 status[k] = FK_SINGULAR
                 iters[k] = it
                 break
-            dV = np.linalg.solve(Sk, r)
-            v = np.zeros(6)
+            for j in range(6):
+                v[j] = 0.0
             for j in range(m):
                 v[idx[j]] = dV[j]
             for i in range(3):
