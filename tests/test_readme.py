@@ -23,7 +23,7 @@ def _synopsis() -> dict:
     block = re.search(r"## Command line\n+```text\n(.*?)```", text, re.S).group(1)
     flags, cmd = {}, None
     for line in block.splitlines():
-        m = re.match(r"parallel-robots (\w+)", line)
+        m = re.match(r"parallel-robots ([\w-]+)", line)
         if m:
             cmd = m.group(1)
         elif not line.startswith(" "):

@@ -54,6 +54,8 @@ def test_report_folder(calibrated):
                             "summary.json"])
     s = json.loads((rep / "summary.json").read_text())
     assert s["status"] == "CONVERGED" and s["output"] == str(calibrated)
+    pa = s["predicted_accuracy"]  # 1σ of the calibrated model over the workspace: between noise and the raw error
+    assert pa["poses"] == 200 and 1e-6 < pa["position_rms_m"] < s["pose_error"]["before"]["position_rms_m"] / 10
     assert s["pose_error"]["after"]["position_rms_m"] < s["pose_error"]["before"]["position_rms_m"] / 10
     rows = (rep / "residuals.csv").read_text().splitlines()
     assert len(rows) == 41 and rows[1].startswith("P01,")

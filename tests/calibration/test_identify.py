@@ -83,6 +83,17 @@ def test_synthetic_truth_recovers_every_parameter(robot, poses, method):
     assert not res.observability.redundant and res.dropped == ()
 
 
+def test_synthetic_truth_at_the_planned_poses(robot):
+    """The issue's check: every parameter off by up to 1 mm, noiseless data at 40 planned poses: θ to 1e-9."""
+    pm = C.parameter_model(robot)
+    plan = C.plan_poses(pm, 40, candidates=600, rng=5)
+    th = _truth(pm, 21)
+    ms = C.synthetic_measurements(pm, th, plan.position, plan.rotation)
+    res = C.calibrate(pm, ms)
+    assert res.converged and np.max(np.abs(res.theta - th)) <= 1e-9 and np.nanmax(res.pose_error_after) <= 1e-9
+    assert all(bool(feasibility(robot, plan.position[k], plan.rotation[k]).feasible) for k in range(40))
+
+
 def test_synthetic_truth_with_tracker_frame(robot, poses):
     """The tracker's pose (far from {A}) and the platform joints together, with the base joints fixed."""
     G = _transform([0.4, -0.3, 2.0], [1.5, -0.7, 0.3])

@@ -79,11 +79,15 @@ CASES = [
     (1, "calibrate", ["calibrate", *_CAL, "-o", "{out}.toml", "--frames", "tracker"]),  # tracker + all base joints
     (2, "calibrate", ["calibrate", str(EXAMPLES / "default_hexapod.toml"), str(EXAMPLES / "telemetry_drive.csv"),
                       "-o", "{out}.toml"]),  # a telemetry is not a measurement file
+    (0, "calibration-poses", ["calibration-poses", "-n", "10", "--candidates", "100", "-o", "{out}.csv"]),
+    (2, "calibration-poses", ["calibration-poses", "-n", "3", "-o", "{out}.csv"]),  # too few for 42 parameters
+    (0, "tolerance", ["tolerance", str(EXAMPLES / "tolerance_hexapod.toml"), "-o", "{out}"]),
+    (2, "tolerance", ["tolerance", str(EXAMPLES / "default_hexapod.toml"), "-o", "{out}"]),  # not a spec
 ]
 
 
 def _commands_of(cell: str) -> list[str]:
-    return COMMANDS if cell == "every command" else re.findall(r"`([a-z]+)`", cell)
+    return COMMANDS if cell == "every command" else re.findall(r"`([a-z-]+)`", cell)
 
 
 def _argv(argv, inputs, out):
@@ -155,6 +159,10 @@ ABORT_CASES = {
              "-o", "{out}"]),
     "cue": ("parallel_robots.cueing.pipeline.write_cue", ["cue", str(EXAMPLES / "telemetry_drive.csv"), "-o", "{out}"]),
     "calibrate": ("parallel_robots.calibration.robotfile.atomic_write", ["calibrate", *_CAL, "-o", "{out}.toml"]),
+    "calibration-poses": ("parallel_robots.calibration.planning.write_plan",
+                          ["calibration-poses", "-n", "10", "--candidates", "100", "-o", "{out}.csv"]),
+    "tolerance": ("parallel_robots.calibration.tolerance.write_tolerance",
+                  ["tolerance", str(EXAMPLES / "tolerance_hexapod.toml"), "-o", "{out}"]),
 }
 
 
@@ -189,7 +197,8 @@ def test_ctrl_c_exits_130(command, monkeypatch, capsys):
     argv = {"forces": ["forces", "x.csv"], "design": ["design", "x.toml"], "export": ["export", "mjcf"],
             "fk": ["fk", "--legs", "1,1,1,1,1,1"], "modes": ["modes", "x.toml"],
             "frf": ["frf", "x.toml", "--input", "tau", "--output", "fs"],
-            "cue": ["cue", "x.csv", "-o", "x"], "calibrate": ["calibrate", "x.toml", "y.csv", "-o", "z.toml"]}
+            "cue": ["cue", "x.csv", "-o", "x"], "calibrate": ["calibrate", "x.toml", "y.csv", "-o", "z.toml"],
+            "tolerance": ["tolerance", "x.toml"]}
     assert main(argv.get(command, [command])) == 130
     assert capsys.readouterr().err == "parallel-robots: interrupted\n"
 

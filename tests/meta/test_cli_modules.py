@@ -26,7 +26,7 @@ def test_every_command_is_a_module_with_register_run_and_render_text():
     folder = Path(cli.__file__).parent
     assert _subcommands() == set(MODULES) == set(COMMANDS)
     for name, mod in MODULES.items():
-        assert Path(mod.__file__) == folder / f"{name}.py"
+        assert Path(mod.__file__) == folder / f"{name.replace('-', '_')}.py"
         assert callable(mod.register) and callable(mod.render_text)
         assert COMMANDS[name] is mod.run
 

@@ -73,6 +73,23 @@ def _free(pm, fix: str):
     return pm.with_free(free)
 
 
+#: feasible workspace poses (seeded) at which the calibrated model's accuracy is predicted
+PREDICTION_POSES = 200
+
+
+def _predicted(res) -> dict:
+    """The predicted standard error of the calibrated tool pose over random feasible workspace poses."""
+    import numpy as np
+
+    from ..calibration import sample_feasible_poses
+
+    p, R, _ = sample_feasible_poses(res.parameters.mechanism, PREDICTION_POSES, rng=0)
+    acc = res.predicted_accuracy(p, R)
+    return {"poses": int(p.shape[0]), "sampling": "calibration.sample_feasible_poses(default bounds, seed 0)",
+            "position_rms_m": float(np.sqrt(np.mean(acc[:, 0] ** 2))), "position_max_m": float(acc[:, 0].max()),
+            "rotation_rms_rad": float(np.sqrt(np.mean(acc[:, 1] ** 2))), "rotation_max_rad": float(acc[:, 1].max())}
+
+
 def run(args) -> Result:
     """Check every input and both outputs (exit 2 before computing), calibrate, write the report and the file."""
     from ..calibration import calibrate, parameter_model
@@ -107,7 +124,8 @@ def run(args) -> Result:
                         redundancy="min-norm" if args.min_norm else "error")
         digest = hashlib.sha256(Path(args.measurements).read_bytes()).hexdigest()
         extra = {"robot": str(args.robot), "measurement_file": str(args.measurements), "sha256": digest,
-                 "output": str(out) if res.converged else None}
+                 "output": str(out) if res.converged else None,
+                 "predicted_accuracy": _predicted(res) if res.converged else None}
         paths = write_report(res, of.staging, extra=extra)
         if res.converged:
             import datetime
@@ -149,6 +167,11 @@ def render_text(r: Result) -> str:
     for dr in d["dropped"]:
         lines.append(f"  dropped: {dr['label']} (line {dr['line']}), "
                      f"d² = {dr['distance2']:.3g} > {dr['threshold']:.3g}")
+    pa = d.get("predicted_accuracy")
+    if pa:
+        lines.append(f"predicted accuracy of the calibrated model over {pa['poses']} workspace poses (1σ): position "
+                     f"RMS {pa['position_rms_m']:.3g} m (max {pa['position_max_m']:.3g}), orientation RMS "
+                     f"{pa['rotation_rms_rad']:.3g} rad (max {pa['rotation_max_rad']:.3g})")
     if d.get("output"):
         lines.append(f"calibrated robot file: {d['output']}")
     lines.append(f"report in {r.view.get('report', '')}")
