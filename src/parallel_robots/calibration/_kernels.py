@@ -15,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..kinematics._kernels import lu_inplace as _lu_inplace
+from ..kinematics._kernels import lu_solve as _lu_solve
 from ..kinematics._kernels import solve_inplace as _solve_inplace
 from ..mechanism._compiled import mech_ik, mech_jacobians
 from ..spatial._kernels import so3_exp_left_update_into
@@ -35,46 +37,19 @@ def ik_many(desc, P, R, Q, ok):
 
 
 @njit(cache=True)
-def _sens(desc, p, R, q, Jx, Jq, out):
-    """out = J_q⁻¹ J_x (n, m) by Gaussian elimination with partial pivoting (no LAPACK: it compiles in a
-    fraction of the time); False where J_q is singular."""
+def _sens(desc, p, R, q, Jx, Jq, piv, col, out):
+    """out = J_q⁻¹ J_x (n, m): J_q's LU (the project's `lu_inplace`, partial pivoting) and one solve per column
+    (no LAPACK: it compiles in a fraction of the time); False where J_q is singular."""
     mech_jacobians(desc, p, R, q, Jx, Jq)
     n = Jq.shape[0]
-    m = Jx.shape[1]
-    for i in range(n):
-        for j in range(m):
-            out[i, j] = Jx[i, j]
-    for c in range(n):
-        piv = c
-        pv = abs(Jq[c, c])
-        for r in range(c + 1, n):
-            if abs(Jq[r, c]) > pv:
-                pv = abs(Jq[r, c])
-                piv = r
-        if not (pv > 0.0):
-            return False
-        if piv != c:
-            for j in range(n):
-                t = Jq[c, j]
-                Jq[c, j] = Jq[piv, j]
-                Jq[piv, j] = t
-            for j in range(m):
-                t = out[c, j]
-                out[c, j] = out[piv, j]
-                out[piv, j] = t
-        for r in range(c + 1, n):
-            f = Jq[r, c] / Jq[c, c]
-            if f != 0.0:
-                for j in range(c, n):
-                    Jq[r, j] -= f * Jq[c, j]
-                for j in range(m):
-                    out[r, j] -= f * out[c, j]
-    for c in range(n - 1, -1, -1):
-        for j in range(m):
-            v = out[c, j]
-            for k in range(c + 1, n):
-                v -= Jq[c, k] * out[k, j]
-            out[c, j] = v / Jq[c, c]
+    if _lu_inplace(Jq, piv, n) == 0.0:
+        return False
+    for j in range(Jx.shape[1]):
+        for i in range(n):
+            col[i] = Jx[i, j]
+        _lu_solve(Jq, piv, col, n)
+        for i in range(n):
+            out[i, j] = col[i]
     return True
 
 
@@ -85,8 +60,10 @@ def sensitivity_many(desc, P, R, Q, S, ok):
     m = S.shape[2]
     Jx = np.empty((n, m))
     Jq = np.empty((n, n))
+    piv = np.empty(n, dtype=np.int64)
+    col = np.empty(n)
     for k in range(P.shape[0]):
-        ok[k] = _sens(desc, P[k], R[k], Q[k], Jx, Jq, S[k])
+        ok[k] = _sens(desc, P[k], R[k], Q[k], Jx, Jq, piv, col, S[k])
 
 
 @njit(cache=True)
@@ -107,6 +84,8 @@ def fk_many(desc, idx, Qt, P0, R0, tol, max_iter, P, R, status, iters):
     r = np.empty(n)
     dV = np.empty(n)
     v = np.empty(6)
+    piv = np.empty(n, dtype=np.int64)
+    col = np.empty(n)
     for k in range(K):
         for i in range(3):
             P[k, i] = P0[k, i]
@@ -119,7 +98,7 @@ def fk_many(desc, idx, Qt, P0, R0, tol, max_iter, P, R, status, iters):
                 status[k] = FK_NO_CLOSURE
                 iters[k] = it
                 break
-            if not _sens(desc, P[k], R[k], q, Jx, Jq, Sk):
+            if not _sens(desc, P[k], R[k], q, Jx, Jq, piv, col, Sk):
                 status[k] = FK_SINGULAR
                 iters[k] = it
                 break

@@ -631,3 +631,4 @@ jacobian_rows = _jacobian_rows  # rows of J (6, 6) and the leg lengths at one po
 jacobian_dot_rows = _jacobian_dot_rows  # J̇ (6, 6) at one pose and twist
 solve_inplace = _solve_inplace  # A x = b by Gaussian elimination with partial pivoting; False if singular
 lu_inplace = _lu_inplace  # LU factors with partial pivoting, in place; False if singular
+lu_solve = _lu_solve  # solve with the factors of lu_inplace, in place
