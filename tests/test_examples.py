@@ -4,17 +4,28 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import parallel_robots as pr
 from parallel_robots.control import load_scenario, run_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-ROBOTS = sorted(p for p in EXAMPLES.glob("*.toml") if not p.name.startswith(("scenario", "design_", "force_")))
+ROBOTS = sorted(p for p in EXAMPLES.glob("*.toml")
+                if not p.name.startswith(("scenario", "design_", "force_", "tolerance_")))
 # scenario*.toml: the motion and force scenarios (scenario_delta, scenario_rus: motion scenarios of the other
 # families on the protocol); force_*.toml: force scenarios of the other families (issue 14)
 SCENARIOS = sorted(EXAMPLES.glob("scenario*.toml")) + sorted(EXAMPLES.glob("force_*.toml"))
 DESIGNS = sorted(EXAMPLES.glob("design_*.toml"))  # design specs of the families (issue 14)
+TOLERANCES = sorted(EXAMPLES.glob("tolerance_*.toml"))  # tolerance-analysis specs (issue 18)
+
+
+@pytest.mark.parametrize("path", TOLERANCES, ids=lambda p: p.name)
+def test_tolerance_spec_examples_load(path):
+    from parallel_robots.calibration import load_tolerance_spec
+
+    spec = load_tolerance_spec(path)
+    assert spec.samples > 0 and spec.workspace_poses > 0 and np.any(spec.std > 0)
 
 
 @pytest.mark.parametrize("path", DESIGNS, ids=lambda p: p.name)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import gc
 import json
 import pickle
+import time
 
 import numpy as np
 import pytest
@@ -248,7 +249,13 @@ def test_dask_and_local_executors_give_identical_results(robot, dask_client, tmp
         _same(resumed, position_workspace(robot, Rs, kind="dexterous", **kw))
         assert dex.map(abs, [-1, 2, -3]) == [1, 2, 3]
     gc.collect()  # the finished generators' frames
-    assert dex._held is None and not any(dask_client.refcount.values())  # close released them
+    # close released them; distributed's as_completed drops its references from the client's event-loop thread,
+    # which on a busy machine may run a moment later (seen once in CI with both cores loaded): wait for it
+    deadline = time.monotonic() + 30.0
+    while any(dask_client.refcount.values()) and time.monotonic() < deadline:
+        time.sleep(0.05)
+        gc.collect()
+    assert dex._held is None and not any(dask_client.refcount.values())
     assert dask_client.status == "running"  # a client passed in is not closed by the executor
 
 

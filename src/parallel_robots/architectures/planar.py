@@ -292,8 +292,9 @@ class PlanarRPR:
                                  raise_on_failure=False) -> ArchFKTrack:
         """Warm-started FK along a sequence (see `architectures.track_forward_kinematics`)."""
         Qa = _bounded(Q, "Q", 3, kind="pose")
-        if Qa.ndim != 2 or np.any(Qa <= 0):
-            raise InvalidInputError(f"Q must have shape (T, 3) with positive leg lengths; got shape {Qa.shape}")
+        if Qa.ndim != 2 or np.any(Qa < _MIN_LEG):
+            raise InvalidInputError(f"Q must have shape (T, 3) with leg lengths of at least {_MIN_LEG:g} m; got shape "
+                                    f"{Qa.shape}")
         tol = as_positive_scalar(tol, "tol")
         max_iter = _check_iter(max_iter)
         X0 = self.home_pose if guess is None else _bounded(guess, "guess", 3, kind="pose")
@@ -530,9 +531,13 @@ def _check_rho(q):
     rho = np.ascontiguousarray(_bounded(q, "q", 3, kind="pose"))
     if rho.ndim != 1:
         raise InvalidInputError("q must have shape (3,) (use track_forward_kinematics for sequences)")
-    if np.any(rho <= 0):
-        raise InvalidInputError(f"q must hold positive leg lengths (m); got {rho.tolist()}")
+    if np.any(rho < _MIN_LEG):  # the FK residual is relative to q²: a length whose square underflows is no leg
+        raise InvalidInputError(f"q must hold positive leg lengths of at least {_MIN_LEG:g} m; got {rho.tolist()}")
     return rho
+
+
+#: shortest leg length (m) forward kinematics accepts
+_MIN_LEG = 1e-9
 
 
 def _planar_par(ine: PlanarRPRInertia):
