@@ -132,11 +132,15 @@ def test_delta_full_set_is_reported_redundant(cases):
             B[full.index(f"a{i + 1}.{c}"), 3 * i + k] = B[full.index(f"e{i + 1}.{c}"), 3 * i + k] = math.sqrt(0.5)
     Vn = obs.V[:, obs.rank:]
     assert np.max(np.abs(Vn - B @ (B.T @ Vn))) <= 1e-6
-    for comb in obs.combinations:  # each named combination pairs aᵢ.k with eᵢ.k, equal coefficients
+    # each named combination is exactly one pair aᵢ.k + eᵢ.k (the report's echelon basis), all nine named
+    pairs = set()
+    for comb in obs.combinations:
         coef = dict(zip(comb["parameters"], comb["coefficients"], strict=True))
-        for nm, v in coef.items():
-            other = ("e" if nm[0] == "a" else "a") + nm[1:]
-            assert coef[other] == pytest.approx(v, abs=1e-6)
+        assert len(coef) == 2
+        (na, va), (ne, ve) = sorted(coef.items())
+        assert na[0] == "a" and ne == "e" + na[1:] and va == pytest.approx(1.0) and ve == pytest.approx(1.0)
+        pairs.add(na)
+    assert pairs == {f"a{i}.{c}" for i in (1, 2, 3) for c in "xyz"}
 
 
 @pytest.mark.parametrize("family", ["6-RUS", "Delta"])

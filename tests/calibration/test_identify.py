@@ -181,6 +181,12 @@ def test_redundancy_is_named_not_hidden(robot, poses):
     Af = (A[:, :, pm.free] * pm.scale).reshape(-1, pm.size)
     null = obs.V[:, obs.rank:]
     assert np.max(np.abs(Af @ null)) < 1e-9 * np.max(np.abs(Af))
+    # and so is each named combination (the echelon basis of the report), and they are independent
+    combos = np.zeros((len(obs.combinations), pm.size))
+    for j, c in enumerate(obs.combinations):
+        for nm, v in zip(c["parameters"], c["coefficients"], strict=True):
+            combos[j, pm.index(nm)] = v
+    assert np.max(np.abs(Af @ combos.T)) < 1e-7 * np.max(np.abs(Af)) and np.linalg.matrix_rank(combos) == 12
     # min-norm: solves on the identifiable subspace, fits the data, and still names the combinations
     res2 = C.calibrate(pm, ms, redundancy="min-norm")
     assert res2.converged and res2.observability.redundant

@@ -66,7 +66,8 @@ class Observability:
         Parameters that do not change any residual.
     combinations : tuple of dict
         One per null-space direction that mixes parameters: ``{"parameters": [...], "coefficients":
-        [...]}`` (the entries above 5 % of the largest, in scaled units).
+        [...]}`` (the entries above 1e-6 of the largest, in scaled units), from a basis of the null space in
+        reduced row echelon form (one pivot parameter per combination, so that they read simply).
     indices : dict
         O1–O5 on the identifiable subspace, and ``condition`` = σ₁ / σ_L.
     """
@@ -122,6 +123,29 @@ class Observability:
                 "identifiable": not self.redundant}
 
 
+def _sparse_basis(N, tol=1e-8):
+    """Rows spanning the columns of the null-space basis N (F, k), in reduced row echelon form (Gauss–Jordan
+    with partial pivoting), each scaled to a largest coefficient of 1: the SVD's basis is an arbitrary
+    rotation of the null space, this one reads as "a1.x + e1.x" (one pivot parameter per combination)."""
+    B = np.array(N.T, dtype=float)  # (k, F)
+    k, F = B.shape
+    row = 0
+    for c in range(F):
+        if row == k:
+            break
+        piv = row + int(np.argmax(np.abs(B[row:, c])))
+        if abs(B[piv, c]) < tol:
+            continue
+        B[[row, piv]] = B[[piv, row]]
+        B[row] /= B[row, c]
+        others = np.arange(k) != row
+        B[others] -= np.outer(B[others, c], B[row])
+        row += 1
+    B = B[:row]
+    B[np.abs(B) < tol] = 0.0
+    return B / np.max(np.abs(B), axis=1, keepdims=True) if row else B
+
+
 def observability(pm, A, *, rank_tol: float = 1e-9) -> Observability:
     """The `Observability` of a whitened scaled identification Jacobian A (M, F) of ``pm``'s free parameters."""
     A = np.asarray(A, dtype=float)
@@ -139,13 +163,15 @@ def observability(pm, A, *, rank_tol: float = 1e-9) -> Observability:
     cmax = float(col.max()) if col.size else 0.0
     no_eff = tuple(names[i] for i in range(F) if not col[i] > rank_tol * cmax)
     combos = []
-    for j in range(rank, F):
-        v = V[:, j]
-        big = np.abs(v) > 0.05 * np.max(np.abs(v))
-        involved = [i for i in np.flatnonzero(big) if names[i] not in no_eff]
+    eff = np.array([names[i] not in no_eff for i in range(F)])
+    for v in _sparse_basis(V[:, rank:][eff]):
+        full = np.zeros(F)
+        full[eff] = v
+        big = np.abs(full) > 1e-6 * np.max(np.abs(full))
+        involved = list(np.flatnonzero(big))
         if len(involved) >= 2:
             combos.append({"parameters": [names[i] for i in involved],
-                           "coefficients": [float(v[i]) for i in involved]})
+                           "coefficients": [float(full[i]) for i in involved]})
     idx = indices_of(s[:rank], M)
     idx["condition"] = float(s[0] / s[rank - 1]) if rank else float("inf")
     return Observability(names, s, V, U, rank, M, no_eff, tuple(combos), idx)
