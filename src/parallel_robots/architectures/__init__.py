@@ -22,13 +22,13 @@ The pose argument is in the architecture's own coordinates: ``(p, R)`` for the h
 
 from __future__ import annotations
 
-from ..dynamics.simulate import SimulationResult
-from ._rus_fk_all import RUSAssemblyModes
+from typing import TYPE_CHECKING
+
+from .._lazy import attach
 from .base import (
     ArchFKResult,
     ArchFKTrack,
     ArchIK,
-    ArchStatus,
     SingularityReport,
     efforts_from_wrench,
     singularity_report,
@@ -37,7 +37,6 @@ from .base import (
 )
 from .planar import PlanarRPR, PlanarRPRInertia, PlanarWorkspace, planar_3rpr
 from .rus import (
-    ArchSimulation,
     OrientationWorkspace,
     RUSHexapod,
     RUSInertia,
@@ -48,6 +47,12 @@ from .rus import (
     spherical_rus,
 )
 from .six_three import six_three
+
+if TYPE_CHECKING:  # read on first use (issue 15: `dynamics.simulate` and `kinematics.assembly` load kernels)
+    from ..dynamics.simulate import SimulationResult
+    from ._rus_fk_all import RUSAssemblyModes
+    from .base import ArchStatus
+    from .rus import ArchSimulation
 
 __all__ = [
     "RUSLimbs", "RUSInertia", "RUSHexapod", "SphericalRUS", "PlanarRPR", "PlanarRPRInertia",
@@ -60,6 +65,10 @@ __all__ = [
     "simulate", "planar_workspace", "singularity_report", "wrench_from_efforts", "efforts_from_wrench",
     "stiffness_from_jacobians", "is_architecture",
 ]
+
+_LAZY = {"RUSAssemblyModes": "._rus_fk_all", "ArchSimulation": ".rus", "ArchStatus": ".base",
+         "SimulationResult": "parallel_robots.dynamics.simulate"}
+__getattr__, __dir__ = attach(__name__, _LAZY)
 
 _MODELS = (RUSHexapod, SphericalRUS, PlanarRPR)
 

@@ -23,12 +23,23 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._lazy import KernelModule
 from ..exceptions import ConvergenceWarning, GeometryError, SingularityWarning
 from ..kinematics.assembly import AssemblyModes, AssemblyStatus, assembly_modes_of_points
-from . import _kernels as K
 from .base import singularity_report
 
 __all__ = ["RUSAssemblyModes"]
+
+def _load_kernels():
+    """Import `_kernels` (and numba) at the first kernel call (issue 15: importing this module, and loading a
+    robot file for `parallel-robots info`, compiles and loads no kernel it does not call)."""
+    global K
+    from . import _kernels as K
+
+    return K
+
+
+K = KernelModule(_load_kernels)
 
 #: IK round-trip tolerance (rad) at a well-conditioned limb; divided by the limb's inverse
 #: measure |J_q,ii| / (r_i ρ_i), since dθ = df / J_q,ii (the IK's acos loses accuracy as the

@@ -38,10 +38,21 @@ from itertools import combinations_with_replacement
 
 import numpy as np
 
+from .._lazy import KernelModule
 from ..exceptions import ConvergenceError
-from . import _kernels as K
 
 __all__: list[str] = []
+
+def _load_kernels():
+    """Import `_kernels` (and numba) at the first kernel call (issue 15: importing this module, and loading a
+    robot file for `parallel-robots info`, compiles and loads no kernel it does not call)."""
+    global K
+    from . import _kernels as K
+
+    return K
+
+
+K = KernelModule(_load_kernels)
 
 
 def _monomials(deg):

@@ -19,12 +19,17 @@ validated description with the same analysis methods; the free functions of
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .._validation import MAX_POSITION, MAX_TWIST, MAX_WRENCH, as_positive_scalar, as_vectors, check_bounded
 from ..exceptions import InvalidInputError, SingularityError
-from ..kinematics.forward import SolveStatus
+
+if TYPE_CHECKING:
+    from ..kinematics.forward import SolveStatus
+
+    ArchStatus = SolveStatus  # at run time: `__getattr__` below
 
 __all__ = ["ArchStatus", "ArchIK", "ArchFKResult", "ArchFKTrack", "SingularityReport", "singularity_report",
            "wrench_from_efforts", "efforts_from_wrench", "stiffness_from_jacobians", "SINGULARITY_TOL"]
@@ -36,11 +41,27 @@ __all__ = ["ArchStatus", "ArchIK", "ArchFKResult", "ArchFKTrack", "SingularityRe
 SINGULARITY_TOL = 1e-6
 
 
-#: Outcome of an iterative forward-kinematics solve; only ``CONVERGED`` is a solution.  It is the
-#: library's one solve status, `kinematics.SolveStatus` (issue 14: one result and status vocabulary);
-#: the old name stays.  The codes the kernels of `architectures._kernels` return (``ST_OK`` …
-#: ``ST_STALLED``) are its CONVERGED, MAX_ITERATIONS, SINGULAR_JACOBIAN and STALLED.
-ArchStatus = SolveStatus
+def _solve_status():
+    """``ArchStatus``: the outcome of an iterative forward-kinematics solve; only ``CONVERGED`` is a solution.
+
+    It is the library's one solve status, `kinematics.SolveStatus` (issue 14: one result and status
+    vocabulary); the old name stays.  The codes the kernels of `architectures._kernels` return (``ST_OK`` …
+    ``ST_STALLED``) are its CONVERGED, MAX_ITERATIONS, SINGULAR_JACOBIAN and STALLED.  Imported at the
+    first use (issue 15: `kinematics.forward` loads the Stewart-Gough kernels, and numba, at import), so that
+    importing the architectures and loading a robot file do not.
+    """
+    status = globals().get("ArchStatus")
+    if status is None:
+        from ..kinematics.forward import SolveStatus
+
+        status = globals()["ArchStatus"] = SolveStatus
+    return status
+
+
+def __getattr__(name):
+    if name == "ArchStatus":  # see `_solve_status`
+        return _solve_status()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 #: Magnitude bounds of the architectures' inputs (`_validation`, issue 16 item 3), by kind.
@@ -110,7 +131,7 @@ class ArchFKResult:
 
     @property
     def converged(self):
-        return np.asarray(self.status) == ArchStatus.CONVERGED
+        return np.asarray(self.status) == _solve_status().CONVERGED
 
     def _embedded(self):
         from ..mechanism.pose_space import PoseSpace  # the protocol's embedding (§4.3), on first use
@@ -165,7 +186,7 @@ class ArchFKTrack:
 
     @property
     def converged(self) -> np.ndarray:
-        return self.status == ArchStatus.CONVERGED
+        return self.status == _solve_status().CONVERGED
 
 
 @dataclass(frozen=True)

@@ -37,24 +37,24 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._lazy import KernelModule
 from .._validation import (
     as_matrices,
     as_positive_scalar,
     broadcast_batch,
 )
-from ..dynamics.simulate import SimulationResult
 from ..exceptions import GeometryError, InvalidInputError, RobotFileError, SingularityError, UnreachablePoseError
-from . import _delta_kernels as DK
 from .base import (
     ArchFKResult,
     ArchFKTrack,
     ArchIK,
-    ArchStatus,
     _bounded,
     _check_regular,
+    _solve_status,
     efforts_from_wrench,
     singularity_report,
     stiffness_from_jacobians,
@@ -63,8 +63,24 @@ from .base import (
 from .design_hooks import crank_quantities, design_table, merge_design_values
 from .rus import SpatialWorkspace, _check_iter, _fk_fail, _ro, simulate_on_protocol
 
+if TYPE_CHECKING:  # annotations only: `dynamics.simulate` loads the Stewart-Gough kernels at import
+    from ..dynamics.simulate import SimulationResult
+
 __all__ = ["DeltaInertia", "DeltaRobot", "delta_robot", "delta_from_dict", "delta_to_dict", "delta_to_toml",
            "delta_to_mjcf", "delta_mjcf_layout"]
+
+
+def _load_kernels():
+    """Import `_delta_kernels` (and numba) at the first kernel call (issue 15: importing this module, and loading a
+    robot file for `parallel-robots info`, compiles and loads no kernel it does not call)."""
+    global DK
+    from . import _delta_kernels as DK
+
+    return DK
+
+
+DK = KernelModule(_load_kernels)
+
 
 _ANGLES = np.radians([0.0, 120.0, 240.0])
 
@@ -674,9 +690,9 @@ class DeltaRobot:
         p = np.empty(3)
         st, it, res = DK.delta_fk_newton(self._desc, th, _c(p0), tol, max_iter, p)
         if st != DK.ST_OK:
-            _fk_fail(f"forward kinematics did not converge ({ArchStatus(st).name}, residual {res:.3g})",
+            _fk_fail(f"forward kinematics did not converge ({_solve_status()(st).name}, residual {res:.3g})",
                      raise_on_failure)
-        return ArchFKResult(p, ArchStatus(st), int(it), float(res), "R3")
+        return ArchFKResult(p, _solve_status()(st), int(it), float(res), "R3")
 
     def track_forward_kinematics(self, Q, *, guess=None, tol=1e-12, max_iter=50,
                                  raise_on_failure=False) -> ArchFKTrack:

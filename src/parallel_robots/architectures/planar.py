@@ -22,24 +22,24 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._lazy import KernelModule
 from .._validation import (
     as_matrices,
     as_positive_scalar,
     broadcast_batch,
 )
-from ..dynamics.simulate import SimulationResult
 from ..exceptions import ConvergenceError, GeometryError, InvalidInputError, UnreachablePoseError
-from . import _kernels as K
 from .base import (
     ArchFKResult,
     ArchFKTrack,
     ArchIK,
-    ArchStatus,
     _bounded,
     _check_regular,
+    _solve_status,
     efforts_from_wrench,
     singularity_report,
     stiffness_from_jacobians,
@@ -48,7 +48,21 @@ from .base import (
 from .design_hooks import design_table, merge_design_values
 from .rus import _arr, _check_iter, _fk_fail, _ro, simulate_on_protocol
 
+if TYPE_CHECKING:  # annotations only: `dynamics.simulate` loads the Stewart-Gough kernels at import
+    from ..dynamics.simulate import SimulationResult
+
 __all__ = ["PlanarRPR", "PlanarRPRInertia", "PlanarWorkspace", "planar_3rpr"]
+
+def _load_kernels():
+    """Import `_kernels` (and numba) at the first kernel call (issue 15: importing this module, and loading a
+    robot file for `parallel-robots info`, compiles and loads no kernel it does not call)."""
+    global K
+    from . import _kernels as K
+
+    return K
+
+
+K = KernelModule(_load_kernels)
 
 
 @dataclass(frozen=True, eq=False)
@@ -284,9 +298,9 @@ class PlanarRPR:
                                       np.ascontiguousarray(self.platform_points), rho,
                                       np.ascontiguousarray(X0, dtype=float), tol, max_iter, X)
         if st != K.ST_OK:
-            _fk_fail(f"forward kinematics did not converge ({ArchStatus(st).name}, residual {res:.3g})",
+            _fk_fail(f"forward kinematics did not converge ({_solve_status()(st).name}, residual {res:.3g})",
                      raise_on_failure)
-        return ArchFKResult(X, ArchStatus(st), int(it), float(res), "SE2")
+        return ArchFKResult(X, _solve_status()(st), int(it), float(res), "SE2")
 
     def track_forward_kinematics(self, Q, *, guess=None, tol=1e-12, max_iter=50,
                                  raise_on_failure=False) -> ArchFKTrack:

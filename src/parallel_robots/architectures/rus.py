@@ -28,27 +28,27 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._lazy import KernelModule
 from .._validation import (
     as_matrices,
     as_positive_scalar,
     as_rotations,
     broadcast_batch,
 )
-from ..dynamics.simulate import SimulationResult
 from ..exceptions import ConvergenceError, ConvergenceWarning, GeometryError, InvalidInputError, UnreachablePoseError
 from ..model.inertia import PlatformInertia, validate_platform_inertia
 from ..model.presets import symmetric_points
-from . import _kernels as K
 from .base import (
     ArchFKResult,
     ArchFKTrack,
     ArchIK,
-    ArchStatus,
     _bounded,
     _check_regular,
+    _solve_status,
     efforts_from_wrench,
     singularity_report,
     stiffness_from_jacobians,
@@ -56,8 +56,25 @@ from .base import (
 )
 from .design_hooks import DesignQuantity, crank_quantities, design_table, merge_design_values
 
+if TYPE_CHECKING:  # annotations only: `dynamics.simulate` loads the Stewart-Gough kernels at import
+    from ..dynamics.simulate import SimulationResult
+
+    ArchSimulation = SimulationResult  # at run time: `__getattr__` below
+
 __all__ = ["RUSLimbs", "RUSInertia", "RUSHexapod", "SphericalRUS", "rus_hexapod", "spherical_rus",
            "ArchSimulation", "SpatialWorkspace", "OrientationWorkspace", "DesignQuantity", "merge_design_values"]
+
+
+def _load_kernels():
+    """Import `_kernels` (and numba) at the first kernel call (issue 15: importing this module, and loading a
+    robot file for `parallel-robots info`, compiles and loads no kernel it does not call)."""
+    global K
+    from . import _kernels as K
+
+    return K
+
+
+K = KernelModule(_load_kernels)
 
 _TOL_GEOM = 1e-9
 
@@ -232,9 +249,16 @@ def _ik_violations(limbs: RUSLimbs, th, ok, cone_c, cone_p):
     return out
 
 
-#: Kept for code written against the previous release: the same class as `dynamics.SimulationResult`
-#: (``t``, ``pose``, ``V``, ``completed`` as before, and ``status``, ``message``, ``q``, ``tau``).
-ArchSimulation = SimulationResult
+def __getattr__(name):
+    # ``ArchSimulation``: kept for code written against the previous release, the same class as
+    # `dynamics.SimulationResult` (``t``, ``pose``, ``V``, ``completed`` as before, and ``status``, ``message``,
+    # ``q``, ``tau``).  Resolved on first read (PEP 562), because `dynamics.simulate` loads kernels at import.
+    if name == "ArchSimulation":
+        from ..dynamics.simulate import SimulationResult
+
+        globals()["ArchSimulation"] = SimulationResult
+        return SimulationResult
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass(frozen=True)
@@ -572,10 +596,10 @@ class _RUSRobot:
         p = np.empty(3)
         R = np.empty((3, 3))
         st, it, res = K.rus_fk_newton(a, u, e, w, r, rho, b, th, P0[0], R0[0], tol, max_iter, self.spherical, p, R)
-        out = ArchFKResult(R if self.spherical else (p, R), ArchStatus(st), int(it), float(res))
+        out = ArchFKResult(R if self.spherical else (p, R), _solve_status()(st), int(it), float(res))
         if st != K.ST_OK:
-            _fk_fail(f"forward kinematics did not converge ({ArchStatus(st).name}, residual {res:.3g} > tol {tol:g})",
-                     raise_on_failure)
+            _fk_fail(f"forward kinematics did not converge ({_solve_status()(st).name}, residual {res:.3g} > "
+                     f"tol {tol:g})", raise_on_failure)
         return out
 
     def track_forward_kinematics(self, Q, *, guess=None, tol=1e-12, max_iter=50,
