@@ -357,3 +357,51 @@ def test_import_and_info_load_no_numba():
     r = subprocess.run([sys.executable, "-c", script, str(examples / "three_six.toml")], capture_output=True,
                        text=True, timeout=300)
     assert r.returncode == 0, r.stderr
+
+
+def test_family_files_load_only_the_kernels_their_checks_call():
+    # issue 15, family robot files: the architectures import no numba and no scipy; loading a 6-RUS, spherical
+    # 3-RUS or 3-RPR file calls the family's IK and Jacobian kernels (its home-pose checks, §3.2, §4.5: the
+    # kernels are their one implementation, so numba loads), but imports none of the layers it does not use
+    # (the Stewart-Gough simulation and FK kernels, the assembly-mode solvers, the mechanism layer), and
+    # `info` on every family file (Delta included) loads none of the FK or dynamics kernels.  An eager
+    # `from ..dynamics.simulate import ...`, `from . import _kernels` or `from ._rus_fk_all import ...` at
+    # module level fails here.
+    import subprocess
+    import sys
+
+    examples = Path(__file__).resolve().parents[2] / "examples"
+    script = (
+        "import contextlib, io, json, sys\n"
+        "import parallel_robots.architectures, parallel_robots.architectures.io, parallel_robots.architectures.delta\n"
+        "import parallel_robots.architectures.mjcf\n"
+        "loaded = lambda *names: sorted(m for m in names if m in sys.modules)\n"
+        "assert not loaded('numba', 'scipy'), ('import', loaded('numba', 'scipy'))\n"
+        "P = 'parallel_robots.'\n"
+        "solvers = [P + m for m in ('kinematics.assembly', 'architectures._rus_fk_all',\n"
+        "                           'architectures._spherical_fk')]\n"
+        "unused = solvers + [P + m for m in ('dynamics.simulate', 'dynamics._kernels', 'kinematics.forward',\n"
+        "                                   'mechanism', 'architectures._delta_kernels')]\n"
+        "from parallel_robots.model import load_robot\n"
+        "files = {n: f'{sys.argv[1]}/{n}.toml' for n in ('rus_hexapod', 'spherical_3rus', 'planar_3rpr', 'delta')}\n"
+        "robots = {n: load_robot(files[n]) for n in ('rus_hexapod', 'spherical_3rus', 'planar_3rpr')}\n"
+        "assert 'numba' in sys.modules and not loaded(*unused), ('load', loaded(*unused))\n"
+        "from parallel_robots.cli import main\n"
+        "for n, f in files.items():\n"
+        "    with contextlib.redirect_stdout(io.StringIO()) as out:\n"
+        "        assert main(['info', '--json', f]) == 0, n\n"
+        "    d = json.loads(out.getvalue())\n"
+        "    if n in robots:  # the table shows the model's own home joint values\n"
+        "        r = robots[n]\n"
+        "        home = r.home_leg_lengths if n == 'planar_3rpr' else r.home_crank_angles\n"
+        "        assert d.get('home_leg_lengths', d.get('home_crank_angles')) == home.tolist(), n\n"
+        "    assert not loaded(*solvers), (n, loaded(*solvers))\n"
+        "from parallel_robots.architectures import _delta_kernels as DK, _kernels as K\n"
+        "assert K.rus_ik_batch.overloads and K.rpr_jacobians_batch.overloads and DK.delta_ik_batch.overloads\n"
+        "never = [getattr(K, k) for k in ('rus_fk_newton', 'rus_fk_track', 'rus_dynamics_batch', 'rpr_fk_newton',\n"
+        "         'rpr_fk_track', 'rpr_dynamics_batch')]\n"
+        "never += [getattr(DK, k) for k in ('delta_fk_newton', 'delta_fk_track', 'delta_dynamics_batch')]\n"
+        "assert not [k.__name__ for k in never if k.overloads], [k.__name__ for k in never if k.overloads]\n"
+    )
+    r = subprocess.run([sys.executable, "-c", script, str(examples)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
