@@ -30,9 +30,10 @@ from .base import singularity_report
 
 __all__ = ["RUSAssemblyModes"]
 
+
 def _load_kernels():
-    """Import `_kernels` (and numba) at the first kernel call (issue 15: importing this module, and loading a
-    robot file for `parallel-robots info`, compiles and loads no kernel it does not call)."""
+    """Import `_kernels` at the first kernel call and bind it to the global name (issue 15: like the other
+    numpy-level modules of the architectures; `kinematics.assembly`, which this module needs, loads numba)."""
     global K
     from . import _kernels as K
 
@@ -40,6 +41,7 @@ def _load_kernels():
 
 
 K = KernelModule(_load_kernels)
+
 
 #: IK round-trip tolerance (rad) at a well-conditioned limb; divided by the limb's inverse
 #: measure |J_q,ii| / (r_i ρ_i), since dθ = df / J_q,ii (the IK's acos loses accuracy as the

@@ -71,8 +71,8 @@ __all__ = ["DeltaInertia", "DeltaRobot", "delta_robot", "delta_from_dict", "delt
 
 
 def _load_kernels():
-    """Import `_delta_kernels` (and numba) at the first kernel call (issue 15: importing this module, and loading a
-    robot file for `parallel-robots info`, compiles and loads no kernel it does not call)."""
+    """Import `_delta_kernels` (and numba) at the first kernel call and bind it to the global name (issue 15: importing
+    this module imports no numba, and a command compiles or loads only the kernels it calls)."""
     global DK
     from . import _delta_kernels as DK
 

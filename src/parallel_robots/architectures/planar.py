@@ -53,9 +53,10 @@ if TYPE_CHECKING:  # annotations only: `dynamics.simulate` loads the Stewart-Gou
 
 __all__ = ["PlanarRPR", "PlanarRPRInertia", "PlanarWorkspace", "planar_3rpr"]
 
+
 def _load_kernels():
-    """Import `_kernels` (and numba) at the first kernel call (issue 15: importing this module, and loading a
-    robot file for `parallel-robots info`, compiles and loads no kernel it does not call)."""
+    """Import `_kernels` (and numba) at the first kernel call and bind it to the global name (issue 15: importing
+    this module imports no numba, and a command compiles or loads only the kernels it calls)."""
     global K
     from . import _kernels as K
 

@@ -66,8 +66,8 @@ __all__ = ["RUSLimbs", "RUSInertia", "RUSHexapod", "SphericalRUS", "rus_hexapod"
 
 
 def _load_kernels():
-    """Import `_kernels` (and numba) at the first kernel call (issue 15: importing this module, and loading a
-    robot file for `parallel-robots info`, compiles and loads no kernel it does not call)."""
+    """Import `_kernels` (and numba) at the first kernel call and bind it to the global name (issue 15: importing
+    this module imports no numba, and a command compiles or loads only the kernels it calls)."""
     global K
     from . import _kernels as K
 
@@ -75,6 +75,7 @@ def _load_kernels():
 
 
 K = KernelModule(_load_kernels)
+
 
 _TOL_GEOM = 1e-9
 
