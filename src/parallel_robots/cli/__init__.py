@@ -37,6 +37,7 @@ from . import (
     info,
     modes,
     report,
+    serve,
     simulate,
     tolerance,
     workspace,
@@ -64,7 +65,7 @@ __all__ = ["main", "build_parser", "exit_status_table", "EXIT_STATUS", "EXIT_OK"
 #: The command modules, in the order of ``--help`` (a module ``a_b`` is the command ``a-b``).
 MODULES = {m.__name__.rsplit(".", 1)[-1].replace("_", "-"): m
            for m in (info, ik, fk, analyze, forces, modes, frf, simulate, report, compare, workspace, design, export,
-                     cue, calibrate, calibration_poses, tolerance)}
+                     cue, calibrate, calibration_poses, tolerance, serve)}
 
 #: command name -> its ``run(args) -> Result``.
 COMMANDS = {name: m.run for name, m in MODULES.items()}
