@@ -462,8 +462,11 @@ class CueStream:
         if accel_limits is None:
             acc = np.full(n, np.inf)
         else:
-            acc = np.broadcast_to(np.asarray(accel_limits, dtype=float), (n,)).copy() if np.ndim(accel_limits) <= 1 \
-                else None
+            try:
+                acc = np.asarray(accel_limits, dtype=float)
+                acc = np.full(n, float(acc)) if acc.ndim == 0 else acc
+            except (TypeError, ValueError):
+                acc = None
             if acc is None or acc.shape != (n,) or not np.all(acc > 0):
                 raise InvalidInputError(f"accel_limits: a positive number or {n} of them (m/s² or rad/s²); got "
                                         f"{accel_limits!r}")

@@ -1,0 +1,126 @@
+"""Streaming cueing step (`cueing.stream`): the offline pipeline's poses, sample by sample, and every set-point
+feasible for random and adversarial cue streams (issue 19)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, example, given, settings
+from hypothesis import strategies as st
+
+import parallel_robots as pr
+from parallel_robots.cueing import example_telemetry, run_cue
+from parallel_robots.cueing.clamp import feasible_poses
+from parallel_robots.cueing.stream import CLAMPED, HELD, CueStream
+from parallel_robots.exceptions import InvalidInputError
+from parallel_robots.mechanism import as_mechanism
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+G = 9.80665
+DT = 0.01
+T = 150
+SG = pr.default_hexapod()
+RUS = pr.load_robot(EXAMPLES / "rus_hexapod.toml")
+# the aggressive gains of tests/cueing/test_clamp.py: the requests leave the workspace, the clamp works
+AGGRESSIVE = {"force_scale": 3.0, "rate_scale": 3.0, "translation_omega": 1.0, "translation_limit": 3.0,
+              "rotation_limit_deg": 80.0, "tilt_rate_limit_deg_s": 40.0, "tilt_max_deg": 45.0, "rotation_order": 1,
+              "rotation_omega": 0.2}
+
+
+@pytest.mark.parametrize(("robot", "telemetry", "params"), [(SG, "drive", None), (SG, "flight", AGGRESSIVE),
+                                                            (RUS, "flight", AGGRESSIVE)],
+                         ids=["sg-drive-default", "sg-flight-aggressive", "rus-flight-aggressive"])
+def test_stream_gives_the_offline_pipelines_poses(robot, telemetry, params):
+    """One compiled call per sample, state carried, = `run_cue` over the whole telemetry (same clamp decisions)."""
+    tel = example_telemetry(telemetry)
+    off = run_cue(tel, robot, params)
+    s = CueStream(robot, params, tel.dt)
+    on = s.run(tel.f, tel.w)
+    assert np.array_equal(on.status == CLAMPED, off.clamp.clamped)
+    if params is AGGRESSIVE:
+        assert off.clamp.clamped.mean() > 0.3  # the search is exercised, not only the pass-through
+    # round-off: the cue rotation and the segment's R0 exp(s w) are summed in another order than numpy's matmul
+    assert np.max(np.abs(on.p - off.clamp.p)) < 1e-12
+    assert np.max(np.abs(on.R - off.clamp.R)) < 1e-12
+    assert np.max(np.abs(on.q - off.clamp.q)) < 1e-10
+    assert np.max(np.abs(on.qd - off.clamp.qd)) < 1e-8
+    # and sample by sample from Python (the server's path) = the compiled loop
+    s.reset()
+    k = 300
+    for i in range(k):
+        q, qd, _ = s.step_cue(tel.f[i], tel.w[i])
+    assert np.max(np.abs(q - on.q[k - 1])) < 1e-15 and np.max(np.abs(qd - on.qd[k - 1])) < 1e-12
+
+
+def _cues(kind, amp, t0, width, axis, bad_at, bad):
+    f = np.zeros((T, 3))
+    f[:, 2] = G
+    w = np.zeros((T, 3))
+    k0, k1 = int(t0 * T), int(t0 * T) + max(1, int(width * T))
+    sig = f if axis < 3 else w
+    j = axis % 3
+    if kind == "step":
+        sig[k0:, j] += amp
+    elif kind == "spike":
+        sig[k0:k1, j] += amp
+    else:  # a large oscillation sweeping up to the Nyquist frequency
+        t = np.arange(T) * DT
+        sig[:, j] += amp * np.sin(2 * np.pi * (0.5 + 24.0 * t / t[-1]) * t)
+    if bad_at is not None:
+        (f if bad_at % 2 else w)[bad_at, bad_at % 3] = bad
+    return f, w
+
+
+STREAMS = {(id(r), acc): CueStream(r, AGGRESSIVE, DT, accel_limits=acc)
+           for r in (SG, RUS) for acc in (None, 40.0)}
+
+
+@settings(max_examples=10, suppress_health_check=[HealthCheck.too_slow])
+@given(robot=st.sampled_from(["sg", "rus"]), accel=st.sampled_from([None, 40.0]),
+       kind=st.sampled_from(["step", "spike", "chirp"]), amp=st.floats(-80.0, 80.0), t0=st.floats(0.0, 0.9),
+       width=st.floats(0.0, 0.3), axis=st.integers(0, 5), bad_at=st.none() | st.integers(0, T - 1),
+       bad=st.sampled_from([np.nan, np.inf, -np.inf]))
+@example(robot="sg", accel=None, kind="step", amp=60.0, t0=0.05, width=0.0, axis=0, bad_at=40, bad=np.nan)
+@example(robot="rus", accel=40.0, kind="spike", amp=-80.0, t0=0.3, width=0.02, axis=4, bad_at=41, bad=np.inf)
+def test_every_streamed_set_point_is_feasible(robot, accel, kind, amp, t0, width, axis, bad_at, bad):
+    """Stroke or crank range, joint cones, leg collision (SG), speed and acceleration: the family's Python IK
+    (not the compiled test the stream uses) at every emitted pose; never NaN; a NaN or inf cue holds."""
+    model = SG if robot == "sg" else RUS
+    mech = as_mechanism(model)
+    s = STREAMS[(id(model), accel)]
+    s.reset()
+    f, w = _cues(kind, amp, t0, width, axis, bad_at, bad)
+    out = s.run(f, w)
+    assert np.all(np.isfinite(out.q)) and np.all(np.isfinite(out.qd)) and np.all(np.isfinite(out.p))
+    q_ref, ok = feasible_poses(mech, out.p, out.R)
+    assert ok.all()
+    assert np.allclose(q_ref, out.q, atol=1e-9)  # the set-points are the joints of the emitted poses
+    qh = np.vstack([s.q_home, s.q_home, out.q])
+    dq = np.diff(qh, axis=0)[1:]
+    assert np.all(np.abs(dq) / DT <= mech.rate_limits * (1 + 1e-9))
+    assert np.allclose(out.qd, dq / DT, atol=1e-9)
+    if bad_at is not None:
+        assert out.status[bad_at] == HELD and np.array_equal(out.q[bad_at], qh[bad_at + 1])
+    if accel is not None:
+        d2 = np.diff(qh, 2, axis=0)
+        held = np.all(dq == 0.0, axis=1)  # a hold keeps the position limits first (module docstring)
+        assert np.all((np.abs(d2) <= accel * DT * DT * (1 + 1e-9)).all(axis=1) | held)
+    if kind == "step" and abs(amp) > 50 and axis == 0:
+        assert (out.status == CLAMPED).any()
+
+
+def test_pose_requests_are_clamped_on_the_segment_and_bad_robots_are_refused():
+    s = STREAMS[(id(SG), None)]
+    s.reset()
+    p0, R0 = as_mechanism(SG).home_embedded
+    q, _, status = s.step_pose(p0 + [0.01, 0.0, 0.0], R0)
+    assert status == 0 and np.allclose(s.state.p, p0 + [0.01, 0.0, 0.0])
+    q, _, status = s.step_pose(p0 + [2.0, 0.0, 0.0], R0)  # beyond the stroke
+    assert status == CLAMPED and 0.01 <= s.state.p[0] - p0[0] < 2.0 and np.allclose(s.state.p[1:], p0[1:])
+    assert feasible_poses(as_mechanism(SG), s.state.p[None], s.state.R[None])[1][0]
+    with pytest.raises(InvalidInputError, match="no compiled feasibility test for the Delta"):
+        CueStream(pr.load_robot(EXAMPLES / "delta.toml"))
+    with pytest.raises(InvalidInputError, match="accel_limits"):
+        CueStream(SG, accel_limits=[1.0, 2.0])
