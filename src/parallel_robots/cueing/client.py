@@ -63,6 +63,7 @@ class CueClient:
         self.fmt = fmt
         self.sock = _udp(parse_address(bind, "bind"))
         self.seq = 0
+        self._t = -math.inf
 
     @property
     def address(self):
@@ -71,7 +72,9 @@ class CueClient:
 
     def _send(self, kind, values, t, seq):
         self.seq = self.seq + 1 if seq is None else int(seq)
-        t = time.time() if t is None else t
+        if t is None:  # the wall clock, strictly increasing (the server drops a timestamp not after the last)
+            t = max(time.time(), self._t + 1e-6)
+        self._t = t
         enc = encode_input if self.fmt == "binary" else encode_input_json
         self.sock.sendto(enc(kind, self.seq, t, values), self.server)
         return self.seq
@@ -169,6 +172,7 @@ class SimulatedHardware:
         self.reply = None if reply_to is None else CueClient(reply_to)
         self.reply_every = max(1, int(reply_every))
         self.received: list[Setpoint] = []
+        self.reply_errors = 0
         self._stop = threading.Event()
         self._thread = None
         self._target = self.q.copy()
@@ -202,7 +206,10 @@ class SimulatedHardware:
             self._target = sp.q
             self.received.append(sp)
             if self.reply is not None and len(self.received) % self.reply_every == 0:
-                self.reply.send_measured(self.q)
+                try:
+                    self.reply.send_measured(self.q)
+                except OSError:  # the server is gone or its buffer is full: the next reply tries again
+                    self.reply_errors += 1
 
     def start(self) -> SimulatedHardware:
         """Run the receive-and-integrate loop in a daemon thread."""

@@ -439,9 +439,11 @@ class SetpointServer:
             raise
 
     def stop(self, timeout: float = 60.0) -> dict:
-        """`request_stop` and wait for the serving thread; returns its summary."""
+        """`request_stop`, wait for the serving thread and close the sockets; returns its summary."""
         self.request_stop()
         self._thread.join(timeout)
+        if not self._thread.is_alive():
+            self.close()
         if getattr(self, "error", None) is not None:
             raise self.error
         return getattr(self, "summary", None)
@@ -569,7 +571,7 @@ class SetpointServer:
             self._set_state("parked", "at the park pose")
             self._park = None
             self.stream.reset()
-            q = self.stream.q_home.copy()
+            q, qd = self.stream.q_home.copy(), np.zeros(self.n)
         elif pk["k"] >= 4 * pk["K"] + int(self.rate):  # the clamp could not follow the ramp: hold where it is
             self._park = None
             self._park_failed = True

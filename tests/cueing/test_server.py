@@ -1,0 +1,196 @@
+"""The real-time set-point server on loopback (issue 19): formats, a 1 kHz client, the watchdog park, SIGTERM.
+
+Every test binds 127.0.0.1 on free ports, runs for a bounded time and waits with generous timeouts; no
+test asserts a duration (the latency and jitter are measured in benchmarks/server.py).  The issue's 10 s
+client run is the benchmark's; the suite runs 2 s of it.
+"""
+
+from __future__ import annotations
+
+import os
+import select
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import parallel_robots as pr
+from parallel_robots.cueing.client import CueClient, SimulatedHardware, query_status
+from parallel_robots.cueing.server import (
+    DatagramError,
+    ServerError,
+    SetpointServer,
+    decode_input,
+    decode_setpoint,
+    encode_input,
+    encode_input_json,
+    encode_setpoint,
+)
+
+ROOT = Path(__file__).resolve().parents[2]
+SG = pr.default_hexapod()
+G = 9.80665
+
+
+def _wait(cond, timeout=60.0):
+    end = time.monotonic() + timeout
+    while not cond():
+        if time.monotonic() > end:
+            return False
+        time.sleep(0.01)
+    return True
+
+
+def _contiguous(sps):
+    s = [sp.seq for sp in sps]
+    return s == list(range(s[0], s[0] + len(s)))
+
+
+def test_datagram_formats_round_trip_and_name_what_is_wrong():
+    v = np.array([1.0, -2.0, G, 0.1, -0.2, 0.3])
+    for enc in (encode_input, encode_input_json):
+        kind, seq, t, vals = decode_input(enc("cue", 7, 123.5, v))
+        assert (kind, seq, t) == ("cue", 7, 123.5) and np.array_equal(vals, v)
+    sp = decode_setpoint(encode_setpoint(3, 9.0, 7, "parking", v, -v))
+    assert sp.seq == 3 and sp.in_seq == 7 and sp.state == "parking" and np.array_equal(sp.q, v)
+    assert np.array_equal(sp.qd, -v)
+    cases = [(b"", "malformed"), (b"XXXX" + encode_input("cue", 1, 1.0, v)[4:], "malformed"),
+             (encode_input("cue", 1, 1.0, v)[:-1], "malformed"), (encode_input("cue", 1, np.nan, v), "nonfinite"),
+             (encode_input("cue", 1, 1.0, [np.inf] * 6), "nonfinite"), (b'{"magic": "PRCU"', "malformed"),
+             (encode_input_json("cue", 1, 1.0, v).replace(b'"seq": 1', b'"seq": true'), "malformed")]
+    for data, reason in cases:
+        with pytest.raises(DatagramError) as e:
+            decode_input(data)
+        assert e.value.reason == reason, data
+    with pytest.raises(ServerError, match="not a loopback address"):
+        SetpointServer(SG, listen="192.0.2.1:0")
+    with pytest.raises(ServerError, match="rate"):
+        SetpointServer(SG, rate=0.0)
+
+
+def test_a_1khz_client_gets_every_set_point_in_order():
+    """2 s at 1 kHz, binary and JSON alternately: every input accepted and answered, no set-point lost or
+    out of order, the status endpoint answers, and the stop parks at home."""
+    client = CueClient(("127.0.0.1", 9))
+    srv = SetpointServer(SG, listen="127.0.0.1:0", send=client.address, status=0, watchdog=5.0, max_age=30.0)
+    srv.start()
+    client.server = srv.listen_address
+    got, sent = [], 0
+    t0 = time.perf_counter()
+    nxt = t0
+    mid = None
+    while (now := time.perf_counter()) - t0 < 2.0:
+        if now >= nxt:
+            nxt += 1e-3
+            client.fmt = "json" if sent % 2 else "binary"
+            tt = now - t0
+            client.send_cue([2.0 * np.sin(3.0 * tt), 1.0 * np.sin(2.0 * tt), G], [0.0, 0.0, 0.3 * np.sin(tt)])
+            sent += 1
+            if sent == 1000:
+                mid = query_status(srv.status_address)
+        else:
+            got += client.drain()
+            time.sleep(min(2e-4, max(0.0, nxt - time.perf_counter())))
+    summary = srv.stop()
+    assert _wait(lambda: (got.extend(client.drain()) or len(got)) >= summary["counters"]["sent"], 30.0)
+    client.close()
+    c = summary["counters"]
+    assert c["received"] == c["accepted"] == sent and sum(c["dropped"].values()) == 0
+    assert len(got) == c["sent"] and _contiguous(got) and got[0].seq == 1  # none lost, none out of order
+    answered = [sp.in_seq for sp in got]
+    assert set(range(1, sent + 1)) <= set(answered) and answered == sorted(answered)
+    assert mid["counters"]["accepted"] >= 1 and mid["state"] in ("running", "holding")
+    assert summary["state"] == "parked" and got[-1].state == "parked"
+    assert np.allclose(got[-1].q, srv.stream.q_home, atol=1e-12) and not np.any(got[-1].qd)
+    assert max(np.max(np.abs(sp.q - srv.stream.q_home)) for sp in got) > 1e-3  # the platform did move
+
+
+def test_a_stopped_client_triggers_a_smooth_park_within_the_stated_time():
+    hw = SimulatedHardware(np.zeros(6), tau=0.01)
+    srv = SetpointServer(SG, listen="127.0.0.1:0", send=hw.address, status=0, watchdog=0.3, max_age=30.0)
+    hw.q[:] = srv.stream.q_home
+    srv.open()
+    hw.reply = CueClient(srv.listen_address)  # measured positions back: tracking FK
+    hw.start()
+    srv.start()
+    client = CueClient(srv.listen_address)
+    for _ in range(400):  # a sustained surge and roll, 0.8 s at 500 Hz; then the client stops
+        client.send_cue([4.0, -2.0, G], [0.2, 0.0, 0.0])
+        time.sleep(0.002)
+    client.close()
+    assert _wait(lambda: any(sp.state == "parked" for sp in hw.received[400:]), 60.0)
+    st = srv.status()
+    assert _wait(lambda: srv.status()["true_pose"] is not None and srv.status()["true_pose"]["converged"], 30.0)
+    true = srv.status()["true_pose"]
+    srv.stop()
+    hw.stop()
+    sps = list(hw.received)
+    assert _contiguous(sps)
+    states = [sp.state for sp in sps]
+    first = states.index("parking")
+    last = first + states[first:].index("parked")
+    park = sps[first - 1:last + 1]  # from the last held set-point to the first parked one
+    q = np.array([sp.q for sp in park])
+    dt = srv.period
+    assert np.max(np.abs(q[0] - srv.stream.q_home)) > 5e-3  # it parks from away
+    assert np.all(np.abs(np.diff(q, axis=0)) <= srv.park_speed * dt * (1 + 1e-9))
+    assert np.all(np.abs(np.diff(q, 2, axis=0)) <= srv.park_accel * dt * dt * (1 + 1e-9))
+    assert last - first <= round(st["park_duration_s"] * srv.rate) + 1  # within the stated time (in samples)
+    assert np.allclose(sps[last].q, srv.stream.q_home, atol=1e-9)
+    assert st["counters"]["watchdog_trips"] == 1 and st["state"] == "parked"
+    p_home, _ = srv.mech.home_embedded
+    assert np.allclose([true["pose"][k] for k in ("x", "y", "z")], p_home, atol=1e-3)
+
+
+def _readline(stream, timeout):
+    end = time.monotonic() + timeout
+    buf = b""
+    while time.monotonic() < end:
+        r, _, _ = select.select([stream], [], [], 0.5)
+        if r:
+            ch = os.read(stream.fileno(), 1)
+            if not ch:
+                break
+            buf += ch
+            if ch == b"\n":
+                return buf.decode()
+    return buf.decode()
+
+
+def test_sigterm_parks_then_exits_0():
+    client = CueClient(("127.0.0.1", 9))
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src") + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    proc = subprocess.Popen([sys.executable, "-m", "parallel_robots.cli", "serve", "--listen", "127.0.0.1:0",
+                             "--send", f"127.0.0.1:{client.address[1]}", "--watchdog", "10", "--max-age", "30",
+                             "--duration", "300"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    try:
+        line = ""
+        end = time.monotonic() + 180.0
+        while "listening on" not in line and time.monotonic() < end and proc.poll() is None:
+            line = _readline(proc.stderr, 5.0)
+        assert "listening on" in line, line
+        port = int(line.split("listening on ")[1].split()[0].rsplit(":", 1)[1])
+        client.server = ("127.0.0.1", port)
+        got = []
+        for _ in range(300):
+            client.send_cue([3.0, 0.0, G], [0.0, 0.0, 0.2])
+            time.sleep(0.002)
+            got += client.drain()
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    got += client.drain()
+    client.close()
+    assert proc.returncode == 0, err
+    states = [sp.state for sp in got]
+    assert "running" in states and "parking" in states and states[-1] == "parked"
+    assert states.index("parking") > states.index("running")
+    assert max(np.max(np.abs(sp.q - got[-1].q)) for sp in got) > 1e-3  # it moved, then came back
+    assert b"parked" in out and b"parking: stop requested" in err
