@@ -130,7 +130,7 @@ def decode_input(data: bytes):
         if doc.get("magic") != MAGIC_IN.decode() or doc.get("version") != VERSION:
             raise DatagramError("malformed", "bad magic or version")
         kind = doc.get("kind")
-        if kind not in KINDS:
+        if not (isinstance(kind, str) and kind in KINDS):
             raise DatagramError("malformed", f"unknown kind {kind!r}")
         keys = {"magic", "version", "kind", "seq", "t", *_JSON_PAYLOAD[kind]}
         if set(doc) != keys:
@@ -349,7 +349,7 @@ class SetpointServer:
     def _reset_counters(self):
         self.counters = {"received": 0, "accepted": 0, "dropped": dict.fromkeys(DROP_REASONS, 0), "sent": 0,
                          "clamped": 0, "ignored_parking": 0, "measured": 0, "status_requests": 0, "missed_ticks": 0,
-                         "watchdog_trips": 0}
+                         "watchdog_trips": 0, "internal_errors": 0}
         self.state = "parked"  # at home, at rest, until the first valid input
         self._seq_out = 0
         self._in_seq = 0
@@ -683,7 +683,11 @@ class SetpointServer:
                     t_recv = time.perf_counter()
                     with self._lock:
                         if s is self._sock_in:
-                            self._accept(data, t_recv)
+                            try:
+                                self._accept(data, t_recv)
+                            except Exception as exc:  # noqa: BLE001 - a bug must not stop the platform
+                                self.counters["internal_errors"] += 1
+                                self._say(f"internal error on a datagram (dropped, counted): {exc!r}")
                         else:
                             self.counters["status_requests"] += 1
                     if s is self._sock_status:
