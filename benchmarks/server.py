@@ -1,0 +1,212 @@
+"""Real-time set-point server (issue 19): latency, output jitter, and the compiled step per sample.
+
+Run: ``python benchmarks/server.py [--seconds S] [--repeats N] [--samples T]``.  It prints
+
+* **the compiled step** (`cueing.stream.CueStream`: washout + IK + feasibility clamp, one compiled call per
+  sample) as µs per sample, in its compiled loop (`run_stream`) and called once per sample from Python (the
+  server's path), on the example drive telemetry repeated to T samples at 100 Hz on the default hexapod, and
+  on a clamp-heavy request (aggressive gains); against the baseline measured in the same run: the offline
+  batch pipeline (`ClassicalWashout.run` + `clamp_poses`) per sample on the same telemetry.  The stream's
+  poses are first checked against the offline pipeline's (max |Δq| ≤ 1e-9) — a failed check exits 1.
+  Issue target: ≤ 5 µs per sample (compiled);
+* **the server on loopback**: ``parallel-robots serve`` in a subprocess, a client in this process sending
+  cue datagrams at 1 kHz for S seconds (the issue's 10 s by default) and receiving the set-points.  Latency
+  datagram in → set-point out is measured by the client (``perf_counter`` before ``sendto`` to the arrival of
+  the set-point that answers that sequence number: two socket hops and the server's step) and by the server
+  (from its ``recvfrom`` to after its ``sendto``, from the status endpoint), p50 and p99.  The output period
+  is measured on the client's arrivals while the server runs on its own clock (no input: parked, 2 s), and
+  its jitter reported as p99 − p50.  Also: set-points lost or out of order over the S seconds (the issue's
+  check: none).  Issue targets: p50 ≤ 100 µs, p99 ≤ 500 µs at 1 kHz.
+
+Targets are reported, not asserted.  Run on an otherwise idle machine (the load average is printed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from _timing import median_min  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+G = 9.80665
+AGGRESSIVE = {"force_scale": 3.0, "rate_scale": 3.0, "translation_omega": 1.0, "translation_limit": 3.0,
+              "rotation_limit_deg": 80.0, "tilt_rate_limit_deg_s": 40.0, "tilt_max_deg": 45.0}
+
+
+def _case(robot, mech, params, f, w, dt, repeats, name):
+    from parallel_robots.cueing import ClassicalWashout, clamp_poses
+    from parallel_robots.cueing.stream import CueStream
+
+    T = f.shape[0]
+    s = CueStream(robot, params, dt)
+    wo = ClassicalWashout(params, dt)
+    n_call = min(T, 5000)
+
+    def stream():
+        s.reset()
+        return s.run(f, w)
+
+    def offline():
+        o = wo.run(f, w)
+        return clamp_poses(mech, o.translation, o.attitude, dt)
+
+    def per_call():
+        s.reset()
+        for k in range(n_call):
+            s.step_cue(f[k], w[k])
+
+    on, off = stream(), offline()
+    err = float(np.max(np.abs(on.q - off.q)))
+    if not err <= 1e-9:
+        raise SystemExit(f"{name}: the stream and the offline pipeline differ by {err:.3g} in q")
+    return {"samples": T, "clamped": int(off.clamped.sum()),
+            "stream_us": median_min(stream, repeats)[0] / T * 1e6,
+            "per_call_us": median_min(per_call, max(1, repeats // 2))[0] / n_call * 1e6,
+            "offline_us": median_min(offline, max(1, repeats // 2))[0] / T * 1e6, "max_dq": err}
+
+
+def step_costs(samples: int, repeats: int) -> dict:
+    """µs per sample of the stream (compiled loop, per-call from Python) and of the offline pipeline."""
+    import parallel_robots as pr
+    from parallel_robots.cueing import example_telemetry
+    from parallel_robots.mechanism import as_mechanism
+
+    tel = example_telemetry("drive")
+    reps = -(-samples // tel.t.size)
+    f = np.tile(tel.f, (reps, 1))[:samples]
+    w = np.tile(tel.w, (reps, 1))[:samples]
+    robot = pr.default_hexapod()
+    mech = as_mechanism(robot)
+    out = {}
+    for name, params, T in (("default gains", None, samples), ("clamp-heavy (aggressive gains)", AGGRESSIVE, 2000)):
+        out[name] = _case(robot, mech, params, f[:T], w[:T], tel.dt, repeats, name)
+    return out
+
+
+def _readline(stream, timeout):
+    import select
+
+    end = time.monotonic() + timeout
+    buf = b""
+    while time.monotonic() < end:
+        r, _, _ = select.select([stream], [], [], 0.5)
+        if r:
+            ch = os.read(stream.fileno(), 1)
+            if not ch:
+                break
+            buf += ch
+            if ch == b"\n":
+                return buf.decode()
+    return buf.decode()
+
+
+def server_run(seconds: float) -> dict:
+    """Latency, losses and the output period of ``parallel-robots serve`` on loopback with a 1 kHz client."""
+    from parallel_robots.cueing.client import CueClient, query_status
+
+    client = CueClient(("127.0.0.1", 9))
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src") + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    proc = subprocess.Popen([sys.executable, "-m", "parallel_robots.cli", "serve", "--listen", "127.0.0.1:0",
+                             "--send", f"127.0.0.1:{client.address[1]}", "--status", "0", "--watchdog", "60",
+                             "--max-age", "30", "--duration", str(seconds + 120)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env=env)
+    try:
+        line = ""
+        while "listening on" not in line and proc.poll() is None:
+            line = _readline(proc.stderr, 300.0)
+        port = int(line.split("listening on ")[1].split()[0].rsplit(":", 1)[1])
+        sport = int(line.split("status on ")[1].split()[0].rsplit(":", 1)[1])
+        client.server = ("127.0.0.1", port)
+        # 1. the output on the server's own clock (parked, no input): inter-arrival times at the client
+        arr = []
+        end = time.perf_counter() + 2.0
+        while time.perf_counter() < end:
+            sp = client.recv_setpoint(timeout=0.1)
+            if sp is not None:
+                arr.append(time.perf_counter())
+        periods = np.diff(arr) * 1e6
+        # 2. a 1 kHz client for `seconds`
+        sent_at = {}
+        got = []
+        lat = []
+        t0 = time.perf_counter()
+        nxt = t0
+        while (now := time.perf_counter()) - t0 < seconds:
+            if now >= nxt:
+                nxt += 1e-3
+                tt = now - t0
+                seq = client.seq + 1
+                sent_at[seq] = time.perf_counter()
+                client.send_cue([2.0 * np.sin(3.0 * tt), np.sin(2.0 * tt), G], [0.0, 0.0, 0.3 * np.sin(tt)])
+            for sp in client.drain():
+                t_arr = time.perf_counter()
+                got.append(sp)
+                if sp.in_seq in sent_at and sp.state == "running":
+                    lat.append(t_arr - sent_at.pop(sp.in_seq))
+        time.sleep(0.2)
+        for sp in client.drain():
+            got.append(sp)
+        st = query_status(("127.0.0.1", sport))
+        proc.terminate()
+        proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    client.close()
+    seqs = np.array([sp.seq for sp in got])
+    answered = {sp.in_seq for sp in got}
+    sent = client.seq
+    lat = np.array(lat) * 1e6
+    return {"sent": sent, "accepted": st["counters"]["accepted"], "dropped": sum(st["counters"]["dropped"].values()),
+            "setpoints": len(got), "lost": int(seqs[-1] - seqs[0] + 1 - len(seqs)) if len(seqs) else None,
+            "out_of_order": int(np.sum(np.diff(seqs) <= 0)), "unanswered": int(sum(1 for k in range(1, sent + 1)
+                                                                                     if k not in answered)),
+            "client_p50": float(np.percentile(lat, 50)), "client_p99": float(np.percentile(lat, 99)),
+            "server_p50": st["latency_us"]["p50"], "server_p99": st["latency_us"]["p99"],
+            "period_p50": float(np.percentile(periods, 50)), "period_p99": float(np.percentile(periods, 99)),
+            "exit": proc.returncode}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=10.0, help="length of the 1 kHz client run (s)")
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--samples", type=int, default=20000)
+    a = ap.parse_args(argv)
+    costs = step_costs(a.samples, a.repeats)
+    print(f"set-point server benchmark; load average {os.getloadavg()[0]:.2f}")
+    print("compiled step (washout + IK + clamp), default hexapod, drive telemetry at 100 Hz:")
+    for name, c in costs.items():
+        print(f"  {name}: {c['samples']} samples, {c['clamped']} clamped (stream = offline to {c['max_dq']:.1e})")
+        print(f"    stream, compiled loop        {c['stream_us']:9.3f} µs/sample   target ≤ 5: "
+              f"{'met' if c['stream_us'] <= 5 else 'MISSED'}")
+        print(f"    stream, one call per sample  {c['per_call_us']:9.3f} µs/sample (the server's path)")
+        print(f"    baseline: offline pipeline   {c['offline_us']:9.3f} µs/sample   ratio baseline / stream "
+              f"{c['offline_us'] / c['stream_us']:7.1f}×")
+    r = server_run(a.seconds)
+    print(f"server on loopback, 1 kHz client for {a.seconds:g} s: {r['sent']} cues sent, {r['accepted']} accepted, "
+          f"{r['dropped']} dropped; {r['setpoints']} set-points received, {r['lost']} lost, {r['out_of_order']} out "
+          f"of order, {r['unanswered']} cues without their set-point; serve exit status {r['exit']}")
+    ok = r["client_p50"] <= 100 and r["client_p99"] <= 500
+    print(f"  latency datagram in -> set-point out (client, 2 hops): p50 {r['client_p50']:7.1f} µs, p99 "
+          f"{r['client_p99']:7.1f} µs   targets 100 / 500: {'met' if ok else 'MISSED'}")
+    print(f"  latency inside the server (recvfrom -> sendto):       p50 {r['server_p50']:7.1f} µs, p99 "
+          f"{r['server_p99']:7.1f} µs")
+    print(f"  output period at the client (server's clock, 1 kHz):  p50 {r['period_p50']:7.1f} µs, jitter p99 - p50 "
+          f"{r['period_p99'] - r['period_p50']:7.1f} µs")
+
+
+if __name__ == "__main__":
+    main()
