@@ -194,3 +194,35 @@ def test_sigterm_parks_then_exits_0():
     assert states.index("parking") > states.index("running")
     assert max(np.max(np.abs(sp.q - got[-1].q)) for sp in got) > 1e-3  # it moved, then came back
     assert b"parked" in out and b"parking: stop requested" in err
+
+
+def test_pose_input_sets_the_legs_of_the_pose_and_clamps_an_unreachable_one():
+    """--input pose: native SE(3) coordinates (x, y, z, rotation vector) → the leg lengths of that pose
+    (computed here by `leg_lengths`), and a pose beyond the stroke stops on the segment, inside the limits."""
+    from scipy.spatial.transform import Rotation
+
+    client = CueClient(("127.0.0.1", 9), fmt="json")
+    srv = SetpointServer(SG, listen="127.0.0.1:0", send=client.address, input="pose", watchdog=30.0,
+                         max_age=30.0)
+    srv.start()
+    client.server = srv.listen_address
+    p_home, _ = srv.mech.home_embedded
+    x = np.array([*(p_home + [2e-4, -1e-4, 1e-4]), 2e-4, -1e-4, 1e-4])  # within one sample of the speed limit
+    client.send_pose(x)
+    client.send_cue([0.0, 0.0, G], [0.0, 0.0, 0.0])  # a cue to a pose server: dropped as wrong_kind
+    far = np.array([*(p_home + [0.0, 0.0, 2.0]), 0.0, 0.0, 0.0])
+    seq_far = client.send_pose(far)
+    answers = {}
+    end = time.monotonic() + 30.0
+    while len(answers) < 2 and time.monotonic() < end:
+        sp = client.recv_setpoint(timeout=1.0)
+        if sp is not None and sp.in_seq in (1, seq_far) and sp.state == "running":
+            answers.setdefault(sp.in_seq, sp)
+    st = srv.stop()
+    client.close()
+    R = Rotation.from_rotvec(x[3:]).as_matrix()
+    assert np.allclose(answers[1].q, pr.leg_lengths(SG, x[:3], R), atol=1e-12)
+    assert st["counters"]["dropped"]["wrong_kind"] == 1 and st["counters"]["clamped"] >= 1
+    q_far = answers[seq_far].q
+    assert np.all(q_far <= SG.l_max + 1e-12) and np.all(np.abs(q_far - answers[1].q) <= SG.max_speed * srv.period
+                                                             * (1 + 1e-9))
