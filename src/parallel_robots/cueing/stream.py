@@ -85,7 +85,7 @@ PlanarLimits = namedtuple("PlanarLimits", ["base", "plat", "lo", "hi", "X1", "rh
 
 
 # ----------------------------------------------------------------------------- per-family feasibility
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sg_feasible(lim, p, R, q_out):
     """Stewart–Gough: stroke, both joint cones and leg collision at (p, R) (errata 3.6; `kinematics.feasibility`)."""
     for r in range(3):
@@ -111,7 +111,7 @@ def sg_feasible(lim, p, R, q_out):
     return ok
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rus_feasible(lim, p, R, q_out):
     """6-RUS, spherical 3-RUS: limbs close, crank range, both rod-joint cones (`RUSHexapod.inverse_kinematics`)."""
     for r in range(3):
@@ -130,7 +130,7 @@ def rus_feasible(lim, p, R, q_out):
     return ok
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def planar_feasible(lim, p, R, q_out):
     """Planar 3-RPR: stroke of the three legs at X = (x, y, φ = atan2(R₁₀, R₀₀)) (`PlanarRPR.inverse_kinematics`)."""
     lim.X1[0, 0] = p[0]
@@ -170,7 +170,7 @@ def _ov_feasible(lim, p, R, q_out):
 
 
 # ----------------------------------------------------------------------------- the step
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _washout_update(wm, st, sc, f, w, d, att):
     """One sample of the classical washout (the body of `cueing._kernel.washout_kernel`, state carried in ``st``)."""
     n = wm.Ad.shape[0]
@@ -211,7 +211,7 @@ def _washout_update(wm, st, sc, f, w, d, att):
     att[2] = min(max(y[11], -wm.a_max[2]), wm.a_max[2])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _request(cfg, sc, d, att):
     """The embedded cue pose (sc.p_req, sc.R_req) of d (3,) and (roll, pitch, yaw) (3,) (`clamp.requested_poses`)."""
     a0 = att[0] * cfg.keep[3]
@@ -236,7 +236,7 @@ def _request(cfg, sc, d, att):
             sc.R_req[r, c] = C[r, 0] * cfg.R_home[0, c] + C[r, 1] * cfg.R_home[1, c] + C[r, 2] * cfg.R_home[2, c]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _finite_pose(p, R):
     for r in range(3):
         if not math.isfinite(p[r]):
@@ -247,7 +247,7 @@ def _finite_pose(p, R):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _admissible(cfg, lim, st, p, R, q):
     """The pose is feasible and q is within the speed (and acceleration) limit of the last emitted set-point."""
     if not _finite_pose(p, R):
@@ -265,7 +265,7 @@ def _admissible(cfg, lim, st, p, R, q):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _clamp(cfg, lim, st, sc, p1, R1, q_out, qd_out):
     """Emit (p1, R1) if admissible, else the last admissible pose of the segment to it; updates ``st``."""
     n = st.q.shape[0]
@@ -332,7 +332,7 @@ def _clamp(cfg, lim, st, sc, p1, R1, q_out, qd_out):
     return status
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def cue_step(wm, cfg, lim, st, sc, f, w, q_out, qd_out):
     """One sample: washout of the vehicle's f (3,) m/s² and ω (3,) rad/s → cue pose → clamp → q, q̇ (n,).
 
