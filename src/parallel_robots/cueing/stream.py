@@ -489,6 +489,15 @@ class CueStream:
         self.reset()
         self._q = np.empty(n)
         self._qd = np.empty(n)
+        # the compiled entry points of this stream's argument types: a per-sample call from Python then skips
+        # the dispatcher's type resolution of ~60 arrays (≈ 20 µs -> ≈ 6 µs a call; benchmarks/server.py)
+        from numba import typeof
+
+        v3, m3 = typeof(np.empty(3)), typeof(np.empty((3, 3)))
+        head = tuple(typeof(x) for x in (self._cfg, self._lim, self.state, self._sc))
+        tail = (typeof(self._q), typeof(self._qd))
+        self._cue_call = cue_step.compile((typeof(self._wm),) + head + (v3, v3) + tail)
+        self._pose_call = pose_step.compile(head + (v3, m3) + tail)
 
     def reset(self, *, to_home: bool = True) -> None:
         """Washout at rest; with ``to_home`` the pose and set-point at home, at rest."""
@@ -504,14 +513,20 @@ class CueStream:
 
     def step_cue(self, f, w):
         """One cue sample: f (3,) m/s², ω (3,) rad/s in the vehicle frame → (q (n,), q̇ (n,), status)."""
-        s = cue_step(self._wm, self._cfg, self._lim, self.state, self._sc, np.ascontiguousarray(f, dtype=float),
-                     np.ascontiguousarray(w, dtype=float), self._q, self._qd)
+        f = np.ascontiguousarray(f, dtype=float)
+        w = np.ascontiguousarray(w, dtype=float)
+        if f.shape != (3,) or w.shape != (3,):
+            raise InvalidInputError(f"f and w must both have shape (3,); got {f.shape} and {w.shape}")
+        s = self._cue_call(self._wm, self._cfg, self._lim, self.state, self._sc, f, w, self._q, self._qd)
         return self._q.copy(), self._qd.copy(), int(s)
 
     def step_pose(self, p, R):
         """One pose request, embedded p (3,) m in {A} and ᴬR_B (3, 3), through the clamp → (q, q̇, status)."""
-        s = pose_step(self._cfg, self._lim, self.state, self._sc, np.ascontiguousarray(p, dtype=float),
-                      np.ascontiguousarray(R, dtype=float), self._q, self._qd)
+        p = np.ascontiguousarray(p, dtype=float)
+        R = np.ascontiguousarray(R, dtype=float)
+        if p.shape != (3,) or R.shape != (3, 3):
+            raise InvalidInputError(f"p and R must have shapes (3,) and (3, 3); got {p.shape} and {R.shape}")
+        s = self._pose_call(self._cfg, self._lim, self.state, self._sc, p, R, self._q, self._qd)
         return self._q.copy(), self._qd.copy(), int(s)
 
     def hold(self):
