@@ -113,7 +113,10 @@ def _readline(stream, timeout):
 
 def server_run(seconds: float) -> dict:
     """Latency, losses and the output period of ``parallel-robots serve`` on loopback with a 1 kHz client."""
+    import select
+
     from parallel_robots.cueing.client import CueClient, query_status
+    from parallel_robots.cueing.server import decode_setpoint
 
     client = CueClient(("127.0.0.1", 9))
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src") + os.pathsep + os.environ.get("PYTHONPATH", "")}
@@ -142,6 +145,8 @@ def server_run(seconds: float) -> dict:
         lat = []
         t0 = time.perf_counter()
         nxt = t0
+        sock = client.sock
+        sock.setblocking(False)
         while (now := time.perf_counter()) - t0 < seconds:
             if now >= nxt:
                 nxt += 1e-3
@@ -149,11 +154,19 @@ def server_run(seconds: float) -> dict:
                 seq = client.seq + 1
                 sent_at[seq] = time.perf_counter()
                 client.send_cue([2.0 * np.sin(3.0 * tt), np.sin(2.0 * tt), G], [0.0, 0.0, 0.3 * np.sin(tt)])
-            for sp in client.drain():
-                t_arr = time.perf_counter()
-                got.append(sp)
-                if sp.in_seq in sent_at and sp.state == "running":
-                    lat.append(t_arr - sent_at.pop(sp.in_seq))
+            # sleep in select until the next send or a set-point (no busy loop: the server needs the core)
+            if select.select([sock], [], [], max(0.0, nxt - time.perf_counter()))[0]:
+                while True:
+                    try:
+                        data = sock.recv(1 << 16)
+                    except BlockingIOError:
+                        break
+                    t_arr = time.perf_counter()
+                    sp = decode_setpoint(data)
+                    got.append(sp)
+                    if sp.in_seq in sent_at and sp.state == "running":
+                        lat.append(t_arr - sent_at.pop(sp.in_seq))
+        sock.setblocking(True)
         time.sleep(0.2)
         for sp in client.drain():
             got.append(sp)

@@ -140,7 +140,7 @@ def decode_input(data: bytes):
             raise DatagramError("malformed", "seq must be an integer in [0, 2^64)")
         if not (isinstance(t, int | float) and not isinstance(t, bool)):
             raise DatagramError("malformed", "t must be a number")
-        vals = []
+        vals = []  # the payload's numbers, then checked like the binary ones
         for k in _JSON_PAYLOAD[kind]:
             arr = doc[k]
             if not (isinstance(arr, list) and all(isinstance(x, int | float) and not isinstance(x, bool)
@@ -150,7 +150,7 @@ def decode_input(data: bytes):
                 raise DatagramError("malformed", f"{k} must have 3 numbers")
             vals.extend(arr)
         try:
-            values = np.array(vals, dtype=float)
+            vals = [float(x) for x in vals]
             t = float(t)
         except OverflowError:
             raise DatagramError("nonfinite", "a number is too large for a float") from None
@@ -165,10 +165,10 @@ def decode_input(data: bytes):
         kind = _KIND_NAMES[code]
         if len(data) != INPUT_HEADER.size + 8 * count:
             raise DatagramError("malformed", f"length {len(data)} does not match count {count}")
-        values = np.frombuffer(data, dtype="<f8", offset=INPUT_HEADER.size).astype(float)
-    if not (math.isfinite(t) and np.all(np.isfinite(values))):
+        vals = struct.unpack_from(f"<{count}d", data, INPUT_HEADER.size)  # floats: cheaper than numpy here
+    if not (math.isfinite(t) and all(map(math.isfinite, vals))):
         raise DatagramError("nonfinite", "NaN or inf in the timestamp or the values")
-    return kind, int(seq), t, values
+    return kind, int(seq), t, np.array(vals, dtype=float)
 
 
 def encode_setpoint(seq: int, t: float, in_seq: int, state: str, q, qd) -> bytes:
