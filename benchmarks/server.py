@@ -13,10 +13,11 @@ Run: ``python benchmarks/server.py [--seconds S] [--repeats N] [--samples T]``. 
   cue datagrams at 1 kHz for S seconds (the issue's 10 s by default) and receiving the set-points.  Latency
   datagram in → set-point out is measured by the client (``perf_counter`` before ``sendto`` to the arrival of
   the set-point that answers that sequence number: two socket hops and the server's step) and by the server
-  (from its ``recvfrom`` to after its ``sendto``, from the status endpoint), p50 and p99.  The output period
-  is measured on the client's arrivals while the server runs on its own clock (no input: parked, 2 s), and
-  its jitter reported as p99 − p50.  Also: set-points lost or out of order over the S seconds (the issue's
-  check: none).  Issue targets: p50 ≤ 100 µs, p99 ≤ 500 µs at 1 kHz.
+  (from its ``recvfrom`` to after its ``sendto``, from the status endpoint), p50 and p99, and the server's CPU
+  time per input (process time over the run; the rest of the wall-clock latency is waiting for a core).
+  The output period is measured on the client's arrivals while the server runs on its own clock (no input:
+  parked, 2 s), and its jitter reported as p99 − p50.  Also: set-points lost or out of order over the S
+  seconds (the issue's check: none).  Issue targets: p50 ≤ 100 µs, p99 ≤ 500 µs at 1 kHz.
 
 Targets are reported, not asserted.  Run on an otherwise idle machine (the load average is printed).
 """
@@ -140,6 +141,7 @@ def server_run(seconds: float) -> dict:
                 arr.append(time.perf_counter())
         periods = np.diff(arr) * 1e6
         # 2. a 1 kHz client for `seconds`
+        st0 = query_status(("127.0.0.1", sport))
         sent_at = {}
         got = []
         lat = []
@@ -188,6 +190,7 @@ def server_run(seconds: float) -> dict:
                                                                                      if k not in answered)),
             "client_p50": float(np.percentile(lat, 50)), "client_p99": float(np.percentile(lat, 99)),
             "server_p50": st["latency_us"]["p50"], "server_p99": st["latency_us"]["p99"],
+            "cpu_per_input": (st["cpu_s"] - st0["cpu_s"]) / max(1, st["counters"]["accepted"]) * 1e6,
             "period_p50": float(np.percentile(periods, 50)), "period_p99": float(np.percentile(periods, 99)),
             "exit": proc.returncode}
 
@@ -217,6 +220,8 @@ def main(argv=None):
           f"{r['client_p99']:7.1f} µs   targets 100 / 500: {'met' if ok else 'MISSED'}")
     print(f"  latency inside the server (recvfrom -> sendto):       p50 {r['server_p50']:7.1f} µs, p99 "
           f"{r['server_p99']:7.1f} µs")
+    print(f"  server CPU time per input (process time over the run / inputs; includes the ticks): "
+          f"{r['cpu_per_input']:7.1f} µs")
     print(f"  output period at the client (server's clock, 1 kHz):  p50 {r['period_p50']:7.1f} µs, jitter p99 - p50 "
           f"{r['period_p99'] - r['period_p50']:7.1f} µs")
 

@@ -349,7 +349,7 @@ class SetpointServer:
     def _reset_counters(self):
         self.counters = {"received": 0, "accepted": 0, "dropped": dict.fromkeys(DROP_REASONS, 0), "sent": 0,
                          "clamped": 0, "ignored_parking": 0, "measured": 0, "status_requests": 0, "missed_ticks": 0,
-                         "watchdog_trips": 0, "internal_errors": 0}
+                         "watchdog_trips": 0, "internal_errors": 0, "loops": 0}
         self.state = "parked"  # at home, at rest, until the first valid input
         self._seq_out = 0
         self._in_seq = 0
@@ -653,7 +653,7 @@ class SetpointServer:
                                                                      "q": self._q.tolist(), "qd": self._qd.tolist()},
                     "true_pose": true, "latency_us": _stats_us(list(self._lat)), "period_us": ps,
                     "park_duration_s": self.park_durations[-1] if self.park_durations else None,
-                    "uptime_s": time.perf_counter() - self._t0}
+                    "uptime_s": time.perf_counter() - self._t0, "cpu_s": time.process_time()}
 
     # ------------------------------------------------------------------ loop
     def serve(self, duration=None) -> dict:
@@ -671,6 +671,7 @@ class SetpointServer:
                 self._stop.set()
             if self._stop.is_set() and (self.state == "parked" or self._park_failed):
                 break
+            self.counters["loops"] += 1
             r, _, _ = select.select(socks, [], [], max(0.0, next_tick - now))
             for s in r:
                 while True:
