@@ -7,6 +7,7 @@ client run is the benchmark's; the suite runs 2 s of it.
 
 from __future__ import annotations
 
+import json
 import os
 import select
 import signal
@@ -226,3 +227,19 @@ def test_pose_input_sets_the_legs_of_the_pose_and_clamps_an_unreachable_one():
     q_far = answers[seq_far].q
     assert np.all(q_far <= SG.l_max + 1e-12) and np.all(np.abs(q_far - answers[1].q) <= SG.max_speed * srv.period
                                                              * (1 + 1e-9))
+
+
+def test_the_command_exits_2_on_bad_options_before_starting_and_0_after_a_bounded_run(capsys):
+    from parallel_robots.cli import main
+
+    for argv in (["--rate", "0"], ["--listen", "192.0.2.1:5"], ["--listen", "127.0.0.1:x"], ["--watchdog", "nan"],
+                 ["--send", "127.0.0.1:0"], [str(ROOT / "examples" / "delta.toml")], ["--status", "70000"]):
+        assert main(["serve", *argv]) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("parallel-robots: error:"), (argv, err)
+    assert main(["serve", "--listen", "127.0.0.1:0", "--send", "127.0.0.1:9", "--duration", "0.3", "--quiet",
+                 "--json"]) == 0
+    cap = capsys.readouterr()
+    assert cap.err == ""
+    out = json.loads(cap.out)
+    assert out["state"] == "parked" and out["counters"]["sent"] > 0 and out["counters"]["received"] == 0
