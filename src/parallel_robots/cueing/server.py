@@ -434,15 +434,17 @@ class SetpointServer:
     def _serve_safely(self, duration):
         try:
             self.summary = self.serve(duration)
-        except BaseException as exc:  # noqa: BLE001 - surfaced by stop()
+        except BaseException as exc:  # noqa: BLE001 - kept for stop(), which raises it in the caller's thread
             self.error = exc
-            raise
 
     def stop(self, timeout: float = 60.0) -> dict:
         """`request_stop`, wait for the serving thread and close the sockets; returns its summary."""
         self.request_stop()
-        self._thread.join(timeout)
-        if not self._thread.is_alive():
+        thread = getattr(self, "_thread", None)
+        if thread is None:
+            raise ServerError("stop: the server was not started (start() runs it in a thread)")
+        thread.join(timeout)
+        if not thread.is_alive():
             self.close()
         if getattr(self, "error", None) is not None:
             raise self.error
