@@ -83,7 +83,13 @@ CASES = [
     (2, "calibration-poses", ["calibration-poses", "-n", "3", "-o", "{out}.csv"]),  # too few for 42 parameters
     (0, "tolerance", ["tolerance", str(EXAMPLES / "tolerance_hexapod.toml"), "-o", "{out}"]),
     (2, "tolerance", ["tolerance", str(EXAMPLES / "default_hexapod.toml"), "-o", "{out}"]),  # not a spec
+    # issue 19: the real-time server (a bounded run on loopback)
+    (0, "serve", ["serve", "--listen", "127.0.0.1:0", "--send", "127.0.0.1:9", "--duration", "0.3", "--quiet"]),
+    (2, "serve", ["serve", "--rate", "0"]),
 ]
+
+#: (code, command) realised by a test of its own below (a state a plain command line cannot reach)
+PATCHED_CASES = {(1, "serve")}
 
 
 def _commands_of(cell: str) -> list[str]:
@@ -105,7 +111,8 @@ def test_the_readme_has_the_table_of_the_module_constant():
 
 
 def test_every_row_is_tested_for_every_command_it_names():
-    realised = {(code, cmd) for code, cmd, _ in CASES} | {(3, c) for c in ABORT_CASES} | {(130, c) for c in COMMANDS}
+    realised = ({(code, cmd) for code, cmd, _ in CASES} | {(3, c) for c in ABORT_CASES} | {(130, c) for c in COMMANDS}
+                | PATCHED_CASES)
     for code, cmds, _ in EXIT_STATUS:
         for cmd in _commands_of(cmds):
             assert (code, cmd) in realised, (code, cmd)
@@ -139,6 +146,23 @@ def test_json_output_has_the_same_status(inputs, capsys):
     assert main(["forces", str(inputs["far_csv"]), "--json"]) == 1
     d = json.loads(capsys.readouterr().out)
     assert d["reachable"] is False and "line 2" in d["violations"][0]
+
+
+def test_serve_exits_1_when_the_platform_is_not_parked(monkeypatch, capsys):
+    """The server ends in a state other than parked (its park ramp was clamped): exit 1, one line, the status."""
+    from parallel_robots.cueing.server import SetpointServer
+
+    real = SetpointServer.serve
+
+    def unparked(self, duration=None):
+        return dict(real(self, duration), state="holding")
+
+    monkeypatch.setattr(SetpointServer, "serve", unparked)
+    assert main(["serve", "--listen", "127.0.0.1:0", "--send", "127.0.0.1:9", "--duration", "0.2", "--quiet"]) == 1
+    cap = capsys.readouterr()
+    assert cap.err.strip().splitlines() == ["parallel-robots: error: the platform did not reach its park pose before "
+                                           "exit (the park ramp was clamped)"]
+    assert cap.out.strip()
 
 
 def _fail_write(*_a, **_k):

@@ -41,6 +41,7 @@ EXIT_STATUS = (
                                   "written)"),
     (EXIT_FAILURE, "`calibrate`", "the calibration did not converge, or parameter combinations cannot be identified "
                                   "from the measurements (the report is still written and names them; no robot file)"),
+    (EXIT_FAILURE, "`serve`", "the platform did not reach its park pose before exit (the park ramp was clamped)"),
     (EXIT_USAGE, "every command", "bad input: an option, an input file, or an output file or folder that cannot be "
                                   "used or is locked by another run; found before any computation, nothing written"),
     (EXIT_ABORTED, "`simulate`, `workspace`, `design`, `forces`, `report`, `export`, `frf`, `cue`, `calibrate`, "
