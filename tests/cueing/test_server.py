@@ -163,6 +163,11 @@ def _readline(stream, timeout):
 
 
 def test_sigterm_parks_then_exits_0():
+    # compile (or load) the default hexapod's stream kernels here first, so that the subprocess loads them from
+    # numba's disk cache instead of compiling them a second time (~10 s of CPU on a cold cache)
+    from parallel_robots.cueing.stream import CueStream
+
+    CueStream(pr.default_hexapod()).step_cue(np.array([0.0, 0.0, G]), np.zeros(3))
     client = CueClient(("127.0.0.1", 9))
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src") + os.pathsep + os.environ.get("PYTHONPATH", "")}
     proc = subprocess.Popen([sys.executable, "-m", "parallel_robots.cli", "serve", "--listen", "127.0.0.1:0",

@@ -265,7 +265,7 @@ def _admissible(cfg, lim, st, p, R, q):
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _clamp(cfg, lim, st, sc, p1, R1, q_out, qd_out):
     """Emit (p1, R1) if admissible, else the last admissible pose of the segment to it; updates ``st``."""
     n = st.q.shape[0]
