@@ -205,25 +205,3 @@ def _collect_half_built_clusters():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ResourceWarning)
         gc.collect()
-
-
-# Longest files first (issue 15: the suite's wall time on two xdist workers).  `--dist loadfile` hands out whole
-# files in collection order, so a long file collected last keeps one worker busy while the other idles: these
-# files, the longest in a cold CI run (2026-12-25, `--durations=0` summed per file: 79 s down to 10 s), go first,
-# in that order; every other file keeps its place after them, and the tests inside a file keep their order.
-_LONGEST_FIRST = (
-    "tests/control/test_force_control.py", "tests/mujoco/test_arch_mjcf.py", "tests/mechanism/test_control.py",
-    "tests/cli/test_kill.py", "tests/cli/test_exit_status.py", "tests/mechanism/test_laws.py",
-    "tests/report/test_browser.py", "tests/test_examples.py", "tests/mechanism/test_cli_simulate.py",
-    "tests/meta/test_docstrings.py", "tests/control/test_force_scenario.py", "tests/design/test_design.py",
-    "tests/kinematics/test_assembly_modes.py", "tests/cli/test_busy_machine.py", "tests/kinematics/test_forward.py",
-    "tests/architectures/test_delta.py", "tests/cueing/test_server.py", "tests/cli/test_output_folders.py",
-    "tests/workspace/test_sweep.py", "tests/control/test_motion.py", "tests/control/test_force_topologies.py",
-    "tests/dynamics/test_simulate.py", "tests/cueing/test_stream.py", "tests/calibration/test_families.py",
-)
-
-
-def pytest_collection_modifyitems(session, config, items):
-    rank = {f: i for i, f in enumerate(_LONGEST_FIRST)}
-    late = len(rank)
-    items.sort(key=lambda it: rank.get(it.nodeid.split("::", 1)[0], late))  # stable: file order kept otherwise
