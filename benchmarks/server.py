@@ -96,20 +96,9 @@ def step_costs(samples: int, repeats: int) -> dict:
 
 
 def _readline(stream, timeout):
-    import select
+    from parallel_robots.cueing.client import read_line
 
-    end = time.monotonic() + timeout
-    buf = b""
-    while time.monotonic() < end:
-        r, _, _ = select.select([stream], [], [], 0.5)
-        if r:
-            ch = os.read(stream.fileno(), 1)
-            if not ch:
-                break
-            buf += ch
-            if ch == b"\n":
-                return buf.decode()
-    return buf.decode()
+    return read_line(stream, timeout)
 
 
 def server_run(seconds: float) -> dict:

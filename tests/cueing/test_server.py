@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import os
-import select
 import signal
 import subprocess
 import sys
@@ -148,18 +147,9 @@ def test_a_stopped_client_triggers_a_smooth_park_within_the_stated_time():
 
 
 def _readline(stream, timeout):
-    end = time.monotonic() + timeout
-    buf = b""
-    while time.monotonic() < end:
-        r, _, _ = select.select([stream], [], [], 0.5)
-        if r:
-            ch = os.read(stream.fileno(), 1)
-            if not ch:
-                break
-            buf += ch
-            if ch == b"\n":
-                return buf.decode()
-    return buf.decode()
+    from parallel_robots.cueing.client import read_line
+
+    return read_line(stream, timeout)
 
 
 def test_sigterm_parks_then_exits_0():

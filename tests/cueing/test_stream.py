@@ -17,10 +17,14 @@ from parallel_robots.cueing.stream import CLAMPED, HELD, CueStream
 from parallel_robots.exceptions import InvalidInputError
 from parallel_robots.mechanism import as_mechanism
 
+from .test_clamp import T as _T_CLAMP
+from .test_clamp import _telemetry
+
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 G = 9.80665
 DT = 0.01
 T = 150
+assert T == _T_CLAMP  # the telemetry generator is test_clamp's
 SG = pr.default_hexapod()
 RUS = pr.load_robot(EXAMPLES / "rus_hexapod.toml")
 # the aggressive gains of tests/cueing/test_clamp.py: the requests leave the workspace, the clamp works
@@ -55,19 +59,8 @@ def test_stream_gives_the_offline_pipelines_poses(robot, telemetry, params):
 
 
 def _cues(kind, amp, t0, width, axis, bad_at, bad):
-    f = np.zeros((T, 3))
-    f[:, 2] = G
-    w = np.zeros((T, 3))
-    k0, k1 = int(t0 * T), int(t0 * T) + max(1, int(width * T))
-    sig = f if axis < 3 else w
-    j = axis % 3
-    if kind == "step":
-        sig[k0:, j] += amp
-    elif kind == "spike":
-        sig[k0:k1, j] += amp
-    else:  # a large oscillation sweeping up to the Nyquist frequency
-        t = np.arange(T) * DT
-        sig[:, j] += amp * np.sin(2 * np.pi * (0.5 + 24.0 * t / t[-1]) * t)
+    """`test_clamp._telemetry` (steps, spikes, chirps) with one bad value (NaN, inf) at sample ``bad_at``."""
+    f, w = _telemetry(kind, amp, t0, width, axis)
     if bad_at is not None:
         (f if bad_at % 2 else w)[bad_at, bad_at % 3] = bad
     return f, w

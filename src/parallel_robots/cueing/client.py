@@ -22,7 +22,7 @@ import numpy as np
 
 from .server import DatagramError, Setpoint, decode_setpoint, encode_input, encode_input_json, parse_address
 
-__all__ = ["CueClient", "SimulatedHardware", "query_status"]
+__all__ = ["CueClient", "SimulatedHardware", "query_status", "read_line"]
 
 
 def _udp(bind):
@@ -225,3 +225,27 @@ class SimulatedHardware:
         self.sock.close()
         if self.reply is not None:
             self.reply.close()
+
+
+def read_line(stream, timeout: float) -> str:
+    """One line (text, with its newline) of a subprocess's pipe ``stream``, or what arrived within ``timeout`` s.
+
+    Used to wait for `parallel-robots serve`'s "listening on HOST:PORT" line (its stderr) without blocking
+    forever on a server that never starts.
+    """
+    import os
+    import select
+    import time
+
+    end = time.monotonic() + timeout
+    buf = b""
+    while time.monotonic() < end:
+        r, _, _ = select.select([stream], [], [], 0.5)
+        if r:
+            ch = os.read(stream.fileno(), 1)
+            if not ch:
+                break
+            buf += ch
+            if ch == b"\n":
+                return buf.decode()
+    return buf.decode()
