@@ -25,6 +25,7 @@ chains between base and platform), which the finite-difference Jacobian of `iden
 
 from __future__ import annotations
 
+import abc
 import dataclasses
 from functools import cached_property
 
@@ -40,8 +41,8 @@ __all__ = ["ParameterModel", "FamilyParameters", "parameter_model", "PARAMETER_F
 FRAME_SLOTS = ("x", "y", "z", "rx", "ry", "rz")
 
 
-class FamilyParameters:
-    """A family's calibration hook: its limb parameter slots and their maps to and from the model.
+class FamilyParameters(abc.ABC):
+    """A family's calibration hook (an interface): its limb parameter slots and their maps to and from the model.
 
     Subclasses set ``slots`` (names of the per-limb slots, without the limb number), ``units``
     (``"m"`` or ``"rad"`` per slot), ``offset_slot`` (index of the joint offset δᵢ in ``slots``)
@@ -55,17 +56,17 @@ class FamilyParameters:
     def __init__(self, mechanism):
         self.mechanism = mechanism
 
+    @abc.abstractmethod
     def values(self) -> np.ndarray:
         """(n, k) nominal limb parameters of the model (the joint offsets 0)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def description(self, values: np.ndarray):
         """The compiled description of the model with limb parameters ``values`` (n, k)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def model(self, values: np.ndarray):
         """The family model with limb parameters ``values`` (n, k) (joint offsets are not part of it)."""
-        raise NotImplementedError
 
 
 class _StewartGoughParameters(FamilyParameters):
