@@ -94,6 +94,25 @@ def test_synthetic_truth_at_the_planned_poses(robot):
     assert all(bool(feasibility(robot, plan.position[k], plan.rotation[k]).feasible) for k in range(40))
 
 
+def test_synthetic_truth_from_a_calibrated_nominal(robot, poses):
+    """Nominal joint offsets and a tracker frame (an earlier calibration's table): the readings are commanded
+    with them and the identification starts from them; θ recovered to 1e-9 by both methods."""
+    G = _transform([0.1, 0.2, -0.3], [0.4, 0.1, 0.05])
+    off = np.array([1e-3, -2e-3, 5e-4, 0.0, 1.5e-3, -1e-3])
+    pm = C.parameter_model(robot, offsets=off, tracker=G)
+    assert np.array_equal(pm.offsets(pm.nominal), off)
+    th = _truth(pm, 31)
+    ms = C.synthetic_measurements(pm, th, *poses)
+    # the commanded readings are the nominal model's: q(x_cmd; θ₀) = reading + δ₀
+    from parallel_robots.calibration.identify import _ik
+
+    q0, _ = _ik(pm, pm.nominal, *poses)
+    assert np.max(np.abs(ms.readings + off - q0)) < 1e-15
+    for method in ("inverse", "forward"):
+        res = C.calibrate(pm, ms, method=method)
+        assert res.converged and np.max(np.abs(res.theta - th)) <= 1e-9
+
+
 def test_synthetic_truth_with_tracker_frame(robot, poses):
     """The tracker's pose (far from {A}) and the platform joints together, with the base joints fixed."""
     G = _transform([0.4, -0.3, 2.0], [1.5, -0.7, 0.3])

@@ -152,3 +152,18 @@ def test_the_output_files(result, tmp_path):
     assert pp.shape == (100, 10) and np.allclose(pp[:, :3], result.position, rtol=1e-8)
     assert json.loads((tmp_path / "summary.json").read_text()) == json.loads(json.dumps(result.summary()))
     assert (tmp_path / "histogram.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_calibrated_robot_file_gives_its_offsets_and_frames_as_nominal(tmp_path):
+    """robot = a calibrated file: the spec's nominal θ₀ holds its [calibration] table's offsets and frames."""
+    from parallel_robots.calibration.robotfile import CalibrationTable, save_calibrated
+    from parallel_robots.model import default_hexapod
+
+    off = [1e-3, -2e-3, 5e-4, 0.0, 1.5e-3, -1e-3]
+    table = CalibrationTable(joint_offset=off, tracker_frame=([0.5, 0.1, 0.0], [0.0, 0.0, 0.3]))
+    save_calibrated(default_hexapod(), table, tmp_path / "cal.toml")
+    spec = tolerance_spec_from_dict({"robot": "cal.toml", "tolerances": {"base_joint": {"sigma": 1e-4}}},
+                                    source="<t>", base_dir=tmp_path)
+    pm = spec.parameters
+    assert np.array_equal(pm.offsets(pm.nominal), off)
+    assert np.array_equal(pm.tracker0, table.tracker_frame)

@@ -598,8 +598,8 @@ def synthetic_measurements(pm: ParameterModel, theta_true, p_cmd, R_cmd=None, *,
                            rng=None) -> MeasurementSet:
     """Measurements of the robot θ_true commanded to the nominal robot's joints at poses (p_cmd, R_cmd).
 
-    The controller commands readings r = q(x_cmd; θ₀) (the drawing's inverse kinematics); the
-    actual robot goes to the pose with q(x; θ_true) = r + δ_true (forward kinematics from x_cmd),
+    The controller commands readings r = q(x_cmd; θ₀) − δ₀ (the nominal model's inverse kinematics and
+    joint offsets); the actual robot goes to the pose with q(x; θ_true) = r + δ_true (forward kinematics from x_cmd),
     and the tracker measures ᵂG_T of θ_true, plus Gaussian noise (position in {W}; orientation as
     exp([ε]×) on the left).  Raises `InvalidInputError` where forward kinematics fails.
     """
@@ -609,6 +609,7 @@ def synthetic_measurements(pm: ParameterModel, theta_true, p_cmd, R_cmd=None, *,
     Q0, ok = _ik(pm, pm.nominal, p_cmd, R_cmd)
     if not ok.all():
         raise InvalidInputError(f"synthetic_measurements: pose {int(np.flatnonzero(~ok)[0])} is not reachable")
+    Q0 = Q0 - pm.offsets(pm.nominal)  # the readings the controller commands: q = reading + δ₀
     ms = MeasurementSet(Q0, p_cmd, R_cmd)
     P, R, st = forward_platform(pm, theta_true, ms, guess=(p_cmd, R_cmd))
     if np.any(st != K.FK_OK):

@@ -225,8 +225,18 @@ def tolerance_spec_from_dict(d: dict, *, source: str = "<tolerance spec>", base_
     for f in ("tracker", "tool"):
         if any(g.startswith(f + "_") for g in tol) or any(str(k).startswith(f + ".") for k in over):
             frames.append(f)
+    prior = None
+    if robot_path is not None:  # a calibrated robot file: its offsets and frames are the nominal ones
+        from .robotfile import load_calibration
+
+        try:
+            prior = load_calibration(robot_path)
+        except (InvalidInputError, OSError, ValueError) as exc:
+            raise F.err("robot", f"cannot use the robot file {robot_path}: {' '.join(str(exc).split())}") from None
     try:
-        pm = parameter_model(robot, frames=frames)
+        pm = parameter_model(robot, frames=frames, tracker=None if prior is None else prior.tracker_frame,
+                             tool=None if prior is None else prior.tool_frame,
+                             offsets=None if prior is None else prior.joint_offset)
     except InvalidInputError as exc:
         raise F.err("robot", " ".join(str(exc).split())) from None
     L = pm.mechanism.length_scale
