@@ -25,6 +25,10 @@ while True:
 """
 
 
+#: the stderr lines of the compile progress (`_progress`), printed before any error on a cold cache
+PROGRESS = ("parallel-robots: compiling ", "parallel-robots: compiled ")
+
+
 def test_scheduler_killed_mid_sweep_is_one_line_and_resume_continues_locally(robot, tmp_path):
     env = cli_env()
     cluster = subprocess.Popen([sys.executable, "-c", CLUSTER], env=env, stdout=subprocess.PIPE,
@@ -50,7 +54,9 @@ def test_scheduler_killed_mid_sweep_is_one_line_and_resume_continues_locally(rob
     kept = len(list((out / "sweep").glob("chunk-*.npz")))
     assert 2 <= kept < 214, "the sweep was not interrupted"
     assert ws.returncode == 3, err
-    lines = err.strip().splitlines()
+    # one error line; on a cold numba cache the command also reports its kernel compilation (issue 15's
+    # progress lines, "parallel-robots: compiling ..." / "compiled ..."), which are not errors
+    lines = [ln for ln in err.strip().splitlines() if not ln.startswith(PROGRESS)]
     assert len(lines) == 1 and "Traceback" not in err, err
     assert lines[0].startswith("parallel-robots: error: the Dask scheduler was lost after ")
     assert f"kept in {out / 'sweep'}" in lines[0] and "--resume" in lines[0]
@@ -88,5 +94,6 @@ def test_scheduler_killed_mid_design_is_one_line_and_nothing_is_written(tmp_path
         cluster.wait()
         cluster.stdout.close()
     assert design.returncode == 3, err
-    assert err.count("\n") == 1 and err.startswith("parallel-robots: error: the Dask scheduler was lost"), err
+    lines = [ln for ln in err.strip().splitlines() if not ln.startswith(PROGRESS)]
+    assert len(lines) == 1 and lines[0].startswith("parallel-robots: error: the Dask scheduler was lost"), err
     assert list(tmp_path.iterdir()) == []  # nothing half-written, no staging folder
