@@ -1,8 +1,15 @@
-"""``parallel-robots cue``: offline motion cueing of a vehicle telemetry on any robot (classical washout, issue 19)."""
+"""``parallel-robots cue``: offline motion cueing of a vehicle telemetry on any robot (classical or MPC washout).
+
+Issue 19.
+
+``--algorithm classical`` (the default) takes its parameters from ``--washout FILE`` (a ``[washout]`` table,
+`cueing.washout`); ``--algorithm mpc`` from ``--mpc FILE`` (an ``[mpc]`` table, `cueing.mpc`).  Giving the other
+algorithm's file is a usage error (it would be ignored).
+"""
 
 from __future__ import annotations
 
-from ._common import Result, output_folder, robot_of, table
+from ._common import CLIError, Result, output_folder, robot_of, table
 
 __all__ = ["register", "run", "render_text"]
 
@@ -15,8 +22,13 @@ def register(sub) -> None:
                         "frame x forward, y left, z up, uniform t (see parallel_robots.cueing.telemetry)")
     p.add_argument("robot", nargs="?", metavar="ROBOT.toml",
                    help="robot file of any architecture (default: the embedded hexapod)")
+    p.add_argument("--algorithm", choices=("classical", "mpc"), default="classical",
+                   help="cueing algorithm: the classical washout (Reid & Nahon) or the MPC washout on the robot's "
+                        "linearised actuator limits (default: classical)")
     p.add_argument("--washout", metavar="WASHOUT.toml",
                    help="classical washout parameters: a [washout] table (see parallel_robots.cueing.washout)")
+    p.add_argument("--mpc", metavar="MPC.toml",
+                   help="MPC washout parameters (--algorithm mpc): an [mpc] table (see parallel_robots.cueing.mpc)")
     p.add_argument("-o", "--output", required=True, metavar="OUTDIR",
                    help="folder for platform.csv, setpoints.csv, perception.png and summary.json")
     p.add_argument("--overwrite", action="store_true", help="replace output files in OUTDIR")
@@ -24,19 +36,31 @@ def register(sub) -> None:
 
 
 def run(args) -> Result:
-    """Read the telemetry, washout parameters and robot (bad input: exit 2 before anything is written), run the
-    classical washout, the feasibility clamp and the vestibular metrics, and write the output folder."""
+    """Read the telemetry, the algorithm's parameters and the robot (bad input: exit 2 before anything is
+    written), run the washout (classical or MPC), the feasibility clamp and the vestibular metrics, and write the
+    output folder."""
+    from ..cueing.mpc import MPCWashout, load_mpc, mpc_from_dict
     from ..cueing.pipeline import CUE_FILES, run_cue, write_cue
     from ..cueing.telemetry import load_telemetry
     from ..cueing.washout import ClassicalWashout, load_washout, washout_from_dict
 
+    algo = getattr(args, "algorithm", "classical")
+    mpc_file = getattr(args, "mpc", None)
+    if algo == "classical" and mpc_file:
+        raise CLIError("--mpc is the MPC washout's parameter file; it needs --algorithm mpc")
+    if algo == "mpc" and args.washout:
+        raise CLIError("--washout is the classical washout's parameter file; with --algorithm mpc use --mpc")
     tel = load_telemetry(args.telemetry)
-    params = load_washout(args.washout) if args.washout else washout_from_dict({})
-    ClassicalWashout(params, tel.dt)  # the break frequencies against the telemetry's Nyquist frequency
     robot = robot_of(args.robot)
+    if algo == "mpc":
+        params = load_mpc(mpc_file) if mpc_file else mpc_from_dict({})
+        MPCWashout(robot, params, tel.dt)  # the home pose and the model, before anything is written
+    else:
+        params = load_washout(args.washout) if args.washout else washout_from_dict({})
+        ClassicalWashout(params, tel.dt)  # the break frequencies against the telemetry's Nyquist frequency
     of = output_folder(args.output, names=CUE_FILES, overwrite=args.overwrite, marker="summary.json")
     with of:
-        res = run_cue(tel, robot, params)
+        res = run_cue(tel, robot, params, algorithm=algo)
         paths = write_cue(res, of.staging)
         of.commit()
     data = res.summary()
@@ -62,6 +86,9 @@ def render_text(r: Result) -> str:
     txt = [f"telemetry: {tel['source']} ({tel['samples']} samples at {tel['rate_hz']:g} Hz, {tel['duration_s']:g} s)",
            f"robot: {d['robot']} ({d['architecture']}, pose space {d['pose_space']}); cue components: "
            f"{', '.join(d['cue_components'])}; dropped: {drop}",
+           f"algorithm: {d.get('algorithm', 'classical')}"
+           + (f" (QP: {d['qp']['solved']} solved, {d['qp']['max_iterations']} at the iteration limit, "
+              f"{d['qp']['numerical']} numerical failures)" if "qp" in d else ""),
            f"feasibility clamp: {cl['clamped_samples']} samples clamped ({100 * cl['clamped_fraction']:.1f} %)",
            "workspace use: " + (f"{100 * use['max']:.1f} % of the largest actuator range used" if use.get("max")
                                 is not None else "n/a (unbounded actuator ranges)"), "",

@@ -1,4 +1,9 @@
-"""The offline cueing pipeline of ``parallel-robots cue``: telemetry → washout → clamp → perception (issue 19)."""
+"""The offline cueing pipeline of ``parallel-robots cue``: telemetry → washout → clamp → perception (issue 19).
+
+Two cueing algorithms (``algorithm``): ``"classical"`` (`cueing.washout.ClassicalWashout`, a ``[washout]`` table)
+and ``"mpc"`` (`cueing.mpc.MPCWashout`, an ``[mpc]`` table).  Either way every emitted pose goes through the
+exact feasibility clamp (`cueing.clamp.clamp_poses`) and the perception metrics are computed on what was emitted.
+"""
 
 from __future__ import annotations
 
@@ -13,7 +18,10 @@ from .telemetry import Telemetry
 from .vestibular import perception_metrics
 from .washout import ClassicalWashout, WashoutOutput, WashoutParams
 
-__all__ = ["CueResult", "run_cue", "platform_cues", "write_cue", "CUE_FILES"]
+__all__ = ["CueResult", "run_cue", "platform_cues", "write_cue", "CUE_FILES", "ALGORITHMS"]
+
+#: The cueing algorithms of `run_cue`.
+ALGORITHMS = ("classical", "mpc")
 
 #: The files of a ``cue`` output folder (``summary.json`` last: it marks a complete set).
 CUE_FILES = ("platform.csv", "setpoints.csv", "perception.png", "summary.json")
@@ -22,7 +30,11 @@ _G = np.array([0.0, 0.0, -9.80665])
 
 @dataclass(frozen=True)
 class CueResult:
-    """One offline cueing run: the washout's request, the clamped set-points, the perception metrics."""
+    """One offline cueing run: the washout's request, the clamped set-points, the perception metrics.
+
+    ``params`` and ``washout`` are the algorithm's: `WashoutParams` and `WashoutOutput` for ``"classical"``,
+    `cueing.mpc.MPCParams` and `cueing.mpc.MPCOutput` for ``"mpc"``.
+    """
 
     telemetry: Telemetry
     params: WashoutParams
@@ -32,6 +44,7 @@ class CueResult:
     w_platform: np.ndarray
     metrics: dict
     mech: object
+    algorithm: str = "classical"
 
     def summary(self) -> dict:
         """The JSON summary (settings, clamp, metrics; no arrays)."""
@@ -42,7 +55,9 @@ class CueResult:
                               "duration_s": float(tel.t[-1] - tel.t[0])},
                 "robot": str(getattr(m.model, "name", "")), "architecture": m.architecture,
                 "pose_space": m.pose_space.label, "cue_components": list(self.clamp.kept),
-                "dropped_components": list(self.clamp.dropped), "washout": self.params.to_dict(),
+                "dropped_components": list(self.clamp.dropped), "algorithm": self.algorithm,
+                ("mpc" if self.algorithm == "mpc" else "washout"): self.params.to_dict(),
+                **({"qp": self.washout.qp_summary()} if self.algorithm == "mpc" else {}),
                 "clamp": {"clamped_samples": int(self.clamp.clamped.sum()),
                           "clamped_fraction": float(self.clamp.clamped.mean()),
                           "smallest_fraction": float(self.clamp.fraction.min())},
@@ -69,34 +84,50 @@ def platform_cues(p, R, R_home, dt):
     return f, w
 
 
-def run_cue(telemetry: Telemetry, robot=None, params=None, *, steps: int = 20) -> CueResult:
-    """Cue ``telemetry`` on ``robot`` (any family; default hexapod) with the classical washout ``params``.
+def run_cue(telemetry: Telemetry, robot=None, params=None, *, steps: int = 20,
+            algorithm: str = "classical") -> CueResult:
+    """Cue ``telemetry`` on ``robot`` (any family; default hexapod) with the washout ``algorithm``.
 
     Parameters
     ----------
     telemetry : Telemetry
     robot : model or Mechanism, optional
-    params : WashoutParams or dict (a ``[washout]`` table) or None (defaults)
+    params : the algorithm's parameters or None (defaults): `WashoutParams` or a ``[washout]`` dict for
+        ``"classical"``, `cueing.mpc.MPCParams` or an ``[mpc]`` dict for ``"mpc"``
     steps : bisection steps of the feasibility clamp
+    algorithm : ``"classical"`` (Reid & Nahon, `cueing.washout`) or ``"mpc"`` (`cueing.mpc`), keyword-only
 
     Returns
     -------
     CueResult
+
+    Raises
+    ------
+    InvalidInputError
+        An unknown ``algorithm``.
     """
+    from ..exceptions import InvalidInputError
     from ..mechanism import as_mechanism
 
+    if algorithm not in ALGORITHMS:
+        raise InvalidInputError(f"algorithm: must be one of {', '.join(map(repr, ALGORITHMS))}; got {algorithm!r}")
     if robot is None:
         from ..model import default_hexapod
 
         robot = default_hexapod()
     mech = as_mechanism(robot)
-    wo = ClassicalWashout(params, telemetry.dt)
+    if algorithm == "mpc":
+        from .mpc import MPCWashout
+
+        wo = MPCWashout(mech, params, telemetry.dt)
+    else:
+        wo = ClassicalWashout(params, telemetry.dt)
     out = wo.run(telemetry.f, telemetry.w)
     cl = clamp_poses(mech, out.translation, out.attitude, telemetry.dt, steps=steps)
     _, Rh = mech.home_embedded
     fp, wp = platform_cues(cl.p, cl.R, Rh, telemetry.dt)
     met = perception_metrics(telemetry.dt, telemetry.f, telemetry.w, fp, wp, q=cl.q, q_limits=mech.q_limits)
-    return CueResult(telemetry, wo.params, out, cl, fp, wp, met, mech)
+    return CueResult(telemetry, wo.params, out, cl, fp, wp, met, mech, algorithm)
 
 
 def _csv(path, header, cols):

@@ -1,0 +1,238 @@
+"""A small dense convex QP solver in one compiled kernel: ADMM with a Cholesky factorisation (issue 19, MPC washout).
+
+Solves
+
+    minimise ½ xᵀ H x + gᵀ x   subject to   l ≤ A x ≤ u
+
+(H (n, n) symmetric positive semidefinite, A (m, n), l ≤ u, entries of l, u may be ∓inf) by the ADMM splitting
+of the operator-splitting QP method (Stellato et al. 2020, *OSQP: an operator splitting solver for quadratic
+programs*, Math. Prog. Comp. 12, 637-672; Boyd et al. 2011, *Distributed optimization and statistical learning via
+the alternating direction method of multipliers*, §5): with z = A x, step size ρ, regularisation σ and
+relaxation α,
+
+    x̃ = (H + σI + ρ AᵀA)⁻¹ (σ x − g + Aᵀ(ρ z − y))        (one cached Cholesky factorisation)
+    x ← α x̃ + (1 − α) x,   ẑ = α A x̃ + (1 − α) z
+    z ← Π_[l, u](ẑ + y/ρ),   y ← y + ρ (ẑ − z).
+
+Termination (every ``check_every`` iterations) on the residuals of the KKT conditions
+H x + g + Aᵀ y = 0, A x = z ∈ [l, u], y ∈ N_[l,u](z):
+
+    r_prim = ‖A x − z‖∞ ≤ ε_abs + ε_rel max(‖A x‖∞, ‖z‖∞),
+    r_dual = ‖H x + g + Aᵀ y‖∞ ≤ ε_abs + ε_rel max(‖H x‖∞, ‖Aᵀ y‖∞, ‖g‖∞);
+
+the status is `SOLVED` only when both hold, else `MAX_ITERATIONS` (the iterate is returned, not claimed) or
+`NUMERICAL` (the factorisation failed or an iterate is not finite).  When H is positive definite and its factor
+is given, the unconstrained minimiser −H⁻¹ g is tried first: if it satisfies every row it is the exact solution
+(y = 0) and no ADMM iteration runs (iterations = 0).  ρ is rebalanced from the residual ratio
+(ρ ← ρ √(r̂_prim / r̂_dual), refactorising when it moves by more than 5×), as OSQP does.  The iterate (x, z, y)
+is read from and left in the work arrays, so a caller warm-starts the next solve from the last solution (and
+from its ρ: ``info[3]`` when positive, else ``QPSettings.rho``).
+
+Arguments are named tuples (`QPProblem`, `QPSettings`, `QPWork`), as in `cueing.stream`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+__all__ = ["QPProblem", "QPSettings", "QPWork", "qp_work", "admm_qp", "SOLVED", "MAX_ITERATIONS", "NUMERICAL",
+           "QP_STATUS"]
+
+#: statuses of `admm_qp`
+SOLVED, MAX_ITERATIONS, NUMERICAL = 0, 1, 2
+#: their names
+QP_STATUS = ("solved", "max_iterations", "numerical")
+
+#: H (n, n), g (n,), A (m, n), l (m,), u (m,); LH (n, n) the lower Cholesky factor of H if H is positive definite
+#: (then the unconstrained minimiser −H⁻¹ g is tried first), else an empty (0, 0) array
+QPProblem = namedtuple("QPProblem", ["H", "g", "A", "l", "u", "LH"])
+#: rho (initial ADMM step), sigma (regularisation), alpha (relaxation, in (0, 2)), eps_abs, eps_rel, max_iter,
+#: check_every (iterations between residual checks), adaptive (1: rebalance ρ)
+QPSettings = namedtuple("QPSettings", ["rho", "sigma", "alpha", "eps_abs", "eps_rel", "max_iter", "check_every",
+                                       "adaptive"])
+#: x (n,), z (m,), y (m,): the iterate (warm start in, solution out); the rest is scratch; info (4,) out:
+#: iterations, r_prim, r_dual, final ρ
+QPWork = namedtuple("QPWork", ["x", "z", "y", "AtA", "L", "At", "xt", "rhs", "Ax", "Hx", "Aty", "info"])
+
+
+def qp_work(n: int, m: int) -> QPWork:
+    """Zeroed work arrays for problems with n variables and m constraint rows."""
+    return QPWork(np.zeros(n), np.zeros(m), np.zeros(m), np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, m)),
+                  np.zeros(n), np.zeros(n), np.zeros(m), np.zeros(n), np.zeros(n), np.zeros(4))
+
+
+@njit(cache=True)
+def _factor(H, AtA, rho, sigma, L):
+    """Lower Cholesky factor L of H + σI + ρ AᵀA; False if it is not positive definite."""
+    n = H.shape[0]
+    for i in range(n):
+        for j in range(i + 1):
+            L[i, j] = H[i, j] + rho * AtA[i, j] + (sigma if i == j else 0.0)
+        for j in range(i + 1, n):
+            L[i, j] = 0.0
+    for j in range(n):
+        s = L[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return False
+        d = math.sqrt(s)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            s = L[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / d
+    return True
+
+
+@njit(cache=True)
+def _solve(L, b):
+    """b ← (L Lᵀ)⁻¹ b in place."""
+    n = L.shape[0]
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s -= L[i, k] * b[k]
+        b[i] = s / L[i, i]
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for k in range(i + 1, n):
+            s -= L[k, i] * b[k]
+        b[i] = s / L[i, i]
+
+
+@njit(cache=True)
+def _residuals(qp, wk):
+    """(r_prim, r_dual, scale_prim, scale_dual) at the current iterate; fills Ax, Hx, Aty."""
+    H, A = qp.H, qp.A
+    n, m = H.shape[0], A.shape[0]
+    x, z, y = wk.x, wk.z, wk.y
+    rp = sp = 0.0
+    for i in range(m):
+        s = 0.0
+        for j in range(n):
+            s += A[i, j] * x[j]
+        wk.Ax[i] = s
+        rp = max(rp, abs(s - z[i]))
+        sp = max(sp, abs(s), abs(z[i]))
+    rd = 0.0
+    shx = saty = sg = 0.0
+    for j in range(n):
+        s = 0.0
+        for k in range(n):
+            s += H[j, k] * x[k]
+        wk.Hx[j] = s
+        t = 0.0
+        for i in range(m):
+            t += A[i, j] * y[i]
+        wk.Aty[j] = t
+        rd = max(rd, abs(s + qp.g[j] + t))
+        shx = max(shx, abs(s))
+        saty = max(saty, abs(t))
+        sg = max(sg, abs(qp.g[j]))
+    return rp, rd, sp, max(shx, saty, sg)
+
+
+@njit(cache=True)
+def admm_qp(qp, cfg, wk):
+    """Solve the QP ``qp`` (`QPProblem`) from the iterate in ``wk`` (`QPWork`) with settings ``cfg`` (`QPSettings`).
+
+    Returns `SOLVED`, `MAX_ITERATIONS` or `NUMERICAL`; ``wk.x`` holds the solution (or the last iterate),
+    ``wk.y`` the multipliers of l ≤ A x ≤ u (y > 0: upper bound active, y < 0: lower), ``wk.info`` the
+    iterations, r_prim, r_dual and the final ρ (module docstring).
+    """
+    H, A, l, u = qp.H, qp.A, qp.l, qp.u
+    n, m = H.shape[0], A.shape[0]
+    x, z, y = wk.x, wk.z, wk.y
+    if qp.LH.shape[0] == n:
+        # the unconstrained minimiser: if it satisfies every row it is the solution (y = 0: KKT exactly)
+        for j in range(n):
+            wk.rhs[j] = -qp.g[j]
+        _solve(qp.LH, wk.rhs)
+        inside = True
+        for i in range(m):
+            s = 0.0
+            for j in range(n):
+                s += A[i, j] * wk.rhs[j]
+            wk.Ax[i] = s
+            if not (s >= l[i] and s <= u[i]):
+                inside = False
+                break
+        if inside:
+            for j in range(n):
+                x[j] = wk.rhs[j]
+            for i in range(m):
+                z[i] = wk.Ax[i]
+                y[i] = 0.0
+            wk.info[0] = 0
+            wk.info[1] = 0.0
+            wk.info[2] = 0.0
+            return SOLVED
+    for i in range(m):
+        for j in range(n):
+            wk.At[j, i] = A[i, j]
+    for i in range(n):
+        for j in range(i + 1):
+            s = 0.0
+            for k in range(m):
+                s += A[k, i] * A[k, j]
+            wk.AtA[i, j] = s
+            wk.AtA[j, i] = s
+    # the warm start's z inside the box
+    for i in range(m):
+        z[i] = min(max(z[i], l[i]), u[i])
+    rho = wk.info[3] if wk.info[3] > 0.0 else cfg.rho
+    sigma = cfg.sigma
+    alpha = cfg.alpha
+    status = MAX_ITERATIONS
+    if not _factor(H, wk.AtA, rho, sigma, wk.L):
+        status = NUMERICAL
+    it = 0
+    rp = rd = math.inf
+    while status == MAX_ITERATIONS and it < cfg.max_iter:
+        it += 1
+        for i in range(m):
+            wk.Ax[i] = rho * z[i] - y[i]
+        for j in range(n):
+            s = sigma * x[j] - qp.g[j]
+            for i in range(m):
+                s += wk.At[j, i] * wk.Ax[i]
+            wk.rhs[j] = s
+        _solve(wk.L, wk.rhs)
+        for j in range(n):
+            wk.xt[j] = wk.rhs[j]
+            x[j] = alpha * wk.rhs[j] + (1.0 - alpha) * x[j]
+        for i in range(m):
+            s = 0.0
+            for j in range(n):
+                s += A[i, j] * wk.xt[j]
+            zh = alpha * s + (1.0 - alpha) * z[i]
+            zn = min(max(zh + y[i] / rho, l[i]), u[i])
+            y[i] += rho * (zh - zn)
+            z[i] = zn
+        if it % cfg.check_every == 0 or it == cfg.max_iter:
+            rp, rd, sp, sd = _residuals(qp, wk)
+            if not (math.isfinite(rp) and math.isfinite(rd)):
+                status = NUMERICAL
+                break
+            if rp <= cfg.eps_abs + cfg.eps_rel * sp and rd <= cfg.eps_abs + cfg.eps_rel * sd:
+                status = SOLVED
+                break
+            if cfg.adaptive != 0 and it < cfg.max_iter:
+                new = rho * math.sqrt((rp / (sp + 1e-30)) / (rd / (sd + 1e-30) + 1e-30))
+                new = min(max(new, 1e-6), 1e6)
+                if new > 5.0 * rho or new < 0.2 * rho:
+                    rho = new
+                    if not _factor(H, wk.AtA, rho, sigma, wk.L):
+                        status = NUMERICAL
+                        break
+    wk.info[0] = it
+    wk.info[1] = rp
+    wk.info[2] = rd
+    wk.info[3] = rho
+    return status

@@ -1,0 +1,189 @@
+"""MPC washout (issue 19): beats classical at equal workspace, feasible set-points, QP KKT, linearised limits."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from parallel_robots.cli import main
+from parallel_robots.cli._common import EXIT_OK, EXIT_USAGE
+from parallel_robots.cueing import MPCError, example_telemetry, mpc_from_dict, run_cue, write_telemetry
+from parallel_robots.cueing._qp import MAX_ITERATIONS, SOLVED, QPProblem, QPSettings, admm_qp, qp_work
+from parallel_robots.cueing.clamp import feasible_poses
+from parallel_robots.cueing.mpc import MPC_KEYS, cue_jacobian
+from parallel_robots.mechanism import as_mechanism
+from parallel_robots.model import default_hexapod, load_robot
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+@pytest.fixture(scope="module")
+def hexapod():
+    return as_mechanism(default_hexapod())
+
+
+def _norm_rms(block):
+    return float(np.linalg.norm(block["rms"]))
+
+
+@pytest.mark.parametrize("kind", ["drive", "flight"])
+def test_mpc_beats_classical_with_no_more_workspace(kind, hexapod):
+    """The issue's check: on the example telemetry the MPC's perception error (RMS over the three axes, specific
+    force and angular rate, each) is below the classical washout's, with at most its workspace use: the MPC is
+    given exactly the share of the actuator ranges that the classical washout (default parameters) used."""
+    tel = example_telemetry(kind)
+    cl = run_cue(tel, hexapod)
+    budget = cl.metrics["workspace_use"]["max"]
+    mp = run_cue(tel, hexapod, {"workspace_fraction": budget}, algorithm="mpc")
+    c, m = cl.metrics, mp.metrics
+    assert _norm_rms(m["specific_force"]) < 0.95 * _norm_rms(c["specific_force"])
+    assert _norm_rms(m["angular_rate"]) < 0.97 * _norm_rms(c["angular_rate"])
+    assert m["workspace_use"]["max"] <= budget
+    s = mp.summary()
+    assert s["algorithm"] == "mpc" and s["mpc"]["workspace_fraction"] == budget and "washout" not in s
+    assert sum(s["qp"][k] for k in ("solved", "max_iterations", "numerical")) == tel.t.size
+    assert s["qp"]["solved"] >= 0.9 * tel.t.size and s["qp"]["numerical"] == 0
+    assert cl.summary()["algorithm"] == "classical"
+    # every emitted set-point is feasible (the exact clamp's property) and within the speed limit
+    q, ok = feasible_poses(hexapod, mp.clamp.p, mp.clamp.R)
+    assert ok.all() and np.allclose(q, mp.clamp.q)
+    assert np.all(np.abs(mp.clamp.qd) <= hexapod.rate_limits * (1 + 1e-9))
+    assert s["clamp"]["clamped_samples"] == int(mp.clamp.clamped.sum())
+
+
+def _kkt(H, g, A, lo, hi, x, y):
+    """Stationarity, primal infeasibility and complementarity residuals of l ≤ A x ≤ u at (x, y)."""
+    Ax = A @ x
+    stat = np.abs(H @ x + g + A.T @ y).max()
+    prim = max(0.0, (Ax - hi).max(), (lo - Ax).max())
+    # y > 0 only on an active upper bound, y < 0 only on an active lower bound
+    up = np.where(np.isfinite(hi), hi - Ax, np.inf)
+    dn = np.where(np.isfinite(lo), Ax - lo, np.inf)
+    comp = np.max(np.maximum(y, 0) * np.minimum(up, 1e3) + np.maximum(-y, 0) * np.minimum(dn, 1e3))
+    return stat, prim, comp
+
+
+@pytest.mark.parametrize("factor", [False, True])
+def test_qp_solver_kkt_on_random_qps(factor):
+    rng = np.random.default_rng(7)
+    cfg = QPSettings(0.1, 1e-7, 1.6, 1e-8, 1e-8, 5000, 10, 1)
+    for _ in range(6):
+        n, m = 10, 16
+        Mh = rng.normal(size=(n, n))
+        H = Mh @ Mh.T + 0.05 * np.eye(n)
+        g = rng.normal(size=n) * 3
+        A = rng.normal(size=(m, n))
+        c = A @ rng.normal(size=n)  # a feasible point
+        lo, hi = c - rng.uniform(0.0, 1.0, m), c + rng.uniform(0.0, 1.0, m)
+        lo[:3], hi[3:5] = -np.inf, np.inf
+        LH = np.linalg.cholesky(H) if factor else np.zeros((0, 0))
+        wk = qp_work(n, m)
+        assert admm_qp(QPProblem(H, g, A, lo, hi, LH), cfg, wk) == SOLVED
+        stat, prim, comp = _kkt(H, g, A, lo, hi, wk.x, wk.y)
+        assert stat < 1e-6 and prim < 1e-6 and comp < 1e-5
+    # the same problem by scipy's trust-constr: the same minimiser
+    from scipy.optimize import LinearConstraint, minimize
+
+    ref = minimize(lambda x: 0.5 * x @ H @ x + g @ x, np.zeros(n), jac=lambda x: H @ x + g, hess=lambda x: H,
+                   method="trust-constr", constraints=[LinearConstraint(A, lo, hi)],
+                   options={"gtol": 1e-10, "xtol": 1e-12, "maxiter": 5000})
+    assert np.allclose(wk.x, ref.x, atol=1e-4)
+
+
+def test_qp_solver_never_claims_an_unconverged_or_infeasible_answer():
+    rng = np.random.default_rng(3)
+    n, m = 6, 8
+    H = np.eye(n)
+    g = rng.normal(size=n)
+    A = rng.normal(size=(m, n))
+    lo, hi = np.full(m, 1.0), np.full(m, 2.0)
+    few = QPSettings(0.1, 1e-6, 1.6, 1e-9, 1e-9, 10, 10, 1)
+    wk = qp_work(n, m)
+    assert admm_qp(QPProblem(H, g, A, lo, hi, np.eye(n)), few, wk) == MAX_ITERATIONS
+    assert max(wk.info[1], wk.info[2]) > 1e-9  # and indeed not converged
+    # contradictory rows: a x ≥ 1 and a x ≤ −1
+    A2 = np.vstack([A[:1], A[:1]])
+    wk = qp_work(n, 2)
+    cfg = QPSettings(0.1, 1e-6, 1.6, 1e-6, 1e-6, 2000, 10, 1)
+    assert admm_qp(QPProblem(H, g, A2, np.array([1.0, -np.inf]), np.array([np.inf, -1.0]), np.eye(n)), cfg,
+                   wk) != SOLVED
+
+
+@pytest.mark.parametrize("robot", [None, "rus_hexapod.toml", "planar_3rpr.toml"])
+def test_linearised_actuator_map_against_the_exact_ik(robot, hexapod):
+    """J_c of the protocol (q̇ = J_q⁻¹ J_x T Ẋ) equals the central FD of the exact IK in cue coordinates, and the
+    linearised q(X0) + J_c ΔX differs from q(X0 + ΔX) by O(|ΔX|²)."""
+    mech = hexapod if robot is None else as_mechanism(load_robot(EXAMPLES / robot))
+    idx = list(mech.pose_space.indices)
+    X0 = np.array([0.02, -0.015, 0.03, 0.05, -0.04, 0.06])
+    keep = np.zeros(6)
+    keep[idx] = 1.0
+    X0 = X0 * keep * (0.3 if robot else 1.0)
+    q0, Jc, _ = cue_jacobian(mech, X0)
+    h = 1e-6
+    fd = np.empty((mech.n_actuators, len(idx)))
+    for j, c in enumerate(idx):
+        e = np.zeros(6)
+        e[c] = h
+        fd[:, j] = (cue_jacobian(mech, X0 + e)[0] - cue_jacobian(mech, X0 - e)[0]) / (2 * h)
+    assert np.allclose(Jc[:, idx], fd, rtol=1e-5, atol=1e-7)
+    d = np.zeros(6)
+    d[idx] = np.linspace(1.0, -1.0, len(idx))
+    errs = [np.abs(cue_jacobian(mech, X0 + s * d)[0] - (q0 + Jc @ (s * d))).max() for s in (1e-2, 5e-3)]
+    assert errs[1] < 0.3 * errs[0]  # second order: halving the step quarters the error
+
+
+@pytest.mark.parametrize(("table", "words"), [
+    ({"weight_rates": 1.0}, ["mpc.weight_rates", "unknown key", "weight_rate"]),
+    ({"workspace_fraction": 1.5}, ["mpc.workspace_fraction", "(0, 1]"]),
+    ({"workspace_fraction": 0}, ["mpc.workspace_fraction"]),
+    ({"margin": 0.5}, ["mpc.margin", "[0, 0.5)"]),
+    ({"block_durations_s": []}, ["mpc.block_durations_s", "1 to 20"]),
+    ({"block_durations_s": [0.1, -0.2]}, ["mpc.block_durations_s", "positive"]),
+    ({"block_durations_s": [5.0, 6.0]}, ["mpc.block_durations_s", "10 s"]),
+    ({"weight_force": [1.0, 2.0]}, ["mpc.weight_force", "3 numbers"]),
+    ({"max_iterations": 2.5}, ["mpc.max_iterations", "integer"]),
+    ({"weight_input": True}, ["mpc.weight_input"]),
+])
+def test_every_mpc_key_is_checked_with_a_named_error(table, words):
+    with pytest.raises(MPCError) as exc:
+        mpc_from_dict(table)
+    for w in words:
+        assert w in str(exc.value)
+
+
+def test_fuzzed_mpc_tables_raise_only_named_errors():
+    rng = np.random.default_rng(11)
+    junk = [None, "x", True, -1, 0, 1e400, float("nan"), [], [1, "a"], {"a": 1}, [0.1] * 25, 3, [-1.0, 1.0, 1.0]]
+    for _ in range(120):
+        key = MPC_KEYS[rng.integers(len(MPC_KEYS))]
+        table = {key: junk[rng.integers(len(junk))]}
+        try:
+            p = mpc_from_dict(table)
+        except MPCError as exc:
+            assert f"mpc.{key}" in str(exc)
+        else:  # an accepted value is a valid one
+            assert p.to_dict() == json.loads(json.dumps(p.to_dict()))
+
+
+def test_cue_cli_algorithm_mpc(tmp_path, capsys):
+    tel = example_telemetry("drive")
+    from parallel_robots.cueing import Telemetry
+
+    short = tmp_path / "short.csv"
+    write_telemetry(short, Telemetry(tel.t[:300], tel.f[:300], tel.w[:300]))
+    cfg = tmp_path / "mpc.toml"
+    cfg.write_text("[mpc]\nworkspace_fraction = 0.5\nweight_rate = [800, 300, 800]\n")
+    out = tmp_path / "o"
+    assert main(["cue", str(short), "--algorithm", "mpc", "--mpc", str(cfg), "-o", str(out), "--json"]) == EXIT_OK
+    data = json.loads(capsys.readouterr().out)
+    assert data["algorithm"] == "mpc" and data["mpc"]["weight_rate"] == [800.0, 300.0, 800.0]
+    assert data["metrics"]["workspace_use"]["max"] <= 0.5
+    assert main(["cue", str(short), "--mpc", str(cfg), "-o", str(tmp_path / "p")]) == EXIT_USAGE
+    assert "--mpc" in capsys.readouterr().err and not (tmp_path / "p").exists()
+    cfg.write_text("[mpc]\nmargin = 0.7\n")
+    assert main(["cue", str(short), "--algorithm", "mpc", "--mpc", str(cfg), "-o", str(tmp_path / "p")]) == EXIT_USAGE
+    assert "mpc.margin" in capsys.readouterr().err and not (tmp_path / "p").exists()
