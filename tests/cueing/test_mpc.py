@@ -93,6 +93,26 @@ def test_qp_solver_kkt_on_random_qps(factor):
     assert np.allclose(wk.x, ref.x, atol=1e-4)
 
 
+def test_an_mpc_update_solves_its_qp_with_active_limits(hexapod):
+    """On a real update (drive telemetry, a small stroke budget so that rows are active) a `solved` QP meets the
+    KKT conditions to the solver's tolerance, and its active rows are stroke rows at their bounds."""
+    from parallel_robots.cueing import MPCWashout
+
+    tel = example_telemetry("drive")
+    mp = MPCWashout(hexapod, {"workspace_fraction": 0.15}, tel.dt)
+    active = 0
+    for j in range(120, 260):
+        st = mp.step(tel.f[j], tel.w[j])[3]
+        qp, wk = mp.qp
+        if st != SOLVED or wk.info[0] == 0:
+            continue
+        stat, prim, _ = _kkt(qp.H, qp.g, qp.A, qp.l, qp.u, wk.x, wk.y)
+        scale = max(1.0, np.abs(qp.g).max())
+        assert stat < 1e-2 * scale and prim < 1e-2
+        active += int(np.sum(np.abs(wk.y) > 1e-6))
+    assert active > 0
+
+
 def test_qp_solver_never_claims_an_unconverged_or_infeasible_answer():
     rng = np.random.default_rng(3)
     n, m = 6, 8

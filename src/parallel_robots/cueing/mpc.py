@@ -75,7 +75,7 @@ key                       default                     meaning
 ``margin``                0.05                        share of the stroke budget, speed and force limits kept
                                                       free, [0, 0.5)
 ``max_iterations``        200                         of the ADMM per update
-``eps_abs``, ``eps_rel``  1e-4, 1e-3                  ADMM tolerances (scaled problem)
+``eps_abs``, ``eps_rel``  1e-3, 1e-3                  ADMM tolerances (scaled problem)
 ``rho``                   0.1                         initial ADMM step (rebalanced)
 ``gravity``               9.80665                     g (m/s²)
 ========================  ==========================  =================================================
@@ -99,7 +99,8 @@ import numpy as np
 
 from .._schema import Fields, read_toml
 from ..exceptions import InvalidInputError
-from ._qp import QP_STATUS, QPProblem, QPSettings, admm_qp, qp_work
+from ._mpc_kernel import MPCLin, MPCModel, MPCState, mpc_update
+from ._qp import QP_STATUS, QPProblem, QPSettings, qp_work
 from .clamp import cue_pose_components, cue_rotation
 
 __all__ = ["MPCError", "MPCParams", "MPCOutput", "MPCWashout", "mpc_from_dict", "load_mpc", "MPC_KEYS",
@@ -144,7 +145,7 @@ _DEFAULTS = {"weight_force": [1.0, 3.0, 4.0], "weight_rate": [1000.0, 300.0, 100
              "weight_position": [4.0, 4.0, 8.0], "weight_velocity": [2.0, 2.0, 4.0], "weight_angle": [1.0, 1.0, 4.0],
              "weight_angular_rate": 0.5, "weight_input": 1e-3, "reference_time_constant_s": 0.5,
              "block_durations_s": [0.05, 0.1, 0.2, 0.4, 0.75], "workspace_fraction": 0.9, "margin": 0.05,
-             "max_iterations": 200, "eps_abs": 1e-4, "eps_rel": 1e-3, "rho": 0.1, "gravity": 9.80665}
+             "max_iterations": 200, "eps_abs": 1e-3, "eps_rel": 1e-3, "rho": 0.1, "gravity": 9.80665}
 #: The keys of an ``[mpc]`` table.
 MPC_KEYS = tuple(_DEFAULTS)
 _MAX_BLOCKS = 20
@@ -376,7 +377,6 @@ class MPCWashout:
             rows = idx + [6 + c for c in idx]  # kept poses, then their rates, at the end of block b
             checks.append((Ps[rows], Gs[rows]))
         self._Fs = Fs
-        self._checks = checks
         # variables scaled to unit Hessian diagonal
         self._D = 1.0 / np.sqrt(np.diag(H))
         self._Hs = np.ascontiguousarray(H * np.outer(self._D, self._D))
@@ -403,99 +403,61 @@ class MPCWashout:
         self.nc = rows
         self._cfg = QPSettings(float(P.rho), 1e-6, 1.6, float(P.eps_abs), float(P.eps_rel), int(P.max_iterations),
                                10, 1)
+        c = np.ascontiguousarray
+        self._mdl = MPCModel(c(self.Ad), c(self.Bu), c(self.Bw), c(Fs), c(np.stack([ck[0] for ck in checks])),
+                             c(np.stack([ck[1] for ck in checks])), c(self._D), np.array(idx, dtype=np.int64),
+                             c(self.q_lo), c(self.q_hi), c(self._rate), c(self._eff[:, 0]), c(self._eff[:, 1]),
+                             float(g), 1 if self._force else 0)
+        self._qp = QPProblem(self._Hs, np.zeros(nv), np.zeros((rows, nv)), np.zeros(rows), np.zeros(rows), self._LH)
+        self._lin = MPCLin(np.zeros(n), np.zeros((n, k)), np.zeros((n, k)), np.zeros(n), np.zeros(2))
+        self._st = MPCState(np.zeros(ns), np.zeros(ns + 6), np.zeros(6), np.zeros(nv), np.zeros(rows))
+        self._out = np.zeros(18)
         self.reset()
 
     # ---------------------------------------------------------------------------------------------- state
     def reset(self) -> None:
         """At rest at home, vehicle at rest (zero perceived error), cold QP."""
-        self._s = np.zeros(self.ns)
+        self._st.s[:] = 0.0
         self._wk = qp_work(self.nv, self.nc)
-        self._lin = None
+        self._lin.ok[:] = 0.0
 
     @property
     def pose(self) -> np.ndarray:
         """The current cue pose (6,): d (m), roll, pitch, yaw (rad); dropped components 0."""
-        return self._s[:6].copy()
+        return self._st.s[:6].copy()
 
     def _linearise(self):
-        X0 = self._s[:6]
+        """Fill ``self._lin`` at the model's current pose (protocol calls; module docstring)."""
+        L = self._lin
+        X0 = self._st.s[:6]
         lin = cue_jacobian(self.mech, X0)
         if lin is None:  # a limb cannot close at the model's pose: keep the last linearisation
-            return self._lin
+            return
         q0, Jc, T = lin
-        force = None
+        L.q0[:] = q0
+        L.Jc[:] = Jc[:, self._idx]
+        L.ok[0] = 1.0
+        L.ok[1] = 0.0
         if self._force:
             p, R = _cue_pose(self.mech, X0)
-            V = T @ self._s[6:12]
-            dyn = self.mech.dynamics_at(p, R, V)
+            dyn = self.mech.dynamics_at(p, R, T @ self._st.s[6:12])
             jac = self.mech.jacobians_at(p, R)
             if dyn is not None and jac is not None:
                 Jx, Jq = jac
                 M, h = dyn
-                try:  # τ = J_qᵀ J_x⁻ᵀ (M V̇ + h)
-                    K = Jq.T @ np.linalg.solve(Jx.T, np.eye(Jx.shape[0]))
-                    force = (K @ M @ T[:, self._idx], K @ h)
+                try:  # τ = J_qᵀ J_x⁻ᵀ (M V̇ + h), V̇ ≈ T u
+                    K = Jq.T @ np.linalg.inv(Jx.T)
                 except np.linalg.LinAlgError:
-                    force = None
-        self._lin = (X0.copy(), q0, Jc[:, self._idx], force)
-        return self._lin
+                    return
+                L.KMT[:] = K @ M @ T[:, self._idx]
+                L.Kh[:] = K @ h
+                L.ok[1] = 1.0
 
-    def _constraints(self, lin, sp):
-        """(A (nc, nv), l, u) of the linearised limits (unscaled variables)."""
-        X0, q0, Jc, force = lin
-        k = len(self._idx)
-        n, nv = self._n, self.nv
-        A = np.zeros((self.nc, nv))
-        lo = np.full(self.nc, -np.inf)
-        hi = np.full(self.nc, np.inf)
-        X0k = X0[self._idx]
-        r = 0
-        for b, (Pc, Gc) in enumerate(self._checks):
-            free = Pc @ sp
-            A[r:r + n] = Jc @ Gc[:k]
-            base = q0 + Jc @ (free[:k] - X0k)
-            lo[r:r + n] = self.q_lo - base
-            hi[r:r + n] = self.q_hi - base
-            r += n
-            A[r:r + n] = Jc @ Gc[k:]
-            v = Jc @ free[k:]
-            lo[r:r + n] = -self._rate - v
-            hi[r:r + n] = self._rate - v
-            r += n
-            if self._force:
-                if force is None:  # no dynamics at this pose: free rows
-                    r += n
-                    continue
-                KMT, Kh = force
-                A[r:r + n, b * k:(b + 1) * k] = KMT
-                lo[r:r + n] = self._eff[:, 0] - Kh
-                hi[r:r + n] = self._eff[:, 1] - Kh
-                r += n
-        return A, lo, hi
-
-    def qp_at(self, f, w):
-        """The QP of the next update for vehicle f (3,) m/s², ω (3,) rad/s: (`QPProblem` in the scaled variables
-        x̃ = x / D, D (nv,)); the decision vector x stacks each block's accelerations of the kept components."""
-        g = self.params.gravity
-        s = self._s
-        # the vehicle's [f − g e_z, ω], less the part of gravity's cue that the small-angle model misses at the
-        # current attitude (R_cᵀ g e_z − g (−θ, φ, 1)), held over the horizon
-        Rc = cue_rotation(s[3:6])
-        miss = g * Rc[2] - g * np.array([-s[4], s[3], 1.0])
-        wv = np.concatenate([np.asarray(f, dtype=float) - [0.0, 0.0, g] - miss, np.asarray(w, float)])
-        sp = np.concatenate([s, wv])
-        gvec = self._Fs @ sp
-        lin = self._linearise()
-        D = self._D
-        if lin is None:
-            A, lo, hi = np.zeros((self.nc, self.nv)), np.full(self.nc, -np.inf), np.full(self.nc, np.inf)
-        else:
-            A, lo, hi = self._constraints(lin, sp)
-        A = A * D
-        nrm = np.linalg.norm(A, axis=1)
-        nrm = np.where(nrm > 0, nrm, 1.0)
-        return QPProblem(self._Hs, np.ascontiguousarray(D * gvec), np.ascontiguousarray(A / nrm[:, None]),
-                         np.ascontiguousarray(lo / nrm), np.ascontiguousarray(hi / nrm), self._LH), wv, D
+    @property
+    def qp(self):
+        """The QP of the last update (`cueing._qp.QPProblem`, scaled variables x̃ = x / D) and its work arrays
+        (``x``, ``y``: the solution and multipliers; ``info``)."""
+        return self._qp, self._wk
 
     def step(self, f, w):
         """One update: vehicle specific force f (3,) m/s² and angular rate ω (3,) rad/s (vehicle frame) →
@@ -506,22 +468,14 @@ class MPCWashout:
         MPCError
             f or ω is not a finite (3,) vector.
         """
-        f = np.asarray(f, dtype=float)
-        w = np.asarray(w, dtype=float)
+        f = np.ascontiguousarray(f, dtype=float)
+        w = np.ascontiguousarray(w, dtype=float)
         if f.shape != (3,) or w.shape != (3,) or not (np.all(np.isfinite(f)) and np.all(np.isfinite(w))):
             raise MPCError(f"f and w must be finite vectors of shape (3,); got {f.shape} and {w.shape}")
-        qp, wv, D = self.qp_at(f, w)
-        status = admm_qp(qp, self._cfg, self._wk)
-        x = self._wk.x * D
-        k = len(self._idx)
-        if not np.all(np.isfinite(x)):
-            x = np.zeros(self.nv)
-            self._wk = qp_work(self.nv, self.nc)
-        u = x[:k]
-        self._s = self.Ad @ self._s + self.Bu @ u + self.Bw @ wv
-        acc = np.zeros(6)
-        acc[self._idx] = u
-        return self._s[:6].copy(), self._s[6:12].copy(), acc, int(status), int(self._wk.info[0])
+        self._linearise()
+        out = self._out
+        status = mpc_update(self._mdl, self._lin, self._st, self._qp, self._cfg, self._wk, f, w, out)
+        return out[:6].copy(), out[6:12].copy(), out[12:18].copy(), int(status), int(self._wk.info[0])
 
     def run(self, f, w) -> MPCOutput:
         """The platform motion for the vehicle's f (T, 3) (m/s²) and ω (T, 3) (rad/s) sampled at ``dt``, from rest
