@@ -58,27 +58,39 @@ Parameters (`MPCParams`, the ``[mpc]`` table of a TOML file, `load_mpc`)
 --------------------------------------------------------------------------
 Every key is optional; a vector key takes one number (all three axes) or three (x, y, z).
 
-========================  ==========================  =================================================
-key                       default                     meaning
-========================  ==========================  =================================================
-``weight_force``          [1, 3, 4]                   on the perceived specific-force error ((m/s²)⁻² s⁻¹)
-``weight_rate``           [1000, 300, 1000]           on the perceived angular-rate error ((rad/s)⁻² s⁻¹)
-``weight_position``       [4, 4, 8]                   on the translation d (m⁻² s⁻¹)
-``weight_velocity``       [2, 2, 4]                   on ḋ ((m/s)⁻² s⁻¹)
-``weight_angle``          [1, 1, 4]                   on roll, pitch, yaw (rad⁻² s⁻¹)
-``weight_angular_rate``   0.5                         on the Euler-angle rates ((rad/s)⁻² s⁻¹)
-``weight_input``          0.001                       on the accelerations u ((m/s²)⁻² s⁻¹, (rad/s²)⁻² s⁻¹)
-``reference_time_``       0.5                         τ_ref (s): the vehicle's f, ω are predicted to fade
-``constant_s``                                        as e^(−t/τ_ref) over the horizon
-``block_durations_s``     [0.05, 0.1, 0.2, 0.4, 0.75] move-blocking: the horizon's input blocks (s)
-``workspace_fraction``    0.9                         share ρ_w of each actuator's range about home, (0, 1]
-``margin``                0.05                        share of the stroke budget, speed and force limits kept
-                                                      free, [0, 0.5)
-``max_iterations``        200                         of the ADMM per update
-``eps_abs``, ``eps_rel``  1e-3, 1e-3                  ADMM tolerances (scaled problem)
-``rho``                   0.1                         initial ADMM step (rebalanced)
-``gravity``               9.80665                     g (m/s²)
-========================  ==========================  =================================================
+=============================  ===========================  ===============================================
+key                            default                      meaning
+=============================  ===========================  ===============================================
+``weight_force``               [1, 3, 4]                    on the perceived specific-force error
+                                                            ((m/s²)⁻² s⁻¹)
+``weight_rate``                [1000, 300, 1000]            on the perceived angular-rate error
+                                                            ((rad/s)⁻² s⁻¹)
+``weight_position``            [4, 4, 8]                    on the translation d (m⁻² s⁻¹)
+``weight_velocity``            [2, 2, 4]                    on ḋ ((m/s)⁻² s⁻¹)
+``weight_angle``               [1, 1, 4]                    on roll, pitch, yaw (rad⁻² s⁻¹)
+``weight_angular_rate``        0.5                          on the Euler-angle rates ((rad/s)⁻² s⁻¹)
+``weight_input``               0.001                        on the accelerations u ((m/s²)⁻² s⁻¹,
+                                                            (rad/s²)⁻² s⁻¹)
+``reference_time_constant_s``  0.5                          τ_ref (s): the vehicle's f, ω are predicted to
+                                                            fade as e^(−t/τ_ref) over the horizon
+``block_durations_s``          [0.05, 0.1, 0.2, 0.4, 0.75]  move blocking: the horizon's input blocks (s;
+                                                            1 to 20 blocks, at most 10 s in all)
+``workspace_fraction``         0.9                          share ρ_w of each actuator's range about home,
+                                                            (0, 1]
+``margin``                     0.05                         share of the stroke budget, speed and force
+                                                            limits kept free, [0, 0.5)
+``max_iterations``             200                          of the ADMM per update
+``eps_abs``, ``eps_rel``       1e-3, 1e-3                   ADMM tolerances (scaled problem)
+``rho``                        0.1                          initial ADMM step (rebalanced)
+``gravity``                    9.80665                      g (m/s²)
+=============================  ===========================  ===============================================
+
+The default weights were chosen on the two example telemetries (`example_telemetry("drive")` and
+``"flight"``) with the classical washout at its own defaults: with the workspace budget set to what the
+classical washout used (``workspace_fraction`` = its ``workspace_use.max``), the MPC's RMS perception error
+is lower on both the specific force and the angular rate (tests/cueing/test_mpc.py; numbers in
+docs/cueing.md).  The rate weights are high because the canals sense the tilt of the tilt coordination: the
+pitch weight is lower than roll and yaw so that sustained longitudinal force can be tilted in.
 
 References
 ----------
