@@ -11,7 +11,7 @@ import pytest
 from parallel_robots.cli import main
 from parallel_robots.cli._common import EXIT_OK, EXIT_USAGE
 from parallel_robots.cueing import MPCError, example_telemetry, mpc_from_dict, run_cue, write_telemetry
-from parallel_robots.cueing._qp import MAX_ITERATIONS, SOLVED, QPProblem, QPSettings, admm_qp, qp_work
+from parallel_robots.cueing._qp import MAX_ITERATIONS, SOLVED, QPProblem, QPSettings, admm_qp, qp_work, solve_qp
 from parallel_robots.cueing.clamp import feasible_poses
 from parallel_robots.cueing.mpc import MPC_KEYS, cue_jacobian
 from parallel_robots.mechanism import as_mechanism
@@ -84,6 +84,9 @@ def test_qp_solver_kkt_on_random_qps(factor):
         assert admm_qp(QPProblem(H, g, A, lo, hi, LH), cfg, wk) == SOLVED
         stat, prim, comp = _kkt(H, g, A, lo, hi, wk.x, wk.y)
         assert stat < 1e-6 and prim < 1e-6 and comp < 1e-5
+    # the public wrapper names the status, and agrees
+    res = solve_qp(H, g, A, lo, hi)
+    assert res.status == "solved" and np.allclose(res.x, wk.x, atol=1e-5)
     # the same problem by scipy's trust-constr: the same minimiser
     from scipy.optimize import LinearConstraint, minimize
 
@@ -124,12 +127,34 @@ def test_qp_solver_never_claims_an_unconverged_or_infeasible_answer():
     wk = qp_work(n, m)
     assert admm_qp(QPProblem(H, g, A, lo, hi, np.eye(n)), few, wk) == MAX_ITERATIONS
     assert max(wk.info[1], wk.info[2]) > 1e-9  # and indeed not converged
+    assert solve_qp(H, g, A, lo, hi, settings=few).status == "max_iterations"
+    with pytest.raises(ValueError, match="l ≤ u"):
+        solve_qp(H, g, A, hi, lo)
     # contradictory rows: a x ≥ 1 and a x ≤ −1
     A2 = np.vstack([A[:1], A[:1]])
     wk = qp_work(n, 2)
     cfg = QPSettings(0.1, 1e-6, 1.6, 1e-6, 1e-6, 2000, 10, 1)
     assert admm_qp(QPProblem(H, g, A2, np.array([1.0, -np.inf]), np.array([np.inf, -1.0]), np.eye(n)), cfg,
                    wk) != SOLVED
+
+
+@pytest.mark.parametrize(("robot", "dropped"), [("planar_3rpr.toml", ("z", "roll", "pitch")),
+                                               ("spherical_3rus.toml", ("x", "y", "z"))])
+def test_mpc_on_a_smaller_pose_space_moves_only_its_components(robot, dropped):
+    """A family keeps its pose space's cue components: the MPC never moves the dropped ones, and its set-points
+    pass the exact clamp."""
+    from parallel_robots.cueing import Telemetry
+
+    t = np.arange(200) * 0.01
+    wave = np.sin(2.0 * t)[:, None]
+    short = Telemetry(t, wave * [1.0, -0.8, 0.5] + [0.0, 0.0, 9.80665], wave * [0.1, 0.08, -0.12])
+    res = run_cue(short, load_robot(EXAMPLES / robot), algorithm="mpc")
+    assert tuple(res.clamp.dropped) == dropped
+    X = np.column_stack([res.washout.translation, res.washout.attitude])
+    names = ("x", "y", "z", "roll", "pitch", "yaw")
+    for i, c in enumerate(names):
+        assert (np.all(X[:, i] == 0.0)) == (c in dropped)
+    assert res.summary()["qp"]["numerical"] == 0
 
 
 @pytest.mark.parametrize("robot", [None, "rus_hexapod.toml", "planar_3rpr.toml"])

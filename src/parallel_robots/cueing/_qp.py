@@ -39,8 +39,8 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-__all__ = ["QPProblem", "QPSettings", "QPWork", "qp_work", "admm_qp", "SOLVED", "MAX_ITERATIONS", "NUMERICAL",
-           "QP_STATUS"]
+__all__ = ["QPProblem", "QPSettings", "QPWork", "QPResult", "qp_work", "admm_qp", "solve_qp", "SOLVED",
+           "MAX_ITERATIONS", "NUMERICAL", "QP_STATUS"]
 
 #: statuses of `admm_qp`
 SOLVED, MAX_ITERATIONS, NUMERICAL = 0, 1, 2
@@ -57,6 +57,11 @@ QPSettings = namedtuple("QPSettings", ["rho", "sigma", "alpha", "eps_abs", "eps_
 #: x (n,), z (m,), y (m,): the iterate (warm start in, solution out); the rest is scratch; info (4,) out:
 #: iterations, r_prim, r_dual, final ρ
 QPWork = namedtuple("QPWork", ["x", "z", "y", "AtA", "L", "At", "xt", "rhs", "Ax", "Hx", "Aty", "info"])
+
+
+#: The result record of `solve_qp`: x (n,), y (m,) multipliers, status (a name of `QP_STATUS`), iterations,
+#: r_prim, r_dual (the residuals at the last check).
+QPResult = namedtuple("QPResult", ["x", "y", "status", "iterations", "r_prim", "r_dual"])
 
 
 def qp_work(n: int, m: int) -> QPWork:
@@ -236,3 +241,42 @@ def admm_qp(qp, cfg, wk):
     wk.info[2] = rd
     wk.info[3] = rho
     return status
+
+
+def solve_qp(H, g, A, l, u, *, settings: QPSettings | None = None, work: QPWork | None = None) -> QPResult:
+    """Solve ½ xᵀ H x + gᵀ x, l ≤ A x ≤ u with `admm_qp` (module docstring) and return a `QPResult`.
+
+    Parameters
+    ----------
+    H : (n, n) symmetric positive semidefinite; g : (n,); A : (m, n); l, u : (m,) with l ≤ u (±inf allowed)
+    settings : QPSettings, optional (default: ρ 0.1, σ 1e-6, α 1.6, ε_abs = ε_rel = 1e-6, 4000 iterations)
+    work : QPWork, optional — a warm start (left holding the solution)
+
+    Raises
+    ------
+    ValueError
+        The shapes do not match, an entry is not finite (l, u may be ±inf), or some l_i > u_i.
+    """
+    H = np.ascontiguousarray(H, dtype=float)
+    g = np.ascontiguousarray(g, dtype=float)
+    A = np.ascontiguousarray(A, dtype=float)
+    l = np.ascontiguousarray(l, dtype=float)
+    u = np.ascontiguousarray(u, dtype=float)
+    n = g.shape[0] if g.ndim == 1 else -1
+    m = A.shape[0] if A.ndim == 2 else -1
+    if H.shape != (n, n) or A.shape != (m, n) or l.shape != (m,) or u.shape != (m,):
+        raise ValueError(f"solve_qp: need H (n, n), g (n,), A (m, n), l (m,), u (m,); got H {H.shape}, g {g.shape}, "
+                         f"A {A.shape}, l {l.shape}, u {u.shape}")
+    if not (np.all(np.isfinite(H)) and np.all(np.isfinite(g)) and np.all(np.isfinite(A))):
+        raise ValueError("solve_qp: H, g and A must be finite")
+    if np.any(np.isnan(l)) or np.any(np.isnan(u)) or np.any(l > u):
+        raise ValueError("solve_qp: l and u must not be NaN and l ≤ u row by row")
+    cfg = settings or QPSettings(0.1, 1e-6, 1.6, 1e-6, 1e-6, 4000, 10, 1)
+    wk = work or qp_work(n, m)
+    try:
+        LH = np.linalg.cholesky(H)
+    except np.linalg.LinAlgError:
+        LH = np.zeros((0, 0))
+    st = admm_qp(QPProblem(H, g, A, l, u, np.ascontiguousarray(LH)), cfg, wk)
+    return QPResult(wk.x.copy(), wk.y.copy(), QP_STATUS[st], int(wk.info[0]), float(wk.info[1]), float(wk.info[2]))
+
