@@ -114,6 +114,10 @@ def test_an_mpc_update_solves_its_qp_with_active_limits(hexapod):
         assert stat < 1e-2 * scale and prim < 1e-2
         active += int(np.sum(np.abs(wk.y) > 1e-6))
     assert active > 0
+    # the update's linearisation is the protocol's J_c at the model's pose
+    mp._linearise()
+    q0, Jc, _ = cue_jacobian(hexapod, mp.pose)
+    assert np.allclose(mp._lin.q0, q0) and np.allclose(mp._lin.Jc, Jc, rtol=1e-12, atol=1e-12)
 
 
 def test_qp_solver_never_claims_an_unconverged_or_infeasible_answer():

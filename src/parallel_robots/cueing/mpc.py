@@ -424,6 +424,9 @@ class MPCWashout:
         self._lin = MPCLin(np.zeros(n), np.zeros((n, k)), np.zeros((n, k)), np.zeros(n), np.zeros(2))
         self._st = MPCState(np.zeros(ns), np.zeros(ns + 6), np.zeros(6), np.zeros(nv), np.zeros(rows))
         self._out = np.zeros(18)
+        self._p_home, self._R_home = mech.home_embedded
+        self._S_T = np.ascontiguousarray(mech.pose_space.selection.T)
+        self._B = np.eye(6)
         self.reset()
 
     # ---------------------------------------------------------------------------------------------- state
@@ -439,31 +442,43 @@ class MPCWashout:
         return self._st.s[:6].copy()
 
     def _linearise(self):
-        """Fill ``self._lin`` at the model's current pose (protocol calls; module docstring)."""
+        """Fill ``self._lin`` at the model's current pose X0 (protocol calls; module docstring): q(X0), J_c, and
+        where the family has dynamics the force map τ ≈ J_qᵀ J_x⁻ᵀ (M T u + h)."""
         L = self._lin
         X0 = self._st.s[:6]
-        lin = cue_jacobian(self.mech, X0)
-        if lin is None:  # a limb cannot close at the model's pose: keep the last linearisation
+        att = X0[3:6]
+        p = self._p_home + X0[:3]
+        R = cue_rotation(att) @ self._R_home
+        q0, ok = self.mech.joints_at(p, R)
+        jac = self.mech.jacobians_at(p, R) if ok else None
+        if jac is None:  # a limb cannot close at the model's pose: keep the last linearisation
             return
-        q0, Jc, T = lin
+        Jx, Jq = jac
+        B = self._B
+        B[3:, 3:] = _euler_rate_map(att)
+        T = self._S_T @ B
+        Tk = T[:, self._idx]
+        try:
+            Jc = np.linalg.solve(Jq, Jx @ Tk)
+        except np.linalg.LinAlgError:
+            return
         L.q0[:] = q0
-        L.Jc[:] = Jc[:, self._idx]
+        L.Jc[:] = Jc
         L.ok[0] = 1.0
         L.ok[1] = 0.0
         if self._force:
-            p, R = _cue_pose(self.mech, X0)
             dyn = self.mech.dynamics_at(p, R, T @ self._st.s[6:12])
-            jac = self.mech.jacobians_at(p, R)
-            if dyn is not None and jac is not None:
-                Jx, Jq = jac
-                M, h = dyn
-                try:  # τ = J_qᵀ J_x⁻ᵀ (M V̇ + h), V̇ ≈ T u
-                    K = Jq.T @ np.linalg.inv(Jx.T)
-                except np.linalg.LinAlgError:
-                    return
-                L.KMT[:] = K @ M @ T[:, self._idx]
-                L.Kh[:] = K @ h
-                L.ok[1] = 1.0
+            if dyn is None:
+                return
+            M, h = dyn
+            try:  # τ = J_qᵀ J_x⁻ᵀ (M V̇ + h), V̇ ≈ T u
+                Y = np.linalg.solve(Jx.T, np.column_stack([M @ Tk, h]))
+            except np.linalg.LinAlgError:
+                return
+            Y = Jq.T @ Y
+            L.KMT[:] = Y[:, :-1]
+            L.Kh[:] = Y[:, -1]
+            L.ok[1] = 1.0
 
     @property
     def qp(self):
