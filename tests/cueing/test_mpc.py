@@ -44,7 +44,7 @@ def test_mpc_beats_classical_with_no_more_workspace(kind, hexapod):
     assert m["workspace_use"]["max"] <= budget
     s = mp.summary()
     assert s["algorithm"] == "mpc" and s["mpc"]["workspace_fraction"] == budget and "washout" not in s
-    assert sum(s["qp"][k] for k in ("solved", "max_iterations", "numerical")) == tel.t.size
+    assert sum(s["qp"][k] for k in ("solved", "max_iterations", "numerical", "relaxed")) == tel.t.size
     assert s["qp"]["solved"] >= 0.9 * tel.t.size and s["qp"]["numerical"] == 0
     assert cl.summary()["algorithm"] == "classical"
     # every emitted set-point is feasible (the exact clamp's property) and within the speed limit
@@ -81,7 +81,7 @@ def test_qp_solver_kkt_on_random_qps(factor):
         lo[:3], hi[3:5] = -np.inf, np.inf
         LH = np.linalg.cholesky(H) if factor else np.zeros((0, 0))
         wk = qp_work(n, m)
-        assert admm_qp(QPProblem(H, g, A, lo, hi, LH), cfg, wk) == SOLVED
+        assert admm_qp(QPProblem(H, g, A, lo, hi, LH, np.full(m, np.inf)), cfg, wk) == SOLVED
         stat, prim, comp = _kkt(H, g, A, lo, hi, wk.x, wk.y)
         assert stat < 1e-6 and prim < 1e-6 and comp < 1e-5
     # the public wrapper names the status, and agrees
@@ -120,6 +120,41 @@ def test_an_mpc_update_solves_its_qp_with_active_limits(hexapod):
     assert np.allclose(mp._lin.q0, q0) and np.allclose(mp._lin.Jc, Jc, rtol=1e-12, atol=1e-12)
 
 
+def test_force_rows_predict_the_inverse_dynamics(hexapod):
+    """The force rows' linearisation τ ≈ K M T u + K h (K = J_qᵀ J_x⁻ᵀ, M, h from ``dynamics_at`` before the
+    update) against the exact τ = J_qᵀ J_x⁻ᵀ (M V̇ + h) at the state the update reaches (V̇ by central
+    differences of the emitted twists): within 3 % of the force swing of the drive telemetry."""
+    from parallel_robots.cueing import MPCWashout, Telemetry
+    from parallel_robots.cueing.clamp import cue_rotation
+    from parallel_robots.cueing.mpc import _euler_rate_map
+
+    tel = example_telemetry("drive")
+    tel = Telemetry(tel.t[:400], tel.f[:400], tel.w[:400])
+    mp = MPCWashout(hexapod, None, tel.dt)
+    p0, R0 = hexapod.home_embedded
+    pred, states = [], []
+    for f, w in zip(tel.f, tel.w, strict=True):
+        mp._linearise()
+        KMT, Kh = mp._lin.KMT.copy(), mp._lin.Kh.copy()
+        X0, V0 = mp.pose, mp._st.s[6:12].copy()
+        _, _, U, _, _ = mp.step(f, w)
+        pred.append(KMT @ U + Kh)
+        states.append((X0, V0))
+    exact = []
+    for k, (X, Xd) in enumerate(states):
+        p, R = p0 + X[:3], cue_rotation(X[3:]) @ R0
+        T = np.eye(6)
+        T[3:, 3:] = _euler_rate_map(X[3:])
+        Xdn = states[k + 1][1] if k + 1 < len(states) else mp._st.s[6:12]
+        M, h = hexapod.dynamics_at(p, R, T @ Xd)
+        Jx, Jq = hexapod.jacobians_at(p, R)
+        exact.append(Jq.T @ np.linalg.solve(Jx.T, M @ (T @ ((Xdn - Xd) / tel.dt)) + h))
+    pred, exact = np.array(pred), np.array(exact)
+    swing = exact.max(axis=0) - exact.min(axis=0)
+    assert np.all(swing > 50.0)  # the motion loads the legs
+    assert np.max(np.abs(pred - exact) / swing) < 0.03
+
+
 def test_qp_solver_never_claims_an_unconverged_or_infeasible_answer():
     rng = np.random.default_rng(3)
     n, m = 6, 8
@@ -129,7 +164,7 @@ def test_qp_solver_never_claims_an_unconverged_or_infeasible_answer():
     lo, hi = np.full(m, 1.0), np.full(m, 2.0)
     few = QPSettings(0.1, 1e-6, 1.6, 1e-9, 1e-9, 10, 10, 1)
     wk = qp_work(n, m)
-    assert admm_qp(QPProblem(H, g, A, lo, hi, np.eye(n)), few, wk) == MAX_ITERATIONS
+    assert admm_qp(QPProblem(H, g, A, lo, hi, np.eye(n), np.full(m, np.inf)), few, wk) == MAX_ITERATIONS
     assert max(wk.info[1], wk.info[2]) > 1e-9  # and indeed not converged
     assert solve_qp(H, g, A, lo, hi, settings=few).status == "max_iterations"
     with pytest.raises(ValueError, match="l ≤ u"):
@@ -138,8 +173,12 @@ def test_qp_solver_never_claims_an_unconverged_or_infeasible_answer():
     A2 = np.vstack([A[:1], A[:1]])
     wk = qp_work(n, 2)
     cfg = QPSettings(0.1, 1e-6, 1.6, 1e-6, 1e-6, 2000, 10, 1)
-    assert admm_qp(QPProblem(H, g, A2, np.array([1.0, -np.inf]), np.array([np.inf, -1.0]), np.eye(n)), cfg,
-                   wk) != SOLVED
+    lo2, hi2 = np.array([1.0, -np.inf]), np.array([np.inf, -1.0])
+    assert admm_qp(QPProblem(H, g, A2, lo2, hi2, np.eye(n), np.full(2, np.inf)), cfg, wk) != SOLVED
+    # the same rows soft, the second one cheaper: the solve converges, says `relaxed`, and gives way on the cheap row
+    res = solve_qp(H, g, A2, lo2, hi2, c=np.array([100.0, 1.0]))
+    a = A2[0] @ res.x
+    assert res.status == "relaxed" and a >= 1.0 - 1e-6
 
 
 @pytest.mark.parametrize(("robot", "dropped"), [("planar_3rpr.toml", ("z", "roll", "pitch")),

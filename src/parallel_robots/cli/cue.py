@@ -88,7 +88,8 @@ def render_text(r: Result) -> str:
            f"{', '.join(d['cue_components'])}; dropped: {drop}",
            f"algorithm: {d.get('algorithm', 'classical')}"
            + (f" (QP: {d['qp']['solved']} solved, {d['qp']['max_iterations']} at the iteration limit, "
-              f"{d['qp']['numerical']} numerical failures)" if "qp" in d else ""),
+              f"{d['qp']['relaxed']} with the stroke budget relaxed, {d['qp']['numerical']} numerical failures)"
+              if "qp" in d else ""),
            f"feasibility clamp: {cl['clamped_samples']} samples clamped ({100 * cl['clamped_fraction']:.1f} %)",
            "workspace use: " + (f"{100 * use['max']:.1f} % of the largest actuator range used" if use.get("max")
                                 is not None else "n/a (unbounded actuator ranges)"), "",

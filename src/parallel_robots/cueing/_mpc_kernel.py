@@ -14,9 +14,13 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from ._qp import NUMERICAL, admm_qp
+from ._qp import MAX_ITERATIONS, NUMERICAL, admm_qp
 
-__all__ = ["MPCModel", "MPCLin", "MPCState", "mpc_update"]
+__all__ = ["MPCModel", "MPCLin", "MPCState", "mpc_update", "FALLBACK_OMEGA"]
+
+#: Natural frequency (rad/s) of the critically damped return to neutral applied when an update's QP is not
+#: solved (`cueing._qp.MAX_ITERATIONS`, `NUMERICAL`): u = −2 ω_n Ẋ − ω_n² X per kept component.
+FALLBACK_OMEGA = 2.0
 
 #: Ad (ns, ns), Bu (ns, k), Bw (ns, 6): the plant model (vehicle signal held over a sample); Fs (nv, ns + 6): the
 #: QP's linear term g = Fs [s; w]; Pc (nb, 2k, ns + 6), Gc (nb, 2k, nv): the kept poses and rates at the end of each
@@ -131,10 +135,17 @@ def mpc_update(mdl, lin, st, qp, cfg, wk, f, w, out):
         st.x[j] = wk.x[j] * mdl.D[j]
         if not math.isfinite(st.x[j]):
             finite = False
-    if not finite:  # apply no acceleration and restart the QP cold
+    if not finite:  # apply no acceleration
         status = NUMERICAL
         for j in range(nv):
             st.x[j] = 0.0
+    if status == NUMERICAL or status == MAX_ITERATIONS:
+        # an unconverged iterate is not applied: the fallback steers back to neutral (critically damped, ω_n =
+        # `FALLBACK_OMEGA`), and the next solve starts cold, not from a diverging iterate
+        for c in range(k):
+            i = mdl.idx[c]
+            st.x[c] = -2.0 * FALLBACK_OMEGA * s[6 + i] - FALLBACK_OMEGA * FALLBACK_OMEGA * s[i]
+        for j in range(nv):
             wk.x[j] = 0.0
         for i in range(wk.z.shape[0]):
             wk.z[i] = 0.0

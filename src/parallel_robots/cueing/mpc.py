@@ -49,9 +49,13 @@ the angular velocity in {A}: ω = φ̇ R_z R_y e_x + θ̇ R_z e_y + ψ̇ e_z).  
   ``dynamics_at`` at the current state and V̇ ≈ T u, T = Sᵀ blkdiag(I, E)).
 
 The QP (½ xᵀ H x + gᵀ x, l ≤ A x ≤ u; variables scaled to unit Hessian diagonal, rows to unit norm) is solved
-by the compiled ADMM kernel `cueing._qp.admm_qp`, warm-started from the last solution; its status (solved /
-max_iterations / numerical) is recorded per sample and counted.  The linearisation and the ADMM tolerance make
-the constraints approximate, so every emitted pose still goes through the exact feasibility clamp
+by the compiled ADMM kernel `cueing._qp.admm_qp`, warm-started from the last solution.  The stroke rows are
+soft (an exact L1 penalty, 10³ in the scaled problem, far above the multipliers of feasible updates), the speed
+and force rows nearly hard (10⁶): when the rows conflict — the platform moving too fast towards the budget's
+edge to stop within the force range — the workspace budget gives way first, and the update is reported
+`relaxed`.  The status (solved / max_iterations / numerical / relaxed) is recorded per sample and counted.
+The linearisation and the ADMM tolerance make the constraints approximate, and the stroke rows are soft, so
+every emitted pose still goes through the exact feasibility clamp
 (`cueing.clamp.clamp_poses`, in `cueing.pipeline.run_cue`), which reports how many samples it had to clamp.
 
 Parameters (`MPCParams`, the ``[mpc]`` table of a TOML file, `load_mpc`)
@@ -79,7 +83,7 @@ key                            default                      meaning
                                                             (0, 1]
 ``margin``                     0.05                         share of the stroke budget, speed and force
                                                             limits kept free, [0, 0.5)
-``max_iterations``             200                          of the ADMM per update
+``max_iterations``             500                          of the ADMM per update
 ``eps_abs``, ``eps_rel``       1e-3, 1e-3                   ADMM tolerances (scaled problem)
 ``rho``                        0.1                          initial ADMM step (rebalanced)
 ``gravity``                    9.80665                      g (m/s²)
@@ -157,10 +161,15 @@ _DEFAULTS = {"weight_force": [1.0, 3.0, 4.0], "weight_rate": [1000.0, 300.0, 100
              "weight_position": [4.0, 4.0, 8.0], "weight_velocity": [2.0, 2.0, 4.0], "weight_angle": [1.0, 1.0, 4.0],
              "weight_angular_rate": 0.5, "weight_input": 1e-3, "reference_time_constant_s": 0.5,
              "block_durations_s": [0.05, 0.1, 0.2, 0.4, 0.75], "workspace_fraction": 0.9, "margin": 0.05,
-             "max_iterations": 200, "eps_abs": 1e-3, "eps_rel": 1e-3, "rho": 0.1, "gravity": 9.80665}
+             "max_iterations": 500, "eps_abs": 1e-3, "eps_rel": 1e-3, "rho": 0.1, "gravity": 9.80665}
 #: The keys of an ``[mpc]`` table.
 MPC_KEYS = tuple(_DEFAULTS)
 _MAX_BLOCKS = 20
+# penalties of the soft rows in the scaled QP (rows of unit norm, variables of unit Hessian diagonal): the
+# multipliers of solved updates on the example telemetry stay below 30, so both are exact penalties there
+_SOFT_STROKE = 1e3
+_SOFT_SPEED = 1e4
+_SOFT_FORCE = 1e6
 
 
 def mpc_from_dict(table: dict | None = None, *, source: str = "<mpc>") -> MPCParams:
@@ -420,7 +429,11 @@ class MPCWashout:
                              c(np.stack([ck[1] for ck in checks])), c(self._D), np.array(idx, dtype=np.int64),
                              c(self.q_lo), c(self.q_hi), c(self._rate), c(self._eff[:, 0]), c(self._eff[:, 1]),
                              float(g), 1 if self._force else 0)
-        self._qp = QPProblem(self._Hs, np.zeros(nv), np.zeros((rows, nv)), np.zeros(rows), np.zeros(rows), self._LH)
+        # row penalties: the stroke budget is soft (it gives way first when the rows conflict; the exact clamp
+        # still holds the real range), the speed and force rows are hard in practice
+        per_block = [_SOFT_STROKE] * n + [_SOFT_SPEED] * n + ([_SOFT_FORCE] * n if self._force else [])
+        self._qp = QPProblem(self._Hs, np.zeros(nv), np.zeros((rows, nv)), np.zeros(rows), np.zeros(rows), self._LH,
+                             np.array(per_block * nb, dtype=float))
         self._lin = MPCLin(np.zeros(n), np.zeros((n, k)), np.zeros((n, k)), np.zeros(n), np.zeros(2))
         self._st = MPCState(np.zeros(ns), np.zeros(ns + 6), np.zeros(6), np.zeros(nv), np.zeros(rows))
         self._out = np.zeros(18)
