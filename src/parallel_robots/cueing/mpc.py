@@ -54,6 +54,8 @@ soft (an exact L1 penalty, 10³ in the scaled problem, far above the multipliers
 and force rows nearly hard (10⁶): when the rows conflict — the platform moving too fast towards the budget's
 edge to stop within the force range — the workspace budget gives way first, and the update is reported
 `relaxed`.  The status (solved / max_iterations / numerical / relaxed) is recorded per sample and counted.
+An update whose QP is not solved (max_iterations, numerical) does not apply the unconverged iterate: it applies
+a critically damped return to neutral (`cueing._mpc_kernel.FALLBACK_OMEGA`) and the next QP starts cold.
 The linearisation and the ADMM tolerance make the constraints approximate, and the stroke rows are soft, so
 every emitted pose still goes through the exact feasibility clamp
 (`cueing.clamp.clamp_poses`, in `cueing.pipeline.run_cue`), which reports how many samples it had to clamp.
