@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._arrays import kernel_array
 from .._lazy import KernelModule
 from .._validation import (
     as_matrices,
@@ -334,7 +335,7 @@ class OrientationWorkspace:
 def _limit_codes(robot, P, RR, margin):
     """First failing limit per pose (0 feasible; 1-4 the limb limits; 5 singular) and its limb (−1 none)."""
     L = robot.limbs
-    th, ok, cc, cp = robot._ik_kernel(P, RR, np.ascontiguousarray(L.branch))
+    th, ok, cc, cp = robot._ik_kernel(P, RR, kernel_array(L.branch))
     cmin_c = -np.inf if L.crank_joint_max_angle >= math.pi else math.cos(L.crank_joint_max_angle)
     cmin_p = -np.inf if L.platform_joint_max_angle >= math.pi else math.cos(L.platform_joint_max_angle)
     fails = np.stack([~ok, ok & ((th < L.crank_range[:, 0] - 1e-12) | (th > L.crank_range[:, 1] + 1e-12)),
@@ -363,7 +364,7 @@ def _dexterous_angle(robot, margin, a, n_axes=400, step=0.5 * math.pi / 180.0):
     R0 = np.asarray(robot.home_rotation)
 
     def ok(theta):  # (n_axes,) angles -> (n_axes,) feasible
-        RR = np.ascontiguousarray(exp(u * theta[:, None]) @ R0)
+        RR = kernel_array(exp(u * theta[:, None]) @ R0)
         return _limit_codes(robot, np.zeros((n_axes, 3)), RR, margin)[0] == 0
 
     if not ok(np.zeros(1).repeat(n_axes))[0]:
@@ -412,14 +413,14 @@ class _RUSRobot:
             R = as_rotations(pose, "R")
             batch = R.shape[:-2]
             N = int(np.prod(batch)) if batch else 1
-            return batch, np.zeros((N, 3)), np.ascontiguousarray(R.reshape(N, 3, 3))
+            return batch, np.zeros((N, 3)), kernel_array(R.reshape(N, 3, 3))
         if not isinstance(pose, tuple | list) or len(pose) != 2:
             raise InvalidInputError(f"{name} must be a pair (p, R) with p (..., 3) and R (..., 3, 3)")
         p = _bounded(pose[0], "p", kind="pose")
         R = as_rotations(pose[1], "R")
         batch, (pb, Rb) = broadcast_batch((p, 1, "p"), (R, 2, "R"))
         N = int(np.prod(batch)) if batch else 1
-        return batch, np.ascontiguousarray(pb.reshape(N, 3)), np.ascontiguousarray(Rb.reshape(N, 3, 3))
+        return batch, kernel_array(pb.reshape(N, 3)), kernel_array(Rb.reshape(N, 3, 3))
 
     def _unflat_pose(self, P, RR, batch):
         if self.spherical:
@@ -435,7 +436,7 @@ class _RUSRobot:
 
     def _branch(self, branch):
         if branch is None:
-            return np.ascontiguousarray(self.limbs.branch)
+            return kernel_array(self.limbs.branch)
         br = np.array(np.broadcast_to(np.asarray(branch, dtype=float), (self.limbs.n,)))
         if not np.all(np.isin(br, (-1.0, 1.0))):
             raise InvalidInputError(f"branch must be +1 or -1 per limb; got {np.asarray(branch).tolist()}")
@@ -482,13 +483,13 @@ class _RUSRobot:
         L = self.limbs
         N = P.shape[0]
         if q is None:
-            th, ok, _, _ = self._ik_kernel(P, RR, np.ascontiguousarray(L.branch))
+            th, ok, _, _ = self._ik_kernel(P, RR, kernel_array(L.branch))
             if not np.all(ok):
                 raise UnreachablePoseError("the Jacobians need a reachable pose: some rod cannot reach its crank "
                                            "circle (see inverse_kinematics(...).violations)")
             return th
         qa = _bounded(q, "q", L.n, kind="pose")
-        return np.ascontiguousarray(np.broadcast_to(qa, batch + (L.n,)).reshape(N, L.n))
+        return kernel_array(np.broadcast_to(qa, batch + (L.n,)).reshape(N, L.n))
 
     def jacobians(self, pose, *, q=None):
         """(J_x, J_q) at a pose (see `architectures.jacobians`)."""
@@ -528,8 +529,8 @@ class _RUSRobot:
         Vk = Vb.reshape(N, nv)
         if self.spherical:
             Vk = np.concatenate([np.zeros((N, 3)), Vk], axis=1)
-        return (batch, np.ascontiguousarray(pb.reshape(N, 3)), np.ascontiguousarray(Rb.reshape(N, 3, 3)),
-                np.ascontiguousarray(Vk))
+        return (batch, kernel_array(pb.reshape(N, 3)), kernel_array(Rb.reshape(N, 3, 3)),
+                kernel_array(Vk))
 
     def dynamics_terms(self, pose, V):
         """M(X) and h(X, V) of M V̇ + h = Jᵀτ + F (see `architectures.dynamics_terms`)."""
@@ -540,8 +541,8 @@ class _RUSRobot:
         M = np.empty((N, 6, 6))
         h = np.empty((N, 6))
         ok = np.empty(N, dtype=np.bool_)
-        K.rus_dynamics_batch(a, u, e, w, r, rho, b, np.ascontiguousarray(self.limbs.branch), self._dyn_par,
-                             np.ascontiguousarray(self.gravity), P, RR, Vk, M, h, ok)
+        K.rus_dynamics_batch(a, u, e, w, r, rho, b, kernel_array(self.limbs.branch), self._dyn_par,
+                             kernel_array(self.gravity), P, RR, Vk, M, h, ok)
         if not np.all(ok):
             raise UnreachablePoseError("dynamics_terms: some rod cannot reach its crank circle at the given pose")
         if self.spherical:  # V = [0; ω]: the angular block (the central joint takes the force rows)
@@ -585,7 +586,7 @@ class _RUSRobot:
     def forward_kinematics(self, q, *, guess=None, tol=1e-12, max_iter=50, raise_on_failure=False) -> ArchFKResult:
         """One FK solution by Newton from ``guess`` (see `architectures.forward_kinematics`)."""
         L = self.limbs
-        th = np.ascontiguousarray(_bounded(q, "q", L.n, kind="pose"))
+        th = kernel_array(_bounded(q, "q", L.n, kind="pose"))
         if th.ndim != 1:
             raise InvalidInputError(f"q must have shape ({L.n},) (use track_forward_kinematics for sequences)")
         tol = as_positive_scalar(tol, "tol")
@@ -607,7 +608,7 @@ class _RUSRobot:
                                  raise_on_failure=False) -> ArchFKTrack:
         """Warm-started FK along a sequence (see `architectures.track_forward_kinematics`)."""
         L = self.limbs
-        TH = np.ascontiguousarray(_bounded(Q, "Q", L.n, kind="pose"))
+        TH = kernel_array(_bounded(Q, "Q", L.n, kind="pose"))
         if TH.ndim != 2:
             raise InvalidInputError(f"Q must have shape (T, {L.n}); got {TH.shape}")
         tol = as_positive_scalar(tol, "tol")
@@ -655,7 +656,7 @@ class _RUSRobot:
             return K_x
         batch, P, RR = self._flat(pose)
         t_ = _bounded(tau, "tau", self.limbs.n, kind="effort")
-        tb = np.ascontiguousarray(np.broadcast_to(t_, batch + (self.limbs.n,)).reshape(-1, self.limbs.n))
+        tb = kernel_array(np.broadcast_to(t_, batch + (self.limbs.n,)).reshape(-1, self.limbs.n))
         L = self.limbs
         th = self._q_for(P, RR, None, batch)
         G = _rus_jacobian_derivative(L, P, RR, th)  # (N, n, 6, 6): G[k, i, j, c] = ∂J_ij / ∂X_c
@@ -731,8 +732,8 @@ def _finish_home(model, limbs, p0, R0):
     ok = np.empty((1, limbs.n), dtype=np.bool_)
     cc = np.empty((1, limbs.n))
     zero = np.zeros((limbs.n, 3))
-    K.rus_ik_batch(a, u, e, w, r, rho, b, np.ascontiguousarray(limbs.branch), np.zeros(limbs.n), zero, zero,
-                   p0.reshape(1, 3), R0.reshape(1, 3, 3), th, ok, cc, cc)
+    K.rus_ik_batch(a, u, e, w, r, rho, b, kernel_array(limbs.branch), np.zeros(limbs.n), zero, zero,
+                   kernel_array(p0.reshape(1, 3)), kernel_array(R0.reshape(1, 3, 3)), th, ok, cc, cc)
     if not np.all(ok):
         i = int(np.argmin(ok[0]))
         raise GeometryError(f"the home pose is unreachable: the rod of limb {i + 1} cannot reach its crank circle")
@@ -816,7 +817,7 @@ class RUSHexapod(_RUSRobot):
         """Every assembly mode at crank angles q (see `architectures.forward_kinematics_all`)."""
         from ._rus_fk_all import rus_fk_all
 
-        th = np.ascontiguousarray(_bounded(q, "q", 6, kind="pose"))
+        th = kernel_array(_bounded(q, "q", 6, kind="pose"))
         if th.shape != (6,):
             raise InvalidInputError(f"q must have shape (6,) (one crank-angle vector, rad); got shape {th.shape}")
         tol = as_positive_scalar(tol, "tol")
@@ -904,8 +905,8 @@ class RUSHexapod(_RUSRobot):
         n = resolution
         hs = (bounds[:, 1] - bounds[:, 0]) / n
         axes = tuple(bounds[k, 0] + (np.arange(n) + 0.5) * hs[k] for k in range(3))
-        P = np.ascontiguousarray(np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3))
-        RR = np.ascontiguousarray(np.broadcast_to(R, (P.shape[0], 3, 3)))
+        P = kernel_array(np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3))
+        RR = kernel_array(np.broadcast_to(R, (P.shape[0], 3, 3)))
         codes, limb = _limit_codes(self, P, RR, margin)
         codes = codes.reshape(n, n, n)
         feas = codes == 0
@@ -1023,7 +1024,7 @@ class SphericalRUS(_RUSRobot):
         """All orientations for given crank angles (see `architectures.forward_kinematics_all`)."""
         from ._spherical_fk import spherical_fk_all
 
-        th = np.ascontiguousarray(_bounded(q, "q", 3, kind="pose"))
+        th = kernel_array(_bounded(q, "q", 3, kind="pose"))
         if th.ndim != 1:
             raise InvalidInputError("q must have shape (3,)")
         tol = as_positive_scalar(tol, "tol")
@@ -1128,10 +1129,10 @@ class SphericalRUS(_RUSRobot):
         n = resolution
         h = 2.0 * a / n
         ax = -a + (np.arange(n) + 0.5) * h
-        r = np.ascontiguousarray(np.stack(np.meshgrid(ax, ax, ax, indexing="ij"), -1).reshape(-1, 3))
+        r = kernel_array(np.stack(np.meshgrid(ax, ax, ax, indexing="ij"), -1).reshape(-1, 3))
         ang = np.linalg.norm(r, axis=1)
         inside = ang <= math.pi
-        RR = np.ascontiguousarray(exp(r) @ np.asarray(self.home_rotation))
+        RR = kernel_array(exp(r) @ np.asarray(self.home_rotation))
         codes = np.full(r.shape[0], 6, dtype=np.int64)
         limb = np.full(r.shape[0], -1, dtype=np.int64)
         if np.any(inside):

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._arrays import kernel_array
 from .._validation import as_float_array, as_rotations, check_finite
 from ..exceptions import DimensionError, InvalidInputError
 from . import _force_kernels as FK
@@ -194,7 +195,7 @@ class LinearEnvironment:
         envp = np.zeros(12)
         envp[:3] = self.p_e
         envp[3:12] = self.R_e.ravel()
-        return FK.ENV_LINEAR, envp, np.ascontiguousarray(self.K_e), np.ascontiguousarray(self.C_e)
+        return FK.ENV_LINEAR, envp, kernel_array(self.K_e), kernel_array(self.C_e)
 
 
 @dataclass(frozen=True)
@@ -322,11 +323,11 @@ def tool_pose(tool, p, R, V=None):
     if not isinstance(tool, ToolFrame):
         raise InvalidInputError(f"tool must be a ToolFrame; got {type(tool).__name__}")
     p = _vec(p, "p")
-    R = np.ascontiguousarray(as_rotations(R, "R"), dtype=float).reshape(3, 3)
+    R = kernel_array(as_rotations(R, "R"), dtype=float).reshape(3, 3)
     V = np.zeros(6) if V is None else _vec(V, "V", 6)
     xT, RT, VT = np.empty(3), np.empty((3, 3)), np.empty(6)
-    FK.tool_state(np.ascontiguousarray(p), R, np.ascontiguousarray(V), np.ascontiguousarray(tool.r_B),
-                  np.ascontiguousarray(tool.R_BT), xT, RT, VT)
+    FK.tool_state(kernel_array(p), R, kernel_array(V), kernel_array(tool.r_B),
+                  kernel_array(tool.R_BT), xT, RT, VT)
     return xT, RT, VT
 
 
@@ -371,8 +372,8 @@ def environment_wrench(env, tool, p, R, V=None, *, at="tool"):
     FK.env_wrench(kind, envp, Ke, Ce, np.zeros(6), xT, RT, VT, Fe)
     if at == "origin":
         out = np.empty(6)
-        FK.wrench_tool_to_origin(np.ascontiguousarray(as_rotations(R, "R"), dtype=float).reshape(3, 3),
-                                 np.ascontiguousarray(tool.r_B), Fe, out)
+        FK.wrench_tool_to_origin(kernel_array(as_rotations(R, "R"), dtype=float).reshape(3, 3),
+                                 kernel_array(tool.r_B), Fe, out)
         return out
     if at != "tool":
         raise InvalidInputError(f"at must be 'tool' or 'origin'; got {at!r}")

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._arrays import kernel_array
 from .._validation import as_gain, as_positive_scalar
 from ..dynamics.closed_form import pack_parameters
 from ..dynamics.simulate import SimulationStatus, joint_cone_cosines
@@ -294,7 +295,7 @@ def run_force_control(robot, traj, *, controller="direct_force", environment=Non
     Fdist = _as_wrench_seq(F_d, Kq, "F_d")
     # a prescribed wrench is sampled per control period (held over it)
     Fpres = environment.samples(traj.t) if isinstance(environment, ExternalWrench) else np.zeros((Kq, 6))
-    Fpres = np.ascontiguousarray(Fpres)
+    Fpres = kernel_array(Fpres)
     ns = noise
     npos, nth, nv, nl, nld = _noise_sequences(ns, Kq, n)
     rs = np.random.default_rng(np.random.SeedSequence([sensors.seed, 7]))
@@ -322,12 +323,12 @@ def run_force_control(robot, traj, *, controller="direct_force", environment=Non
     Fft = np.zeros((Kq, 6))
     Fh = np.zeros((Kq, 6))
     stat = np.zeros(Kq)
-    c = np.ascontiguousarray
+    c = kernel_array
     n_chunks = 1 if progress is None else max(1, min(50, Kq // 100))
     bounds = np.linspace(0, Kq, n_chunks + 1).astype(int)
     feedback = MK.FB_LEGS if controller in _JOINT_FEEDBACK else MK.FB_POSE
-    plant = MK.SGModel(c(robot.a_A, dtype=float), c(robot.b_B, dtype=float), pack_parameters(robot))
-    ctl = MK.SGModel(c(model.a_A, dtype=float), c(model.b_B, dtype=float), pack_parameters(model))
+    plant = MK.SGModel(np.ascontiguousarray(robot.a_A), np.ascontiguousarray(robot.b_B), pack_parameters(robot))
+    ctl = MK.SGModel(np.ascontiguousarray(model.a_A), np.ascontiguousarray(model.b_B), pack_parameters(model))
     fk = ctl if feedback == MK.FB_LEGS else None  # the online FK (Fig. 16) only with leg feedback
     law = FK.ForceLaw(kind, G)
     cfg = MK.LoopConfig(sub, dt, float(period), False, bool(saturate), robot.force_min, robot.force_max,

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._arrays import kernel_array
 from ..dynamics import _kernels as DK
 from ..dynamics.closed_form import inverse_dynamics, pack_parameters
 from ..dynamics.simulate import joint_cone_cosines
@@ -42,7 +43,7 @@ _W = PortSpec((6,), "N, N·m", "{A} at T")
 
 
 def _c(x):
-    return np.ascontiguousarray(x, dtype=float)
+    return kernel_array(x, np.float64)
 
 
 def _noise(std, seed, stream, t, period, n):

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._arrays import kernel_array
 from .._validation import as_rotations
 from ..dynamics.closed_form import forward_dynamics, pack_parameters
 from ..exceptions import InvalidInputError
@@ -170,7 +171,7 @@ def closed_loop_impedance(robot, omega, *, controller="impedance", p=None, R=Non
         raise InvalidInputError(f"unknown gains for {controller!r}: {sorted(extra)}")
     kind, G = _law_args(robot, controller, g)
     p0 = np.asarray(robot.home_position if p is None else p, float)
-    R0 = np.ascontiguousarray(as_rotations(robot.home_rotation if R is None else R, "R"), float).reshape(3, 3)
+    R0 = kernel_array(as_rotations(robot.home_rotation if R is None else R, "R"), float).reshape(3, 3)
     a, b, par = model.a_A, model.b_B, pack_parameters(model)
     n = robot.n_legs
     from ..spatial import so3
@@ -183,11 +184,11 @@ def closed_loop_impedance(robot, omega, *, controller="impedance", p=None, R=Non
         lq = np.empty(n)
         from ..kinematics._kernels import jacobian_rows as _jacobian_rows
 
-        _jacobian_rows(robot.a_A, robot.b_B, np.ascontiguousarray(pp), np.ascontiguousarray(RR), J, lq)
+        _jacobian_rows(robot.a_A, robot.b_B, kernel_array(pp), kernel_array(RR), J, lq)
         tau = np.empty(n)
         Fh = np.empty(6)
-        FK.force_law(kind, a, b, par, np.ascontiguousarray(pp), np.ascontiguousarray(RR), np.ascontiguousarray(V),
-                     lq, J @ V, p0, R0, np.zeros(6), np.zeros(6), np.zeros(6), np.ascontiguousarray(-w), np.zeros(n),
+        FK.force_law(kind, a, b, par, kernel_array(pp), kernel_array(RR), kernel_array(V),
+                     lq, J @ V, p0, R0, np.zeros(6), np.zeros(6), np.zeros(6), kernel_array(-w), np.zeros(n),
                      G, np.zeros(6), 1.0, True, tau, Fh)
         Vd = forward_dynamics(robot, pp, RR, V, tau, F_d=w)
         # d/dt of the chart coordinates: ṗ = v, d(δθ)/dt = J_l(δθ)⁻¹ ω (= ω at δθ = 0)

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._arrays import kernel_array
 from .._validation import as_gain, as_positive_scalar, as_rotations, as_vectors
 from ..dynamics.closed_form import pack_parameters
 from ..dynamics.simulate import SimulationStatus, joint_cone_cosines
@@ -211,7 +212,7 @@ def _as_wrench_seq(x, K, name):
     except (TypeError, ValueError):
         raise InvalidInputError(f"{name} must be a wrench: 6 numbers or ({K}, 6) numbers; got {x!r}"[:200]) from None
     try:
-        a = np.ascontiguousarray(np.broadcast_to(a, (K, 6)))
+        a = kernel_array(np.broadcast_to(a, (K, 6)))
     except ValueError:
         raise InvalidInputError(f"{name} must have shape (6,) or ({K}, 6); got {a.shape}") from None
     if not np.all(np.isfinite(a)):
@@ -405,11 +406,11 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
         else:
             lo, hi = (np.asarray(x, dtype=float) for x in ap["bounds"])
         P = robust_lyapunov(Kp, Kd, ap["Q"])
-        Plow = np.ascontiguousarray(P[6:, :])
+        Plow = kernel_array(P[6:, :])
     if kind == K.TASK_RIDC:
         rp = dict(alpha=0.3, phi=1.0, boundary=1e-3, Q=None) | robust
         P = robust_lyapunov(Kp, Kd, rp["Q"])
-        Plow = np.ascontiguousarray(P[6:, :])
+        Plow = kernel_array(P[6:, :])
         rob = np.array([rp["alpha"], rp["phi"], rp["boundary"], np.linalg.norm(np.hstack([Kp, Kd]), 2)])
     Kq = len(traj.t)
     Fd = _as_wrench_seq(F_d, Kq, "F_d")
@@ -425,7 +426,7 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
     pe = np.zeros((Kq, 3))
     Re = np.zeros((Kq, 3))
     stat = np.zeros(Kq)
-    c = np.ascontiguousarray
+    c = kernel_array
     carry_tau = np.zeros(n)
     carry_p = c(p0, dtype=float).copy()
     carry_R = c(R0, dtype=float).copy()
@@ -434,8 +435,8 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
     # run in chunks so that long runs can report progress; the kernel carries its state across
     n_chunks = 1 if progress is None else max(1, min(50, Kq // 100))
     bounds = np.linspace(0, Kq, n_chunks + 1).astype(int)
-    plant = K.SGModel(c(robot.a_A, dtype=float), c(robot.b_B, dtype=float), pack_parameters(robot))
-    ctl = K.SGModel(c(model.a_A, dtype=float), c(model.b_B, dtype=float), pack_parameters(model))
+    plant = K.SGModel(np.ascontiguousarray(robot.a_A), np.ascontiguousarray(robot.b_B), pack_parameters(robot))
+    ctl = K.SGModel(np.ascontiguousarray(model.a_A), np.ascontiguousarray(model.b_B), pack_parameters(model))
     fk = None if feedback == "pose" else ctl  # Fig. 15 / Fig. 16: the online FK only with leg feedback
     law = K.MotionLaw(kind, Kp, Kd, rob, Plow)
     cfg = K.LoopConfig(sub, dt, float(period), bool(delay), bool(saturate), robot.force_min, robot.force_max,

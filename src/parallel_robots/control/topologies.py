@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._arrays import kernel_array
 from ..dynamics import _kernels as DK
 from ..dynamics.closed_form import pack_parameters
 from ..dynamics.simulate import joint_cone_cosines
@@ -116,7 +117,7 @@ class StewartPlant(Block):
         p, R, V = xd[:3], xd[3:12].reshape(3, 3), xd[12:18]
         J = np.empty((self.robot.n_legs, 6))
         l = np.empty(self.robot.n_legs)
-        KK.jacobian_rows(self.robot.a_A, self.robot.b_B, np.ascontiguousarray(p), np.ascontiguousarray(R), J, l)
+        KK.jacobian_rows(self.robot.a_A, self.robot.b_B, kernel_array(p), kernel_array(R), J, l)
         return {"p": p, "R": R, "V": V, "l": l, "l_dot": J @ V}
 
     def update(self, t, x, xd, u):
@@ -125,9 +126,9 @@ class StewartPlant(Block):
         RR = np.empty((2, 3, 3))
         Vo = np.empty((2, 6))
         Vd = np.empty((2, 6))
-        tau = np.ascontiguousarray(np.asarray(u["tau"], float).reshape(1, -1))
-        st, _ = DK.simulate_rk4(r.a_A, r.b_B, self._par, np.ascontiguousarray(xd[:3]),
-                                np.ascontiguousarray(xd[3:12].reshape(3, 3)), np.ascontiguousarray(xd[12:18]), tau,
+        tau = kernel_array(np.asarray(u["tau"], float).reshape(1, -1))
+        st, _ = DK.simulate_rk4(r.a_A, r.b_B, self._par, kernel_array(xd[:3]),
+                                kernel_array(xd[3:12].reshape(3, 3)), kernel_array(xd[12:18]), tau,
                                 np.zeros((1, 6)), float(self.period), 1, r.l_min, r.l_max, r.base_joint_axis_A,
                                 r.platform_joint_axis_B, self._cb, self._cp, False, P, RR, Vo, Vd)
         if st not in (0,):
@@ -285,8 +286,8 @@ class ForceDistribution(Block):
     def output(self, t, x, xd, u):
         J = np.empty((6, 6))
         l = np.empty(6)
-        KK.jacobian_rows(self.model.a_A, self.model.b_B, np.ascontiguousarray(u["p"], dtype=float),
-                          np.ascontiguousarray(u["R"], dtype=float), J, l)
+        KK.jacobian_rows(self.model.a_A, self.model.b_B, kernel_array(u["p"], dtype=float),
+                          kernel_array(u["R"], dtype=float), J, l)
         return {"tau": np.linalg.solve(J.T, np.asarray(u["F"], float))}
 
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._arrays import kernel_array
 from .._validation import MAX_ACCELERATION, MAX_TWIST, MAX_WRENCH, ROTATION_TOL, as_vectors, check_bounded
 from ..exceptions import InvalidInputError, SingularityError, SingularityWarning
 from ..kinematics.checks import F64, ND, SHAPE_P, SHAPE_R, check_robot, flat_poses, unflatten
@@ -212,8 +213,8 @@ def inverse_dynamics(robot, p, R, V, V_dot, F_d=None) -> np.ndarray:
     N = pf.shape[0]
     tau = np.empty((N, robot.n_legs))
     st = np.empty(N, dtype=np.int64)
-    K.inverse_dynamics_batch(robot.a_A, robot.b_B, par, pf, Rf, Vf, np.ascontiguousarray(Vdf),
-                             np.ascontiguousarray(Fdf), tau, st)
+    K.inverse_dynamics_batch(robot.a_A, robot.b_B, par, pf, Rf, Vf, kernel_array(Vdf),
+                             kernel_array(Fdf), tau, st)
     if np.any(st == 1):
         raise SingularityError("inverse_dynamics: J is singular at a state; the leg forces are not unique")
     if np.any(st == 2):
@@ -255,8 +256,8 @@ def forward_dynamics(robot, p, R, V, tau, F_d=None) -> np.ndarray:
     N = pf.shape[0]
     out = np.empty((N, 6))
     st = np.empty(N, dtype=np.int64)
-    K.forward_dynamics_batch(robot.a_A, robot.b_B, par, pf, Rf, Vf, np.ascontiguousarray(tf),
-                             np.ascontiguousarray(Fdf), out, st)
+    K.forward_dynamics_batch(robot.a_A, robot.b_B, par, pf, Rf, Vf, kernel_array(tf),
+                             kernel_array(Fdf), out, st)
     if np.any(st != 0):
         raise InvalidInputError("forward_dynamics: the mass matrix is not positive definite at a state")
     return unflatten(out, batch)

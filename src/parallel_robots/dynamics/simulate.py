@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._arrays import kernel_array
 from .._status import StatusEnum
 from .._validation import (
     MAX_POSITION,
@@ -136,9 +137,9 @@ def _forces(x, n_steps, dt, width, name):
         return None, x
     arr = as_vectors(x, name, width)
     if arr.ndim == 1:
-        return np.ascontiguousarray(arr[None, :]), None
+        return kernel_array(arr[None, :]), None
     if arr.ndim == 2 and arr.shape[0] >= n_steps:
-        return np.ascontiguousarray(arr), None
+        return kernel_array(arr), None
     raise InvalidInputError(
         f"{name} must be None, a callable f(t, p, R, V), a constant ({width},) or samples "
         f"(≥ {n_steps}, {width}) at the step dt = {dt:g} s; got shape {arr.shape}"
@@ -272,12 +273,12 @@ def _run_rkmk4(robot, par, p0, R0, V0, tau_arr, tau_fn, Fd_arr, Fd_fn, dt, n_ste
     args = (robot.l_min, robot.l_max, robot.base_joint_axis_A, robot.platform_joint_axis_B, cb, cp,
             bool(check_limits))
     if tau_fn is None and Fd_fn is None:
-        tau_s = np.ascontiguousarray(tau_arr if tau_arr.shape[0] > 1 else np.repeat(tau_arr, 1, axis=0))
-        Fd_s = np.ascontiguousarray(Fd_arr)
+        tau_s = kernel_array(tau_arr if tau_arr.shape[0] > 1 else np.repeat(tau_arr, 1, axis=0))
+        Fd_s = kernel_array(Fd_arr)
         st, k = K.simulate_rk4(robot.a_A, robot.b_B, par, p0, R0, V0, tau_s, Fd_s, dt, n_steps, *args, P, RR, V, Vd)
         if progress is not None:
             progress(1.0)
-        tau_out = np.ascontiguousarray(_expand(tau_s, n_steps))
+        tau_out = kernel_array(_expand(tau_s, n_steps))
         return _result(np.arange(k + 1) * dt, P[: k + 1], RR[: k + 1], V[: k + 1], Vd[: k + 1],
                        tau_out[: k + 1].copy(), st)
     # callable forces: one compiled step at a time, forces sampled at the step start (ZOH)
@@ -307,7 +308,7 @@ def _run_rkmk4(robot, par, p0, R0, V0, tau_arr, tau_fn, Fd_arr, Fd_fn, dt, n_ste
 
 def _eval(fn, arr, k, t, p, R, V, width, name):
     if fn is None:
-        return np.ascontiguousarray(arr[min(k, arr.shape[0] - 1)], dtype=float)
+        return kernel_array(arr[min(k, arr.shape[0] - 1)], dtype=float)
     out = np.asarray(fn(t, p.copy(), R.copy(), V.copy()), dtype=float)
     if out.shape != (width,) or not np.all(np.isfinite(out)):
         raise InvalidInputError(f"{name}(t, p, R, V) must return {width} finite numbers; got {out!r} at t = {t:g} s")
@@ -344,7 +345,7 @@ def _run_scipy(robot, par, p0, R0, V0, tau_arr, tau_fn, Fd_arr, Fd_fn, dt, durat
     def rhs(t, y):
         p, R, V, q = unpack(y)
         tk, fk = forces(t, p, R, V)
-        ok = K._accel(a, b, par, np.ascontiguousarray(p), np.ascontiguousarray(R), np.ascontiguousarray(V), tk, fk,
+        ok = K._accel(a, b, par, kernel_array(p), kernel_array(R), kernel_array(V), tk, fk,
                       acc, M, Cv, G, J, l, ld, tf)
         if not ok:
             raise _Stop(SimulationStatus.MASS_MATRIX)
@@ -389,7 +390,7 @@ def _run_scipy(robot, par, p0, R0, V0, tau_arr, tau_fn, Fd_arr, Fd_fn, dt, durat
             start = SimulationStatus.JOINT_ANGLE_LIMIT
         if start is not None:
             tk, fk = forces(0.0, p0, R0, V0)
-            ok = K._accel(a, b, par, np.ascontiguousarray(p0), np.ascontiguousarray(R0), np.ascontiguousarray(V0),
+            ok = K._accel(a, b, par, kernel_array(p0), kernel_array(R0), kernel_array(V0),
                           tk, fk, acc, M, Cv, G, J, l, ld, tf)
             if not ok:
                 start = SimulationStatus.MASS_MATRIX
@@ -423,7 +424,7 @@ def _run_scipy(robot, par, p0, R0, V0, tau_arr, tau_fn, Fd_arr, Fd_fn, dt, durat
     for k in range(K_):
         tk, fk = forces(sol.t[k], P[k], RR[k], Vs[k])
         taus[k] = tk
-        K._accel(a, b, par, np.ascontiguousarray(P[k]), np.ascontiguousarray(RR[k]), np.ascontiguousarray(Vs[k]), tk,
+        K._accel(a, b, par, kernel_array(P[k]), kernel_array(RR[k]), kernel_array(Vs[k]), tk,
                  fk, acc, M, Cv, G, J, l, ld, tf)
         Vd[k] = acc
     if not np.all(np.isfinite(Y)):
@@ -451,6 +452,6 @@ def _jac(robot, p, R):
     from ..kinematics import _kernels as KK
 
     J = np.empty((1, robot.n_legs, 6))
-    KK.jacobian_batch(robot.a_A, robot.b_B, np.ascontiguousarray(p, dtype=float)[None],
-                      np.ascontiguousarray(R, dtype=float)[None], J)
+    KK.jacobian_batch(robot.a_A, robot.b_B, kernel_array(np.reshape(p, (1, 3))), kernel_array(np.reshape(R, (1, 3, 3))),
+                      J)
     return J[0]

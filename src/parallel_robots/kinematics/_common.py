@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._arrays import kernel_array
 from .._validation import MAX_POSITION, as_matrices, as_rotations, as_vectors, broadcast_batch, check_bounded
 from ..exceptions import InvalidInputError
 from ..model.robot import ParallelRobot
@@ -33,8 +34,8 @@ def flat_poses(robot, p, R, *extra, check: bool = True):
 
     With ``check``: p finite with |pᵢ| ≤ `MAX_POSITION` (1e9 m), R a rotation.
 
-    Returns ``(batch_shape, p (N,3), R (N,3,3), [extras (N, ...)])`` as C-contiguous
-    float64 arrays.
+    Returns ``(batch_shape, p (N,3), R (N,3,3), [extras (N, ...)])`` as C-contiguous, writable
+    float64 arrays (`_arrays.kernel_array`: one compiled specialisation per kernel).
     """
     check_robot(robot)
     if check:
@@ -45,11 +46,11 @@ def flat_poses(robot, p, R, *extra, check: bool = True):
         R = as_matrices(R, "R", (3, 3), finite=False)
     if p.ndim == 1 and R.ndim == 2 and all(x.ndim == k for x, k, _ in extra):
         # one pose, no batch: skip the broadcasting machinery (it dominates single calls)
-        return (), p.reshape(1, 3), R.reshape(1, 3, 3), [np.ascontiguousarray(x.reshape((1,) + x.shape))
-                                                           for x, _, _ in extra]
+        return (), kernel_array(p.reshape(1, 3)), kernel_array(R.reshape(1, 3, 3)), [
+            kernel_array(x.reshape((1,) + x.shape), x.dtype) for x, _, _ in extra]
     batch, arrs = broadcast_batch((p, 1, "p"), (R, 2, "R"), *extra)
     N = int(np.prod(batch)) if batch else 1
-    out = [np.ascontiguousarray(x.reshape((N,) + x.shape[len(batch):])) for x in arrs]
+    out = [kernel_array(x.reshape((N,) + x.shape[len(batch):]), x.dtype) for x in arrs]
     return batch, out[0], out[1], out[2:]
 
 

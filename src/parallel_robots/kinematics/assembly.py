@@ -42,6 +42,7 @@ from importlib import resources
 
 import numpy as np
 
+from .._arrays import kernel_array, read_only_array
 from .._status import StatusEnum
 from .._validation import as_positive_scalar, as_rotations, as_vectors
 from ..differential.singularity import DEFAULT_SINGULARITY_THRESHOLD
@@ -317,7 +318,7 @@ def _check_architecture(a, b, L, rng):
     P = rng.standard_normal((3, 3)) * L
     det = np.empty(3)
     inv_cond = np.empty(3)
-    AK.jacobian_measures(a, b, P, np.ascontiguousarray(R), L, det, inv_cond)
+    AK.jacobian_measures(read_only_array(a), read_only_array(b), P, np.ascontiguousarray(R), L, det, inv_cond)
     worst = float(inv_cond.max())
     if worst < 1e-10:
         raise GeometryError(
@@ -602,7 +603,7 @@ def _check_points(x, name) -> np.ndarray:
     arr = as_vectors(x, name, 3)
     if arr.shape != (6, 3):
         raise DimensionError(f"{name} must have shape (6, 3) (six points, m); got shape {arr.shape}")
-    return np.ascontiguousarray(arr, dtype=float)
+    return read_only_array(arr)
 
 
 def _solve(a, b, Ls, robot, rs: _RobotStart, lv, want_complex, max_attempts, rng, warn,
@@ -726,7 +727,7 @@ def _refine(a, b, lv, P0, R0, L, max_move):
     it = np.empty(n, np.int64)
     res = np.empty(n)
     pv = np.empty(n)
-    K.fk_newton_batch(a, b, Lm, np.ascontiguousarray(P0), np.ascontiguousarray(R0), RESIDUAL_TOL, 30, P, R, st, it,
+    K.fk_newton_batch(a, b, Lm, kernel_array(P0), kernel_array(R0), RESIDUAL_TOL, 30, P, R, st, it,
                       res, pv)
     moved = np.linalg.norm(P - P0, axis=1) / L + np.abs(R - R0).max(axis=(1, 2))
     keep = (st == K.ST_CONVERGED) & (moved <= max_move)
@@ -891,8 +892,8 @@ def same_branch(result: AssemblyModes, p_ref, R_ref) -> np.ndarray:
     if p.shape != (3,) or R.shape != (3, 3):
         raise DimensionError("p_ref and R_ref must be one pose, shapes (3,) and (3, 3)")
     J = np.empty((1, 6, 6))
-    K.jacobian_batch(np.ascontiguousarray(result.base_points), np.ascontiguousarray(result.platform_points),
-                     np.ascontiguousarray(p[None]), np.ascontiguousarray(R[None]), J)
+    K.jacobian_batch(read_only_array(result.base_points), read_only_array(result.platform_points),
+                     kernel_array(p[None]), kernel_array(R[None]), J)
     d = float(np.linalg.det(J[0]))
     if d == 0.0:
         raise InvalidInputError("det J = 0 at the reference pose: it lies on the singularity surface")

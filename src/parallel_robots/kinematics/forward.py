@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._arrays import kernel_array
 from .._status import StatusEnum
 from .._validation import as_matrices, as_positive_scalar, as_rotations, as_vectors, broadcast_batch
 from ..exceptions import AssemblyModeWarning, ConvergenceError, ConvergenceWarning, InvalidInputError
@@ -222,9 +223,11 @@ def forward_kinematics(robot, l, *, p0=None, R0=None, tol=1e-12, max_iter=50, ra
             and (p0 is None or (type(p0) is ND and p0.dtype == F64 and p0.shape == SHAPE_P))
             and (R0 is None or (type(R0) is ND and R0.dtype == F64 and R0.shape == SHAPE_R))
             and 0.0 < tol < _INF and max_iter >= 1):
-        pg = robot.home_position if p0 is None else p0
-        Rg = robot.home_rotation if R0 is None else R0
-        X, st, it, res, pv = K.fk_single(robot._kernel_ab, l, pg, Rg, tol, max_iter)
+        # writable arrays only (`_arrays.kernel_array`: a read-only one would compile the kernel again)
+        pg = robot._kernel_home_p if p0 is None else (p0 if p0.flags.writeable else p0.copy())
+        Rg = robot._kernel_home_R if R0 is None else (R0 if R0.flags.writeable else R0.copy())
+        X, st, it, res, pv = K.fk_single(robot._kernel_ab, l if l.flags.writeable else l.copy(), pg, Rg, tol,
+                                         max_iter)
         out = _new(FKResult)
         out._X = X
         out._p = None
@@ -246,8 +249,8 @@ def forward_kinematics(robot, l, *, p0=None, R0=None, tol=1e-12, max_iter=50, ra
         pg = robot.home_position if p0 is None else as_vectors(p0, "p0", finite=False)
         Rg = robot.home_rotation if R0 is None else as_matrices(R0, "R0", (3, 3), finite=False)
         if pg.shape == (3,) and Rg.shape == (3, 3):
-            X, st, it, res, pv = K.fk_single(robot._kernel_ab, np.ascontiguousarray(lf),
-                                             np.ascontiguousarray(pg), np.ascontiguousarray(Rg), tol, max_iter)
+            X, st, it, res, pv = K.fk_single(robot._kernel_ab, kernel_array(lf), kernel_array(pg),
+                                             kernel_array(Rg), tol, max_iter)
             if K.ST_BAD_LEGS <= st <= K.ST_BAD_GUESS:
                 _raise_bad(st, lf, pg, Rg)
             out = FKResult._packed(X, _STATUS[st], it, res, pv)
@@ -260,9 +263,9 @@ def forward_kinematics(robot, l, *, p0=None, R0=None, tol=1e-12, max_iter=50, ra
     batch, (lb, pb, Rb) = broadcast_batch((lf, 1, "l"), (np.asarray(pg, float), 1, "p0"),
                                           (np.asarray(Rg, float), 2, "R0"))
     N = int(np.prod(batch)) if batch else 1
-    Lf = np.ascontiguousarray(lb.reshape(N, n))
-    P0 = np.ascontiguousarray(pb.reshape(N, 3))
-    RR0 = np.ascontiguousarray(Rb.reshape(N, 3, 3))
+    Lf = kernel_array(lb.reshape(N, n))
+    P0 = kernel_array(pb.reshape(N, 3))
+    RR0 = kernel_array(Rb.reshape(N, 3, 3))
     P = np.empty((N, 3))
     RR = np.empty((N, 3, 3))
     st = np.empty(N, dtype=np.int64)
@@ -377,7 +380,7 @@ def track_forward_kinematics(robot, L, *, p0=None, R0=None, tol=1e-12, max_iter=
     if pg.shape != (3,) or Rg.shape != (3, 3):
         raise InvalidInputError("p0 and R0 must be a single pose, shapes (3,) and (3, 3)")
     T = Lf.shape[0]
-    Lc = np.ascontiguousarray(Lf)
+    Lc = kernel_array(Lf)
     P = np.empty((T, 3))
     RR = np.empty((T, 3, 3))
     st = np.empty(T, dtype=np.int64)
@@ -385,9 +388,8 @@ def track_forward_kinematics(robot, L, *, p0=None, R0=None, tol=1e-12, max_iter=
     res = np.empty(T)
     det = np.empty(T)
     jump = np.zeros(T, dtype=np.bool_)
-    K.fk_track(robot.a_A, robot.b_B, Lc, np.ascontiguousarray(pg, dtype=float),
-               np.ascontiguousarray(Rg, dtype=float), tol, max_iter, float(robot.characteristic_length), jump_ratio,
-               P, RR, st, it, res, det, jump)
+    K.fk_track(robot.a_A, robot.b_B, Lc, kernel_array(pg), kernel_array(Rg), tol, max_iter,
+               float(robot.characteristic_length), jump_ratio, P, RR, st, it, res, det, jump)
     out = FKTrack(P, RR, st, it, res, det, jump)
     if np.any(st != K.ST_CONVERGED):
         k = int(np.argmax(st != K.ST_CONVERGED))

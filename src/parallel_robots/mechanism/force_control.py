@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._arrays import kernel_array
 from .._validation import as_gain, as_positive_scalar
 from ..dynamics.simulate import SimulationStatus
 from ..exceptions import InvalidInputError
@@ -311,7 +312,7 @@ def run_force_control(mech, reference, *, controller="stiffness", environment=No
             Fx = np.broadcast_to(Fx, (K, m))
         if Fx.shape != (K, m) or not np.all(np.isfinite(Fx)):
             raise InvalidInputError(f"F_ext must be {m} or ({K}, {m}) finite numbers; got shape {Fx.shape}")
-    Fx = np.ascontiguousarray(Fx)
+    Fx = kernel_array(Fx)
     if pose0 is None and V0 is None:
         p0, R0, V0 = reference.p[0].copy(), reference.R[0].copy(), reference.V[0].copy()
     else:
@@ -319,7 +320,7 @@ def run_force_control(mech, reference, *, controller="stiffness", environment=No
         V0 = np.zeros(m) if V0 is None else np.asarray(V0, dtype=float)
         if np.shape(p0) != (3,) or V0.shape != (m,) or not (np.all(np.isfinite(p0)) and np.all(np.isfinite(V0))):
             raise InvalidInputError(f"pose0 must be one finite pose and V0 {m} finite numbers")
-    c = np.ascontiguousarray
+    c = kernel_array
     env = _force_loop.ContactDesc(c(environment.point), c(environment.normal), float(environment.stiffness),
                                   float(environment.damping), c(r_B))
     lim, qlim = mech.effort_limits, mech.q_limits

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._arrays import kernel_array
 from .._validation import as_positive_scalar
 from ..dynamics.simulate import SimulationResult, SimulationStatus
 from ..exceptions import InvalidInputError
@@ -140,8 +141,8 @@ def reference_from_offsets(mech, t, x, xd, xdd) -> MotionReference:
     V6 = np.concatenate([v, w], axis=1)
     A6 = np.concatenate([a, wd], axis=1)
     sel = list(idx)
-    return MotionReference(t, np.ascontiguousarray(p), np.ascontiguousarray(R), np.ascontiguousarray(V6[:, sel]),
-                           np.ascontiguousarray(A6[:, sel]))
+    return MotionReference(t, kernel_array(p), kernel_array(R), kernel_array(V6[:, sel]),
+                           kernel_array(A6[:, sel]))
 
 
 @dataclass(frozen=True)
@@ -361,7 +362,7 @@ def held_efforts(tau_seq, samples):
 def _config(mech, dt, substeps=1, delay=False, saturate=False, check_limits=True):
     lim = mech.effort_limits
     qlim = mech.q_limits
-    c = np.ascontiguousarray
+    c = kernel_array
     return _loop.LoopConfig(np.asarray(mech.pose_space.indices, dtype=np.int64), float(dt), int(substeps),
                             bool(delay), bool(saturate), c(lim[:, 0], dtype=float), c(lim[:, 1], dtype=float),
                             bool(check_limits), c(qlim[:, 0], dtype=float), c(qlim[:, 1], dtype=float))
@@ -377,7 +378,7 @@ def _seq(x, K, width, name):
         raise InvalidInputError(f"{name} must have shape ({width},) or ({K}, {width}); got {a.shape}")
     if not np.all(np.isfinite(a)):
         raise InvalidInputError(f"{name} must be finite")
-    return np.ascontiguousarray(a)
+    return kernel_array(a)
 
 
 def _start(mech, pose0, V0):
@@ -392,7 +393,7 @@ def _start(mech, pose0, V0):
         raise InvalidInputError(f"V0 must be {mech.m} finite numbers (the {mech.pose_space.label} twist)")
     if not (np.all(np.isfinite(p0)) and np.all(np.isfinite(R0))):
         raise InvalidInputError("pose0 must be finite")
-    return np.ascontiguousarray(p0, dtype=float), np.ascontiguousarray(R0, dtype=float), np.ascontiguousarray(V0)
+    return kernel_array(p0, dtype=float), kernel_array(R0, dtype=float), kernel_array(V0)
 
 
 def simulate(mech, duration, *, dt=1e-3, pose0=None, V0=None, tau=None, F=None, check_limits=True):

@@ -26,6 +26,7 @@ from functools import cached_property
 
 import numpy as np
 
+from .._arrays import kernel_array
 from ..exceptions import InvalidInputError
 from . import _loop
 from .pose_space import PoseSpace
@@ -135,12 +136,12 @@ class Mechanism(ABC):
     def home_embedded(self):
         """(p (3,), R (3, 3)) of the home pose."""
         p, R = self.pose_space.to_embedded(self.home_pose)
-        return np.ascontiguousarray(p, dtype=float), np.ascontiguousarray(R, dtype=float)
+        return kernel_array(p, dtype=float), kernel_array(R, dtype=float)
 
     def joints_at(self, p, R):
         """q (n,) at one embedded pose by the compiled IK; NaN entries and False where a limb cannot close."""
         q = np.empty(self.n_actuators)
-        ok = _loop.ik_at(self._desc, np.ascontiguousarray(p, dtype=float), np.ascontiguousarray(R, dtype=float), q)
+        ok = _loop.ik_at(self._desc, kernel_array(p, dtype=float), kernel_array(R, dtype=float), q)
         return q, bool(ok)
 
     def jacobians_at(self, p, R):
@@ -151,7 +152,7 @@ class Mechanism(ABC):
         n, m = self.n_actuators, self.m
         Jx = np.empty((n, m))
         Jq = np.empty((n, n))
-        _loop.jacobians_at(self._desc, np.ascontiguousarray(p, dtype=float), np.ascontiguousarray(R, dtype=float),
+        _loop.jacobians_at(self._desc, kernel_array(p, dtype=float), kernel_array(R, dtype=float),
                            q, Jx, Jq)
         return Jx, Jq
 
@@ -160,6 +161,6 @@ class Mechanism(ABC):
         m = self.m
         M = np.empty((m, m))
         h = np.empty(m)
-        ok = _loop.dynamics_at(self._desc, np.ascontiguousarray(p, dtype=float),
-                               np.ascontiguousarray(R, dtype=float), np.ascontiguousarray(V, dtype=float), M, h)
+        ok = _loop.dynamics_at(self._desc, kernel_array(p, dtype=float),
+                               kernel_array(R, dtype=float), kernel_array(V, dtype=float), M, h)
         return (M, h) if ok else None

@@ -321,6 +321,9 @@ class ParallelRobot:
         # private writable copy [a, b] for the single-pose FK kernel (numba dispatches writable
         # arrays faster than read-only ones); never handed out
         s(self, "_kernel_ab", np.ascontiguousarray(np.hstack([a, b])))
+        # and of the home pose, the FK's default guess (the home pose itself is read-only)
+        s(self, "_kernel_home_p", np.array(self.home_position, dtype=np.float64))
+        s(self, "_kernel_home_R", np.array(self.home_rotation, dtype=np.float64))
         if self.characteristic_length is None:
             L = float(np.mean(np.linalg.norm(b, axis=1)))
             if L < COINCIDENT_TOL:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._arrays import kernel_array
 from .._lazy import KernelModule
 from .._validation import (
     ROTATION_TOL,
@@ -309,7 +310,7 @@ def exp(w):
     log, from_axis_angle, rodrigues_rotate
     """
     w = as_vectors(w, "w")
-    flat = np.ascontiguousarray(w.reshape(-1, 3))
+    flat = kernel_array(w.reshape(-1, 3))
     return _kernels.so3_exp_batch(flat).reshape(w.shape[:-1] + (3, 3))
 
 
@@ -356,7 +357,7 @@ def log(R):
     exp, axis_angle
     """
     R = as_rotations(R, "R")
-    flat = np.ascontiguousarray(R.reshape(-1, 3, 3))
+    flat = kernel_array(R.reshape(-1, 3, 3))
     return _kernels.so3_log_batch(flat).reshape(R.shape[:-2] + (3,))
 
 
@@ -542,7 +543,7 @@ def left_jacobian(w):
     left_jacobian_inverse, exp
     """
     w = as_vectors(w, "w")
-    flat = np.ascontiguousarray(w.reshape(-1, 3))
+    flat = kernel_array(w.reshape(-1, 3))
     return _kernels.so3_left_jacobian_batch(flat).reshape(w.shape[:-1] + (3, 3))
 
 
@@ -593,7 +594,7 @@ def left_jacobian_inverse(w):
         raise InvalidInputError(
             f"w must have norm < 2π for left_jacobian_inverse (J_l is singular at 2π); got ‖w‖ = {np.max(theta):.6g}"
         )
-    flat = np.ascontiguousarray(w.reshape(-1, 3))
+    flat = kernel_array(w.reshape(-1, 3))
     return _kernels.so3_left_jacobian_inv_batch(flat).reshape(w.shape[:-1] + (3, 3))
 
 
@@ -860,7 +861,7 @@ def angular_motion(w, w_dot, w_ddot):
     thd = as_vectors(w_dot, "w_dot")
     thdd = as_vectors(w_ddot, "w_ddot")
     batch, (th, thd, thdd) = broadcast_batch((th, 1, "w"), (thd, 1, "w_dot"), (thdd, 1, "w_ddot"))
-    th, thd, thdd = (np.ascontiguousarray(x.reshape(-1, 3)) for x in (th, thd, thdd))
+    th, thd, thdd = (kernel_array(x.reshape(-1, 3)) for x in (th, thd, thdd))
     Jl = left_jacobian(th)
     om = np.einsum("kij,kj->ki", Jl, thd)
     om_dot = np.einsum("kij,kj->ki", Jl, thdd) + np.einsum("kij,kj->ki", left_jacobian_dot(th, thd), thd)

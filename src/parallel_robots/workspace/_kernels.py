@@ -41,6 +41,8 @@ import numpy as np
 from numba import njit, prange
 from numba import types as nt
 
+from .._arrays import read_only_array
+
 # Limit codes, in the order in which they are checked (mirrored in `workspace.analysis`).
 CODE_FEASIBLE = 0
 CODE_STROKE = 1
@@ -524,6 +526,7 @@ def classify_range_parallel(a, b, mode, P, x, y, z, Rs, start, n_poses, group, s
     replaces a ``parallel=True`` (prange) twin of the kernel whose parfor lowering cost
     about as much compilation as the classification itself (issue 15).
     """
+    P, Rs = read_only_array(P), read_only_array(Rs)  # the one type `analysis` passes (no second specialisation)
     nt_ = numba.get_num_threads()
     if nt_ <= 1 or n_poses <= _PIECE:
         classify_range(a, b, mode, P, x, y, z, Rs, start, n_poses, group, step, l_min, l_max, ax_b, ax_p,

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._arrays import read_only_array
 from .._files import atomic_write, is_temporary
 from ..exceptions import InvalidInputError, ParallelRobotsError
 from . import _kernels as K
@@ -171,8 +172,8 @@ def _run_chunk(task: GridTask, parallel: bool, part: tuple[int, int, int, int], 
     orient = np.empty(n, dtype=to)
     kern = K.classify_range_parallel if parallel else K.classify_range
     x, y, z = task.axes
-    kern(a, b, task.mode, _NO_P, x, y, z, task.orientations, start, n, group, step, *rest, codes, index, orient,
-         _NO_MARGIN)
+    kern(a, b, task.mode, _NO_P, x, y, z, read_only_array(task.orientations), start, n, group, step, *rest, codes,
+         index, orient, _NO_MARGIN)
     res = codes, index, orient
     return _Runs.encode(*res) if compact else res
 
