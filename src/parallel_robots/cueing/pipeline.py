@@ -16,7 +16,7 @@ from .washout import ClassicalWashout, WashoutOutput, WashoutParams
 __all__ = ["CueResult", "run_cue", "platform_cues", "write_cue", "CUE_FILES"]
 
 #: The files of a ``cue`` output folder (``summary.json`` last: it marks a complete set).
-CUE_FILES = ("platform.csv", "setpoints.csv", "perception.png", "summary.json")
+CUE_FILES = ("platform.csv", "setpoints.csv", "perception.png", "report.html", "summary.json")
 _G = np.array([0.0, 0.0, -9.80665])
 
 
@@ -138,7 +138,8 @@ def _plot(res: CueResult, path):
 def write_cue(res: CueResult, folder) -> list[Path]:
     """Write `CUE_FILES` into ``folder``: the platform trajectory (t and the family's native pose coordinates,
     `mechanism.forces.POSE_COLUMNS`; rotations as rotation vectors in {A}, rad), the set-points (t, q_i, qd_i
-    in m or rad and m/s or rad/s), the perception plot and ``summary.json`` (last)."""
+    in m or rad and m/s or rad/s), the perception plot, ``report.html`` (`cueing.report.cue_report`) and
+    ``summary.json`` (last)."""
     from ..mechanism.forces import POSE_COLUMNS
     from ..spatial import so3
 
@@ -161,6 +162,9 @@ def write_cue(res: CueResult, folder) -> list[Path]:
              _csv(folder / "setpoints.csv", ("t",) + tuple(f"q{i + 1}" for i in range(n))
                   + tuple(f"qd{i + 1}" for i in range(n)), [t, res.clamp.q, res.clamp.qd]),
              _plot(res, folder / "perception.png")]
+    from .report import cue_report
+
+    paths.append(cue_report(res, folder / "report.html"))
     s = folder / "summary.json"
     s.write_text(json.dumps(res.summary(), indent=2, allow_nan=False) + "\n", encoding="utf-8")
     return paths + [s]
