@@ -10,9 +10,10 @@ import pytest
 
 from parallel_robots.cli import main
 from parallel_robots.cli._common import EXIT_OK, EXIT_USAGE
-from parallel_robots.cueing import TelemetryError, example_telemetry, load_telemetry
+from parallel_robots.cueing import Telemetry, TelemetryError, example_telemetry, load_telemetry, run_cue
+from parallel_robots.cueing.clamp import cue_rotation
 from parallel_robots.cueing.pipeline import CUE_FILES
-from parallel_robots.cueing.telemetry import write_examples
+from parallel_robots.cueing.telemetry import write_examples, write_pose_telemetry
 from parallel_robots.mechanism.forces import POSE_COLUMNS
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -37,6 +38,34 @@ def test_cue_writes_the_outputs(robot, space, n, tmp_path, capsys):
     use = data["metrics"]["workspace_use"]
     assert 0 < use["max"] <= 1 and len(use["per_actuator"]) == n
     assert (out / "perception.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    page = (out / "report.html").read_text(encoding="utf-8")
+    assert page.startswith("<!DOCTYPE html>") and f"({data['architecture']})</h1>" in page
+    assert 'id="fig-animation"' in page and "<section id='settings'>" in page  # tests/cueing/test_cue_report.py
+
+
+def test_cue_on_a_vehicle_pose_telemetry(tmp_path, capsys):
+    # surge x = A sin(Ωt), a steady yaw rate r and a roll oscillation, as a pose file; its closed-form cues
+    # (f = Rᵀ(a − g), body ω) cued directly must give the same set-points, up to the differencing error
+    t = np.arange(801) * 0.01
+    A, om, r, phi0, om_r = 0.4, np.pi, 0.1, 0.05, 2.0
+    phi = phi0 * np.sin(om_r * t)
+    ang = np.column_stack([phi, np.zeros_like(t), r * t])
+    pos = np.column_stack([A * np.sin(om * t), np.zeros_like(t), np.zeros_like(t)])
+    write_pose_telemetry(tmp_path / "pose.csv", t, pos, ang)
+    out = tmp_path / "cue"
+    assert main(["cue", str(tmp_path / "pose.csv"), "-o", str(out), "--json"]) == EXIT_OK
+    data = json.loads(capsys.readouterr().out)
+    assert data["telemetry"]["samples"] == 801 and sorted(p.name for p in out.iterdir()) == sorted(CUE_FILES)
+    assert "vehicle pose (x, y, z, roll, pitch, yaw), differentiated" in (out / "report.html").read_text()
+    R = cue_rotation(ang)
+    acc = np.column_stack([-A * om**2 * np.sin(om * t), np.zeros_like(t), np.full_like(t, 9.80665)])
+    w = np.column_stack([phi0 * om_r * np.cos(om_r * t), r * np.sin(phi), r * np.cos(phi)])
+    ref = run_cue(Telemetry(t, np.einsum("kji,kj->ki", R, acc), w))
+    sp = np.genfromtxt(out / "setpoints.csv", delimiter=",", skip_header=1)
+    # |Δf| ≤ 11/12 dt² AΩ⁴ ≈ 4e-3 m/s² at the ends, 4e-4 inside; through the washout (gain 0.5, high-passed twice
+    # integrated) that moves the legs by well under 0.1 mm
+    assert np.abs(sp[:, 1:7] - ref.clamp.q).max() < 1e-4
+    assert not ref.clamp.clamped.any() and data["clamp"]["clamped_samples"] == 0
 
 
 def test_bad_telemetry_is_a_named_error_and_exit_2(tmp_path, capsys):
