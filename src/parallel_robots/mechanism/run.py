@@ -436,10 +436,12 @@ def _animation(res, mech, max_frames):
             zs += list(limb[:, 2]) + [None]
         plat = np.vstack([pts[:, -1], pts[:1, -1]])
         base = np.vstack([pts[:, 0], pts[:1, 0]])
-        return [go.Scatter3d(x=xs, y=ys, z=zs, mode="lines+markers", name="limbs", line={"width": 5}),
-                go.Scatter3d(x=plat[:, 0], y=plat[:, 1], z=plat[:, 2], mode="lines", name="platform",
-                             line={"width": 8}),
-                go.Scatter3d(x=base[:, 0], y=base[:, 1], z=base[:, 2], mode="lines", name="base", line={"width": 8})]
+        # plain dicts: the figure validates each trace once (a go.Scatter3d in a go.Frame is validated 3 times)
+        return [dict(type="scatter3d", x=xs, y=ys, z=zs, mode="lines+markers", name="limbs", line={"width": 5}),
+                dict(type="scatter3d", x=plat[:, 0], y=plat[:, 1], z=plat[:, 2], mode="lines", name="platform",
+                     line={"width": 8}),
+                dict(type="scatter3d", x=base[:, 0], y=base[:, 1], z=base[:, 2], mode="lines", name="base",
+                     line={"width": 8})]
 
     first = traces(0)
     if first is None:
@@ -447,8 +449,8 @@ def _animation(res, mech, max_frames):
     allpts = np.concatenate([mech.limb_points(res.p[k], res.R[k], res.q[k]).reshape(-1, 3) for k in ks])
     lo, hi = allpts.min(axis=0), allpts.max(axis=0)
     c, r = 0.5 * (lo + hi), 0.55 * float(np.max(hi - lo)) + 1e-3
-    frames = [go.Frame(data=traces(k), name=f"{res.t[k]:.3f}") for k in ks]
-    fig = go.Figure(data=first, frames=frames)
+    names = [f"{res.t[k]:.3f}" for k in ks]
+    fig = go.Figure(data=first, frames=[dict(data=traces(k), name=nm) for k, nm in zip(ks, names, strict=True)])
     fig.update_layout(
         title="3D animation of the motion", height=560,
         scene={"aspectmode": "cube", **{f"{a}axis": {"range": [c[i] - r, c[i] + r], "title": f"{a} (m)"}
@@ -456,7 +458,7 @@ def _animation(res, mech, max_frames):
         updatemenus=[{"type": "buttons", "buttons": [
             {"label": "play", "method": "animate", "args": [None, {"frame": {"duration": 40}, "fromcurrent": True}]},
             {"label": "pause", "method": "animate", "args": [[None], {"mode": "immediate"}]}]}],
-        sliders=[{"steps": [{"label": f.name, "method": "animate",
-                             "args": [[f.name], {"mode": "immediate", "frame": {"duration": 0}}]} for f in frames],
+        sliders=[{"steps": [{"label": nm, "method": "animate",
+                             "args": [[nm], {"mode": "immediate", "frame": {"duration": 0}}]} for nm in names],
                   "currentvalue": {"prefix": "t = ", "suffix": " s"}}])
     return fig
