@@ -25,6 +25,7 @@ the animation at most about ``max_frames`` frames.
 
 from __future__ import annotations
 
+import html as _html
 import math
 from pathlib import Path
 from types import SimpleNamespace
@@ -42,6 +43,38 @@ MAX_CLAMP_ROWS = 40
 _WASHOUT_UNITS = {"translation_omega": "rad/s", "translation_omega_b": "rad/s", "rotation_omega": "rad/s",
                   "tilt_omega": "rad/s", "tilt_rate_limit_deg_s": "deg/s", "tilt_max_deg": "deg",
                   "translation_limit": "m", "rotation_limit_deg": "deg", "gravity": "m/s²"}
+
+
+def _e(x) -> str:
+    return _html.escape(str(x))
+
+
+def _table(headers, rows, *, left=1) -> str:
+    """An HTML table; the first ``left`` columns left-aligned (the page's CSS right-aligns the others)."""
+    def cell(tag, i, c):
+        return f"<{tag} class='l'>{_e(c)}</{tag}>" if i < left else f"<{tag}>{_e(c)}</{tag}>"
+
+    h = "".join(cell("th", i, c) for i, c in enumerate(headers))
+    body = "".join("<tr>" + "".join(cell("td", i, c) for i, c in enumerate(r)) + "</tr>" for r in rows)
+    return f"<table><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def _kv(rows) -> str:
+    return "<table><tbody>" + "".join(f"<tr><th class='l'>{_e(k)}</th><td class='l'>{_e(v)}</td></tr>"
+                                      for k, v in rows) + "</tbody></table>"
+
+
+def _value(v) -> str:
+    """A summary value as text: numbers with ``:g``, lists as (a, b, c), tables as k = v."""
+    if isinstance(v, dict):
+        return ", ".join(f"{k} = {_value(x)}" for k, x in v.items())
+    if isinstance(v, list | tuple):
+        return "(" + ", ".join(_value(x) for x in v) + ")"
+    if isinstance(v, bool) or v is None:
+        return "—" if v is None else str(v).lower()
+    if isinstance(v, int | float):
+        return f"{v:g}"
+    return str(v)
 
 
 def _runs(mask):
@@ -85,9 +118,8 @@ def _limits(lim):
 
 def _sections(res, max_frames, max_points, fig):
     """[(id, title, html)] of the page (`CUE_REPORT_SECTIONS`)."""
-    from ..mechanism.run import _animation
+    from ..mechanism.run import limb_animation
     from ..report import figures as F
-    from ..report.html import _e, _kv, _table, _value
 
     summ = res.summary()
     mech, tel, cl = res.mech, res.telemetry, res.clamp
@@ -120,7 +152,7 @@ def _sections(res, max_frames, max_points, fig):
                 "force and angular rate, through the vestibular models, against the vehicle's.</p>" + _kv(rows)))
 
     # ---------------------------------------------------------------- motion
-    anim = _animation(SimpleNamespace(t=t, p=cl.p, R=cl.R, q=cl.q), mech, max_frames)
+    anim = limb_animation(SimpleNamespace(t=t, p=cl.p, R=cl.R, q=cl.q), mech, max_frames)
     if anim is None:
         body = f"<p>The {_e(mech.architecture)} draws no limbs (`Mechanism.limb_points`): no animation.</p>"
     else:
@@ -282,7 +314,7 @@ def build_cue_report(res, *, max_frames: int = 200, max_points: int = 2000) -> s
 
     from .. import __version__
     from ..exceptions import InvalidInputError
-    from ..report.html import _CSS, PLOTLY_CONFIG, _e
+    from ..report.html import PAGE_CSS, PLOTLY_CONFIG
 
     for val, nm, lo in ((max_frames, "max_frames", 2), (max_points, "max_points", 4)):
         if isinstance(val, bool) or not isinstance(val, int | np.integer) or not lo <= val <= 10**7:
@@ -300,7 +332,7 @@ def build_cue_report(res, *, max_frames: int = 200, max_points: int = 2000) -> s
     body = "".join(f"<section id='{i}'><h2>{_e(h)}</h2>{x}</section>" for i, h, x in secs)
     return (f"<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
             f"<meta name='viewport' content='width=device-width, initial-scale=1'><title>{_e(title)}</title>"
-            f"<style>{_CSS}</style><script type='text/javascript'>{plotly.offline.get_plotlyjs()}</script></head>"
+            f"<style>{PAGE_CSS}</style><script type='text/javascript'>{plotly.offline.get_plotlyjs()}</script></head>"
             f"<body><header><h1>{_e(title)}</h1><p>{_e(sub)}</p></header><main><nav><ul>{toc}</ul></nav>{body}"
             f"</main><footer>parallel-robots {__version__} · plotly.js {plotly.offline.get_plotlyjs_version()} "
             f"embedded (plotly {plotly.__version__}): the page works offline.</footer></body></html>\n")

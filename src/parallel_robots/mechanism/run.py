@@ -22,7 +22,7 @@ from .laws import LAWS
 from .motion import ClosedLoopResult, periodic_motion, run_closed_loop
 from .registry import as_mechanism
 
-__all__ = ["run_default", "write_run", "write_report", "summary_table", "OUTPUT_NAMES"]
+__all__ = ["run_default", "write_run", "write_report", "summary_table", "limb_animation", "OUTPUT_NAMES"]
 
 OUTPUT_NAMES = ("timeseries.csv", "timeseries.npz", "summary.json", "tracking_error.png", "motion.png",
                 "actuator_efforts.png", "report.html")
@@ -350,7 +350,7 @@ def _robot_report_html(mech):
                             np.zeros((1, mech.n_actuators)), np.zeros((1, mech.m)),
                             MotionReference(np.zeros(1), p[None], R[None], np.zeros((1, mech.m)),
                                             np.zeros((1, mech.m))), None, "", {}, "", mech.pose_space)
-    fig = _animation(fake, mech, 1)
+    fig = limb_animation(fake, mech, 1)
     table = "".join(f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(str(v))}</td></tr>"
                     for k, v in _robot_rows(mech))
     div = "" if fig is None else pio.to_html(fig, full_html=False, include_plotlyjs=False)
@@ -396,7 +396,7 @@ def _report_html(res, settings, mech, cols, X, Xd, max_frames=200):
     f_mot.update_layout(title="desired and actual motion (m, rad)", xaxis_title="t (s)", height=400)
     figs.append(f_mot)
     if mech is not None and res.t.size:
-        anim = _animation(res, mech, max_frames)
+        anim = limb_animation(res, mech, max_frames)
         if anim is not None:
             figs.append(anim)
     rows = [("robot", settings["robot"]), ("architecture", settings["architecture"]),
@@ -418,7 +418,28 @@ def _report_html(res, settings, mech, cols, X, Xd, max_frames=200):
             f"<body><h1>{title}</h1><h2>Simulation</h2><table>{table}</table>{divs}</body></html>")
 
 
-def _animation(res, mech, max_frames):
+def limb_animation(res, mech, max_frames):
+    """Plotly 3D animation of a motion on any family: limbs, platform and base polygons (Taghirad §3.2).
+
+    Parameters
+    ----------
+    res : ClosedLoopResult or any object with ``t`` (K,), ``p`` (K, 3), ``R`` (K, 3, 3), ``q`` (K, n)
+        The motion: s, O_B in {A} (m), ᴬR_B, actuated joints (m or rad).
+    mech : Mechanism
+        Draws each sample with `Mechanism.limb_points`.
+    max_frames : int
+        Frames at most: every ⌈K / max_frames⌉-th sample from the first.
+
+    Returns
+    -------
+    plotly.graph_objects.Figure or None
+        Frames named by their time (s, 3 decimals), play/pause buttons and a time slider; None when the
+        family draws no limbs.
+
+    References
+    ----------
+    Taghirad §3.2 (the joints drawn), §6.2 (the motion shown).
+    """
     import plotly.graph_objects as go
 
     K = res.t.size

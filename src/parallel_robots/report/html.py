@@ -47,7 +47,7 @@ from . import figures as F
 from .units import display_unit, scaled
 
 __all__ = ["Section", "ReportContext", "Report", "build_report", "write_report", "DEFAULT_SECTIONS", "FORCE_METRICS",
-           "MEASURED_WRENCH", "MAP_FORCE_DIRECTION", "PLOTLY_CONFIG"]
+           "MEASURED_WRENCH", "MAP_FORCE_DIRECTION", "PLOTLY_CONFIG", "PAGE_CSS"]
 
 #: Force-control metrics of the forces section: (key of ``ForceControlResult.metrics``, label, scale).
 #: The ``contact_phase_*`` metrics (`control.force_scenario.contact_phase_metrics`) come first: the
@@ -83,7 +83,8 @@ MAP_FORCE_DIRECTION = (0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
 #: plotly.js options of every embedded figure (no logo, no link to plotly's cloud).
 PLOTLY_CONFIG = {"displaylogo": False, "responsive": True, "showSendToCloud": False}
 
-_CSS = """
+#: The style sheet of a report page (also used by the ``cue`` report, `cueing.report`).
+PAGE_CSS = """
 body{font-family:system-ui,-apple-system,'Segoe UI',Roboto,sans-serif;margin:0;color:#222;background:#fafafa}
 header{background:#1f3b57;color:#fff;padding:14px 28px}header h1{margin:0;font-size:1.5em}
 header p{margin:4px 0 0;opacity:.85}main{max-width:1200px;margin:0 auto;padding:10px 24px 40px}
@@ -777,7 +778,7 @@ def build_report(robot, result=None, *, settings=None, title=None, sections=DEFA
     js = plotly.offline.get_plotlyjs()
     page = (f"<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
             f"<meta name='viewport' content='width=device-width, initial-scale=1'><title>{_e(title)}</title>"
-            f"<style>{_CSS}</style><script type='text/javascript'>{js}</script></head><body>"
+            f"<style>{PAGE_CSS}</style><script type='text/javascript'>{js}</script></head><body>"
             f"<header><h1>{_e(title)}</h1><p>{_e(' · '.join(sub))}</p></header><main>"
             f"<nav><ul>{toc}</ul></nav>{body}</main>"
             f"<footer>parallel-robots {__version__} · plotly.js {plotly.offline.get_plotlyjs_version()} embedded "
