@@ -246,3 +246,26 @@ def test_a_missing_browser_fails_when_required(monkeypatch):
     monkeypatch.setattr(mod, "REQUIRE", False)
     with pytest.raises(pytest.skip.Exception, match="no browser"):
         _unavailable("no browser")
+
+
+def test_cue_report_renders_offline(chromium, tmp_path):
+    # the cue report (issue 19): 4 s of the drive example; same offline rules as above, and the animation is drawn
+    from parallel_robots.cueing import Telemetry, example_telemetry
+    from parallel_robots.cueing.telemetry import write_telemetry
+
+    ex = example_telemetry("drive")
+    write_telemetry(tmp_path / "tel.csv", Telemetry(ex.t[:401], ex.f[:401], ex.w[:401]))
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert main(["cue", str(tmp_path / "tel.csv"), "-o", str(tmp_path / "cue")]) == 0
+    report = tmp_path / "cue" / "report.html"
+    with _browser(chromium, report, tmp_path / "profile", 5) as (pg, log):
+        assert [t for kind, t in log["console"] if kind == "error"] == [] and log["page_errors"] == []
+        assert [t for _, t in log["console"] if t.startswith("WARN") or "Invalid color" in t] == []
+        assert log["blocked"] == [] and [u for u in log["requests"] if not u.startswith(("data:", "blob:"))] == [
+            report.as_uri()]
+        assert pg.evaluate("() => document.querySelectorAll('section').length") == 7
+        pg.locator("#fig-animation").scroll_into_view_if_needed()
+        pg.wait_for_timeout(800)
+        img = _shot(pg)
+        # the platform polygon, in plotly's second default colour #EF553B, is drawn by WebGL
+        assert np.all(np.abs(img - [0xEF, 0x55, 0x3B]) <= 24, axis=-1).sum() > 300
