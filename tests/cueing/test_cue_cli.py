@@ -107,3 +107,9 @@ def test_shipped_examples_are_the_generated_ones(tmp_path):
         assert tel.t.size <= 3001 and tel.dt == pytest.approx(0.01)
         assert np.allclose(tel.f, ex.f, rtol=1e-8, atol=1e-8) and np.allclose(tel.w, ex.w, rtol=1e-8, atol=1e-12)
         assert np.allclose(tel.f[0], [0, 0, 9.80665], atol=0.5)  # starts at rest, specific force = −g
+    # the vehicle pose example: the same bytes, read as a pose; the slalom's lateral cue changes sign
+    name = "telemetry_pose_slalom.csv"
+    assert (tmp_path / name).read_text() == (EXAMPLES / name).read_text()
+    tel = load_telemetry(EXAMPLES / name)
+    assert tel.kind == "pose" and tel.t.size == 1201 and np.allclose(tel.f[0], [0, 0, 9.80665], atol=0.1)
+    assert tel.f[:, 1].min() < -3 < 3 < tel.f[:, 1].max()

@@ -1,4 +1,4 @@
-"""Mutation fuzz of the telemetry CSV, both formats: the shipped cue telemetry and a vehicle pose file (issue 19).
+"""Mutation fuzz of the telemetry CSV, both formats: the shipped drive cues and vehicle pose slalom (issue 19).
 
 Every mutated file either loads (finite cues, uniform time) or fails with a one-line `TelemetryError` that
 starts with the file name; no other exception and no RuntimeWarning (overflow in the differences of a pose)
@@ -7,7 +7,6 @@ on the way.
 
 from __future__ import annotations
 
-import functools
 import itertools
 import warnings
 from pathlib import Path
@@ -17,31 +16,19 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from parallel_robots.cueing import TelemetryError, load_telemetry
-from parallel_robots.cueing.telemetry import write_pose_telemetry
 
 from .mutations import check_message, mutate_bytes, mutate_csv
 
 CUES = Path(__file__).resolve().parents[2] / "examples" / "telemetry_drive.csv"
+POSE = CUES.with_name("telemetry_pose_slalom.csv")
 _case = itertools.count()
-
-
-@functools.cache
-def _pose_bytes() -> bytes:
-    """A 2 s vehicle pose file (a car turning while it surges, rolls and pitches), 100 Hz, 17 digits."""
-    import tempfile
-
-    t = np.arange(201) * 0.01
-    pos = np.column_stack([12.0 * t + 0.3 * np.sin(2.0 * t), 0.5 * t**2, 0.02 * np.sin(5.0 * t)])
-    ang = np.column_stack([0.03 * np.sin(3.0 * t), 0.02 * np.cos(2.0 * t), 0.4 * t])
-    with tempfile.TemporaryDirectory() as d:
-        return write_pose_telemetry(Path(d) / "pose.csv", t, pos, ang).read_bytes()
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(rnd=st.randoms(use_true_random=False), raw=st.booleans(), pose=st.booleans())
 def test_mutated_telemetry_loads_or_fails_with_a_named_error(tmp_path_factory, rnd, raw, pose):
     path = tmp_path_factory.mktemp("tel") / f"case{next(_case)}.csv"
-    data, what = (mutate_bytes if raw else mutate_csv)(_pose_bytes() if pose else CUES.read_bytes(), rnd)
+    data, what = (mutate_bytes if raw else mutate_csv)((POSE if pose else CUES).read_bytes(), rnd)
     path.write_bytes(data)
     try:
         with warnings.catch_warnings():

@@ -64,7 +64,8 @@ from .._schema import csv_float, read_csv_records
 from ..exceptions import InvalidInputError
 
 __all__ = ["COLUMNS", "POSE_COLUMNS", "Telemetry", "TelemetryError", "load_telemetry", "write_telemetry",
-           "telemetry_from_pose", "write_pose_telemetry", "example_telemetry", "write_examples", "MAX_SAMPLES"]
+           "telemetry_from_pose", "write_pose_telemetry", "example_telemetry", "example_pose", "write_examples",
+           "MAX_SAMPLES"]
 
 COLUMNS = ("t", "fx", "fy", "fz", "wx", "wy", "wz")
 #: The columns of a vehicle pose telemetry (module docstring).
@@ -395,7 +396,49 @@ def example_telemetry(kind: str, *, rate: float = 100.0, duration: float = 20.0)
     return Telemetry(t, f, w, source=f"<example {kind}>")
 
 
+def example_pose(*, rate: float = 100.0, duration: float = 12.0):
+    """The vehicle pose example the project ships (``examples/telemetry_pose_slalom.csv``).
+
+    A car slaloms at 15 m/s along the world x axis: y = 1 m · s(t) sin(2πt/3 s), faded in over the first
+    2 s (s: a quintic smooth step), over a road that rises and falls by 3 cm (z = 0.03 sin(2π · 0.4 t) m).
+    Its heading is the path's (yaw = atan2(ẏ, ẋ)), its pitch the road's slope (−atan(dz/dx): climbing lifts
+    the nose), and it rolls out of each turn by 0.01 rad per m/s² of lateral acceleration.  The derivatives
+    of y and z are `numpy.gradient` estimates (the file is an example, not a reference solution).
+
+    Parameters
+    ----------
+    rate : float, keyword-only
+        Sample rate (Hz).
+    duration : float, keyword-only
+        Length (s).
+
+    Returns
+    -------
+    t : ndarray, shape (T,)
+        s.
+    position : ndarray, shape (T, 3)
+        m, world frame (z up).
+    angles : ndarray, shape (T, 3)
+        Roll, pitch, yaw (rad), ᵂR_V = R_z(yaw) R_y(pitch) R_x(roll).
+
+    References
+    ----------
+    Beyond the book (motion simulators, issue 19).
+    """
+    t = np.arange(int(round(duration * rate)) + 1) / rate
+    v = 15.0
+    x = v * t
+    y = 1.0 * _smooth_step(t, 0.0, 2.0) * np.sin(2 * np.pi * t / 3.0)
+    z = 0.03 * np.sin(2 * np.pi * 0.4 * t)
+    dy, dz = np.gradient(y, 1.0 / rate), np.gradient(z, 1.0 / rate)
+    a_lat = v * np.gradient(dy, 1.0 / rate) / np.hypot(v, dy)
+    angles = np.column_stack([0.01 * a_lat, -np.arctan(dz / v), np.arctan2(dy, v)])
+    return t, np.column_stack([x, y, z]), angles
+
+
 def write_examples(folder) -> list[Path]:
-    """Write ``telemetry_drive.csv`` and ``telemetry_flight.csv`` (`example_telemetry`) into ``folder``."""
+    """Write ``telemetry_drive.csv``, ``telemetry_flight.csv`` (`example_telemetry`) and the vehicle pose
+    ``telemetry_pose_slalom.csv`` (`example_pose`) into ``folder``."""
     folder = Path(folder)
-    return [write_telemetry(folder / f"telemetry_{k}.csv", example_telemetry(k)) for k in ("drive", "flight")]
+    return [write_telemetry(folder / f"telemetry_{k}.csv", example_telemetry(k)) for k in ("drive", "flight")] + [
+        write_pose_telemetry(folder / "telemetry_pose_slalom.csv", *example_pose())]
