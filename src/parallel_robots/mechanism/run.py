@@ -22,7 +22,7 @@ from .laws import LAWS
 from .motion import ClosedLoopResult, periodic_motion, run_closed_loop
 from .registry import as_mechanism
 
-__all__ = ["run_default", "write_run", "write_report", "summary_table", "OUTPUT_NAMES"]
+__all__ = ["run_default", "write_run", "write_report", "summary_table", "limb_animation", "OUTPUT_NAMES"]
 
 OUTPUT_NAMES = ("timeseries.csv", "timeseries.npz", "summary.json", "tracking_error.png", "motion.png",
                 "actuator_efforts.png", "report.html")
@@ -350,7 +350,7 @@ def _robot_report_html(mech):
                             np.zeros((1, mech.n_actuators)), np.zeros((1, mech.m)),
                             MotionReference(np.zeros(1), p[None], R[None], np.zeros((1, mech.m)),
                                             np.zeros((1, mech.m))), None, "", {}, "", mech.pose_space)
-    fig = _animation(fake, mech, 1)
+    fig = limb_animation(fake, mech, 1)
     table = "".join(f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(str(v))}</td></tr>"
                     for k, v in _robot_rows(mech))
     div = "" if fig is None else pio.to_html(fig, full_html=False, include_plotlyjs=False)
@@ -396,7 +396,7 @@ def _report_html(res, settings, mech, cols, X, Xd, max_frames=200):
     f_mot.update_layout(title="desired and actual motion (m, rad)", xaxis_title="t (s)", height=400)
     figs.append(f_mot)
     if mech is not None and res.t.size:
-        anim = _animation(res, mech, max_frames)
+        anim = limb_animation(res, mech, max_frames)
         if anim is not None:
             figs.append(anim)
     rows = [("robot", settings["robot"]), ("architecture", settings["architecture"]),
@@ -418,7 +418,28 @@ def _report_html(res, settings, mech, cols, X, Xd, max_frames=200):
             f"<body><h1>{title}</h1><h2>Simulation</h2><table>{table}</table>{divs}</body></html>")
 
 
-def _animation(res, mech, max_frames):
+def limb_animation(res, mech, max_frames):
+    """Plotly 3D animation of a motion on any family: limbs, platform and base polygons (Taghirad §3.2).
+
+    Parameters
+    ----------
+    res : ClosedLoopResult or any object with ``t`` (K,), ``p`` (K, 3), ``R`` (K, 3, 3), ``q`` (K, n)
+        The motion: s, O_B in {A} (m), ᴬR_B, actuated joints (m or rad).
+    mech : Mechanism
+        Draws each sample with `Mechanism.limb_points`.
+    max_frames : int
+        Frames at most: every ⌈K / max_frames⌉-th sample from the first.
+
+    Returns
+    -------
+    plotly.graph_objects.Figure or None
+        Frames named by their time (s, 3 decimals), play/pause buttons and a time slider; None when the
+        family draws no limbs.
+
+    References
+    ----------
+    Taghirad §3.2 (the joints drawn), §6.2 (the motion shown).
+    """
     import plotly.graph_objects as go
 
     K = res.t.size
@@ -436,10 +457,12 @@ def _animation(res, mech, max_frames):
             zs += list(limb[:, 2]) + [None]
         plat = np.vstack([pts[:, -1], pts[:1, -1]])
         base = np.vstack([pts[:, 0], pts[:1, 0]])
-        return [go.Scatter3d(x=xs, y=ys, z=zs, mode="lines+markers", name="limbs", line={"width": 5}),
-                go.Scatter3d(x=plat[:, 0], y=plat[:, 1], z=plat[:, 2], mode="lines", name="platform",
-                             line={"width": 8}),
-                go.Scatter3d(x=base[:, 0], y=base[:, 1], z=base[:, 2], mode="lines", name="base", line={"width": 8})]
+        # plain dicts: the figure validates each trace once (a go.Scatter3d in a go.Frame is validated 3 times)
+        return [dict(type="scatter3d", x=xs, y=ys, z=zs, mode="lines+markers", name="limbs", line={"width": 5}),
+                dict(type="scatter3d", x=plat[:, 0], y=plat[:, 1], z=plat[:, 2], mode="lines", name="platform",
+                     line={"width": 8}),
+                dict(type="scatter3d", x=base[:, 0], y=base[:, 1], z=base[:, 2], mode="lines", name="base",
+                     line={"width": 8})]
 
     first = traces(0)
     if first is None:
@@ -447,8 +470,8 @@ def _animation(res, mech, max_frames):
     allpts = np.concatenate([mech.limb_points(res.p[k], res.R[k], res.q[k]).reshape(-1, 3) for k in ks])
     lo, hi = allpts.min(axis=0), allpts.max(axis=0)
     c, r = 0.5 * (lo + hi), 0.55 * float(np.max(hi - lo)) + 1e-3
-    frames = [go.Frame(data=traces(k), name=f"{res.t[k]:.3f}") for k in ks]
-    fig = go.Figure(data=first, frames=frames)
+    names = [f"{res.t[k]:.3f}" for k in ks]
+    fig = go.Figure(data=first, frames=[dict(data=traces(k), name=nm) for k, nm in zip(ks, names, strict=True)])
     fig.update_layout(
         title="3D animation of the motion", height=560,
         scene={"aspectmode": "cube", **{f"{a}axis": {"range": [c[i] - r, c[i] + r], "title": f"{a} (m)"}
@@ -456,7 +479,7 @@ def _animation(res, mech, max_frames):
         updatemenus=[{"type": "buttons", "buttons": [
             {"label": "play", "method": "animate", "args": [None, {"frame": {"duration": 40}, "fromcurrent": True}]},
             {"label": "pause", "method": "animate", "args": [[None], {"mode": "immediate"}]}]}],
-        sliders=[{"steps": [{"label": f.name, "method": "animate",
-                             "args": [[f.name], {"mode": "immediate", "frame": {"duration": 0}}]} for f in frames],
+        sliders=[{"steps": [{"label": nm, "method": "animate",
+                             "args": [[nm], {"mode": "immediate", "frame": {"duration": 0}}]} for nm in names],
                   "currentvalue": {"prefix": "t = ", "suffix": " s"}}])
     return fig
