@@ -270,6 +270,9 @@ def test_cue_cli_algorithm_mpc(tmp_path, capsys):
     data = json.loads(capsys.readouterr().out)
     assert data["algorithm"] == "mpc" and data["mpc"]["weight_rate"] == [800.0, 300.0, 800.0]
     assert data["metrics"]["workspace_use"]["max"] <= 0.5
+    page = (out / "report.html").read_text(encoding="utf-8")  # the report names the MPC and shows its table
+    assert "MPC washout (an [mpc] table" in page and "weight_rate" in page and "QP statuses" in page
+    assert "translation_omega" not in page
     assert main(["cue", str(short), "--mpc", str(cfg), "-o", str(tmp_path / "p")]) == EXIT_USAGE
     assert "--mpc" in capsys.readouterr().err and not (tmp_path / "p").exists()
     cfg.write_text("[mpc]\nmargin = 0.7\n")

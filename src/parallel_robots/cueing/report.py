@@ -39,6 +39,9 @@ CUE_REPORT_SECTIONS = ("overview", "motion", "perception", "setpoints", "clamp",
 #: Rows of the clamped-runs table at most (the longest runs first beyond that; the count says how many).
 MAX_CLAMP_ROWS = 40
 
+#: The cueing algorithm of ``summary["algorithm"]``, as the overview names it.
+_ALGORITHM = {"classical": "classical washout", "mpc": "MPC washout (linearised robot limits)"}
+
 #: Units of the washout keys (`washout.WashoutParams`), for the settings table.
 _WASHOUT_UNITS = {"translation_omega": "rad/s", "translation_omega_b": "rad/s", "rotation_omega": "rad/s",
                   "tilt_omega": "rad/s", "tilt_rate_limit_deg_s": "deg/s", "tilt_max_deg": "deg",
@@ -147,7 +150,8 @@ def _sections(res, max_frames, max_points, fig):
             ("workspace use", f"{100 * use['max']:.1f} % of the largest actuator range" if use.get("max") is not None
              else "n/a (unbounded actuator ranges)")]
     out.append(("overview", "Overview",
-                "<p>Offline motion cueing (issue 19): telemetry → classical washout → cue pose → the family's pose "
+                "<p>Offline motion cueing (issue 19): telemetry → "
+                + _ALGORITHM.get(summ.get("algorithm"), "classical washout") + " → cue pose → the family's pose "
                 "space → feasibility clamp (IK, joint limits, speed limit) → set-points; the platform's specific "
                 "force and angular rate, through the vestibular models, against the vehicle's.</p>" + _kv(rows)))
 
@@ -271,15 +275,20 @@ def _sections(res, max_frames, max_points, fig):
     out.append(("metrics", "Metrics", body))
 
     # ---------------------------------------------------------------- settings
-    wash = summ.get("washout", {})
-    wrows = [(k, f"{_value(v)}" + (f" {_WASHOUT_UNITS[k]}" if k in _WASHOUT_UNITS else "")) for k, v in wash.items()]
+    mpc = summ.get("algorithm") == "mpc"
+    wash = summ.get("mpc" if mpc else "washout", {})
+    units = {} if mpc else _WASHOUT_UNITS
+    wrows = [(k, f"{_value(v)}" + (f" {units[k]}" if k in units else "")) for k, v in wash.items()]
+    head = ("MPC washout (an [mpc] table, `cueing.mpc`)" if mpc
+            else "Washout (a [washout] table, `cueing.washout`)")
     other = [(k, _value(v)) for k, v in summ.items()
-             if k not in ("washout", "metrics", "telemetry", "clamp") and not isinstance(v, list | dict)]
+             if k not in ("washout", "mpc", "qp", "metrics", "telemetry", "clamp") and not isinstance(v, list | dict)]
     other += [(k, ", ".join(map(str, v)) or "none") for k, v in summ.items() if isinstance(v, list)]
+    qp = [("QP statuses", _value(summ["qp"]))] if mpc and "qp" in summ else []
     out.append(("settings", "Settings",
-                "<h3>Washout (a [washout] table, `cueing.washout`)</h3>" + _kv(wrows)
-                + "<h3>Run</h3>" + _kv(other + [("telemetry", _value(summ.get("telemetry", {}))),
-                                                ("clamp", _value(summ.get("clamp", {})))])))
+                f"<h3>{_e(head)}</h3>" + _kv(wrows)
+                + "<h3>Run</h3>" + _kv(other + qp + [("telemetry", _value(summ.get("telemetry", {}))),
+                                                     ("clamp", _value(summ.get("clamp", {})))])))
     return out
 
 
