@@ -28,7 +28,7 @@ def test_cue_writes_the_outputs(robot, space, n, tmp_path, capsys):
     data = json.loads(capsys.readouterr().out)
     assert sorted(p.name for p in out.iterdir()) == sorted(CUE_FILES)
     assert json.loads((out / "summary.json").read_text()) == {k: v for k, v in data.items() if k != "outputs"}
-    assert data["pose_space"] == space and data["dropped_components"] == []
+    assert data["pose_space"] == space and data["dropped_components"] == [] and data["telemetry"]["format"] == "cues"
     plat = np.genfromtxt(out / "platform.csv", delimiter=",", names=True)
     assert plat.dtype.names == ("t",) + POSE_COLUMNS[space] and plat.size == 2001
     sp = np.genfromtxt(out / "setpoints.csv", delimiter=",", skip_header=1)
@@ -56,6 +56,7 @@ def test_cue_on_a_vehicle_pose_telemetry(tmp_path, capsys):
     assert main(["cue", str(tmp_path / "pose.csv"), "-o", str(out), "--json"]) == EXIT_OK
     data = json.loads(capsys.readouterr().out)
     assert data["telemetry"]["samples"] == 801 and sorted(p.name for p in out.iterdir()) == sorted(CUE_FILES)
+    assert data["telemetry"]["format"] == "pose"
     assert "vehicle pose (x, y, z, roll, pitch, yaw), differentiated" in (out / "report.html").read_text()
     R = cue_rotation(ang)
     acc = np.column_stack([-A * om**2 * np.sin(om * t), np.zeros_like(t), np.full_like(t, 9.80665)])

@@ -19,7 +19,8 @@ def register(sub) -> None:
     p = sub.add_parser("cue", help="motion cueing: vehicle telemetry -> platform trajectory and actuator set-points")
     p.add_argument("telemetry", metavar="TELEMETRY.csv",
                    help="vehicle telemetry: columns t, fx, fy, fz (specific force, m/s^2), wx, wy, wz (rad/s), vehicle "
-                        "frame x forward, y left, z up, uniform t (see parallel_robots.cueing.telemetry)")
+                        "frame x forward, y left, z up, uniform t; or a vehicle pose trajectory t, x, y, z (m), roll, "
+                        "pitch, yaw (rad) in a z-up world frame (see parallel_robots.cueing.telemetry)")
     p.add_argument("robot", nargs="?", metavar="ROBOT.toml",
                    help="robot file of any architecture (default: the embedded hexapod)")
     p.add_argument("--algorithm", choices=("classical", "mpc"), default="classical",
@@ -30,7 +31,7 @@ def register(sub) -> None:
     p.add_argument("--mpc", metavar="MPC.toml",
                    help="MPC washout parameters (--algorithm mpc): an [mpc] table (see parallel_robots.cueing.mpc)")
     p.add_argument("-o", "--output", required=True, metavar="OUTDIR",
-                   help="folder for platform.csv, setpoints.csv, perception.png and summary.json")
+                   help="folder for platform.csv, setpoints.csv, perception.png, report.html and summary.json")
     p.add_argument("--overwrite", action="store_true", help="replace output files in OUTDIR")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
 

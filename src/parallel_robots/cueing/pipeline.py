@@ -51,7 +51,8 @@ class CueResult:
         m = self.mech
         met = {k: v for k, v in self.metrics.items() if k != "perceived"}
         tel = self.telemetry
-        return {"telemetry": {"source": tel.source, "samples": int(tel.t.size), "rate_hz": 1.0 / tel.dt,
+        return {"telemetry": {"source": tel.source, "format": tel.kind, "samples": int(tel.t.size),
+                              "rate_hz": 1.0 / tel.dt,
                               "duration_s": float(tel.t[-1] - tel.t[0])},
                 "robot": str(getattr(m.model, "name", "")), "architecture": m.architecture,
                 "pose_space": m.pose_space.label, "cue_components": list(self.clamp.kept),
