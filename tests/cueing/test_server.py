@@ -228,7 +228,9 @@ def test_the_command_exits_2_on_bad_options_before_starting_and_0_after_a_bounde
     from parallel_robots.cli import main
 
     for argv in (["--rate", "0"], ["--listen", "192.0.2.1:5"], ["--listen", "127.0.0.1:x"], ["--watchdog", "nan"],
-                 ["--send", "127.0.0.1:0"], [str(ROOT / "examples" / "delta.toml")], ["--status", "70000"]):
+                 ["--send", "127.0.0.1:0"], [str(ROOT / "examples" / "delta.toml")], ["--status", "70000"],
+                 ["--algorithm", "mpc", "--input", "pose"], ["--mpc", str(ROOT / "pyproject.toml")],
+                 ["--algorithm", "mpc", "--washout", str(ROOT / "pyproject.toml")]):
         assert main(["serve", *argv]) == 2, argv
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("parallel-robots: error:"), (argv, err)
@@ -238,3 +240,39 @@ def test_the_command_exits_2_on_bad_options_before_starting_and_0_after_a_bounde
     assert cap.err == ""
     out = json.loads(cap.out)
     assert out["state"] == "parked" and out["counters"]["sent"] > 0 and out["counters"]["received"] == 0
+
+
+def test_the_mpc_server_emits_the_offline_mpc_through_the_clamp():
+    """--algorithm mpc: each cue datagram is one MPC update (discretised at the output period) whose cue pose goes
+    through the compiled clamp; the set-points equal the offline MPC run of the same cues through `clamp_poses`."""
+    from parallel_robots.cueing.clamp import clamp_poses
+    from parallel_robots.cueing.mpc import MPCWashout
+
+    T = 120
+    t = np.arange(T) * 1e-3
+    F = np.column_stack([2.0 * np.sin(2 * np.pi * 2 * t), np.zeros(T), np.full(T, G)])
+    W = np.column_stack([np.zeros(T), 0.2 * np.sin(2 * np.pi * 3 * t), np.zeros(T)])
+    client = CueClient(("127.0.0.1", 9), fmt="binary")
+    srv = SetpointServer(SG, listen="127.0.0.1:0", send=client.address, algorithm="mpc", watchdog=30.0,
+                         max_age=30.0)
+    with pytest.raises(ServerError, match="MPC washout cues cue datagrams"):
+        SetpointServer(SG, listen="127.0.0.1:0", send=client.address, input="pose", algorithm="mpc")
+    srv.start()
+    client.server = srv.listen_address
+    answers = {}
+    for k in range(T):
+        seq = client.send_cue(F[k], W[k])
+        end = time.monotonic() + 30.0
+        while seq not in answers and time.monotonic() < end:  # one cue at a time: none is stale
+            sp = client.recv_setpoint(timeout=1.0)
+            if sp is not None and sp.state == "running":
+                answers.setdefault(sp.in_seq, sp)
+    st = srv.stop()
+    client.close()
+    assert st["algorithm"] == "mpc" and st["counters"]["accepted"] == T
+    assert sum(st["counters"]["qp"].values()) == T and st["counters"]["qp"]["solved"] >= T - 2
+    off = MPCWashout(SG, None, srv.period).run(F, W)
+    cl = clamp_poses(SG, off.translation, off.attitude, srv.period)
+    got = np.array([answers[k + 1].q for k in range(T)])
+    assert np.max(np.abs(got - cl.q)) < 1e-9
+    assert np.max(np.abs(cl.q - pr.leg_lengths(SG, *srv.mech.home_embedded))) > 1e-4  # the platform did move

@@ -26,6 +26,11 @@ def register(sub) -> None:
                    help="output rate and washout sample rate, Hz (default 1000)")
     p.add_argument("--washout", metavar="WASHOUT.toml",
                    help="classical washout parameters: a [washout] table (see parallel_robots.cueing.washout)")
+    p.add_argument("--algorithm", choices=("classical", "mpc"), default="classical",
+                   help="cueing of cue datagrams: the classical washout (default) or the MPC washout, whose pose goes "
+                        "through the same feasibility clamp (cue input only)")
+    p.add_argument("--mpc", metavar="MPC.toml",
+                   help="MPC washout parameters (--algorithm mpc): an [mpc] table (see parallel_robots.cueing.mpc)")
     p.add_argument("--input", choices=("cue", "pose"), default="cue",
                    help="input datagrams: cue (specific force and angular velocity, vehicle frame; default) or pose "
                         "(the family's native pose coordinates)")
@@ -63,7 +68,18 @@ def run(args) -> Result:
     from ..cueing.washout import load_washout, washout_from_dict
 
     _check(args)
+    if args.mpc and args.algorithm != "mpc":
+        raise CLIError("--mpc: the [mpc] table is for --algorithm mpc (it would be ignored)")
+    if args.washout and args.algorithm == "mpc":
+        raise CLIError("--washout: the [washout] table is for --algorithm classical (it would be ignored)")
+    if args.algorithm == "mpc" and args.input != "cue":
+        raise CLIError("--algorithm mpc: the MPC washout cues cue datagrams; --input pose has no washout")
     params = load_washout(args.washout) if args.washout else washout_from_dict({})
+    mpc = None
+    if args.algorithm == "mpc":
+        from ..cueing.mpc import load_mpc, mpc_from_dict
+
+        mpc = load_mpc(args.mpc) if args.mpc else mpc_from_dict({})
     robot = robot_of(args.robot)
 
     def log(msg):
@@ -72,8 +88,8 @@ def run(args) -> Result:
 
     try:
         srv = SetpointServer(robot, listen=args.listen, send=args.send, rate=args.rate, washout=params,
-                             input=args.input, watchdog=args.watchdog, status=args.status, max_age=args.max_age,
-                             allow_remote=args.allow_remote, log=log)
+                             input=args.input, algorithm=args.algorithm, mpc=mpc, watchdog=args.watchdog,
+                             status=args.status, max_age=args.max_age, allow_remote=args.allow_remote, log=log)
         srv.open()
     except ServerError as exc:
         raise CLIError(str(exc)) from None
@@ -107,10 +123,12 @@ def render_text(r: Result) -> str:
     drop = ", ".join(f"{k} {v}" for k, v in c["dropped"].items() if v) or "none"
     lat = d["latency_us"]
     per = d["period_us"]
-    lines = [f"serve: {d['architecture']} '{d['robot']}', {d['input']} input, {d['rate_hz']:g} Hz; final state "
-             f"{d['state']}",
+    lines = [f"serve: {d['architecture']} '{d['robot']}', {d['input']} input ({d['algorithm']}), {d['rate_hz']:g} Hz; "
+             f"final state {d['state']}",
              f"datagrams: {c['received']} received, {c['accepted']} accepted, dropped: {drop}; {c['sent']} set-points "
              f"sent, {c['clamped']} clamped, {c['watchdog_trips']} watchdog trips"]
+    if "qp" in c:
+        lines.append("MPC QP statuses: " + ", ".join(f"{k} {v}" for k, v in c["qp"].items()))
     if lat["n"]:
         lines.append(f"latency datagram in -> set-point out: p50 {lat['p50']:.1f} us, p99 {lat['p99']:.1f} us")
     if per["n"]:

@@ -256,7 +256,14 @@ class SetpointServer:
     rate : float, keyword-only
         Output rate (Hz, default 1000); also the sample rate the washout is discretised at.
     washout : WashoutParams, dict or None, keyword-only
-        The ``[washout]`` parameters (`cueing.washout`).
+        The ``[washout]`` parameters (`cueing.washout`) of the classical washout.
+    algorithm : {"classical", "mpc"}, keyword-only
+        The cueing of cue datagrams: the classical washout of the compiled stream (default), or the MPC washout
+        (`cueing.mpc.MPCWashout`, discretised at the output period) whose cue pose then goes through the
+        stream's compiled feasibility clamp like a pose datagram (so every set-point stays feasible).  Its QP
+        statuses are counted (``counters["qp"]``).  ``mpc`` only with ``input="cue"``.
+    mpc : MPCParams, dict or None, keyword-only
+        The ``[mpc]`` parameters (`cueing.mpc`) of ``algorithm="mpc"``.
     input : {"cue", "pose"}, keyword-only
         What the input datagrams carry (measured datagrams are accepted in both).
     watchdog : float, keyword-only
@@ -281,7 +288,8 @@ class SetpointServer:
     """
 
     def __init__(self, robot=None, *, listen="127.0.0.1:9870", send="127.0.0.1:9871", rate: float = 1000.0,
-                 washout=None, input: str = "cue", watchdog: float = 0.5, status=None, max_age: float = 0.5,
+                 washout=None, input: str = "cue", algorithm: str = "classical", mpc=None, watchdog: float = 0.5,
+                 status=None, max_age: float = 0.5,
                  allow_remote: bool = False, accel_limits=None, park_speed=None, park_accel=None,
                  park_min_time: float = 0.5, fk_period: float = 0.02, log=None):
         from ..mechanism import as_mechanism
@@ -310,6 +318,13 @@ class SetpointServer:
                 raise ServerError(f"{name}: must be a number in [{lo:g}, {hi:g}]; got {v!r}")
         if input not in ("cue", "pose"):
             raise ServerError(f"input: must be 'cue' or 'pose'; got {input!r}")
+        if algorithm not in ("classical", "mpc"):
+            raise ServerError(f"algorithm: must be 'classical' or 'mpc'; got {algorithm!r}")
+        if algorithm == "mpc" and input != "cue":
+            raise ServerError("algorithm: the MPC washout cues cue datagrams; pose datagrams have no washout "
+                              "(use input='cue' or algorithm='classical')")
+        if mpc is not None and algorithm != "mpc":
+            raise ServerError("mpc: [mpc] parameters are for algorithm='mpc' (they would be ignored)")
         self.mech = mech = as_mechanism(robot)
         self.rate = float(rate)
         self.period = 1.0 / self.rate
@@ -320,6 +335,12 @@ class SetpointServer:
         self.fk_period = float(fk_period)
         self.log = log
         self.stream = CueStream(mech, washout, self.period, accel_limits=accel_limits)
+        self.algorithm = algorithm
+        self.mpc = None
+        if algorithm == "mpc":
+            from .mpc import MPCWashout
+
+            self.mpc = MPCWashout(mech, mpc, self.period)
         n = self.n = mech.n_actuators
         rl = np.asarray(mech.rate_limits, dtype=float)
         fallback = 0.05 if mech.actuator_kind == "prismatic" else 0.25
@@ -336,6 +357,10 @@ class SetpointServer:
         self._reset_counters()
         # warm the compiled step (first use compiles), then back to home at rest
         self.stream.step_cue(np.array([0.0, 0.0, 9.80665]), np.zeros(3))
+        if self.mpc is not None:
+            self._cue_mpc(np.array([0.0, 0.0, 9.80665, 0.0, 0.0, 0.0]))
+            self.mpc.reset()
+            self.counters["qp"] = dict.fromkeys(self.counters["qp"], 0)
         self.stream.reset()
 
     def _positive(self, v, default, name):
@@ -350,6 +375,10 @@ class SetpointServer:
         self.counters = {"received": 0, "accepted": 0, "dropped": dict.fromkeys(DROP_REASONS, 0), "sent": 0,
                          "clamped": 0, "ignored_parking": 0, "measured": 0, "status_requests": 0, "missed_ticks": 0,
                          "watchdog_trips": 0, "internal_errors": 0, "loops": 0}
+        if getattr(self, "mpc", None) is not None:
+            from ._qp import QP_STATUS
+
+            self.counters["qp"] = dict.fromkeys(QP_STATUS, 0)
         self.state = "parked"  # at home, at rest, until the first valid input
         self._seq_out = 0
         self._in_seq = 0
@@ -498,9 +527,13 @@ class SetpointServer:
             return
         if self.state == "parked":
             self.stream.reset(to_home=False)
+            if self.mpc is not None:
+                self.mpc.reset()
             self._say("running: inputs received")
         c["accepted"] += 1
-        if kind == "cue":
+        if kind == "cue" and self.mpc is not None:
+            q, qd, st = self._cue_mpc(v)
+        elif kind == "cue":
             q, qd, st = self.stream.step_cue(v[:3], v[3:])
         else:
             q, qd, st = self.stream.step_pose(p, R)
@@ -510,6 +543,23 @@ class SetpointServer:
         self._emit(q, qd)
         self._last_input_emit = t1 = time.perf_counter()
         self._lat.append(t1 - t_recv)
+
+    def _cue_mpc(self, v):
+        """One MPC update of the cue v = (f, ω) (6,), its cue pose through the stream's clamp → (q, q̇, status).
+
+        A non-finite cue holds the last set-point (status `stream.HELD`), as the classical stream does."""
+        from .clamp import requested_poses
+        from .stream import HELD
+
+        if not np.all(np.isfinite(v)):
+            q, qd = self.stream.hold()
+            return q, qd, HELD
+        X, _, _, qs, _ = self.mpc.step(v[:3], v[3:])
+        from ._qp import QP_STATUS
+
+        self.counters["qp"][QP_STATUS[qs]] += 1
+        p, R = requested_poses(self.mech, X[None, :3], X[None, 3:])
+        return self.stream.step_pose(p[0], R[0])
 
     def _embedded(self, v):
         from ..spatial import so3
@@ -649,7 +699,8 @@ class SetpointServer:
             elif self._true is not None:
                 true = {"pose": None, "converged": False, "status": self._true["status"]}
             return {"state": self.state, "counters": c, "robot": str(getattr(self.mech.model, "name", "")),
-                    "architecture": self.mech.architecture, "input": self.input, "rate_hz": self.rate,
+                    "architecture": self.mech.architecture, "input": self.input, "algorithm": self.algorithm,
+                    "rate_hz": self.rate,
                     "listen": list(self.listen_address), "send": list(self.send_to),
                     "pose": self._pose_json(st.p, st.R), "setpoint": {"seq": self._seq_out, "in_seq": self._in_seq,
                                                                      "q": self._q.tolist(), "qd": self._qd.tolist()},
