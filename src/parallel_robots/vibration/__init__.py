@@ -7,7 +7,9 @@
   ``dqdot[i]``);
 * `modal_analysis` → `ModalAnalysis` — natural frequencies, damping ratios, mass-normalised mode shapes;
 * `frf`, `compliance`, `strut_plant` → `FRF` — frequency responses by python-control, `write_frf_csv`, `bode_png`;
-* `active_damping`, `stability_margins`, `root_locus`, `root_locus_png` — decentralised IFF and DVF.
+* `active_damping`, `stability_margins`, `root_locus`, `root_locus_png` — decentralised IFF and DVF;
+* `modal_map` → `ModalMap` — the modes (lowest frequency, its damping) at every pose of a grid or batch, one
+  compiled kernel per chunk on the protocol's descriptions, chunked on an executor; `write_map_csv`, `map_png`.
 
 python-control is imported on first use (the ``control`` extra: ``pip install 'parallel-robots[control]'``);
 `import parallel_robots.vibration` imports neither it nor the kernels.
@@ -23,12 +25,13 @@ if TYPE_CHECKING:  # imported on first use (issue 15: `_lazy`)
     from .damping import ActiveDamping, active_damping, root_locus, root_locus_png, stability_margins
     from .flexibility import StrutFlexibility, load_flexibility
     from .linear import LinearModel, linearize
+    from .map import ModalMap, map_png, modal_map, write_map_csv
     from .modal import ModalAnalysis, modal_analysis
     from .response import FRF, bode_png, compliance, frf, strut_plant, write_frf_csv
 
 __all__ = ["StrutFlexibility", "load_flexibility", "LinearModel", "linearize", "ModalAnalysis", "modal_analysis",
            "FRF", "frf", "compliance", "strut_plant", "write_frf_csv", "bode_png", "ActiveDamping", "active_damping",
-           "stability_margins", "root_locus", "root_locus_png"]
+           "stability_margins", "root_locus", "root_locus_png", "ModalMap", "modal_map", "write_map_csv", "map_png"]
 
 _LAZY = {
     "StrutFlexibility": ".flexibility", "load_flexibility": ".flexibility",
@@ -38,5 +41,6 @@ _LAZY = {
     "write_frf_csv": ".response", "bode_png": ".response",
     "ActiveDamping": ".damping", "active_damping": ".damping", "stability_margins": ".damping",
     "root_locus": ".damping", "root_locus_png": ".damping",
+    "ModalMap": ".map", "modal_map": ".map", "write_map_csv": ".map", "map_png": ".map",
 }
 __getattr__, __dir__ = attach(__name__, _LAZY, ())
