@@ -1,5 +1,7 @@
 """``parallel-robots modes``: natural frequencies, damping ratios and mode shapes of the platform on its flexible
-struts at a pose (any architecture with dynamics; `parallel_robots.vibration`)."""
+struts at a pose (any architecture with dynamics; `parallel_robots.vibration`); with ``--map AXIS=LO:HI:N`` (once
+or twice) the modal map, the lowest frequency and its damping at every pose of a grid about the pose
+(`vibration.modal_map`), written to ``-o OUTDIR`` as map.csv, map.png and summary.json."""
 
 from __future__ import annotations
 
@@ -9,7 +11,12 @@ import numpy as np
 
 from ._common import CLIError, Result, add_pose, family_pose, family_pose_json, is_family, num, pose, pose_json, table
 
-__all__ = ["register", "run", "render_text", "add_damping", "linear_model", "clean"]
+__all__ = ["register", "run", "render_text", "add_damping", "linear_model", "clean", "MAP_FILES", "parse_map_axis"]
+
+#: The files of ``modes --map ... -o OUTDIR`` (``summary.json`` last).
+MAP_FILES = ("map.csv", "map.png", "summary.json")
+#: Most poses of one ``--map`` grid.
+MAP_MAX_POSES = 4_000_000
 
 
 def add_damping(p) -> None:
@@ -31,6 +38,39 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="machine-readable JSON output")
     add_pose(p, "pose")
     add_damping(p)
+    g = p.add_argument_group("modal map (the modes at every pose of a grid about the pose)")
+    g.add_argument("--map", action="append", metavar="AXIS=LO:HI:N",
+                   help="a grid axis: N values from LO to HI (both included) of a pose-space coordinate, x, y, z in m "
+                        "({A}) or rx, ry, rz in degrees (the rotation vector of R = exp([r]×) R_pose); once or twice "
+                        "(a line or a heat map); the other coordinates are those of the pose options")
+    g.add_argument("-o", dest="outdir", metavar="OUTDIR",
+                   help="with --map: output folder (default: modes-NAME, a new folder)")
+    g.add_argument("--overwrite", action="store_true", help="with --map: replace the outputs of an earlier run")
+    g.add_argument("--scheduler", metavar="ADDRESS", help="with --map: run the chunks on this Dask scheduler")
+    g.add_argument("--chunk-size", type=int, default=None, metavar="N",
+                   help="with --map: poses per task (default 2048 locally, 4 tasks per worker with --scheduler)")
+
+
+def parse_map_axis(text: str, allowed) -> tuple:
+    """``AXIS=LO:HI:N`` → (axis, values (N,)) in the API's units (m, rad); `CLIError` naming what is wrong."""
+    name, eq, rest = text.partition("=")
+    name = name.strip()
+    parts = rest.split(":")
+    if not eq or len(parts) != 3:
+        raise CLIError(f"--map {text!r}: expected AXIS=LO:HI:N, e.g. z=0.14:0.16:21")
+    if name not in allowed:
+        raise CLIError(f"--map {text!r}: {name!r} is not a coordinate of this robot's pose space; allowed: "
+                       f"{', '.join(allowed)}")
+    try:
+        lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
+    except ValueError:
+        raise CLIError(f"--map {text!r}: LO and HI must be numbers and N an integer") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+        raise CLIError(f"--map {text!r}: LO and HI must be finite with LO ≤ HI")
+    if not (1 <= n <= 100000) or (n == 1 and lo != hi) or (n > 1 and lo == hi):
+        raise CLIError(f"--map {text!r}: N must be between 1 and 100000 (1 exactly when LO = HI)")
+    v = np.linspace(lo, hi, n)
+    return name, (np.radians(v) if name.startswith("r") else v)
 
 
 def clean(x):
@@ -44,12 +84,12 @@ def clean(x):
     return x
 
 
-def linear_model(args):
-    """(robot, LinearModel, pose JSON) from the robot file's [flexibility] table and the pose options (exit 2 on
-    a file without one, a bad table or an unusable pose)."""
+def flexible_robot(args):
+    """(robot, Mechanism, StrutFlexibility, native pose, pose JSON) from the robot file and the pose options (exit
+    2 on a file without a [flexibility] table or inertial data, or a bad pose option)."""
     from ..mechanism import as_mechanism
     from ..model import load_robot
-    from ..vibration import linearize, load_flexibility
+    from ..vibration import load_flexibility
     from ._common import load
 
     robot = load("robot", args.robot, load_robot)
@@ -66,6 +106,15 @@ def linear_model(args):
     else:
         native = pose(args, robot)
         pj = pose_json(*native)
+    return robot, mech, flex, native, pj
+
+
+def linear_model(args):
+    """(robot, LinearModel, pose JSON) from the robot file's [flexibility] table and the pose options (exit 2 on
+    a file without one, a bad table or an unusable pose)."""
+    from ..vibration import linearize
+
+    robot, mech, flex, native, pj = flexible_robot(args)
     ik = mech.inverse_kinematics(native)
     if not (np.all(ik.reachable) and np.all(ik.within_limits)):
         raise CLIError(f"the pose is outside the {mech.architecture}'s joint ranges (see `parallel-robots analyze` "
@@ -98,6 +147,12 @@ def run(args) -> Result:
     the damping ratios and stability margins of the closed loop."""
     from ..vibration import modal_analysis
 
+    if args.map:
+        return _run_map(args)
+    for opt, given in (("-o", args.outdir is not None), ("--overwrite", args.overwrite),
+                       ("--scheduler", args.scheduler is not None), ("--chunk-size", args.chunk_size is not None)):
+        if given:
+            raise CLIError(f"modes {opt} applies to a modal map (--map AXIS=LO:HI:N)")
     robot, lin, pj = linear_model(args)
     ma = modal_analysis(lin)
     mech = lin.mech
@@ -111,6 +166,79 @@ def run(args) -> Result:
     return Result(clean(d), view={"ma": ma})
 
 
+def _run_map(args) -> Result:
+    """``modes --map``: `vibration.modal_map` on the grid about the pose; map.csv, map.png, summary.json in the
+    locked output folder; exit 1 when no pose of the grid has modes (the outputs are still written)."""
+    import json
+
+    from ..executors import get_executor
+    from ..vibration.map import STATUS_NAMES, map_png, modal_map, write_map_csv
+    from ._common import Bar, CLIAborted, dask_lost, failed, new_dir, output_folder, progress_wanted, quiet_dask_logs
+
+    for opt in ("iff", "dvf"):
+        if getattr(args, opt, None) is not None:
+            raise CLIError(f"--{opt} is not available with --map (the map gives the open-loop modes; run `modes "
+                           f"--{opt}` at a pose of it)")
+    if args.cutoff:
+        raise CLIError("--cutoff applies to --iff (it is not used otherwise)")
+    robot, mech, flex, native, pj = flexible_robot(args)
+    allowed = tuple(("x", "y", "z", "rx", "ry", "rz")[i] for i in mech.pose_space.indices)
+    axes = {}
+    for text in args.map:
+        name, vals = parse_map_axis(text, allowed)
+        if name in axes:
+            raise CLIError(f"--map {name} is given twice")
+        axes[name] = vals
+    if len(axes) > 2:
+        raise CLIError(f"--map takes one or two axes (a line or a heat map); got {len(axes)}")
+    n_poses = int(np.prod([v.size for v in axes.values()]))
+    if n_poses > MAP_MAX_POSES:
+        raise CLIError(f"--map: {n_poses} poses is more than {MAP_MAX_POSES}; use fewer points per axis")
+    if args.chunk_size is not None and args.chunk_size < 1:
+        raise CLIError(f"--chunk-size must be ≥ 1; got {args.chunk_size}")
+    name = str(getattr(robot, "name", "robot")).replace(" ", "_")
+    of = output_folder(args.outdir, default=lambda k: new_dir(name, prefix="modes", skip=k), names=MAP_FILES,
+                       overwrite=args.overwrite, marker="summary.json")
+    with of:
+        shape = "×".join(str(v.size) for v in axes.values())
+        bar = Bar(f"modal map {shape}", progress_wanted())
+        ex = get_executor(args.scheduler)
+        try:
+            with quiet_dask_logs(bool(args.scheduler)):
+                mm = modal_map(mech, flex, axes, pose=native, executor=ex, chunk_size=args.chunk_size, progress=bar)
+        except Exception as exc:
+            if args.scheduler and dask_lost(exc):
+                raise CLIAborted("the Dask scheduler was lost; nothing was written (run again, or without "
+                                 "--scheduler to map locally)") from None
+            raise
+        finally:
+            ex.close()
+        with open(of.staging / "map.csv", "w", encoding="utf-8", newline="") as fh:
+            write_map_csv(mm, fh)
+        map_png(mm, of.staging / "map.png", title=f"{name}: lowest natural frequency on flexible struts")
+        ok = mm.ok
+        counts = mm.counts()
+        d = {"robot": getattr(robot, "name", ""), "architecture": mech.architecture,
+             "pose_space": mech.pose_space.label, "pose": pj, "flexibility": flex.to_dict(), "units": _units(mech),
+             "axes": {k: {"from": float(np.degrees(v[0]) if k.startswith("r") else v[0]),
+                          "to": float(np.degrees(v[-1]) if k.startswith("r") else v[-1]), "points": int(v.size),
+                          "unit": "deg" if k.startswith("r") else "m"} for k, v in axes.items()},
+             "poses": n_poses, "status_counts": counts, "statuses": list(STATUS_NAMES),
+             "lowest_hz": None, "damping_ratio": None, "outdir": str(of.path), "files": list(MAP_FILES)}
+        if ok.any():
+            low = mm.lowest[ok]
+            z = mm.damping_ratio[ok]
+            d["lowest_hz"] = {"min": float(low.min()), "max": float(low.max()), "median": float(np.median(low))}
+            if np.isfinite(z).any():
+                d["damping_ratio"] = {"min": float(np.nanmin(z)), "max": float(np.nanmax(z))}
+        d = clean(d)
+        (of.staging / "summary.json").write_text(json.dumps(d, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+        of.commit()
+    return failed(d, bool(ok.any()), "modes --map: no pose of the grid has modes (each is unreachable, out of the "
+                  "joint range, singular or statically unstable: see status_counts); the outputs are written",
+                  kind="map")
+
+
 def _units(mech) -> dict:
     rev = mech.actuator_kind == "revolute"
     return {"stiffness": "N·m/rad" if rev else "N/m", "damping": "N·m·s/rad" if rev else "N·s/m",
@@ -118,8 +246,19 @@ def _units(mech) -> dict:
 
 
 def render_text(r: Result) -> str:
-    """The modes table (and the closed-loop table with ``--iff``/``--dvf``)."""
+    """The modes table (and the closed-loop table with ``--iff``/``--dvf``); for ``--map`` a summary."""
     d = r.data
+    if r.kind == "map":
+        grid = " × ".join(f"{k} {a['from']:g}..{a['to']:g} {a['unit']} ({a['points']})" for k, a in d["axes"].items())
+        txt = [f"robot: {d['robot']} ({d['architecture']}); modal map over {grid}: {d['poses']} poses",
+               "poses: " + ", ".join(f"{v} {k}" for k, v in d["status_counts"].items() if v)]
+        if d["lowest_hz"] is not None:
+            lo = d["lowest_hz"]
+            txt.append(f"lowest natural frequency: {lo['min']:.4g} .. {lo['max']:.4g} Hz (median {lo['median']:.4g})")
+        if d["damping_ratio"] is not None:
+            txt.append(f"its damping ratio: {d['damping_ratio']['min']:.3g} .. {d['damping_ratio']['max']:.3g}")
+        txt.append(f"outputs in {d['outdir']}: {', '.join(d['files'])}")
+        return "\n".join(txt)
     coords = d["coordinates"]
     rows = [[m["mode"], f"{m['frequency_hz']:.4g}", f"{num_txt(m['damping_ratio'])}",
              f"{num_txt(m['damped_frequency_hz'])}", "" if m["stable"] else "UNSTABLE",

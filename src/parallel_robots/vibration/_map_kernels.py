@@ -36,7 +36,7 @@ __all__ = ["MapSpec", "modal_map_kernel", "ST_OK", "ST_UNREACHABLE", "ST_RANGE",
 
 ST_OK = 0
 ST_UNREACHABLE = 1  # a limb cannot close at the pose (or within a finite-difference step of it)
-ST_RANGE = 2  # an actuated joint outside [q_min, q_max]
+ST_RANGE = 2  # an actuated joint outside [q_min, q_max] (`map._run_chunk` adds the family's other limits)
 ST_SINGULAR = 3  # J_q or J_x (numerically) singular: no preload holds the platform
 ST_MASS = 4  # M(X) not symmetric positive definite
 ST_UNSTABLE = 5  # λ₁ ≤ 0: the loaded stiffness K is not positive definite

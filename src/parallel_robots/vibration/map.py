@@ -14,8 +14,13 @@ the family (any family with dynamics):
   frequency of the lowest mode's pole (Newton on the strut model's nonlinear eigenproblem: the pole of the
   state matrix of `LinearModel`, started at the undamped mode).
 
-Each pose gets a named status (`STATUS_NAMES`); a frequency is given only where the status is ``"ok"`` (NaN
-elsewhere).  The batch is cut into chunks run on an executor (`parallel_robots.executors`: local, or Dask).
+Each pose gets a named status (`STATUS_NAMES`): ``"unreachable"`` (a limb cannot close, there or within a
+finite-difference step), ``"joint limits"`` (outside the family's limits, `Mechanism.inverse_kinematics`'s
+``within_limits``: strokes, joint cones, ... as the single-pose ``modes`` command checks them), ``"singular"``
+(a pivot ratio of J_q or Jᵀ below `SINGULAR_PIVOT`), ``"mass not positive definite"``, ``"statically unstable"``
+(the loaded stiffness K has an eigenvalue ≤ 0: λ₁ ≤ 0) or ``"ok"``.  A frequency is given only where the status
+is ``"ok"`` (NaN elsewhere).  The batch is cut into chunks run on an executor (`parallel_robots.executors`:
+local, or Dask).
 
 References
 ----------
@@ -41,7 +46,7 @@ from .linear import FD_STEP
 __all__ = ["ModalMap", "modal_map", "STATUS_NAMES", "SINGULAR_PIVOT", "write_map_csv", "map_png"]
 
 #: The status of each pose, by code (`ModalMap.status`).
-STATUS_NAMES = ("ok", "unreachable", "joint range", "singular", "mass not positive definite",
+STATUS_NAMES = ("ok", "unreachable", "joint limits", "singular", "mass not positive definite",
                 "statically unstable")
 #: J_q or Jᵀ with a pivot ratio (smallest |pivot| / largest |entry|) below this is singular: the preload solve
 #: would lose more than 10 of float64's 16 digits.
@@ -180,6 +185,17 @@ def _run_chunk(mech, spec, chunk):
     d = np.empty(N)
     modal_map_kernel(mech.kernel_description(), spec, kernel_array(P, dtype=float), kernel_array(R, dtype=float),
                      st, f, z, d)
+    sel = np.flatnonzero(st == 0)
+    if sel.size:  # every limit of the family (strokes, joint cones, ...), as the single-pose `modes` checks them
+        ik = mech.inverse_kinematics(mech.pose_space.from_embedded(P[sel], R[sel]))
+        reach = np.all(np.asarray(ik.reachable).reshape(sel.size, -1), axis=1)
+        inside = np.asarray(ik.within_limits).reshape(sel.size)
+        for code, bad in ((1, ~reach), (2, reach & ~inside)):
+            st[sel[bad]] = code
+        off = sel[~(reach & inside)]
+        f[off] = np.nan
+        z[off] = np.nan
+        d[off] = np.nan
     return st, f, z, d
 
 
