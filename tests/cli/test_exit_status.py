@@ -71,6 +71,8 @@ CASES = [
     (2, "modes", ["modes", str(EXAMPLES / "default_hexapod.toml")]),  # no [flexibility] table: no modes
     (2, "frf", ["frf", str(EXAMPLES / "isolation_hexapod.toml"), "--input", "tau", "--output", "fs",
                 "--fmin", "10", "--fmax", "1"]),
+    (0, "modes", ["modes", str(EXAMPLES / "isolation_hexapod.toml"), "--map", "z=0.14:0.16:3", "-o", "{out}"]),
+    (1, "modes", ["modes", str(EXAMPLES / "isolation_hexapod.toml"), "--map", "z=0.3:0.4:2", "-o", "{out}"]),
     # issue 19
     (0, "cue", ["cue", str(EXAMPLES / "telemetry_drive.csv"), "-o", "{out}"]),
     (2, "cue", ["cue", str(EXAMPLES / "delta.toml"), "-o", "{out}"]),  # a robot file is not a telemetry
@@ -181,6 +183,8 @@ ABORT_CASES = {
     "frf": ("parallel_robots.vibration.response.write_frf_csv",
             ["frf", str(EXAMPLES / "isolation_hexapod.toml"), "--input", "F[2]", "--output", "x[2]", "--points", "20",
              "-o", "{out}"]),
+    "modes": ("parallel_robots.vibration.map.write_map_csv",
+              ["modes", str(EXAMPLES / "isolation_hexapod.toml"), "--map", "z=0.14:0.16:3", "-o", "{out}"]),
     "cue": ("parallel_robots.cueing.pipeline.write_cue", ["cue", str(EXAMPLES / "telemetry_drive.csv"), "-o", "{out}"]),
     "calibrate": ("parallel_robots.calibration.robotfile.atomic_write", ["calibrate", *_CAL, "-o", "{out}.toml"]),
     "calibration-poses": ("parallel_robots.calibration.planning.write_plan",

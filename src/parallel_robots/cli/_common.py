@@ -42,10 +42,12 @@ EXIT_STATUS = (
     (EXIT_FAILURE, "`calibrate`", "the calibration did not converge, or parameter combinations cannot be identified "
                                   "from the measurements (the report is still written and names them; no robot file)"),
     (EXIT_FAILURE, "`serve`", "the platform did not reach its park pose before exit (the park ramp was clamped)"),
+    (EXIT_FAILURE, "`modes`", "with `--map`: no pose of the grid has modes (each is unreachable, beyond the joint "
+                              "limits, singular or statically unstable; the outputs are still written)"),
     (EXIT_USAGE, "every command", "bad input: an option, an input file, or an output file or folder that cannot be "
                                   "used or is locked by another run; found before any computation, nothing written"),
-    (EXIT_ABORTED, "`simulate`, `workspace`, `design`, `forces`, `report`, `export`, `frf`, `cue`, `calibrate`, "
-                   "`calibration-poses`, `tolerance`",
+    (EXIT_ABORTED, "`simulate`, `workspace`, `design`, `forces`, `report`, `export`, `frf`, `modes`, `cue`, "
+                   "`calibrate`, `calibration-poses`, `tolerance`",
      "the run could not finish: the Dask scheduler was lost, or the outputs could not be written (nothing "
      "half-written is left; a sweep's finished chunks are kept for `--resume`)"),
     (EXIT_INTERRUPTED, "every command", "interrupted (Ctrl-C); nothing half-written is left"),
