@@ -125,3 +125,15 @@ def test_modes_map_writes_csv_png_summary_and_refuses_bad_options(iso, tmp_path,
         err = capsys.readouterr().err
         assert msg in err and err.count("\n") == 1, err
     assert not (tmp_path / "x").exists()
+
+
+def test_a_map_on_dask_equals_the_local_map(iso, dask_client):
+    from parallel_robots.executors import DaskExecutor
+
+    robot, flex = iso
+    axes = {"y": np.linspace(-0.02, 0.02, 5), "rx": np.radians([-3.0, 0.0, 3.0])}
+    local = modal_map(robot, flex, axes)
+    with DaskExecutor(client=dask_client) as dex:
+        remote = modal_map(robot, flex, axes, executor=dex)  # 4 tasks per worker: chunks of 1 or 2 poses
+    assert np.array_equal(remote.status, local.status) and np.array_equal(remote.frequencies, local.frequencies)
+    assert np.array_equal(remote.damping_ratio, local.damping_ratio)

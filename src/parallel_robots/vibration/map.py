@@ -233,6 +233,10 @@ def modal_map(robot, flexibility=None, axes=None, *, pose=None, poses=None, exec
         No or bad flexibility, a model without dynamics, a bad grid, pose or chunk size; both or neither of
         ``axes`` and ``poses``.
 
+    References
+    ----------
+    Taghirad §4.3 (eq. 25), §4.7 (eq. 35), §4.8 (eq. 45, errata 4.8), §5 (M(X)); the module docstring.
+
     Examples
     --------
     >>> import numpy as np, parallel_robots as pr
@@ -300,6 +304,10 @@ def write_map_csv(mm: ModalMap, fh) -> None:
     ----------
     mm : ModalMap
     fh : text file
+
+    References
+    ----------
+    Not from the book: output files.
     """
     from ..spatial import so3
 
@@ -334,6 +342,10 @@ def map_png(mm: ModalMap, fh, title: str = "") -> None:
         A grid of one or two axes.
     fh : binary file or path
     title : str
+
+    References
+    ----------
+    Not from the book: output files.
     """
     import matplotlib
 
