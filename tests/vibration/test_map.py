@@ -69,6 +69,17 @@ def test_map_equals_modal_analysis_pose_by_pose_and_marks_the_poses_beyond_the_l
     _check_against_modal_analysis(robot, flex, a, rel_f=1e-9)
 
 
+def test_singular_poses_get_no_frequency(iso, monkeypatch):
+    # the singular branch: with a threshold above every pivot ratio of Jᵀ (its entries are not all equal), every
+    # pose is "singular" and none carries a frequency
+    import parallel_robots.vibration.map as vmap
+
+    robot, flex = iso
+    monkeypatch.setattr(vmap, "SINGULAR_PIVOT", 0.999)
+    mm = modal_map(robot, flex, {"x": np.linspace(-0.01, 0.01, 3)})
+    assert mm.counts()["singular"] == 3 and np.all(np.isnan(mm.frequencies)) and np.all(np.isnan(mm.damping_ratio))
+
+
 def test_soft_struts_make_poses_statically_unstable(iso):
     robot, _ = iso
     soft = StrutFlexibility(60.0, 1.0)  # N/m: the preload's geometric stiffness wins in some directions
@@ -116,6 +127,7 @@ def test_modes_map_writes_csv_png_summary_and_refuses_bad_options(iso, tmp_path,
     api = modal_map(robot, flex, {"x": np.linspace(-0.03, 0.03, 3), "rz": np.radians([-10.0, 0.0, 10.0])})
     assert [r["status"] for r in rows] == ["ok" if s == 0 else "?" for s in api.status.ravel()]
     assert [float(r["f1_hz"]) for r in rows] == api.lowest.ravel().tolist()
+    assert [float(r["rz_deg"]) for r in rows[:3]] == pytest.approx([-10.0, 0.0, 10.0], abs=1e-12)
     assert d["lowest_hz"]["min"] == pytest.approx(np.nanmin(api.lowest), rel=1e-15)
     for bad, msg in ((["--map", "z=0.2:0.1:3"], "LO ≤ HI"), (["--map", "q=0:1:3"], "'q' is not a coordinate"),
                      (["--map", "z=0.1:0.2"], "expected AXIS=LO:HI:N"), (["--map", "z=0.1:0.2:3", "--iff", "1"],

@@ -300,6 +300,9 @@ def write_map_csv(mm: ModalMap, fh) -> None:
     """One CSV row per pose: the grid coordinates (or x, y, z and the rotation vector of R), the status, the
     frequencies f1..fm (Hz) and the lowest mode's ζ and damped frequency; empty cells where not computed.
 
+    The coordinate columns carry their unit: ``x_m`` (m, in {A}) and ``rz_deg`` (degrees, the rotation vector r
+    of R = exp([r]×) R₀ for a grid, of R itself for a batch).
+
     Parameters
     ----------
     mm : ModalMap
@@ -314,13 +317,15 @@ def write_map_csv(mm: ModalMap, fh) -> None:
     w = csv.writer(fh, lineterminator="\n")
     names = list(mm.axes) if mm.axes else ["x", "y", "z", "rx", "ry", "rz"]
     m = mm.frequencies.shape[-1]
-    w.writerow(names + ["status"] + [f"f{i + 1}_hz" for i in range(m)] + ["zeta1", "damped_f1_hz"])
+    w.writerow([f"{c}_deg" if c.startswith("r") else f"{c}_m" for c in names] + ["status"]
+               + [f"f{i + 1}_hz" for i in range(m)] + ["zeta1", "damped_f1_hz"])
     flat_f = mm.frequencies.reshape(-1, m)
     if mm.axes:
-        cols = [g.ravel() for g in np.meshgrid(*mm.axes.values(), indexing="ij")]
+        cols = [np.degrees(g.ravel()) if c.startswith("r") else g.ravel()
+                for c, g in zip(names, np.meshgrid(*mm.axes.values(), indexing="ij"), strict=True)]
     else:
         rv = so3.log(mm.R.reshape(-1, 3, 3))
-        cols = [*mm.p.reshape(-1, 3).T, *rv.T]
+        cols = [*mm.p.reshape(-1, 3).T, *np.degrees(rv).T]
     st = mm.status.ravel()
     z, dfq = mm.damping_ratio.ravel(), mm.damped_frequency.ravel()
 
