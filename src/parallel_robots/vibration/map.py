@@ -381,15 +381,19 @@ def map_png(mm: ModalMap, fh, title: str = "") -> None:
             mid = 0.5 * (v[1:] + v[:-1])
             return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
 
-        im = ax.pcolormesh(edges(vals[0]), edges(vals[1]), np.ma.masked_invalid(mm.lowest).T, shading="flat")
+        from matplotlib.colors import ListedColormap
+        from matplotlib.patches import Patch
+
+        ex, ey = edges(vals[0]), edges(vals[1])
+        im = ax.pcolormesh(ex, ey, np.ma.masked_invalid(mm.lowest).T, shading="flat")
         fig.colorbar(im, ax=ax, label="lowest natural frequency [Hz]")
         bad = ~mm.ok
-        if bad.any():
-            gx, gy = np.meshgrid(vals[0], vals[1], indexing="ij")
-            for c in np.unique(mm.status[bad]):
-                sel = mm.status == c
-                ax.plot(gx[sel], gy[sel], "x", ms=3, label=STATUS_NAMES[int(c)])
-            ax.legend(fontsize=8, loc="upper right")
+        if bad.any():  # the other poses by status, one grey per status
+            greys = ListedColormap([(g, g, g) for g in np.linspace(0.85, 0.35, len(STATUS_NAMES) - 1)])
+            ax.pcolormesh(ex, ey, np.ma.masked_where(~bad, mm.status - 1).T, shading="flat", cmap=greys, vmin=-0.5,
+                          vmax=len(STATUS_NAMES) - 1.5)
+            ax.legend(handles=[Patch(color=greys(int(c) - 1), label=STATUS_NAMES[int(c)])
+                               for c in np.unique(mm.status[bad])], fontsize=8, loc="upper right")
         ax.set_xlabel(labels[0])
         ax.set_ylabel(labels[1])
     ax.set_title(title or f"{mm.architecture}: lowest natural frequency", fontsize=10)
