@@ -17,7 +17,10 @@ Run: ``python benchmarks/server.py [--seconds S] [--repeats N] [--samples T]``. 
   time per input (process time over the run; the rest of the wall-clock latency is waiting for a core).
   The output period is measured on the client's arrivals while the server runs on its own clock (no input:
   parked, 2 s), and its jitter reported as p99 − p50.  Also: set-points lost or out of order over the S
-  seconds (the issue's check: none).  Issue targets: p50 ≤ 100 µs, p99 ≤ 500 µs at 1 kHz.
+  seconds (the issue's check: none).  Issue targets: p50 ≤ 100 µs, p99 ≤ 500 µs at 1 kHz.  Baseline, before
+  and after the server run: a bare UDP echo process answering the same client loop (`echo_run`), the floor
+  of two loopback hops and two process wake-ups on this machine; the ratio server / echo is what the server
+  adds.
 
 Targets are reported, not asserted.  Run on an otherwise idle machine (the load average is printed).
 """
@@ -184,6 +187,66 @@ def server_run(seconds: float) -> dict:
             "exit": proc.returncode}
 
 
+ECHO = """
+import socket, sys
+s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+s.bind(("127.0.0.1", 0))
+print(s.getsockname()[1], flush=True)
+dest = ("127.0.0.1", int(sys.argv[1]))
+while True:
+    data = s.recv(65536)
+    if data == b"stop":
+        break
+    s.sendto(data, dest)
+"""
+
+
+def echo_run(seconds: float) -> dict:
+    """The floor of the loopback latency on this machine, measured the way `server_run` measures the server:
+    a bare UDP echo (a Python process: ``recv`` then ``sendto``, no work) answering the same 1 kHz client loop
+    (the same ``select`` wait).  The server's latency over this is what the server itself costs."""
+    import select
+    import socket
+    import struct
+
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    proc = subprocess.Popen([sys.executable, "-c", ECHO, str(sock.getsockname()[1])], stdout=subprocess.PIPE,
+                            text=True)
+    try:
+        dest = ("127.0.0.1", int(proc.stdout.readline()))
+        sent_at, lat = {}, []
+        sock.setblocking(False)
+        seq = 0
+        t0 = time.perf_counter()
+        nxt = t0
+        while (now := time.perf_counter()) - t0 < seconds:
+            if now >= nxt:
+                nxt += 1e-3
+                seq += 1
+                sent_at[seq] = time.perf_counter()
+                sock.sendto(struct.pack("<q", seq) + bytes(56), dest)  # a cue datagram's size
+            if select.select([sock], [], [], max(0.0, nxt - time.perf_counter()))[0]:
+                while True:
+                    try:
+                        data = sock.recv(1 << 16)
+                    except BlockingIOError:
+                        break
+                    t_arr = time.perf_counter()
+                    k = struct.unpack("<q", data[:8])[0]
+                    if k in sent_at:
+                        lat.append(t_arr - sent_at.pop(k))
+        sock.sendto(b"stop", dest)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        sock.close()
+    lat = np.array(lat) * 1e6
+    return {"n": int(lat.size), "p50": float(np.percentile(lat, 50)), "p99": float(np.percentile(lat, 99))}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=10.0, help="length of the 1 kHz client run (s)")
@@ -200,13 +263,20 @@ def main(argv=None):
         print(f"    stream, one call per sample  {c['per_call_us']:9.3f} µs/sample (the server's path)")
         print(f"    baseline: offline pipeline   {c['offline_us']:9.3f} µs/sample   ratio baseline / stream "
               f"{c['offline_us'] / c['stream_us']:7.1f}×")
+    echo0 = echo_run(min(a.seconds, 5.0))
     r = server_run(a.seconds)
+    echo1 = echo_run(min(a.seconds, 5.0))
     print(f"server on loopback, 1 kHz client for {a.seconds:g} s: {r['sent']} cues sent, {r['accepted']} accepted, "
           f"{r['dropped']} dropped; {r['setpoints']} set-points received, {r['lost']} lost, {r['out_of_order']} out "
           f"of order, {r['unanswered']} cues without their set-point; serve exit status {r['exit']}")
     ok = r["client_p50"] <= 100 and r["client_p99"] <= 500
     print(f"  latency datagram in -> set-point out (client, 2 hops): p50 {r['client_p50']:7.1f} µs, p99 "
           f"{r['client_p99']:7.1f} µs   targets 100 / 500: {'met' if ok else 'MISSED'}")
+    e50 = 0.5 * (echo0["p50"] + echo1["p50"])
+    e99 = 0.5 * (echo0["p99"] + echo1["p99"])
+    print(f"  baseline: a bare UDP echo process, same client loop:  p50 {e50:7.1f} µs, p99 {e99:7.1f} µs "
+          f"(before {echo0['p50']:.1f} / after {echo1['p50']:.1f} µs p50); ratio server / echo p50 "
+          f"{r['client_p50'] / e50:5.2f}×, p99 {r['client_p99'] / e99:5.2f}×")
     print(f"  latency inside the server (recvfrom -> sendto):       p50 {r['server_p50']:7.1f} µs, p99 "
           f"{r['server_p99']:7.1f} µs")
     print(f"  server CPU time per input (process time over the run / inputs; includes the ticks): "
