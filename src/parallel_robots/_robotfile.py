@@ -16,9 +16,10 @@ import re
 
 import numpy as np
 
-from .exceptions import RobotFileError
+from .exceptions import InvalidInputError, RobotFileError
 
-__all__ = ["SCHEMA_VERSION", "RobotFileContext", "FLEXIBILITY_KEYS", "flexibility_table", "CALIBRATION_KEYS",
+__all__ = ["SCHEMA_VERSION", "RobotFileContext", "FLEXIBILITY_KEYS", "flexibility_table", "flexibility_toml",
+           "CALIBRATION_KEYS",
            "FRAME_KEYS", "PROVENANCE_KEYS", "calibration_table", "all_numbers", "compact", "toml_value", "toml_text"]
 
 SCHEMA_VERSION = 1
@@ -117,6 +118,56 @@ def flexibility_table(c: RobotFileContext, t, n: int | None = None) -> dict:
             raise c.err(name, f"must be {allowed}; got {x!r} ({FLEXIBILITY_KEYS[key]})")
         out[key] = arr
     return out
+
+
+def flexibility_toml(flexibility, n: int) -> str:
+    """The ``[flexibility]`` table's TOML text (after a comment line), the one writer of the table.
+
+    Parameters
+    ----------
+    flexibility : StrutFlexibility, or dict
+        An object with the (size,) float arrays ``k``, ``c``, ``k_s`` (`vibration.StrutFlexibility`), or a dict
+        with the table's keys (`FLEXIBILITY_KEYS`, checked as `flexibility_table` checks a file's table).
+    n : int
+        The robot's number of actuators: the arrays must have 1 or n entries.
+
+    Returns
+    -------
+    str
+        ``[flexibility]`` with ``stiffness``, ``damping`` and ``series_stiffness``, each one number when every
+        actuator has the same value, else n numbers; floats are written with ``repr`` (``inf`` for a rigid
+        sensor), so reading the text back gives bit-equal arrays.
+
+    Raises
+    ------
+    InvalidInputError
+        ``flexibility`` is neither, holds a bad value, or has neither 1 nor n entries.
+    """
+    if isinstance(flexibility, dict):
+        try:
+            t = flexibility_table(RobotFileContext("flexibility argument"), flexibility, None)
+        except RobotFileError as exc:
+            raise InvalidInputError(str(exc)) from None
+        arrays = [np.atleast_1d(t[k]) for k in FLEXIBILITY_KEYS]
+    elif all(hasattr(flexibility, a) for a in ("k", "c", "k_s")):
+        arrays = [np.atleast_1d(np.asarray(getattr(flexibility, a), dtype=float)) for a in ("k", "c", "k_s")]
+        try:  # the same checks as a file's table (a StrutFlexibility already passed them)
+            flexibility_table(RobotFileContext("flexibility argument"),
+                              {k: a.tolist() for k, a in zip(FLEXIBILITY_KEYS, arrays, strict=True)}, None)
+        except RobotFileError as exc:
+            raise InvalidInputError(str(exc)) from None
+    else:
+        raise InvalidInputError(f"flexibility: must be a vibration.StrutFlexibility or a dict with the keys "
+                                f"{', '.join(FLEXIBILITY_KEYS)}; got {type(flexibility).__name__}")
+    out = {}
+    for key, a in zip(FLEXIBILITY_KEYS, arrays, strict=True):
+        if a.ndim != 1 or a.size not in (1, n):
+            raise InvalidInputError(f"flexibility: {key} has {a.size} values; the robot has {n} actuators (give 1 "
+                                    f"or {n})")
+        out[key] = compact(a)
+    comments = {"flexibility": "# struts (`vibration`): spring k ∥ damper c ∥ actuator, series force sensor k_s "
+                               "(N/m, N·s/m or N·m/rad, N·m·s/rad)"}
+    return toml_text({"flexibility": out}, comments, "").lstrip("\n")
 
 
 #: The keys of the optional ``[calibration]`` table of every robot file (issue 18, `calibration`).

@@ -1,6 +1,7 @@
 """Mutation fuzz of the robot files' [flexibility] table (issue 17): every mutated table either loads into a
 valid `StrutFlexibility` or fails with a one-line `RobotFileError` that starts with the file name and names
-the key (``flexibility.…``).  The rest of the robot file is kept, so only the table's checks are exercised."""
+the key (``flexibility.…``); a table that loads is saved back by `save_robot` and reloads bit-equal.  The rest
+of the robot file is kept, so only the table's checks are exercised."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from hypothesis import strategies as st
 
 import parallel_robots as pr
 from parallel_robots.exceptions import RobotFileError
+from parallel_robots.model.io import robot_to_toml
 from parallel_robots.vibration import load_flexibility
 
 from .mutations import check_message, mutate_doc, to_toml
@@ -31,7 +33,7 @@ def test_mutated_flexibility_tables_load_or_fail_with_a_named_error(tmp_path_fac
     path = tmp_path_factory.mktemp("flex") / f"case{next(_case)}.toml"
     path.write_text(to_toml(doc), encoding="utf-8")
     try:
-        pr.load_robot(path)  # every command checks the table when it loads the file
+        robot = pr.load_robot(path)  # every command checks the table when it loads the file
         f = load_flexibility(path, 6)
     except Exception as exc:  # noqa: BLE001 - classified below
         bad = check_message(exc, path, RobotFileError)
@@ -41,3 +43,8 @@ def test_mutated_flexibility_tables_load_or_fail_with_a_named_error(tmp_path_fac
     assert f is not None, what
     assert f.n == 6 and np.all(np.isfinite(f.k) & (f.k > 0)) and np.all(np.isfinite(f.c) & (f.c >= 0)), what
     assert np.all(f.k_s > 0), what
+    # what loads saves back exactly (issue 17): the same model text and bit-equal k, c, k_s
+    out = pr.save_robot(robot, path.with_suffix(".saved.toml"), flexibility=f)
+    assert robot_to_toml(pr.load_robot(out)) == robot_to_toml(robot), what
+    g = load_flexibility(out, 6)
+    assert all(np.array_equal(getattr(f, a), getattr(g, a)) for a in ("k", "c", "k_s")), what

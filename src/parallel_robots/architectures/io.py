@@ -78,7 +78,7 @@ import math
 
 import numpy as np
 
-from .._robotfile import SCHEMA_VERSION
+from .._robotfile import SCHEMA_VERSION, flexibility_toml
 from .._robotfile import RobotFileContext as _Ctx
 from .._robotfile import compact as _compact
 from .._robotfile import toml_text as _toml_text
@@ -364,12 +364,14 @@ _COMMENTS = {
 }
 
 
-def architecture_to_toml(model) -> str:
+def architecture_to_toml(model, flexibility=None) -> str:
     """TOML text of an architecture model; `model.io.load_robot` reads it back to equal fields.
 
     Parameters
     ----------
-    model : RUSHexapod, SphericalRUS or PlanarRPR
+    model : RUSHexapod, SphericalRUS or PlanarRPR (or a registered family with its own ``to_toml`` hook)
+    flexibility : vibration.StrutFlexibility or dict, optional
+        Adds the ``[flexibility]`` table (`_robotfile.flexibility_toml`; 1 or n values per key, floats exact).
 
     Returns
     -------
@@ -384,6 +386,12 @@ def architecture_to_toml(model) -> str:
     _name, entry = family_of(model)
     writer = hook(entry, "to_toml") if entry is not None else None
     if writer is not None:  # a registered family with its own schema
-        return writer(model)
-    return _toml_text(architecture_to_dict(model), _COMMENTS,
-                      f"# parallel-robots robot file (schema {SCHEMA_VERSION}, architecture {model.architecture})")
+        text = writer(model)
+    else:
+        text = _toml_text(architecture_to_dict(model), _COMMENTS,
+                          f"# parallel-robots robot file (schema {SCHEMA_VERSION}, architecture {model.architecture})")
+    if flexibility is None:
+        return text
+    from ..mechanism.registry import as_mechanism
+
+    return text + "\n" + flexibility_toml(flexibility, int(as_mechanism(model).n_actuators))

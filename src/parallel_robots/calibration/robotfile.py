@@ -243,7 +243,7 @@ def _n_actuators(model) -> int:
     return int(as_mechanism(model).n_actuators)
 
 
-def save_calibrated(model, table: CalibrationTable, path, *, overwrite: bool = False) -> Path:
+def save_calibrated(model, table: CalibrationTable, path, *, overwrite: bool = False, flexibility=None) -> Path:
     """Write a calibrated robot file: ``model``'s robot file text followed by ``table``, atomically.
 
     Parameters
@@ -255,6 +255,9 @@ def save_calibrated(model, table: CalibrationTable, path, *, overwrite: bool = F
     path : str or os.PathLike
         Never replaced unless ``overwrite``.
     overwrite : bool
+    flexibility : vibration.StrutFlexibility or dict, optional, keyword-only
+        Also write the ``[flexibility]`` table, as `model.io.save_robot` does (pass
+        ``load_flexibility(source, n)`` to carry over the table of the file ``model`` came from).
 
     Returns
     -------
@@ -263,8 +266,7 @@ def save_calibrated(model, table: CalibrationTable, path, *, overwrite: bool = F
     Notes
     -----
     ``load_robot(path)`` gives a model whose robot file text equals ``model``'s, and
-    ``load_calibration(path)`` a table equal to ``table``.  A ``[flexibility]`` table of the file
-    ``model`` came from is not carried over (`save_robot` does not write it either).
+    ``load_calibration(path)`` a table equal to ``table``.
 
     Raises
     ------
@@ -284,7 +286,7 @@ def save_calibrated(model, table: CalibrationTable, path, *, overwrite: bool = F
     if is_architecture(model):
         from ..architectures.io import architecture_to_toml
 
-        text = architecture_to_toml(model)
+        text = architecture_to_toml(model, flexibility)
     else:
         from ..model.io import robot_to_toml
         from ..model.robot import ParallelRobot
@@ -292,7 +294,7 @@ def save_calibrated(model, table: CalibrationTable, path, *, overwrite: bool = F
         if not isinstance(model, ParallelRobot):
             raise InvalidInputError(f"model: must be a robot model (ParallelRobot or an architecture model); got "
                                     f"{type(model).__name__}")
-        text = robot_to_toml(model)
+        text = robot_to_toml(model, flexibility)
     n = _n_actuators(model)
     if table.n != n:
         raise InvalidInputError(f"table: joint_offset has {table.n} entries; the model has {n} actuated joints")

@@ -63,7 +63,7 @@ a ``_deg`` suffix, in degrees; every key not listed here is an error)::
     damping = 50.0                  # parallel damper c (default 0)
     series_stiffness = 5.0e7        # force sensor in series (default inf = rigid)
     # units: N/m, N·s/m for prismatic actuators; N·m/rad, N·m·s/rad for revolute ones.  The table is
-    # checked here and read by `vibration.load_flexibility`; `save_robot` does not write it.
+    # checked here and read by `vibration.load_flexibility`; `save_robot(..., flexibility=...)` writes it.
 
     [calibration]                   # optional, every architecture (`calibration`, issue 18)
     joint_offset = [0.0, ...]       # n numbers (m or rad): model joint q = reading + joint_offset
@@ -85,7 +85,15 @@ from pathlib import Path
 import numpy as np
 
 from .._files import atomic_write
-from .._robotfile import SCHEMA_VERSION, RobotFileContext, calibration_table, compact, flexibility_table, toml_text
+from .._robotfile import (
+    SCHEMA_VERSION,
+    RobotFileContext,
+    calibration_table,
+    compact,
+    flexibility_table,
+    flexibility_toml,
+    toml_text,
+)
 from ..exceptions import GeometryError, RobotFileError
 from .inertia import LegInertia, PlatformInertia
 from .presets import symmetric_points
@@ -359,12 +367,18 @@ _COMMENTS = {
 }
 
 
-def robot_to_toml(robot: ParallelRobot) -> str:
-    """TOML text of ``robot`` (explicit points; loads back to an equal robot)."""
-    return toml_text(robot_to_dict(robot), _COMMENTS, f"# parallel-robots robot file (schema {SCHEMA_VERSION})")
+def robot_to_toml(robot: ParallelRobot, flexibility=None) -> str:
+    """TOML text of ``robot`` (explicit points; loads back to an equal robot).
+
+    ``flexibility`` (a `vibration.StrutFlexibility` or a dict of the table's keys, 1 or 6 values each) adds
+    the ``[flexibility]`` table (`_robotfile.flexibility_toml`): `vibration.load_flexibility` reads it back
+    bit-equal.
+    """
+    text = toml_text(robot_to_dict(robot), _COMMENTS, f"# parallel-robots robot file (schema {SCHEMA_VERSION})")
+    return text if flexibility is None else text + "\n" + flexibility_toml(flexibility, robot.n_legs)
 
 
-def save_robot(robot: ParallelRobot, path, *, overwrite: bool = False) -> Path:
+def save_robot(robot: ParallelRobot, path, *, overwrite: bool = False, flexibility=None) -> Path:
     """Write ``robot`` to a TOML file atomically (temporary file + rename).
 
     Parameters
@@ -375,6 +389,11 @@ def save_robot(robot: ParallelRobot, path, *, overwrite: bool = False) -> Path:
     path : str or os.PathLike
     overwrite : bool
         Replace an existing file; by default an existing file is never touched.
+    flexibility : vibration.StrutFlexibility or dict, optional, keyword-only
+        The struts' springs, dampers and series sensors (issue 17): written as the ``[flexibility]`` table,
+        each key one number or one per actuator, floats exact (``load_robot`` then
+        ``vibration.load_flexibility(path, n)`` give an equal model and equal arrays).  ``load_robot`` drops
+        the table, so pass ``load_flexibility(src, n)`` to carry it over.
 
     Returns
     -------
@@ -385,6 +404,8 @@ def save_robot(robot: ParallelRobot, path, *, overwrite: bool = False) -> Path:
     ------
     FileExistsError
         ``path`` exists and ``overwrite`` is false.
+    InvalidInputError
+        ``flexibility`` is not a StrutFlexibility or a table dict, or has neither 1 nor n values per key.
     """
     p = Path(path)
     if p.exists() and not overwrite:
@@ -394,7 +415,7 @@ def save_robot(robot: ParallelRobot, path, *, overwrite: bool = False) -> Path:
     if is_architecture(robot):
         from ..architectures.io import architecture_to_toml
 
-        text = architecture_to_toml(robot)
+        text = architecture_to_toml(robot, flexibility)
     else:
-        text = robot_to_toml(robot)
+        text = robot_to_toml(robot, flexibility)
     return atomic_write(p, lambda fh: fh.write(text), text=True)
