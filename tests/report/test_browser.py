@@ -269,3 +269,27 @@ def test_cue_report_renders_offline(chromium, tmp_path):
         img = _shot(pg)
         # the platform polygon, in plotly's second default colour #EF553B, is drawn by WebGL
         assert np.all(np.abs(img - [0xEF, 0x55, 0x3B]) <= 24, axis=-1).sum() > 300
+
+
+def test_vibration_section_renders_without_errors(chromium, tmp_path):
+    # the vibration section (issue 17) of the isolation hexapod: the mode animation and both Bode plots draw
+    import parallel_robots as pr
+    from parallel_robots.report.html import build_report, section_vibration, write_report
+    from parallel_robots.vibration import load_flexibility
+
+    src = Path(__file__).resolve().parents[2] / "examples" / "isolation_hexapod.toml"
+    rep = build_report(pr.load_robot(src), sections=(section_vibration,), flexibility=load_flexibility(src, 6))
+    report = write_report(rep, tmp_path / "vibration.html")
+    with _browser(chromium, report, tmp_path / "profile", 3) as (pg, log):
+        assert [t for kind, t in log["console"] if kind == "error"] == [] and log["page_errors"] == []
+        assert log["blocked"] == []
+        for div in ("fig-compliance", "fig-strut-plant"):
+            pg.locator(f"#{div}").scroll_into_view_if_needed()
+            n = pg.evaluate(f"() => document.querySelectorAll('#{div} .scatterlayer .trace path.js-line').length")
+            assert n == pg.evaluate(f"() => document.getElementById('{div}').data.length") > 0, div
+        pg.locator("#fig-modes").scroll_into_view_if_needed()
+        pg.evaluate("() => Plotly.animate('fig-modes', ['mode6-4'], {mode: 'immediate', "
+                    "frame: {duration: 0, redraw: true}, transition: {duration: 0}})")
+        pg.wait_for_timeout(600)
+        assert pg.evaluate("() => document.getElementById('fig-modes')._fullLayout.sliders.length") == 1
+        assert [t for kind, t in log["console"] if kind == "error"] == [] and log["page_errors"] == []

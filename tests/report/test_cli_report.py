@@ -37,7 +37,8 @@ def test_report_command_writes_one_html_file(tmp_path, short_scenario, capsys):
     assert code == 0 and err == ""
     d = json.loads(txt)
     assert d["output"] == str(out) and d["animation_frames"] == 12
-    assert d["sections"] == ["robot", "analysis", "workspace", "orientation", "maps", "motion", "simulation"]
+    assert d["sections"] == ["robot", "analysis", "workspace", "orientation", "maps", "vibration", "motion",
+                             "simulation"]
     assert d["simulation"]["status"] == "COMPLETED"
     html = out.read_text(encoding="utf-8")
     assert len(html.encode("utf-8")) == d["bytes"] and "scenario short" in html

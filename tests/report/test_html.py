@@ -37,7 +37,8 @@ def _markup(html):
 
 
 def test_sections_present_in_order(report, short_run):
-    assert report.sections == ("robot", "analysis", "workspace", "orientation", "maps", "motion", "simulation")
+    assert report.sections == ("robot", "analysis", "workspace", "orientation", "maps", "vibration", "motion",
+                               "simulation")
     pos = [report.html.index(f"<section id='{s}'>") for s in report.sections]
     assert pos == sorted(pos)
     for div in ("fig-robot", "fig-workspace", "fig-orientation", "fig-maps", "fig-animation", "fig-tracking",
@@ -136,7 +137,7 @@ def test_workspace_and_maps_sections_show_the_workspace_results(short_run):
 def test_no_simulation_sections(short_run):
     robot, _, _ = short_run
     rep = build_report(robot, workspace_resolution=12)
-    assert rep.sections == ("robot", "analysis", "workspace", "orientation", "maps")
+    assert rep.sections == ("robot", "analysis", "workspace", "orientation", "maps", "vibration")
     assert rep.animation_frames == 0
 
 

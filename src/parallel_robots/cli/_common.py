@@ -14,6 +14,7 @@ import os
 import sys
 import warnings
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -223,6 +224,30 @@ def robot_of(path):
     from ..model import default_hexapod, load_robot
 
     return default_hexapod() if path is None else load("robot", path, load_robot)
+
+
+def flexibility_of(path, robot):
+    """The strut flexibility of robot file ``path`` (its ``[flexibility]`` table, issue 17) or None (no table,
+    or no file: the embedded hexapod).  ``path`` may also be a `Scenario`: its ``robot`` file is read."""
+    if path is not None and hasattr(path, "data") and hasattr(path, "base_dir"):  # a Scenario
+        r = path.data.get("robot")
+        if r is None:
+            return None
+        path = Path(r) if Path(r).is_absolute() else path.base_dir / r
+    if path is None:
+        return None
+    from ..mechanism import as_mechanism
+    from ..vibration import load_flexibility
+
+    return load_flexibility(path, as_mechanism(robot).n_actuators)
+
+
+def vibration_sections(path, robot) -> list:
+    """The vibration part of a family report (`mechanism.run.write_report`'s ``sections``): modes, mode-shape
+    animation and Bode plots when the robot file has a ``[flexibility]`` table, else how to add one."""
+    from ..report.modes import vibration_html
+
+    return [("Vibration: modes and frequency responses", vibration_html(robot, flexibility_of(path, robot)))]
 
 
 def scenario_of(path):

@@ -11,9 +11,11 @@ from ._common import (
     Result,
     check_output_file,
     failed,
+    flexibility_of,
     progress_wanted,
     robot_of,
     scenario_of,
+    vibration_sections,
 )
 
 __all__ = ["register", "run", "render_text"]
@@ -78,7 +80,8 @@ def run(args) -> Result:
 
         robot0 = robot_of(robot_path)
         if not isinstance(robot0, ParallelRobot):
-            return _run_family(args, robot0, out, max_frames)
+            return _run_family(args, robot0, out, max_frames, robot_path)
+    flex_src = robot_path
     if args.no_simulation:
         if scn_path is not None:
             raise CLIError("--no-simulation: do not also give a scenario file")
@@ -88,13 +91,15 @@ def run(args) -> Result:
         if robot_path is not None:  # the given robot replaces the scenario's
             scn = Scenario({**scn.data, "robot": str(Path(robot_path).resolve())}, scn.source, scn.base_dir)
         robot = scenario_robot(scn)
+        flex_src = scn  # the scenario's robot file (the given one replaced it above)
         bar = Bar(f"simulating {scn.name}", progress_wanted())
         res, settings = run_scenario(scn, controller=args.controller, progress=bar)
         from ..model.robot import ParallelRobot
 
         if not isinstance(robot, ParallelRobot):  # a family robot's motion or force scenario (issue 14)
-            return _family_scenario_report(args, robot, res, settings, out, max_frames)
-    rep = build_report(robot, res, settings=settings, max_frames=max_frames)
+            return _family_scenario_report(args, robot, res, settings, out, max_frames, scn)
+    rep = build_report(robot, res, settings=settings, max_frames=max_frames,
+                       flexibility=flexibility_of(flex_src, robot))
     try:
         write_report(rep, out, overwrite=args.overwrite)
     except FileExistsError:  # appeared while computing
@@ -109,7 +114,7 @@ def run(args) -> Result:
     return r
 
 
-def _family_scenario_report(args, robot, res, settings, out, max_frames) -> Result:
+def _family_scenario_report(args, robot, res, settings, out, max_frames, scn) -> Result:
     """`report SCENARIO.toml` whose scenario names a family robot (a motion or force scenario on the protocol)."""
     from ..control.force_scenario import write_family_force_report
     from ..mechanism.motion import ClosedLoopResult
@@ -118,7 +123,7 @@ def _family_scenario_report(args, robot, res, settings, out, max_frames) -> Resu
     try:
         if isinstance(res, ClosedLoopResult):  # a motion scenario: the report of `simulate ROBOT.toml`
             write_family_report(robot, out, res=res, settings=settings, overwrite=args.overwrite,
-                                max_frames=max_frames)
+                                max_frames=max_frames, sections=vibration_sections(scn, robot))
         else:
             write_family_force_report(robot, res, settings, out, overwrite=args.overwrite, max_frames=max_frames)
     except FileExistsError:  # appeared while computing
@@ -132,7 +137,7 @@ def _family_scenario_report(args, robot, res, settings, out, max_frames) -> Resu
     return r
 
 
-def _run_family(args, robot, out, max_frames) -> Result:
+def _run_family(args, robot, out, max_frames, robot_path) -> Result:
     """`report ROBOT.toml` for any other family (mechanism protocol): robot, home analysis, default scenario."""
     from ..mechanism import as_mechanism
     from ..mechanism.run import run_default, write_report
@@ -142,7 +147,8 @@ def _run_family(args, robot, out, max_frames) -> Result:
     if not args.no_simulation:
         res, settings = run_default(mech, controller=args.controller or "task_idc")
     try:
-        write_report(mech, out, res=res, settings=settings, overwrite=args.overwrite, max_frames=max_frames)
+        write_report(mech, out, res=res, settings=settings, overwrite=args.overwrite, max_frames=max_frames,
+                     sections=vibration_sections(robot_path, robot))
     except FileExistsError as exc:
         raise CLIError(str(exc)) from None
     d = {"output": str(out), "bytes": out.stat().st_size, "robot": robot.name, "architecture": mech.architecture,

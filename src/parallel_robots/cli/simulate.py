@@ -12,11 +12,13 @@ from ._common import (
     ControllerNames,
     Result,
     failed,
+    flexibility_of,
     new_dir,
     output_folder,
     progress_wanted,
     robot_of,
     scenario_of,
+    vibration_sections,
 )
 
 __all__ = ["register", "run", "render_text", "SIMULATE_FILES"]
@@ -85,7 +87,9 @@ def run(args) -> Result:
             from ..mechanism.run import write_run
 
             mech = as_mechanism(scenario_robot(scn))
-            paths = write_run(res, settings, of.staging, mech=mech, overwrite=True, report=not args.no_report)
+            sections = [] if args.no_report else vibration_sections(scn, mech.model)
+            paths = write_run(res, settings, of.staging, mech=mech, overwrite=True, report=not args.no_report,
+                              sections=sections)
             of.commit()
             paths = [of.path / p.name for p in paths]
             return _result(res, settings, paths, "family_scenario",
@@ -102,7 +106,8 @@ def run(args) -> Result:
             if isinstance(robot, ParallelRobot):
                 from ..report import build_report, write_report
 
-                paths.append(write_report(build_report(robot, res, settings=settings),
+                paths.append(write_report(build_report(robot, res, settings=settings,
+                                                       flexibility=flexibility_of(scn, robot)),
                                           of.staging / "report.html", overwrite=True))
             else:  # a family robot's force scenario (issue 14)
                 from ..control.force_scenario import write_family_force_report
@@ -138,7 +143,9 @@ def _run_robot_file(args) -> Result:
     with of:
         res, settings = run_default(mech, controller=controller, progress=say, plant=args.plant or "protocol")
         say("writing the time series, plots" + ("" if args.no_report else " and report.html"))
-        paths = write_run(res, settings, of.staging, mech=mech, overwrite=True, report=not args.no_report)
+        sections = [] if args.no_report else vibration_sections(args.scenario, mech.model)
+        paths = write_run(res, settings, of.staging, mech=mech, overwrite=True, report=not args.no_report,
+                          sections=sections)
         of.commit()
     paths = [of.path / p.name for p in paths]
     return _result(res, settings, paths, "robot",

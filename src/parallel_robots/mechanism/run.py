@@ -116,7 +116,8 @@ def _scale(values, unit):
     return 1.0, unit
 
 
-def write_run(res: ClosedLoopResult, settings: dict, outdir, *, mech=None, overwrite=False, report=True):
+def write_run(res: ClosedLoopResult, settings: dict, outdir, *, mech=None, overwrite=False, report=True,
+              sections=()):
     """Write the outputs of a run into ``outdir`` (created; existing outputs replaced only with ``overwrite``).
 
     Parameters
@@ -129,6 +130,8 @@ def write_run(res: ClosedLoopResult, settings: dict, outdir, *, mech=None, overw
     overwrite : bool
     report : bool
         Also write report.html.
+    sections : sequence of (title, html), optional
+        More parts of report.html (`write_report`; with ``mech``).
 
     Returns
     -------
@@ -169,7 +172,8 @@ def write_run(res: ClosedLoopResult, settings: dict, outdir, *, mech=None, overw
     paths += _plots(res, settings, out, cols, X, Xd, mech)
     if report:
         if mech is not None:
-            paths.append(write_report(mech, out / "report.html", res=res, settings=settings, overwrite=True))
+            paths.append(write_report(mech, out / "report.html", res=res, settings=settings, overwrite=True,
+                                      sections=sections))
         else:
             paths.append(atomic_write(out / "report.html", lambda fh: fh.write(
                 _report_html(res, settings, mech, cols, X, Xd).encode("utf-8"))))
@@ -274,7 +278,7 @@ def summary_table(rows, mech) -> str:
     return "\n".join(lines)
 
 
-def write_report(mech, path, *, res=None, settings=None, overwrite=False, max_frames=200):
+def write_report(mech, path, *, res=None, settings=None, overwrite=False, max_frames=200, sections=()):
     """Write the family's self-contained HTML report (robot, home analysis and, with ``res``, the simulation).
 
     Parameters
@@ -288,12 +292,16 @@ def write_report(mech, path, *, res=None, settings=None, overwrite=False, max_fr
     overwrite : bool
     max_frames : int
         Frames of the 3D animation at most.
+    sections : sequence of (title, html), optional
+        More parts appended to the page, each under an ``<h2>`` heading: e.g. the vibration section
+        ``("Vibration", report.modes.vibration_html(mech, flexibility))`` (issue 17).
 
     Returns
     -------
     pathlib.Path
     """
     mech = as_mechanism(mech)
+    extra = _extra_html(sections)
     path = Path(path)
     if path.exists() and not overwrite:
         raise FileExistsError(f"{path} exists; use --overwrite or another -o file")
@@ -306,7 +314,22 @@ def write_report(mech, path, *, res=None, settings=None, overwrite=False, max_fr
         X = _native_coords(space, res.p, res.R) if K else np.zeros((0, len(cols)))
         Xd = _native_coords(space, res.reference.p[:K], res.reference.R[:K]) if K else np.zeros((0, len(cols)))
         text = _report_html(res, settings, mech, cols, X, Xd, max_frames=max_frames)
+    if extra:
+        head, end, tail = text.rpartition("</body></html>")
+        text = head + extra + end + tail
     return atomic_write(path, lambda fh: fh.write(text.encode("utf-8")))
+
+
+def _extra_html(sections) -> str:
+    """The ``sections`` of `write_report` as HTML (InvalidInputError names a bad entry)."""
+    import html
+
+    out = []
+    for i, sec in enumerate(sections or ()):
+        if not (isinstance(sec, tuple | list) and len(sec) == 2 and all(isinstance(x, str) for x in sec)):
+            raise InvalidInputError(f"sections[{i}] must be a (title, html) pair of strings; got {sec!r:.80}")
+        out.append(f"<section><h2>{html.escape(sec[0])}</h2>{sec[1]}</section>")
+    return "".join(out)
 
 
 def _robot_rows(mech):

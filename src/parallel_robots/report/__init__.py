@@ -9,6 +9,8 @@
 - `robot_figure`, `animation_figure`, `time_series_figure`, `workspace_slice_figure`,
   `orientation_workspace_figure`, `workspace_maps_figure` (of `workspace.workspace_maps`):
   the plotly figures on their own.
+- `vibration_html`, `vibration_figures` (`report.modes`): the vibration section of any family
+  with a strut flexibility: modes table, animated mode shapes, compliance and strut-plant Bode plots.
 - `robot_points`, `frame_indices`: the shared geometry and frame decimation.
 - `display_unit`: m/mm/µm or rad/mrad/µrad picked from the data's magnitude (every plot).
 
@@ -49,6 +51,7 @@ if TYPE_CHECKING:  # the names below are imported on first use (issue 15: `_lazy
         build_report,
         write_report,
     )
+    from .modes import vibration_figures, vibration_html
     from .units import display_unit
 
 __all__ = [
@@ -82,6 +85,8 @@ __all__ = [
     "frame_indices",
     "motion_samples",
     "display_unit",
+    "vibration_html",
+    "vibration_figures",
 ]
 
 _LAZY = {
@@ -97,5 +102,6 @@ _LAZY = {
     "MEASURED_WRENCH": ".html", "PLOTLY_CONFIG": ".html", "Report": ".html", "ReportContext": ".html",
     "Section": ".html", "build_report": ".html", "write_report": ".html",
     "display_unit": ".units",
+    "vibration_html": ".modes", "vibration_figures": ".modes",
 }
 __getattr__, __dir__ = attach(__name__, _LAZY, ())

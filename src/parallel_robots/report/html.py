@@ -20,6 +20,10 @@ Built-in sections:
 - ``maps``: dexterity 1/κ, σ_min, minimum eigen-stiffness and force capability over the
   horizontal workspace slice, with the singularity locus det J = 0 when it crosses it
   (`parallel_robots.workspace.workspace_maps`; §4.5-4.8);
+- ``vibration``: with a strut flexibility (the robot file's ``[flexibility]`` table, or
+  ``build_report(..., flexibility=...)``): the modes table, an animated mode shape per mode (mode
+  selector) and the compliance and strut-plant Bode plots with the plant's coupling
+  (`report.modes`, issue 17); without one, how to add the table;
 - ``motion``: 3D animation of the simulated motion (play/pause, slider, orbit);
 - ``simulation``: settings, metrics, tracking errors, actuator forces, leg lengths (§6.6);
 - ``forces``: force control (a `control.force.ForceControlResult`, recognised by its
@@ -120,6 +124,8 @@ class ReportContext:
         Resolved scenario settings (from `parallel_robots.control.scenario.run_scenario`).
     max_frames, max_points, workspace_resolution : int
         See `build_report`.
+    flexibility : vibration.StrutFlexibility or None
+        The struts' springs and dampers (the vibration section); see `build_report`.
     workspace, maps : cached properties
         The constant-orientation workspace at the home orientation
         (`workspace.constant_orientation_workspace`) and the maps on its x-y slice nearest
@@ -133,6 +139,7 @@ class ReportContext:
     max_points: int = F.DEFAULT_MAX_POINTS
     workspace_resolution: int = 36
     sizes: dict = field(default_factory=dict)
+    flexibility: object = None
 
     def figure(self, fig, name: str) -> str:
         """The ``<div>`` of a plotly figure (plotly.js is inlined once by the page); records its size."""
@@ -378,6 +385,15 @@ def section_maps(ctx: ReportContext) -> Section:
             + _table(["measure", "range over the feasible cells"], rows) + locus
             + ctx.figure(F.workspace_maps_figure(m), "maps"))
     return Section("maps", title, body)
+
+
+def section_vibration(ctx: ReportContext) -> Section:
+    """Modes, animated mode shapes and Bode plots of the platform on its flexible struts (issue 17;
+    Taghirad §4.8 and §5; `report.modes.vibration_html`); without a flexibility, how to add one."""
+    from .modes import vibration_html
+
+    return Section("vibration", "Vibration: modes and frequency responses",
+                   vibration_html(ctx.robot, ctx.flexibility, figure=ctx.figure))
 
 
 def section_motion(ctx: ReportContext) -> Section | None:
@@ -704,11 +720,12 @@ def section_forces(ctx: ReportContext) -> Section | None:
 
 #: The built-in section builders, in page order (see the module docstring).
 DEFAULT_SECTIONS = (section_robot, section_analysis, section_workspace, section_orientation, section_maps,
-                    section_motion, section_simulation, section_forces)
+                    section_vibration, section_motion, section_simulation, section_forces)
 
 
 def build_report(robot, result=None, *, settings=None, title=None, sections=DEFAULT_SECTIONS,
-                 max_frames=F.DEFAULT_MAX_FRAMES, max_points=F.DEFAULT_MAX_POINTS, workspace_resolution=36) -> Report:
+                 max_frames=F.DEFAULT_MAX_FRAMES, max_points=F.DEFAULT_MAX_POINTS, workspace_resolution=36,
+                 flexibility=None) -> Report:
     """Build the self-contained HTML report of a robot and (optionally) a simulated motion.
 
     Parameters
@@ -733,6 +750,9 @@ def build_report(robot, result=None, *, settings=None, title=None, sections=DEFA
         Samples per line of the time plots at most (≥ 4; min/max decimation).
     workspace_resolution : int, keyword-only
         Cells per axis of the workspace grid (2 … 200).
+    flexibility : vibration.StrutFlexibility, optional, keyword-only
+        The struts (``vibration.load_flexibility(ROBOT.toml, 6)``): the vibration section shows the modes
+        at home and the FRFs; without it, the section says how to add a ``[flexibility]`` table.
 
     Returns
     -------
@@ -753,11 +773,14 @@ def build_report(robot, result=None, *, settings=None, title=None, sections=DEFA
                             (workspace_resolution, "workspace_resolution", 2, 200)):
         if isinstance(val, bool) or not isinstance(val, int | np.integer) or not lo <= val <= hi:
             raise InvalidInputError(f"{nm} must be an integer in [{lo}, {hi}]; got {val!r}")
+    if flexibility is not None and not all(hasattr(flexibility, a) for a in ("k", "c", "k_s")):
+        raise InvalidInputError(f"flexibility must be a vibration.StrutFlexibility or None; got "
+                                f"{type(flexibility).__name__}")
     import plotly
     import plotly.offline
 
     ctx = ReportContext(robot, result, dict(settings or {}), int(max_frames), int(max_points),
-                        int(workspace_resolution))
+                        int(workspace_resolution), flexibility=flexibility)
     built = []
     for b in sections:
         sec = b(ctx)
