@@ -112,3 +112,20 @@ def test_missing_python_control_is_named_and_a_family_report_gets_the_section(is
     rows = re.findall(r"<tr><td>(\d+)</td><td>([^<]+)</td>", html)  # the modes table's rows (the rest use <th>)
     assert rows == [(str(i + 1), f"{x:.4g}") for i, x in enumerate(f)]
     assert 'id="fig-modes"' in html and 'id="fig-strut-plant"' in html and "N·m/rad" in html
+
+
+def test_report_command_reads_the_robot_files_flexibility(tmp_path, capsys):
+    # `report ROBOT.toml` of a family: the [flexibility] table reaches the page (cli._common.vibration_sections)
+    from parallel_robots.cli import main
+
+    src = Path(__file__).resolve().parents[2] / "examples" / "delta.toml"
+    robot = tmp_path / "delta.toml"
+    robot.write_text(src.read_text(encoding="utf-8") + "\n[flexibility]\nstiffness = 2.0e3\ndamping = 2.0\n",
+                     encoding="utf-8")
+    assert main(["report", str(robot), "--no-simulation", "-o", str(tmp_path / "r.html")]) == 0
+    html = (tmp_path / "r.html").read_text(encoding="utf-8")
+    f = modal_analysis(pr.load_robot(robot), load_flexibility(robot, 3)).frequencies
+    assert re.findall(r"<tr><td>\d+</td><td>([^<]+)</td>", html) == [f"{x:.4g}" for x in f]
+    assert main(["report", str(src), "--no-simulation", "-o", str(tmp_path / "s.html")]) == 0
+    assert "Add a [flexibility] table" in (tmp_path / "s.html").read_text(encoding="utf-8")
+    capsys.readouterr()

@@ -138,8 +138,6 @@ def mode_motion(modal, i: int, amplitude: float, frames: int = MODE_FRAMES):
 
 
 def _animation(modal, amplitudes, frames):
-    import plotly.graph_objects as go
-
     from ..mechanism.run import limb_animation
 
     m = modal.frequencies.size
@@ -150,7 +148,8 @@ def _animation(modal, amplitudes, frames):
     if fig is None:
         return None
     names = [f"mode{i + 1}-{k}" for i in range(m) for k in range(frames)]
-    fig.frames = [go.Frame(data=fr.data, name=nm) for fr, nm in zip(fig.frames, names, strict=True)]
+    for fr, nm in zip(fig.frames, names, strict=True):  # renamed in place: no second validation of the data
+        fr.name = nm
     play = {"frame": {"duration": 50, "redraw": True}, "mode": "immediate", "transition": {"duration": 0}}
     buttons = [{"label": f"mode {i + 1} ({modal.frequencies[i]:.3g} Hz)", "method": "animate",
                 "args": [[f"mode{i + 1}-{k % frames}" for k in range(4 * frames)], play]} for i in range(m)]
@@ -216,7 +215,7 @@ def vibration_figures(robot, flexibility, pose=None, *, frames: int = MODE_FRAME
     ------
     InvalidInputError, SingularityError
         From `vibration.linearize` (no dynamics, an unreachable or singular pose), or bad ``frames``/``points``.
-   
+
     References
     ----------
     Taghirad §4.8 (K = Jᵀ𝒦J with the loaded term, errata 4.8), §5 (the mass matrix M of the modes).
