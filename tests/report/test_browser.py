@@ -154,7 +154,7 @@ def test_loads_offline_without_console_errors_or_requests(page):
     # the only file the page loads is itself: everything else is inline
     assert [u for u in log["requests"] if not u.startswith(("data:", "blob:"))] == [report.as_uri()]
     assert pg.evaluate("() => typeof Plotly") == "object"
-    assert pg.evaluate("() => document.querySelectorAll('section').length") == 7
+    assert pg.evaluate("() => document.querySelectorAll('section').length") == 8  # with the vibration hint
 
 
 def test_3d_view_renders_a_non_blank_canvas(page):
@@ -282,6 +282,7 @@ def test_vibration_section_renders_without_errors(chromium, tmp_path):
     report = write_report(rep, tmp_path / "vibration.html")
     with _browser(chromium, report, tmp_path / "profile", 3) as (pg, log):
         assert [t for kind, t in log["console"] if kind == "error"] == [] and log["page_errors"] == []
+        assert [t for _, t in log["console"] if t.startswith("WARN") or "Invalid color" in t] == []
         assert log["blocked"] == []
         for div in ("fig-compliance", "fig-strut-plant"):
             pg.locator(f"#{div}").scroll_into_view_if_needed()

@@ -119,6 +119,13 @@ def mode_motion(modal, i: int, amplitude: float, frames: int = MODE_FRAMES):
     """
     from ..spatial import so3
 
+    m = int(modal.frequencies.size)
+    if isinstance(i, bool) or not isinstance(i, int | np.integer) or not 0 <= i < m:
+        raise InvalidInputError(f"i must be a mode index in [0, {m - 1}]; got {i!r}")
+    if isinstance(frames, bool) or not isinstance(frames, int | np.integer) or not 4 <= frames <= 200:
+        raise InvalidInputError(f"frames must be an integer in [4, 200]; got {frames!r}")
+    if not (isinstance(amplitude, int | float | np.floating) and np.isfinite(amplitude)):
+        raise InvalidInputError(f"amplitude must be a finite number (the a of a φᵢ); got {amplitude!r}")
     lin = modal.linear
     mech = lin.mech
     f = float(modal.frequencies[i])
@@ -161,7 +168,7 @@ def _animation(modal, amplitudes, frames):
     fig.layout.updatemenus = [{"type": "buttons", "direction": "right", "x": 0, "y": 1.08, "xanchor": "left",
                                "buttons": buttons}]
     fig.layout.sliders = [{"steps": steps, "currentvalue": {"prefix": "mode:frame "}}]
-    fig.update_layout(title="mode shapes (press a mode to play 4 periods; slider: mode:frame)", height=600)
+    fig.update_layout(title="mode shapes (press a mode to play 4 periods; slider: mode:frame)", height=680)
     return fig
 
 
@@ -308,7 +315,7 @@ def vibration_html(robot, flexibility, *, figure=None, pose=None, frames: int = 
     try:
         v = vibration_figures(robot, flexibility, pose, frames=frames, points=points)
     except (InvalidInputError, SingularityError) as exc:
-        return f"<p class='bad'>No modal analysis at this pose: {e(str(exc))}</p>"
+        return f"<p class='bad'>No modal analysis: {e(str(exc))}</p>"
     modal = v.modal
     lin = modal.linear
     L = float(lin.mech.length_scale)
