@@ -50,6 +50,8 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from ..dynamics._kernels import chol_factor, chol_substitute
+
 __all__ = ["QPProblem", "QPSettings", "QPWork", "QPResult", "qp_work", "admm_qp", "solve_qp", "SOLVED",
            "MAX_ITERATIONS", "NUMERICAL", "QP_STATUS"]
 
@@ -84,43 +86,21 @@ def qp_work(n: int, m: int) -> QPWork:
 
 @njit(cache=True)
 def _factor(H, AtA, rho, sigma, L):
-    """Lower Cholesky factor L of H + σI + ρ AᵀA; False if it is not positive definite."""
+    """Lower Cholesky factor L of H + σI + ρ AᵀA (`dynamics._kernels.chol_factor`); False if it is not positive
+    definite."""
     n = H.shape[0]
     for i in range(n):
         for j in range(i + 1):
             L[i, j] = H[i, j] + rho * AtA[i, j] + (sigma if i == j else 0.0)
         for j in range(i + 1, n):
             L[i, j] = 0.0
-    for j in range(n):
-        s = L[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if not s > 0.0:
-            return False
-        d = math.sqrt(s)
-        L[j, j] = d
-        for i in range(j + 1, n):
-            s = L[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            L[i, j] = s / d
-    return True
+    return chol_factor(L, n)
 
 
 @njit(cache=True)
 def _solve(L, b):
-    """b ← (L Lᵀ)⁻¹ b in place."""
-    n = L.shape[0]
-    for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s -= L[i, k] * b[k]
-        b[i] = s / L[i, i]
-    for i in range(n - 1, -1, -1):
-        s = b[i]
-        for k in range(i + 1, n):
-            s -= L[k, i] * b[k]
-        b[i] = s / L[i, i]
+    """b ← (L Lᵀ)⁻¹ b in place (`dynamics._kernels.chol_substitute`)."""
+    chol_substitute(L, b, L.shape[0])
 
 
 @njit(cache=True)

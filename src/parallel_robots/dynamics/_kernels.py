@@ -290,8 +290,12 @@ def terms_one(a, b, par, p, R, V, tol, M, C, G):
 
 
 @njit(cache=True, inline="always")
-def _chol_solve(A, x, n):
-    """Solve A y = x in place for symmetric positive definite A (overwritten); False if not SPD."""
+def chol_factor(A, n):
+    """The lower Cholesky factor of the symmetric A (its first n rows and columns), in place in A's lower
+    triangle (the strict upper triangle is not read or written); False if A is not positive definite.
+
+    The one Cholesky of the compiled code: `chol_solve` here, the MPC's QP (`cueing._qp`) and the modal
+    map (`vibration._map_kernels`) use it."""
     for j in range(n):
         s = A[j, j]
         for k in range(j):
@@ -305,16 +309,30 @@ def _chol_solve(A, x, n):
             for k in range(j):
                 t -= A[i, k] * A[j, k]
             A[i, j] = t / d
+    return True
+
+
+@njit(cache=True, inline="always")
+def chol_substitute(L, x, n):
+    """x ← (L Lᵀ)⁻¹ x in place, L the lower factor of `chol_factor` (its first n rows and columns)."""
     for i in range(n):
         t = x[i]
         for k in range(i):
-            t -= A[i, k] * x[k]
-        x[i] = t / A[i, i]
+            t -= L[i, k] * x[k]
+        x[i] = t / L[i, i]
     for i in range(n - 1, -1, -1):
         t = x[i]
         for k in range(i + 1, n):
-            t -= A[k, i] * x[k]
-        x[i] = t / A[i, i]
+            t -= L[k, i] * x[k]
+        x[i] = t / L[i, i]
+
+
+@njit(cache=True, inline="always")
+def _chol_solve(A, x, n):
+    """Solve A y = x in place for symmetric positive definite A (overwritten); False if not SPD."""
+    if not chol_factor(A, n):
+        return False
+    chol_substitute(A, x, n)
     return True
 
 

@@ -27,6 +27,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from ..dynamics._kernels import chol_factor
 from ..kinematics._kernels import lu_inplace, lu_solve, solve_inplace
 from ..mechanism.dispatch import mech_jq_solve, mech_state
 from ..spatial._kernels import so3_exp_left_update_into
@@ -69,24 +70,12 @@ def _balance(desc, p, R, V0, f0, q, Jx, Jq, M, h, W, y, out):
 
 @njit(cache=True)
 def _cholesky(A, L, m):
-    """Lower Cholesky factor of the symmetric A (m, m) into L; False if A is not positive definite."""
+    """Lower Cholesky factor of the symmetric A (m, m) into L (upper triangle zero; `dynamics._kernels.
+    chol_factor`); False if A is not positive definite."""
     for i in range(m):
         for j in range(m):
-            L[i, j] = 0.0
-    for j in range(m):
-        s = A[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if not s > 0.0:
-            return False
-        d = np.sqrt(s)
-        L[j, j] = d
-        for i in range(j + 1, m):
-            t = A[i, j]
-            for k in range(j):
-                t -= L[i, k] * L[j, k]
-            L[i, j] = t / d
-    return True
+            L[i, j] = A[i, j] if j <= i else 0.0
+    return chol_factor(L, m)
 
 
 @njit(cache=True)
