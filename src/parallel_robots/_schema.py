@@ -72,6 +72,15 @@ def read_toml(path, error_cls, what: str) -> dict:
         raise error_cls(f"{Path(path)}: TOML syntax error: {' '.join(str(exc).split())}") from None
 
 
+def read_single_table(path, key: str, error_cls, what: str) -> dict:
+    """The ``[key]`` table of TOML file ``path``, its only table (another table, or none, is an ``error_cls``)."""
+    doc = read_toml(path, error_cls, what)
+    Fields(str(path), error_cls).table(doc, "", allowed={key})
+    if key not in doc:
+        raise error_cls(f"{path}: missing the [{key}] table")
+    return doc[key]
+
+
 def read_csv_records(path, error_cls, what: str, expected: str):
     """The header and the data records of a CSV file; every failure is an ``error_cls`` naming the file.
 

@@ -115,7 +115,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from .._schema import Fields, read_toml
+from .._schema import Fields, read_single_table
 from ..exceptions import InvalidInputError
 from ._mpc_kernel import MPCLin, MPCModel, MPCState, mpc_update
 from ._qp import QP_STATUS, QPProblem, QPSettings, qp_work
@@ -212,12 +212,7 @@ def mpc_from_dict(table: dict | None = None, *, source: str = "<mpc>") -> MPCPar
 
 def load_mpc(path) -> MPCParams:
     """The `MPCParams` of the ``[mpc]`` table of TOML file ``path`` (other tables are errors)."""
-    doc = read_toml(path, MPCError, "MPC file")
-    F = Fields(str(path), MPCError)
-    F.table(doc, "", allowed={"mpc"})
-    if "mpc" not in doc:
-        raise MPCError(f"{path}: missing the [mpc] table")
-    return mpc_from_dict(doc["mpc"], source=str(path))
+    return mpc_from_dict(read_single_table(path, "mpc", MPCError, "MPC file"), source=str(path))
 
 
 @dataclass(frozen=True)

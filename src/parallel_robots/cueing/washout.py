@@ -78,7 +78,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from .._schema import Fields, read_toml
+from .._schema import Fields, read_single_table
 from ..exceptions import InvalidInputError
 
 __all__ = ["WashoutError", "WashoutParams", "WashoutOutput", "ClassicalWashout", "washout_from_dict",
@@ -170,12 +170,7 @@ def washout_from_dict(table: dict | None = None, *, source: str = "<washout>") -
 
 def load_washout(path) -> WashoutParams:
     """The `WashoutParams` of the ``[washout]`` table of TOML file ``path`` (other tables are errors)."""
-    doc = read_toml(path, WashoutError, "washout file")
-    F = Fields(str(path), WashoutError)
-    F.table(doc, "", allowed={"washout"})
-    if "washout" not in doc:
-        raise WashoutError(f"{path}: missing the [washout] table")
-    return washout_from_dict(doc["washout"], source=str(path))
+    return washout_from_dict(read_single_table(path, "washout", WashoutError, "washout file"), source=str(path))
 
 
 @dataclass(frozen=True)
