@@ -34,7 +34,8 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-__all__ = ["DeltaDesc", "delta_ik", "delta_jacobians", "delta_dynamics", "delta_state"]
+__all__ = ["DeltaDesc", "delta_ik", "delta_jacobians", "delta_dynamics", "delta_state", "delta_cone_cosines",
+           "delta_cone_cosines_batch"]
 
 #: The Delta's compiled description: ``arms`` (3, 20) and ``glob`` (5,), float64, C-contiguous (layout above).
 DeltaDesc = namedtuple("DeltaDesc", ["arms", "glob"])
@@ -222,6 +223,45 @@ def delta_state(desc, p, R, V, q, Jx_out, Jq_out, M_out, h_out):
         return False
     delta_jacobians(desc, p, R, q, Jx_out, Jq_out)
     return delta_dynamics_at(desc, p, q, V, M_out, h_out)
+
+
+@njit(cache=True)
+def delta_cone_cosines(arms, cone_axis, th_home, p, q, cc_out, cp_out):
+    """cos of the ball-joint angles of the three arms at platform centre p (3,), crank angles q (3,), in place.
+
+    The angle is that between the forearm direction n_i = d_i / L_b,i and its neutral direction: at the
+    platform end (cp) the home direction n0_i = ``cone_axis[i]`` (fixed in {A}: the platform does not turn),
+    at the elbow end (cc) n0_i turned with the arm about ŵ_i by θ_i − θ_home,i (Rodrigues).  A NaN crank
+    angle (the arm cannot close) gives cc = NaN and cp at θ = 0 (only the closing arms' values are used).
+    The one implementation of `DeltaRobot.inverse_kinematics`' cone test, of its workspace and of the
+    streaming clamp (`cueing.stream.DeltaLimits`); beyond the book (ball-joint ranges, errata 3.6).
+    """
+    C = np.empty(3)
+    d = np.empty(3)
+    t = np.empty(3)
+    for i in range(3):
+        th = q[i]
+        _arm_geometry(arms, i, p, 0.0 if math.isnan(th) else th, C, d, t)
+        Lb = arms[i, 14]
+        n0x, n0y, n0z = cone_axis[i, 0], cone_axis[i, 1], cone_axis[i, 2]
+        nx, ny, nz = d[0] / Lb, d[1] / Lb, d[2] / Lb
+        cp_out[i] = nx * n0x + ny * n0y + nz * n0z
+        ang = th - th_home[i]
+        wx, wy, wz = arms[i, 6], arms[i, 7], arms[i, 8]
+        c = math.cos(ang)
+        s = math.sin(ang)
+        wn = wx * n0x + wy * n0y + wz * n0z
+        rx = c * n0x + s * (wy * n0z - wz * n0y) + (1.0 - c) * wn * wx
+        ry = c * n0y + s * (wz * n0x - wx * n0z) + (1.0 - c) * wn * wy
+        rz = c * n0z + s * (wx * n0y - wy * n0x) + (1.0 - c) * wn * wz
+        cc_out[i] = nx * rx + ny * ry + nz * rz
+
+
+@njit(cache=True)
+def delta_cone_cosines_batch(arms, cone_axis, th_home, P, Q, cc_out, cp_out):
+    """`delta_cone_cosines` at N platform centres P (N, 3) and crank angles Q (N, 3) → cc, cp (N, 3)."""
+    for k in range(P.shape[0]):
+        delta_cone_cosines(arms, cone_axis, th_home, P[k], Q[k], cc_out[k], cp_out[k])
 
 
 # ----------------------------------------------------------------------------- batched helpers

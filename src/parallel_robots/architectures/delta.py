@@ -504,18 +504,12 @@ class DeltaRobot:
         return Q, ok
 
     def _cone_cosines(self, P, Q):
-        """cos of the ball-joint angles at the elbow (cc) and at the platform (cp), (N, 3) each."""
-        _, d, _ = self._arm_vectors(P, np.nan_to_num(Q))
-        n = d / self.forearm_lengths[:, None]
-        n0 = self._cone_axis
-        cp = np.sum(n * n0, axis=-1)
-        # elbow end: the home direction turned with the arm about ŵ by θ − θ_home (Rodrigues)
-        ang = Q - self.home_crank_angles
-        w = self.crank_axes
-        c, s_ = np.cos(ang)[..., None], np.sin(ang)[..., None]
-        wn = np.sum(w * n0, axis=-1)[..., None]
-        n0r = c * n0 + s_ * np.cross(w, n0) + (1.0 - c) * wn * w
-        cc = np.sum(n * n0r, axis=-1)
+        """cos of the ball-joint angles at the elbow (cc) and at the platform (cp), (N, 3) each
+        (compiled: `_delta_kernels.delta_cone_cosines`)."""
+        N = P.shape[0]
+        cc = np.empty((N, 3))
+        cp = np.empty((N, 3))
+        DK.delta_cone_cosines_batch(self._desc.arms, self._cone_axis, self.home_crank_angles, _c(P), _c(Q), cc, cp)
         return cc, cp
 
     # ---------------------------------------------------------------- kinematics
