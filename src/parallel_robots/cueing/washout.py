@@ -22,7 +22,8 @@ The linear part (all three channels: 3 × 3 + 3 × 2 + 2 × 2 = 19 states at the
 state-space system discretised by the bilinear (Tustin) transform at the telemetry period, so its DC
 gain and its gain at the Nyquist frequency equal the continuous ones at s = 0 and s = ∞ exactly.
 The per-sample update (linear step, tilt nonlinearity, rate limit, output limits) is one compiled
-kernel (`cueing._kernel.washout_kernel`).
+function (`cueing._kernel.washout_update`): the offline run loops over it (`washout_kernel`) and the
+streaming step of the real-time server calls it once per sample (`cueing.stream.cue_step`).
 
 Conventions
 -----------
@@ -299,16 +300,24 @@ class ClassicalWashout:
         u[:, 3:] = w * P.rate_scale
         return u
 
+    def kernel_model(self):
+        """The compiled description of this washout (`cueing._kernel.WashoutModel`), C-contiguous arrays."""
+        from ._kernel import WashoutModel
+
+        P = self.params
+        c = np.ascontiguousarray
+        return WashoutModel(self.Ad, self.Bd, self.Cd, self.Dd, c(P.force_scale, dtype=float),
+                            c(P.rate_scale, dtype=float), float(P.gravity),
+                            math.radians(P.tilt_rate_limit_deg_s) * self.dt, math.sin(math.radians(P.tilt_max_deg)),
+                            c(P.translation_limit, dtype=float), c(np.radians(P.rotation_limit_deg), dtype=float))
+
     def run(self, f, w) -> WashoutOutput:
         """The platform motion for the vehicle's specific force f (T, 3) (m/s²) and angular rate w (T, 3) (rad/s),
         sampled at ``dt`` from rest (f = (0, 0, g), ω = 0 before the first sample)."""
         from ._kernel import N_OUT, washout_kernel
 
         u = np.ascontiguousarray(self.inputs(f, w))
-        P = self.params
         out = np.empty((u.shape[0], N_OUT))
-        washout_kernel(self.Ad, self.Bd, self.Cd, self.Dd, u, float(P.gravity),
-                       math.radians(P.tilt_rate_limit_deg_s) * self.dt, math.sin(math.radians(P.tilt_max_deg)),
-                       np.ascontiguousarray(P.translation_limit), np.radians(P.rotation_limit_deg), out)
+        washout_kernel(self.kernel_model(), u, out)
         t = np.arange(u.shape[0]) * self.dt
         return WashoutOutput(t, out[:, 0:3], out[:, 3:6], out[:, 6:9], out[:, 9:12], out[:, 12:14])
