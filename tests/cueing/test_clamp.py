@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,8 @@ DT = 0.01
 T = 150
 ROBOT = pr.default_hexapod()
 MECH = as_mechanism(ROBOT)
+# ±900 N actuators instead of the preset's ±6000 N (274 N each at home at rest): the force limits bind
+WEAK = dataclasses.replace(ROBOT, actuators=dataclasses.replace(ROBOT.actuators, force=(-900.0, 900.0)))
 # aggressive gains so that the requests leave the workspace and the clamp has work to do
 WASHOUT = ClassicalWashout({"force_scale": 3.0, "rate_scale": 3.0, "translation_omega": 1.0,
                             "translation_limit": 3.0, "rotation_limit_deg": 80.0, "tilt_rate_limit_deg_s": 40.0,
@@ -51,16 +54,26 @@ def _telemetry(kind, amp, t0, width, axis):
 @settings(max_examples=12, suppress_health_check=[HealthCheck.too_slow])
 @given(kind=st.sampled_from(["step", "spike", "chirp"]), amp=st.floats(-80.0, 80.0),
        t0=st.floats(0.0, 0.9), width=st.floats(0.0, 0.3), axis=st.integers(0, 5),
-       nan_at=st.none() | st.integers(0, T - 1))
-@example(kind="step", amp=60.0, t0=0.05, width=0.0, axis=0, nan_at=None)
-@example(kind="spike", amp=-80.0, t0=0.3, width=0.02, axis=4, nan_at=40)
-def test_no_emitted_set_point_violates_a_limit(kind, amp, t0, width, axis, nan_at):
+       nan_at=st.none() | st.integers(0, T - 1), weak=st.booleans())
+@example(kind="step", amp=60.0, t0=0.05, width=0.0, axis=0, nan_at=None, weak=False)
+@example(kind="spike", amp=-80.0, t0=0.3, width=0.02, axis=4, nan_at=40, weak=False)
+@example(kind="step", amp=60.0, t0=0.05, width=0.0, axis=0, nan_at=None, weak=True)
+@example(kind="spike", amp=-80.0, t0=0.3, width=0.02, axis=4, nan_at=40, weak=True)
+def test_no_emitted_set_point_violates_a_limit(kind, amp, t0, width, axis, nan_at, weak):
+    """Stroke, speed, joint cones, leg collision at every emitted pose; the actuator forces of the emitted motion
+    (computed here by the closed form, eq. 101, from backward differences) within the limits at every sample not
+    flagged ``exceeded``; with ±900 N they bind (on the adversarial steps and chirps 12-17 of 150 samples end at
+    the limit)."""
+    from parallel_robots.dynamics.closed_form import inverse_dynamics
+    from parallel_robots.spatial import so3
+
+    robot = WEAK if weak else ROBOT
     f, w = _telemetry(kind, amp, t0, width, axis)
     o = WASHOUT.run(f, w)
     d, a = o.translation.copy(), o.attitude.copy()
     if nan_at is not None:  # a NaN request (the telemetry reader and the washout refuse NaN before this)
         d[nan_at, nan_at % 3] = np.nan
-    cl = clamp_poses(MECH, d, a, DT, steps=12)
+    cl = clamp_poses(robot, d, a, DT, steps=12)
     if nan_at is not None:
         assert cl.clamped[nan_at] and cl.fraction[nan_at] == 0.0  # the last pose is kept
     l = _legs(cl.p, cl.R)
@@ -72,8 +85,20 @@ def test_no_emitted_set_point_violates_a_limit(kind, amp, t0, width, axis, nan_a
     # joint cones and leg collision: the family's own feasibility check at every emitted pose
     assert np.all(pr.kinematics.feasibility(ROBOT, cl.p, cl.R).feasible)
     assert np.all(np.abs(np.einsum("kij,kil->kjl", cl.R, cl.R) - np.eye(3)[None]) < 1e-9)
+    # actuator forces: twists and accelerations by backward differences from rest at home
+    ph, Rh = MECH.home_embedded
+    P = np.vstack([ph[None], cl.p])
+    RR = np.concatenate([Rh[None], cl.R])
+    V = np.hstack([np.diff(P, axis=0), [so3.log(RR[k + 1] @ RR[k].T) for k in range(T)]]) / DT
+    tau = inverse_dynamics(robot, cl.p, cl.R, V, np.diff(np.vstack([np.zeros((1, 6)), V]), axis=0) / DT)
+    assert np.allclose(cl.tau, tau, rtol=1e-7, atol=1e-3)
+    ok = ~cl.exceeded
+    assert np.all(np.abs(tau[ok]) <= robot.force_max[0] + 1e-3)
+    assert cl.force_check.startswith("checked")
     if kind == "step" and abs(amp) > 50 and axis == 0:
         assert cl.clamped.any()  # the request left the workspace: the clamp acted
+        if weak:  # the limits bind: 16 of the 150 samples at the limit (within 1 %), 5 flagged (steps=12)
+            assert np.sum(ok & (np.abs(tau).max(axis=1) > 0.99 * 900.0)) >= 10 and cl.exceeded.sum() <= 10
 
 
 def test_clamp_keeps_feasible_requests_and_moves_along_the_segment():

@@ -203,7 +203,8 @@ def test_pose_input_sets_the_legs_of_the_pose_and_clamps_an_unreachable_one():
     srv.start()
     client.server = srv.listen_address
     p_home, _ = srv.mech.home_embedded
-    x = np.array([*(p_home + [2e-4, -1e-4, 1e-4]), 2e-4, -1e-4, 1e-4])  # within one sample of the speed limit
+    # within one sample of the speed limit and, from rest in one 1 ms sample (2 m/s², 2 rad/s²), of the force limits
+    x = np.array([*(p_home + [2e-6, -1e-6, 1e-6]), 2e-6, -1e-6, 1e-6])
     client.send_pose(x)
     client.send_cue([0.0, 0.0, G], [0.0, 0.0, 0.0])  # a cue to a pose server: dropped as wrong_kind
     far = np.array([*(p_home + [0.0, 0.0, 2.0]), 0.0, 0.0, 0.0])
@@ -228,7 +229,7 @@ def test_the_command_exits_2_on_bad_options_before_starting_and_0_after_a_bounde
     from parallel_robots.cli import main
 
     for argv in (["--rate", "0"], ["--listen", "192.0.2.1:5"], ["--listen", "127.0.0.1:x"], ["--watchdog", "nan"],
-                 ["--send", "127.0.0.1:0"], [str(ROOT / "examples" / "delta.toml")], ["--status", "70000"]):
+                 ["--send", "127.0.0.1:0"], ["--status", "70000"]):
         assert main(["serve", *argv]) == 2, argv
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("parallel-robots: error:"), (argv, err)
@@ -238,3 +239,11 @@ def test_the_command_exits_2_on_bad_options_before_starting_and_0_after_a_bounde
     assert cap.err == ""
     out = json.loads(cap.out)
     assert out["state"] == "parked" and out["counters"]["sent"] > 0 and out["counters"]["received"] == 0
+    # the Delta streams too (its compiled cone test, `cueing.stream.DeltaLimits`): three crank angles at home
+    delta = ROOT / "examples" / "delta.toml"
+    assert main(["serve", str(delta), "--listen", "127.0.0.1:0", "--send", "127.0.0.1:9", "--duration", "0.3",
+                 "--quiet", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    home = pr.load_robot(delta).home_crank_angles
+    assert out["state"] == "parked" and out["counters"]["sent"] > 0
+    assert np.allclose(out["setpoint"]["q"], home, atol=1e-12)

@@ -1,17 +1,25 @@
-"""Feasibility clamp of the cue poses, on the mechanism protocol (Taghirad §3 IK, §4.3; issue 19).
+"""Feasibility clamp of the cue poses, on the mechanism protocol (Taghirad §3 IK, §4.3, §5; issue 19).
 
-Every pose the washout asks for goes through the robot's own inverse kinematics and limits
-(`Mechanism.inverse_kinematics`: the limb closes, the actuated joint ranges — stroke or crank range —
-and the family's joint cones and leg collision where it has them) and the actuator speed limit
-|q_k − q_{k−1}| ≤ q̇_max dt.  A pose that fails is replaced by the last emitted pose moved along
-the segment towards the request, up to the first infeasible point that a search of the segment finds
-(``steps`` halvings, four per batched IK call), so no emitted set-point violates a limit.  The first
-sample starts from the home pose, which must be feasible.  A non-finite request keeps the last pose.
+Every pose the washout asks for goes through the robot's compiled feasibility test (the limb closes, the
+actuated joint ranges — stroke or crank range — and the family's joint cones and leg collision where it has
+them), the actuator speed limit |q_k − q_{k−1}| ≤ q̇_max dt and the **actuator force limits**: the efforts
+τ = J_qᵀ J_x⁻ᵀ (M(X) Ẍ + h(X, Ẋ)) that make the platform follow the emitted motion (the protocol's
+task-space dynamics, §5; Ẋ, Ẍ the backward differences of the emitted poses at dt, from rest at home)
+must lie within ``Mechanism.effort_limits``.  A pose that fails is replaced by a pose of the segment from
+the last emitted pose towards the request: the last one before the first that fails a position limit
+(``steps`` halvings, four per level of 16 poses), moved back along the segment if the forces there are
+out of range; so no emitted set-point violates a limit.  When no pose of the segment meets the force limits
+(the platform is moving too fast to stop within them), the position limits come first: the pose of least
+force excess is emitted and flagged (`ClampResult.exceeded`).  The first sample starts from the home pose
+at rest, which must be feasible and within the force limits (gravity).  A non-finite request keeps the
+last pose.
 
-What is checked is what the family's IK reports: the Stewart–Gough checks stroke, both joint cones and
-leg collision (`kinematics.feasibility`); the 6-RUS and spherical 3-RUS the crank range and the rod-joint
-cones; the 3-RPR and the Delta their joint ranges.  Actuator force limits are not checked here (they need
-the platform's inertia and the motion's acceleration; see what is left in issue 19).
+This is the compiled clamp of the real-time stream (`cueing.stream._clamp`, module docstring there), one
+implementation for both, so the offline set-points equal the streamed ones.  What is checked per family:
+the Stewart–Gough stroke, both joint cones and leg collision (`kinematics.feasibility`); the 6-RUS and
+spherical 3-RUS the crank range and the rod-joint cones; the 3-RPR the stroke; the Delta the crank range and
+both ball-joint cones.  The force limits are checked when the model has inertia data and a finite effort
+limit (`ClampResult.force_check` says whether, and why not).
 
 The cue pose has six components (translation d in {A}, m; roll, pitch, yaw, rad: ᴬR_B =
 R_z(ψ) R_y(θ) R_x(φ) ᴬR_B,home).  A family keeps those of its pose space (`cue_pose_components`):
@@ -29,8 +37,6 @@ import numpy as np
 from ..exceptions import InvalidInputError
 
 __all__ = ["CUE_COMPONENTS", "cue_pose_components", "ClampResult", "clamp_poses", "feasible_poses", "cue_rotation"]
-
-_WINDOW = 512  # requests checked at once for the speed limit (bounds the work after each clamped sample)
 
 #: The six components of a cue pose.
 CUE_COMPONENTS = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -86,38 +92,6 @@ def feasible_poses(mech, p, R):
     return q, ok & reach & inside & finite
 
 
-def _search(mech, p0, R0, q0, p1, R1, step, steps):
-    """Largest s ≤ 1 such that every sampled pose of the segment from (p0, R0) to (p1, R1) up to s is feasible.
-
-    A 16-ary search: each level checks 16 evenly spaced poses of the current bracket in one batched IK
-    call and keeps the bracket before the first failure, so ``steps`` halvings take ⌈steps/4⌉ calls,
-    and the poses between the last emitted one and the new one are checked too (a plain bisection can
-    step over an infeasible stretch).  Returns (s, (p, R, q) at s); s = 0 keeps the last emitted pose.
-    """
-    from ..spatial import so3
-
-    if not (np.isfinite(p1).all() and np.isfinite(R1).all()):
-        return 0.0, (p0, R0, q0)
-    w = so3.log(R0.T @ R1)
-    lo, width = 0.0, 1.0
-    best = (p0, R0, q0)
-    for _ in range(-(-steps // 4)):
-        s = lo + width * np.arange(1, 17) / 16.0
-        ps = p0 + s[:, None] * (p1 - p0)
-        Rs = R0 @ so3.exp(s[:, None] * w)
-        qs, oks = feasible_poses(mech, ps, Rs)
-        # speed: each sample within the limit of the last emitted pose (the emitted pose is one of them)
-        oks &= np.all(np.abs(qs - q0) <= step, axis=1)
-        i = int(np.argmin(oks)) if not oks.all() else 16
-        if i > 0:
-            lo = s[i - 1]
-            best = (ps[i - 1], Rs[i - 1], qs[i - 1])
-        if i == 16:
-            break
-        width /= 16.0
-    return float(lo), best
-
-
 @dataclass(frozen=True)
 class ClampResult:
     """The emitted platform poses and set-points, T samples at period dt.
@@ -130,6 +104,9 @@ class ClampResult:
     clamped : (T,) bool, the request was infeasible and moved towards the last emitted pose
     fraction : (T,) how far along the segment the emitted pose is (1 = the request)
     kept, dropped : names of the cue components the pose space keeps / drops
+    tau : (T, n) actuator efforts τ = J_qᵀ J_x⁻ᵀ (M Ẍ + h) of the emitted motion (N or N·m; NaN when not checked)
+    exceeded : (T,) bool, no pose of the segment met the force limits: the pose of least excess was emitted
+    force_check : str, whether the force limits were checked ("checked: ...") or why not ("skipped: ...")
     """
 
     p: np.ndarray
@@ -141,6 +118,9 @@ class ClampResult:
     fraction: np.ndarray
     kept: tuple
     dropped: tuple
+    tau: np.ndarray
+    exceeded: np.ndarray
+    force_check: str
 
 
 def requested_poses(mech, translation, attitude):
@@ -162,12 +142,12 @@ def clamp_poses(mech, translation, attitude, dt: float, *, steps: int = 20) -> C
 
     Parameters
     ----------
-    mech : model or Mechanism (any registered family)
+    mech : model or Mechanism (a family with a compiled feasibility test: `cueing.stream.stream_limits`)
     translation : (T, 3) d in {A} from the home position (m)
     attitude : (T, 3) roll, pitch, yaw (rad)
-    dt : sample period (s), for the actuator speed limit
+    dt : sample period (s), for the actuator speed limit and the backward differences of the force check
     steps : halvings of the segment search (the emitted pose is within about 2^−steps of the segment's length
-        from its first infeasible point; `_search`)
+        from its first infeasible point)
 
     Returns
     -------
@@ -176,9 +156,11 @@ def clamp_poses(mech, translation, attitude, dt: float, *, steps: int = 20) -> C
     Raises
     ------
     InvalidInputError
-        Shapes differ, dt is not positive, or the home pose itself is infeasible.
+        Shapes differ, dt is not positive, the family has no compiled feasibility test, or the home pose itself
+        is infeasible or needs efforts outside the limits at rest.
     """
     from ..mechanism import as_mechanism
+    from .stream import _Clamp, run_poses
 
     mech = as_mechanism(mech)
     translation = np.asarray(translation, dtype=float)
@@ -186,45 +168,16 @@ def clamp_poses(mech, translation, attitude, dt: float, *, steps: int = 20) -> C
     if translation.ndim != 2 or translation.shape[1] != 3 or attitude.shape != translation.shape:
         raise InvalidInputError(f"translation and attitude must both be (T, 3); got {translation.shape}, "
                                 f"{attitude.shape}")
-    if not (np.isfinite(dt) and dt > 0):
+    if not (isinstance(dt, int | float | np.floating) and np.isfinite(dt) and dt > 0):
         raise InvalidInputError(f"dt must be a positive sample period (s); got {dt!r}")
     kept, dropped = cue_pose_components(mech)
     T = translation.shape[0]
     n = mech.n_actuators
     pr, Rr = requested_poses(mech, translation, attitude)
-    q_req, ok_req = feasible_poses(mech, pr, Rr)
-    ph, Rh = mech.home_embedded
-    qh, okh = feasible_poses(mech, ph[None], Rh[None])
-    if not okh[0]:
-        raise InvalidInputError(f"the home pose of the {mech.architecture} is not feasible: nothing can be cued")
-    step = np.asarray(mech.rate_limits, dtype=float) * dt
-    step = np.where(np.isfinite(step) & (step > 0), step, np.inf)
-    p_out, R_out, q_out = np.empty((T, 3)), np.empty((T, 3, 3)), np.empty((T, n))
-    clamped = np.zeros(T, dtype=bool)
-    frac = np.ones(T)
-    p_prev, R_prev, q_prev = ph.copy(), Rh.copy(), qh[0].copy()
-    k = 0
-    while k < T:
-        # the run of requests that pass as they are: feasible, and each within the speed limit of the one
-        # before (the first of the run: of the last emitted pose), found a window at a time
-        e = min(T, k + _WINDOW)
-        dq = np.abs(np.diff(np.vstack([q_prev[None], q_req[k:e]]), axis=0))
-        good = ok_req[k:e] & np.all(dq <= step, axis=1)
-        j = k + (int(np.argmin(good)) if not good.all() else good.size)
-        if j > k:
-            p_out[k:j], R_out[k:j], q_out[k:j] = pr[k:j], Rr[k:j], q_req[k:j]
-            p_prev, R_prev, q_prev = pr[j - 1], Rr[j - 1], q_req[j - 1]
-        if j == T:
-            break
-        if j == e:  # the whole window passed
-            k = j
-            continue
-        # request j fails: search the segment from the last emitted pose towards it
-        clamped[j] = True
-        lo, best = _search(mech, p_prev, R_prev, q_prev, pr[j], Rr[j], step, steps)
-        frac[j] = lo
-        p_prev, R_prev, q_prev = best
-        p_out[j], R_out[j], q_out[j] = p_prev, R_prev, q_prev
-        k = j + 1
-    qd = np.diff(np.vstack([qh, q_out]), axis=0) / dt
-    return ClampResult(p_out, R_out, _native(mech, p_out, R_out), q_out, qd, clamped, frac, kept, dropped)
+    cl = _Clamp(mech, float(dt), steps, None, 0)
+    p_out, R_out, q_out, qd = np.empty((T, 3)), np.empty((T, 3, 3)), np.empty((T, n)), np.empty((T, n))
+    tau, status, frac, exc = np.empty((T, n)), np.empty(T, dtype=np.int64), np.empty(T), np.empty(T)
+    run_poses(cl.cfg, cl.lim, cl.force, cl.state, cl.sc, np.ascontiguousarray(pr), np.ascontiguousarray(Rr), q_out,
+              qd, p_out, R_out, tau, status, frac, exc)
+    return ClampResult(p_out, R_out, _native(mech, p_out, R_out), q_out, qd, status != 0, frac, kept, dropped, tau,
+                       exc > 0.0, cl.force_check)

@@ -4,33 +4,48 @@ The real-time server (`cueing.server`) cannot run the offline pipeline (`cueing.
 whole telemetry at once).  `CueStream` carries the classical washout's filter state from sample to sample
 and, in **one compiled call per sample** (`cue_step`),
 
-1. updates the washout (the same discrete state-space system, tilt coordination, rate limit and output
-   limits as `cueing._kernel.washout_kernel`; parameters and conventions: `cueing.washout`);
+1. updates the washout (`cueing._kernel.washout_update`: the one implementation, which the offline
+   `washout_kernel` loops over; parameters and conventions: `cueing.washout`);
 2. forms the cue pose on the family's pose space (components it drops set to zero;
    ᴬR_B = R_z(ψ) R_y(θ) R_x(φ) ᴬR_B,home, p = p_home + d), exactly as `cueing.clamp.requested_poses`;
-3. checks it with the family's compiled feasibility test (`pose_feasible`: the IK, the actuated joint
-   range, and the joint cones and leg collision where the family has them) and the actuator speed limit
-   |q_k − q_{k−1}| ≤ q̇_max dt, and an optional acceleration limit
-   |q_k − 2 q_{k−1} + q_{k−2}| ≤ q̈_max dt²;
-4. if the request fails, searches the segment from the last emitted pose towards it (p linear, R along
-   the geodesic) with the 16-ary search of `cueing.clamp._search` (⌈steps/4⌉ levels of 16 poses; the
-   emitted pose is the last feasible one before the first failure), so the poses in between are checked.
+3. checks it (`_clamp`, the one clamp: the offline `cueing.clamp.clamp_poses` runs it too) against
 
-With no acceleration limit (the default) this is the offline clamp's semantics sample by sample: on the
-same telemetry the emitted poses and set-points equal `run_cue`'s to round-off (tests/cueing/test_stream.py).
-The acceleration limit is an addition of the stream: it is enforced whenever some point of the segment
-satisfies it; when none does, the pose is held (s = 0), which keeps the position and speed limits and may
-exceed the acceleration limit — the position limits come first.  A non-finite cue leaves the filter state
-and the pose unchanged (status `HELD`).
+   * the **position limits**: the family's compiled feasibility test (`pose_feasible`: the IK, the actuated
+     joint range, and the joint cones and leg collision where the family has them) and the actuator speed
+     limit |q_k − q_{k−1}| ≤ q̇_max dt;
+   * the **dynamic limits**: the optional acceleration limit |q_k − 2 q_{k−1} + q_{k−2}| ≤ q̈_max dt², and
+     the **actuator force limits** τ_min ≤ τ ≤ τ_max, with τ the efforts that make the platform follow the
+     emitted motion: J_xᵀ J_q⁻ᵀ τ = M(X) Ẍ + h(X, Ẋ) (Taghirad §5, the protocol's task-space dynamics
+     M V̇ + h = J_xᵀ J_q⁻ᵀ τ + F with F = 0; τ = J_qᵀ J_x⁻ᵀ (M Ẍ + h), `mechanism._loop.inverse_dynamics_to_joint`,
+     the compiled dynamics of the closed loops), where Ẋ, Ẍ are the backward differences of the emitted
+     poses at the sample period: Ẋ_k = Sᵀ[(p_k − p_{k−1})/dt; log(R_k R_{k−1}ᵀ)^∨/dt] (ω in {A}) and
+     Ẍ_k = (Ẋ_k − Ẋ_{k−1})/dt (the platform starts at rest at home);
+4. if the request fails, moves along the segment from the last emitted pose towards it (p linear, R along
+   the geodesic), in two phases:
+
+   * *position*: the 16-ary search of ⌈steps/4⌉ levels of 16 poses finds s_pos, the last pose before the
+     first that fails a position limit (so the poses in between are checked too);
+   * *dynamics*: if the pose at s_pos fails a dynamic limit, 16 evenly spaced poses of [0, s_pos] are
+     checked from s_pos down; the largest that passes is refined upwards (16-ary, ⌈steps/4⌉ − 1 levels) to
+     the last passing pose before the first failure.  If **none** passes (the platform is moving too fast
+     to stop within the forces, or the acceleration limit cannot be met), the position limits come first:
+     the sample of [0, s_pos] with the smallest normalised excess is emitted — max over actuators of
+     (|Δ²q| − q̈_max dt²)/(q̈_max dt²) and of the force beyond its limit over the largest finite |limit| —
+     and the sample is flagged (``StreamState.exceeded``, `StreamResult.exceeded`,
+     `cueing.clamp.ClampResult.exceeded`): its position limits hold, a dynamic limit does not.
+
+A non-finite cue leaves the filter state and the pose unchanged (status `HELD`; the hold is checked for
+the dynamic limits like any other sample, and flagged if it exceeds them).
 
 Compiled families (`stream_limits`): Stewart–Gough (stroke, base and platform joint cones, leg collision:
 `kinematics._kernels.feasibility_batch`), 6-RUS and spherical 3-RUS (crank range, both rod-joint cones:
-`architectures._kernels.rus_ik_batch`), planar 3-RPR (stroke: `rpr_ik_batch`).  The Delta's joint-cone test
-exists only in Python (`DeltaRobot._cone_cosines`), so a stream on a Delta is refused with a named error.
-Actuator force limits are not checked (as offline: they need the inverse dynamics along the motion).
+`architectures._kernels.rus_ik_batch`), planar 3-RPR (stroke: `rpr_ik_batch`), Delta (crank range and both
+ball-joint cones: `architectures._delta_kernels.delta_ik`, `delta_cone_cosines`, the same functions as
+`DeltaRobot.inverse_kinematics`).  The force limits are checked when the model has inertia data and some
+effort limit is finite (`stream_forces`; `CueStream.force_check` says whether, and why not).
 
-Arguments of the kernels are named tuples (`WashoutModel`, `StreamConfig`, `StreamState`, `StreamScratch`
-and a family's limits tuple), as in `mechanism._loop`.
+Arguments of the kernels are named tuples (`WashoutModel`, `StreamConfig`, a family's limits tuple,
+`ForceLimits` or None, `StreamState`, `StreamScratch`), as in `mechanism._loop`.
 """
 
 from __future__ import annotations
@@ -43,34 +58,35 @@ import numpy as np
 from numba import njit, types
 from numba.extending import overload
 
+from ..architectures._delta_kernels import delta_cone_cosines, delta_ik
 from ..architectures._kernels import rpr_ik_batch, rus_ik_batch
 from ..exceptions import InvalidInputError
 from ..kinematics._kernels import feasibility_batch
+from ..mechanism._loop import inverse_dynamics_to_joint
 from ..spatial._kernels import so3_exp_into, so3_log_into
+from ._kernel import N_OUT, WashoutModel, washout_update
 
 __all__ = ["CueStream", "StreamResult", "WashoutModel", "StreamConfig", "StreamState", "StreamScratch", "SGLimits",
-           "RUSLimits", "PlanarLimits", "stream_limits", "cue_step", "pose_step", "run_stream", "pose_feasible",
-           "PASSED", "CLAMPED", "HELD"]
+           "RUSLimits", "PlanarLimits", "DeltaLimits", "ForceLimits", "stream_limits", "stream_forces", "cue_step",
+           "pose_step", "run_stream", "run_poses", "pose_feasible", "PASSED", "CLAMPED", "HELD"]
 
 #: statuses of one step: the request passed as it was / was clamped along the segment / the input was not finite
 PASSED, CLAMPED, HELD = 0, 1, 2
 
-#: The washout's discrete linear part (``cueing.washout.ClassicalWashout``: Ad, Bd, Cd, Dd), its input gains
-#: force_scale (3,), rate_scale (3,), g (m/s²), the tilt rate per sample (rad), sin of the largest tilt, and the
-#: output limits d_max (3,) m and a_max (3,) rad.
-WashoutModel = namedtuple("WashoutModel", ["Ad", "Bd", "Cd", "Dd", "force_scale", "rate_scale", "g", "tilt_rate",
-                                           "sin_tilt_max", "d_max", "a_max"])
 #: keep (6,) 1.0 for the cue components (x, y, z, roll, pitch, yaw) the pose space keeps, else 0.0; p_home (3,) m,
 #: R_home (3, 3) the home pose; step (n,) = q̇_max dt and acc_step (n,) = q̈_max dt² (inf: no limit); levels of the
 #: segment search (⌈steps/4⌉); dt the sample period (s).
 StreamConfig = namedtuple("StreamConfig", ["keep", "p_home", "R_home", "step", "acc_step", "levels", "dt"])
 #: x (N,) washout state, tilt (2,) tilt roll and pitch (rad); p (3,), R (3, 3), q (n,) the last emitted pose and
 #: set-point; q_prev (n,) the one before (for the acceleration limit); frac (1,) how far along its segment the
-#: last emitted pose is (1: the request).
-StreamState = namedtuple("StreamState", ["x", "tilt", "p", "R", "q", "q_prev", "frac"])
+#: last emitted pose is (1: the request); V (m,) the emitted pose-space twist (backward difference), tau (n,) the
+#: actuator efforts of the emitted motion (NaN: not checked); exceeded (1,) the normalised excess of the dynamic
+#: limits at the emitted pose (> 0: no pose of the segment met them; module docstring).
+StreamState = namedtuple("StreamState", ["x", "tilt", "p", "R", "q", "q_prev", "frac", "V", "tau", "exceeded"])
 #: Work arrays of one step (allocated once per stream).
-StreamScratch = namedtuple("StreamScratch", ["xn", "y", "u", "att", "p_req", "R_req", "Rc", "w", "Rrel", "Re", "ps",
-                                             "Rs", "qs", "p_best", "R_best", "q_best"])
+StreamScratch = namedtuple("StreamScratch", ["xn", "y", "u", "wo", "p_req", "R_req", "Rc", "w", "Rrel", "Re", "ps",
+                                             "Rs", "qs", "p_best", "R_best", "q_best", "Vs", "As", "taus", "V_best",
+                                             "tau_best", "Rf", "wf", "v6"])
 #: Stewart–Gough: a (n, 3) {A}, b (n, 3) {B}, stroke l_min, l_max (n,) m, cone axes (n, 3) ({A} base, {B}
 #: platform), cone half-angles (n,) rad (inf: none), pairs (k, 2) int64, leg diameter (m; 0: no collision test);
 #: then the work arrays of `feasibility_batch` for one pose.
@@ -82,6 +98,13 @@ RUSLimits = namedtuple("RUSLimits", ["a", "u", "e", "w", "r", "rho", "b", "branc
                                      "hi", "cmin_c", "cmin_p", "spherical", "P1", "R1", "th1", "ok1", "cc1", "cp1"])
 #: planar 3-RPR: base and platform points (3, 2) m, stroke lo, hi (3,) m, work arrays of `rpr_ik_batch`.
 PlanarLimits = namedtuple("PlanarLimits", ["base", "plat", "lo", "hi", "X1", "rho1"])
+#: Delta: the `DeltaDesc` (arms (3, 20), glob (5,)), the home forearm directions (3, 3) and crank angles (3,) rad,
+#: crank range lo, hi (3,) rad, the cosine of the ball-joint half-angle (−inf: none), work arrays cc1, cp1 (3,).
+DeltaLimits = namedtuple("DeltaLimits", ["desc", "cone_axis", "th_home", "lo", "hi", "cmin", "cc1", "cp1"])
+#: Actuator force limits: the family's compiled description (`Mechanism.kernel_description`), idx (m,) int64 the
+#: pose space's twist components in [v; ω], tau_min, tau_max (n,) N or N·m (±inf: none), scale (n,) the largest
+#: finite |limit| of each actuator (the normaliser of the excess).
+ForceLimits = namedtuple("ForceLimits", ["desc", "idx", "tau_min", "tau_max", "scale"])
 
 
 # ----------------------------------------------------------------------------- per-family feasibility
@@ -146,6 +169,21 @@ def planar_feasible(lim, p, R, q_out):
     return ok
 
 
+@njit(cache=True, inline="always")
+def delta_feasible(lim, p, R, q_out):
+    """Delta: the arms close, crank range, both ball-joint cones at the platform centre p (`DeltaRobot.
+    inverse_kinematics`: the same `delta_ik` and `delta_cone_cosines`); R is ignored (the platform does not turn)."""
+    ok = delta_ik(lim.desc, p, R, q_out)
+    if not ok:
+        return False
+    delta_cone_cosines(lim.desc.arms, lim.cone_axis, lim.th_home, p, q_out, lim.cc1, lim.cp1)
+    for i in range(3):
+        th = q_out[i]
+        if not (th >= lim.lo[i] and th <= lim.hi[i] and lim.cc1[i] >= lim.cmin and lim.cp1[i] >= lim.cmin):
+            ok = False
+    return ok
+
+
 def _fwd(f):
     # forward to the dispatcher (not its py_func), as `mechanism._compiled` does, so caching stays sound
     def call(lim, p, R, q_out):
@@ -154,7 +192,8 @@ def _fwd(f):
     return call
 
 
-_CHECKS = {SGLimits: _fwd(sg_feasible), RUSLimits: _fwd(rus_feasible), PlanarLimits: _fwd(planar_feasible)}
+_CHECKS = {SGLimits: _fwd(sg_feasible), RUSLimits: _fwd(rus_feasible), PlanarLimits: _fwd(planar_feasible),
+           DeltaLimits: _fwd(delta_feasible)}
 
 
 def pose_feasible(lim, p, R, q_out):  # pragma: no cover - resolved by numba
@@ -169,48 +208,61 @@ def _ov_feasible(lim, p, R, q_out):
     return None
 
 
-# ----------------------------------------------------------------------------- the step
+# ----------------------------------------------------------------------------- actuator forces
+@njit(cache=True)
+def _force_excess(fl, cfg, st, sc, p, R):
+    """Normalised excess of the force limits (≤ 0: within) of the motion that ends at (p, R); sc.Vs, sc.taus."""
+    n = sc.taus.shape[0]
+    m = sc.Vs.shape[0]
+    dt = cfg.dt
+    for r in range(3):
+        sc.v6[r] = (p[r] - st.p[r]) / dt
+        for c in range(3):
+            sc.Rf[r, c] = R[r, 0] * st.R[c, 0] + R[r, 1] * st.R[c, 1] + R[r, 2] * st.R[c, 2]
+    so3_log_into(sc.Rf, sc.wf)
+    for r in range(3):
+        sc.v6[3 + r] = sc.wf[r] / dt
+    for j in range(m):
+        sc.Vs[j] = sc.v6[fl.idx[j]]
+        sc.As[j] = (sc.Vs[j] - st.V[j]) / dt
+    if inverse_dynamics_to_joint(fl.desc, p, R, sc.Vs, sc.As, sc.taus) == 0.0:
+        return math.inf
+    e = -math.inf
+    for i in range(n):
+        t = sc.taus[i]
+        if not math.isfinite(t):
+            return math.inf
+        e = max(e, max((t - fl.tau_max[i]) / fl.scale[i], (fl.tau_min[i] - t) / fl.scale[i]))
+    return e
+
+
 @njit(cache=True, inline="always")
-def _washout_update(wm, st, sc, f, w, d, att):
-    """One sample of the classical washout (the body of `cueing._kernel.washout_kernel`, state carried in ``st``)."""
-    n = wm.Ad.shape[0]
-    ny = wm.Cd.shape[0]
-    u = sc.u
-    x = st.x
-    for i in range(3):
-        u[i] = f[i] * wm.force_scale[i]
-        u[3 + i] = w[i] * wm.rate_scale[i]
-    u[2] = (f[2] - wm.g) * wm.force_scale[2]
-    for i in range(ny):
-        s = 0.0
-        for j in range(n):
-            s += wm.Cd[i, j] * x[j]
-        for j in range(6):
-            s += wm.Dd[i, j] * u[j]
-        sc.y[i] = s
-    for i in range(n):
-        s = 0.0
-        for j in range(n):
-            s += wm.Ad[i, j] * x[j]
-        for j in range(6):
-            s += wm.Bd[i, j] * u[j]
-        sc.xn[i] = s
-    for i in range(n):
-        x[i] = sc.xn[i]
-    y = sc.y
-    sr = min(max(y[13] / wm.g, -wm.sin_tilt_max), wm.sin_tilt_max)
-    sp = min(max(y[12] / wm.g, -wm.sin_tilt_max), wm.sin_tilt_max)
-    cr = math.asin(sr)
-    cp = -math.asin(sp)
-    st.tilt[0] += min(max(cr - st.tilt[0], -wm.tilt_rate), wm.tilt_rate)
-    st.tilt[1] += min(max(cp - st.tilt[1], -wm.tilt_rate), wm.tilt_rate)
-    for i in range(3):
-        d[i] = min(max(y[i], -wm.d_max[i]), wm.d_max[i])
-    att[0] = min(max(y[9] + st.tilt[0], -wm.a_max[0]), wm.a_max[0])
-    att[1] = min(max(y[10] + st.tilt[1], -wm.a_max[1]), wm.a_max[1])
-    att[2] = min(max(y[11], -wm.a_max[2]), wm.a_max[2])
+def _no_force_excess(fl, cfg, st, sc, p, R):
+    for i in range(sc.taus.shape[0]):
+        sc.taus[i] = math.nan
+    for j in range(sc.Vs.shape[0]):
+        sc.Vs[j] = 0.0
+    return -math.inf
 
 
+def force_excess(fl, cfg, st, sc, p, R):  # pragma: no cover - resolved by numba
+    """Compiled: the force limits' excess of `_force_excess`, or −inf with ``fl`` None (not checked)."""
+    raise TypeError("force_excess is only callable from compiled code")
+
+
+@overload(force_excess)
+def _ov_force(fl, cfg, st, sc, p, R):
+    if isinstance(fl, types.NoneType):
+        return _no_force_excess
+    if isinstance(fl, types.BaseNamedTuple) and fl.instance_class is ForceLimits:
+        def call(fl, cfg, st, sc, p, R):
+            return _force_excess(fl, cfg, st, sc, p, R)
+
+        return call
+    return None
+
+
+# ----------------------------------------------------------------------------- the step
 @njit(cache=True, inline="always")
 def _request(cfg, sc, d, att):
     """The embedded cue pose (sc.p_req, sc.R_req) of d (3,) and (roll, pitch, yaw) (3,) (`clamp.requested_poses`)."""
@@ -248,8 +300,8 @@ def _finite_pose(p, R):
 
 
 @njit(cache=True, inline="always")
-def _admissible(cfg, lim, st, p, R, q):
-    """The pose is feasible and q is within the speed (and acceleration) limit of the last emitted set-point."""
+def _position_ok(cfg, lim, st, p, R, q):
+    """The pose is feasible and q is within the speed limit of the last emitted set-point."""
     if not _finite_pose(p, R):
         return False
     if not pose_feasible(lim, p, R, q):
@@ -257,30 +309,61 @@ def _admissible(cfg, lim, st, p, R, q):
     for i in range(q.shape[0]):
         if not math.isfinite(q[i]):
             return False
-        dq = q[i] - st.q[i]
-        if not abs(dq) <= cfg.step[i]:
-            return False
-        if not abs(dq - (st.q[i] - st.q_prev[i])) <= cfg.acc_step[i]:
+        if not abs(q[i] - st.q[i]) <= cfg.step[i]:
             return False
     return True
 
 
+@njit(cache=True, inline="always")
+def _dynamic_excess(cfg, fl, st, sc, p, R, q):
+    """Normalised excess (≤ 0: within) of the acceleration and force limits at the pose (p, R), joints q."""
+    e = force_excess(fl, cfg, st, sc, p, R)
+    for i in range(q.shape[0]):
+        a = cfg.acc_step[i]
+        if not math.isinf(a):
+            e = max(e, (abs(q[i] - 2.0 * st.q[i] + st.q_prev[i]) - a) / a)
+    return e
+
+
+@njit(cache=True, inline="always")
+def _take(sc, p, R, q):
+    """The candidate (p, R, q) with its twist and efforts (sc.Vs, sc.taus) becomes the pose to emit."""
+    for r in range(3):
+        sc.p_best[r] = p[r]
+        for c in range(3):
+            sc.R_best[r, c] = R[r, c]
+    for i in range(q.shape[0]):
+        sc.q_best[i] = q[i]
+        sc.tau_best[i] = sc.taus[i]
+    for j in range(sc.Vs.shape[0]):
+        sc.V_best[j] = sc.Vs[j]
+
+
+@njit(cache=True, inline="always")
+def _on_segment(st, sc, p1, s):
+    """The pose at s ∈ [0, 1] of the segment from the last emitted pose to (p1, ·) into sc.ps, sc.Rs (sc.w = the
+    segment's rotation vector log(R0ᵀ R1))."""
+    for r in range(3):
+        sc.ps[r] = st.p[r] + s * (p1[r] - st.p[r])
+    so3_exp_into(s * sc.w[0], s * sc.w[1], s * sc.w[2], sc.Re)
+    for r in range(3):
+        for c in range(3):
+            sc.Rs[r, c] = st.R[r, 0] * sc.Re[0, c] + st.R[r, 1] * sc.Re[1, c] + st.R[r, 2] * sc.Re[2, c]
+
+
 @njit(cache=True)
-def _clamp(cfg, lim, st, sc, p1, R1, q_out, qd_out):
-    """Emit (p1, R1) if admissible, else the last admissible pose of the segment to it; updates ``st``."""
+def _clamp(cfg, lim, fl, st, sc, p1, R1, q_out, qd_out):
+    """Emit (p1, R1) if admissible, else the pose of the segment to it chosen as in the module docstring (step 4);
+    updates ``st``; returns `PASSED` or `CLAMPED`."""
     n = st.q.shape[0]
     status = PASSED
     frac = 1.0
-    if _admissible(cfg, lim, st, p1, R1, sc.qs):
-        for r in range(3):
-            sc.p_best[r] = p1[r]
-            for c in range(3):
-                sc.R_best[r, c] = R1[r, c]
-        for i in range(n):
-            sc.q_best[i] = sc.qs[i]
+    excess = -math.inf
+    if _position_ok(cfg, lim, st, p1, R1, sc.qs) and _dynamic_excess(cfg, fl, st, sc, p1, R1, sc.qs) <= 0.0:
+        _take(sc, p1, R1, sc.qs)
     else:
         status = CLAMPED
-        # 16-ary search of `cueing.clamp._search`; s = 0 keeps the last emitted pose
+        # phase 1, position limits: the 16-ary search of the segment; s = 0 keeps the last emitted pose
         for r in range(3):
             sc.p_best[r] = st.p[r]
             for c in range(3):
@@ -298,13 +381,8 @@ def _clamp(cfg, lim, st, sc, p1, R1, q_out, qd_out):
                 nok = 16
                 for k in range(1, 17):
                     s = lo + width * k / 16.0
-                    for r in range(3):
-                        sc.ps[r] = st.p[r] + s * (p1[r] - st.p[r])
-                    so3_exp_into(s * sc.w[0], s * sc.w[1], s * sc.w[2], sc.Re)
-                    for r in range(3):
-                        for c in range(3):
-                            sc.Rs[r, c] = st.R[r, 0] * sc.Re[0, c] + st.R[r, 1] * sc.Re[1, c] + st.R[r, 2] * sc.Re[2, c]
-                    if not _admissible(cfg, lim, st, sc.ps, sc.Rs, sc.qs):
+                    _on_segment(st, sc, p1, s)
+                    if not _position_ok(cfg, lim, st, sc.ps, sc.Rs, sc.qs):
                         nok = k - 1
                         break
                     for r in range(3):
@@ -318,53 +396,129 @@ def _clamp(cfg, lim, st, sc, p1, R1, q_out, qd_out):
                 if nok == 16:
                     break
                 width /= 16.0
+        # phase 2, dynamic limits at the position-feasible end s_pos = lo, else on [0, s_pos]
+        for r in range(3):
+            sc.ps[r] = sc.p_best[r]
+            for c in range(3):
+                sc.Rs[r, c] = sc.R_best[r, c]
+        for i in range(n):
+            sc.qs[i] = sc.q_best[i]
+        e = _dynamic_excess(cfg, fl, st, sc, sc.ps, sc.Rs, sc.qs)
+        _take(sc, sc.ps, sc.Rs, sc.qs)
         frac = lo
+        excess = e
+        if e > 0.0 and lo > 0.0:
+            s_pos = lo
+            found = -1
+            for j in range(15, -1, -1):
+                s = s_pos * j / 16.0
+                _on_segment(st, sc, p1, s)
+                if not _position_ok(cfg, lim, st, sc.ps, sc.Rs, sc.qs):
+                    continue
+                ej = _dynamic_excess(cfg, fl, st, sc, sc.ps, sc.Rs, sc.qs)
+                if ej <= 0.0 or ej < excess:
+                    _take(sc, sc.ps, sc.Rs, sc.qs)
+                    frac = s
+                    excess = ej
+                if ej <= 0.0:
+                    found = j
+                    break
+            if found >= 0:
+                # refine upwards from the passing sample: the last pose before the first that fails either limit
+                lo2 = s_pos * found / 16.0
+                width = s_pos / 16.0
+                for _ in range(cfg.levels - 1):
+                    nok = 16
+                    for k in range(1, 17):
+                        s = lo2 + width * k / 16.0
+                        _on_segment(st, sc, p1, s)
+                        if not (_position_ok(cfg, lim, st, sc.ps, sc.Rs, sc.qs)
+                                and _dynamic_excess(cfg, fl, st, sc, sc.ps, sc.Rs, sc.qs) <= 0.0):
+                            nok = k - 1
+                            break
+                        _take(sc, sc.ps, sc.Rs, sc.qs)
+                        frac = s
+                    if nok > 0:
+                        lo2 = lo2 + width * nok / 16.0
+                    if nok == 16:
+                        break
+                    width /= 16.0
+                excess = -math.inf
     for i in range(n):
         qd_out[i] = (sc.q_best[i] - st.q[i]) / cfg.dt
         q_out[i] = sc.q_best[i]
         st.q_prev[i] = st.q[i]
         st.q[i] = sc.q_best[i]
+        st.tau[i] = sc.tau_best[i]
+    for j in range(st.V.shape[0]):
+        st.V[j] = sc.V_best[j]
     for r in range(3):
         st.p[r] = sc.p_best[r]
         for c in range(3):
             st.R[r, c] = sc.R_best[r, c]
     st.frac[0] = frac
+    st.exceeded[0] = excess
     return status
 
 
 @njit(cache=True, inline="always")
-def cue_step(wm, cfg, lim, st, sc, f, w, q_out, qd_out):
+def cue_step(wm, cfg, lim, fl, st, sc, f, w, q_out, qd_out):
     """One sample: washout of the vehicle's f (3,) m/s² and ω (3,) rad/s → cue pose → clamp → q, q̇ (n,).
 
     Returns `PASSED`, `CLAMPED` or `HELD` (f or ω not finite: filter and pose unchanged, q̇ = 0).
     """
     for i in range(3):
         if not (math.isfinite(f[i]) and math.isfinite(w[i])):
-            for j in range(st.q.shape[0]):
-                q_out[j] = st.q[j]
-                qd_out[j] = 0.0
-                st.q_prev[j] = st.q[j]
+            for r in range(3):
+                sc.p_req[r] = st.p[r]
+                for c in range(3):
+                    sc.R_req[r, c] = st.R[r, c]
+            _clamp(cfg, lim, fl, st, sc, sc.p_req, sc.R_req, q_out, qd_out)
             return HELD
-    _washout_update(wm, st, sc, f, w, sc.ps, sc.att)
-    _request(cfg, sc, sc.ps, sc.att)
-    return _clamp(cfg, lim, st, sc, sc.p_req, sc.R_req, q_out, qd_out)
+    u = sc.u
+    for i in range(3):
+        u[i] = f[i] * wm.force_scale[i]
+        u[3 + i] = w[i] * wm.rate_scale[i]
+    u[2] = (f[2] - wm.g) * wm.force_scale[2]
+    washout_update(wm, st.x, st.tilt, u, sc.xn, sc.y, sc.wo)
+    _request(cfg, sc, sc.wo[0:3], sc.wo[9:12])
+    return _clamp(cfg, lim, fl, st, sc, sc.p_req, sc.R_req, q_out, qd_out)
 
 
 @njit(cache=True)
-def pose_step(cfg, lim, st, sc, p, R, q_out, qd_out):
+def pose_step(cfg, lim, fl, st, sc, p, R, q_out, qd_out):
     """One sample of a pose request (embedded p (3,) m, R (3, 3)) through the clamp (no washout)."""
-    return _clamp(cfg, lim, st, sc, p, R, q_out, qd_out)
+    return _clamp(cfg, lim, fl, st, sc, p, R, q_out, qd_out)
 
 
 @njit(cache=True)
-def run_stream(wm, cfg, lim, st, sc, F, W, Q, QD, P, RR, status):
-    """`cue_step` over T samples: F, W (T, 3) in; Q, QD (T, n), P (T, 3), RR (T, 3, 3), status (T,) out."""
+def _record(st, k, P, RR, TAU, frac, exceeded):
+    for r in range(3):
+        P[k, r] = st.p[r]
+        for c in range(3):
+            RR[k, r, c] = st.R[r, c]
+    for i in range(st.tau.shape[0]):
+        TAU[k, i] = st.tau[i]
+    frac[k] = st.frac[0]
+    exceeded[k] = st.exceeded[0]
+
+
+@njit(cache=True)
+def run_stream(wm, cfg, lim, fl, st, sc, F, W, Q, QD, P, RR, TAU, status, frac, exceeded):
+    """`cue_step` over T samples: F, W (T, 3) in; Q, QD, TAU (T, n), P (T, 3), RR (T, 3, 3), status, frac,
+    exceeded (T,) out (the state after each sample)."""
     for k in range(F.shape[0]):
-        status[k] = cue_step(wm, cfg, lim, st, sc, F[k], W[k], Q[k], QD[k])
-        for r in range(3):
-            P[k, r] = st.p[r]
-            for c in range(3):
-                RR[k, r, c] = st.R[r, c]
+        status[k] = cue_step(wm, cfg, lim, fl, st, sc, F[k], W[k], Q[k], QD[k])
+        _record(st, k, P, RR, TAU, frac, exceeded)
+
+
+@njit(cache=True)
+def run_poses(cfg, lim, fl, st, sc, P_req, R_req, Q, QD, P, RR, TAU, status, frac, exceeded):
+    """`pose_step` over T requested poses P_req (T, 3), R_req (T, 3, 3) (the offline `cueing.clamp.clamp_poses`);
+    outputs as `run_stream`."""
+    for k in range(P_req.shape[0]):
+        status[k] = _clamp(cfg, lim, fl, st, sc, P_req[k], R_req[k], Q[k], QD[k])
+        _record(st, k, P, RR, TAU, frac, exceeded)
 
 
 # ----------------------------------------------------------------------------- Python side
@@ -373,14 +527,15 @@ def _c(x, dtype=float):
 
 
 def stream_limits(mech):
-    """The compiled limits tuple of a Mechanism (`SGLimits`, `RUSLimits` or `PlanarLimits`).
+    """The compiled limits tuple of a Mechanism (`SGLimits`, `RUSLimits`, `PlanarLimits` or `DeltaLimits`).
 
     Raises
     ------
     InvalidInputError
-        The family has no compiled feasibility test (the Delta: its joint-cone test is Python only).
+        The family has no compiled feasibility test.
     """
     from ..architectures import PlanarRPR, RUSHexapod, SphericalRUS
+    from ..architectures.delta import DeltaRobot
     from ..model.robot import ParallelRobot
 
     m = mech.model
@@ -407,56 +562,44 @@ def stream_limits(mech):
     if isinstance(m, PlanarRPR):
         return PlanarLimits(_c(m.base_points), _c(m.platform_points), _c(m.leg_length[:, 0]),
                             _c(m.leg_length[:, 1]), np.zeros((1, 3)), np.zeros((1, 3)))
-    raise InvalidInputError(f"robot: the streaming clamp has no compiled feasibility test for the {mech.architecture} "
-                            "(allowed: stewart-gough, 6-RUS, spherical-3-RUS, 3-RPR); use the offline `cue` command")
+    if isinstance(m, DeltaRobot):
+        cmin = -math.inf if m.joint_max_angle >= math.pi else math.cos(m.joint_max_angle)
+        return DeltaLimits(m.kernel_description(), _c(m._cone_axis), _c(m.home_crank_angles),
+                           _c(m.crank_range[:, 0]), _c(m.crank_range[:, 1]), cmin, np.zeros(3), np.zeros(3))
+    raise InvalidInputError(f"robot: the cueing clamp has no compiled feasibility test for the {mech.architecture} "
+                            "(allowed: stewart-gough, 6-RUS, spherical-3-RUS, 3-RPR, Delta)")
 
 
-@dataclass(frozen=True)
-class StreamResult:
-    """`CueStream.run` over T samples: p (T, 3) m, R (T, 3, 3), q, qd (T, n), status (T,) (`PASSED`, ...)."""
+def stream_forces(mech):
+    """(`ForceLimits` or None, note): the compiled force check of a Mechanism and what it checks.
 
-    p: np.ndarray
-    R: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    status: np.ndarray
-
-
-class CueStream:
-    """The streaming classical washout + IK + feasibility clamp on one robot (module docstring).
-
-    Parameters
-    ----------
-    robot : model or Mechanism
-        Any family with a compiled feasibility test (`stream_limits`).
-    params : WashoutParams or dict (a ``[washout]`` table) or None (defaults)
-    dt : float
-        Sample period (s) of the cue stream (the washout's discretisation and the speed limit).
-    accel_limits : None, float or array (n,), keyword-only
-        Largest |q̈| per actuator (m/s² or rad/s²); None: no acceleration limit (the offline semantics).
-    steps : int, keyword-only
-        Halvings of the segment search (as `cueing.clamp.clamp_poses`).
-
-    Attributes
-    ----------
-    mech : the Mechanism; n : actuators; q_home (n,) : the set-point at home.
+    None when the model has no inertia data (``has_dynamics``) or no finite effort limit; the note says
+    which (e.g. ``"skipped: the model has no inertia data"``).
     """
+    lim = np.asarray(mech.effort_limits, dtype=float).reshape(mech.n_actuators, 2)
+    if not mech.has_dynamics:
+        return None, "skipped: the model has no inertia data (its dynamics are unknown)"
+    if not np.any(np.isfinite(lim)):
+        return None, "skipped: no finite actuator effort limit"
+    fin = np.where(np.isfinite(lim), np.abs(lim), 0.0).max(axis=1)
+    scale = np.where(fin > 0, fin, 1.0)
+    unit = "N" if mech.actuator_kind == "prismatic" else "N·m"
+    return (ForceLimits(mech.kernel_description(), np.array(mech.pose_space.indices, dtype=np.int64),
+                        _c(lim[:, 0]), _c(lim[:, 1]), _c(scale)),
+            f"checked: τ = J_qᵀ J_x⁻ᵀ (M Ẍ + h) within the effort limits ({unit})")
 
-    def __init__(self, robot, params=None, dt: float = 1e-3, *, accel_limits=None, steps: int = 20):
-        from ..mechanism import as_mechanism
-        from .washout import ClassicalWashout
 
-        self.mech = mech = as_mechanism(robot)
-        if not (isinstance(steps, int) and 1 <= steps <= 60):
+class _Clamp:
+    """The compiled clamp's arguments for one robot at sample period dt (shared by `CueStream` and
+    `cueing.clamp.clamp_poses`); raises if the home pose at rest is infeasible or needs forces beyond the limits."""
+
+    def __init__(self, mech, dt, steps, accel_limits, N):
+        if not (isinstance(steps, int) and not isinstance(steps, bool) and 1 <= steps <= 60):
             raise InvalidInputError(f"steps: the segment search takes 1 to 60 halvings; got {steps!r}")
-        self.washout = wo = ClassicalWashout(params, dt)
-        self.dt = dt = wo.dt
-        P = wo.params
-        self._wm = WashoutModel(wo.Ad, wo.Bd, wo.Cd, wo.Dd, _c(P.force_scale), _c(P.rate_scale), float(P.gravity),
-                                math.radians(P.tilt_rate_limit_deg_s) * dt, math.sin(math.radians(P.tilt_max_deg)),
-                                _c(P.translation_limit), _c(np.radians(P.rotation_limit_deg)))
-        self._lim = stream_limits(mech)
+        self.lim = stream_limits(mech)
+        self.force, self.force_check = stream_forces(mech)
         n = self.n = mech.n_actuators
+        m = mech.m
         step = np.asarray(mech.rate_limits, dtype=float) * dt
         step = np.where(np.isfinite(step) & (step > 0), step, np.inf)
         if accel_limits is None:
@@ -474,42 +617,135 @@ class CueStream:
         keep = np.zeros(6)
         keep[list(mech.pose_space.indices)] = 1.0
         ph, Rh = mech.home_embedded
-        self._cfg = StreamConfig(keep, _c(ph), _c(Rh), _c(step), _c(acc), int(-(-steps // 4)), float(dt))
-        N = wo.Ad.shape[0]
-        self._sc = StreamScratch(np.empty(N), np.empty(wo.Cd.shape[0]), np.empty(6), np.empty(3), np.empty(3),
-                                 np.empty((3, 3)), np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty((3, 3)),
-                                 np.empty(3), np.empty((3, 3)), np.empty(n), np.empty(3), np.empty((3, 3)),
-                                 np.empty(n))
-        self.state = StreamState(np.zeros(N), np.zeros(2), _c(ph), _c(Rh), np.zeros(n), np.zeros(n), np.ones(1))
+        self.cfg = StreamConfig(keep, _c(ph), _c(Rh), _c(step), _c(acc), int(-(-steps // 4)), float(dt))
+        self.sc = StreamScratch(np.empty(N), np.empty(14), np.empty(6), np.empty(N_OUT), np.empty(3),
+                                np.empty((3, 3)), np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty((3, 3)),
+                                np.empty(3), np.empty((3, 3)), np.empty(n), np.empty(3), np.empty((3, 3)),
+                                np.empty(n), np.empty(m), np.empty(m), np.empty(n), np.empty(m), np.empty(n),
+                                np.empty((3, 3)), np.empty(3), np.empty(6))
+        self.state = StreamState(np.zeros(N), np.zeros(2), _c(ph), _c(Rh), np.zeros(n), np.zeros(n), np.ones(1),
+                                 np.zeros(m), np.full(n, np.nan), np.full(1, -np.inf))
         q = np.empty(n)
-        if not _home_ok(self._lim, self._cfg, q):
+        tau = np.full(n, np.nan)
+        ok, exc = _home_check(self.cfg, self.lim, self.force, self.state, self.sc, q, tau)
+        if not ok:
             raise InvalidInputError(f"robot: the home pose of the {mech.architecture} is not feasible: nothing can be "
                                     "cued")
+        if exc > 0.0:
+            lim = mech.effort_limits
+            i = int(np.argmax(np.maximum(tau - lim[:, 1], lim[:, 0] - tau) / self.force.scale))
+            raise InvalidInputError(f"robot: at the home pose at rest (gravity) actuator {i + 1} of the "
+                                    f"{mech.architecture} needs {tau[i]:.6g}, outside its effort limits "
+                                    f"[{lim[i, 0]:g}, {lim[i, 1]:g}]: nothing can be cued (raise the limits or "
+                                    "change the home pose)")
         self.q_home = q
+        self.tau_home = tau
         self.reset()
-        self._q = np.empty(n)
-        self._qd = np.empty(n)
+
+    def reset(self, *, to_home: bool = True) -> None:
+        st = self.state
+        st.x[:] = 0.0
+        st.tilt[:] = 0.0
+        if to_home:
+            st.p[:] = self.cfg.p_home
+            st.R[:] = self.cfg.R_home
+            st.q[:] = self.q_home
+            st.q_prev[:] = self.q_home
+            st.V[:] = 0.0
+            st.tau[:] = self.tau_home
+        st.frac[0] = 1.0
+        st.exceeded[0] = -np.inf
+
+
+@njit(cache=True)
+def _home_check(cfg, lim, fl, st, sc, q, tau):
+    """(feasible, force excess) of the home pose at rest (st at home with V = 0); τ into ``tau``."""
+    if not pose_feasible(lim, cfg.p_home, cfg.R_home, q):
+        return False, 0.0
+    e = force_excess(fl, cfg, st, sc, cfg.p_home, cfg.R_home)
+    for i in range(tau.shape[0]):
+        tau[i] = sc.taus[i]
+    return True, e
+
+
+@dataclass(frozen=True)
+class StreamResult:
+    """`CueStream.run` over T samples.
+
+    Attributes
+    ----------
+    p : (T, 3) m, R : (T, 3, 3) the emitted embedded poses; q, qd : (T, n) set-points and their rates;
+    status : (T,) `PASSED`, `CLAMPED` or `HELD`; tau : (T, n) the actuator efforts of the emitted motion
+    (N or N·m; NaN when the force check is skipped); fraction : (T,) how far along its segment each emitted
+    pose is; exceeded : (T,) bool, no pose of the segment met the dynamic limits (module docstring).
+    """
+
+    p: np.ndarray
+    R: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    status: np.ndarray
+    tau: np.ndarray
+    fraction: np.ndarray
+    exceeded: np.ndarray
+
+
+class CueStream:
+    """The streaming classical washout + IK + feasibility clamp on one robot (module docstring).
+
+    Parameters
+    ----------
+    robot : model or Mechanism
+        Any family with a compiled feasibility test (`stream_limits`).
+    params : WashoutParams or dict (a ``[washout]`` table) or None (defaults)
+    dt : float
+        Sample period (s) of the cue stream (the washout's discretisation, the speed limit and the backward
+        differences of the force check).
+    accel_limits : None, float or array (n,), keyword-only
+        Largest |q̈| per actuator (m/s² or rad/s²); None: no acceleration limit.
+    steps : int, keyword-only
+        Halvings of the segment search (as `cueing.clamp.clamp_poses`).
+
+    Attributes
+    ----------
+    mech : the Mechanism; n : actuators; q_home (n,) : the set-point at home; force_check : str, whether the
+    actuator force limits are checked (and why not).
+
+    Raises
+    ------
+    InvalidInputError
+        No compiled feasibility test for the family, a bad ``steps`` or ``accel_limits``, an infeasible home
+        pose, or a home pose whose forces at rest (gravity) are outside the effort limits.
+    """
+
+    def __init__(self, robot, params=None, dt: float = 1e-3, *, accel_limits=None, steps: int = 20):
+        from ..mechanism import as_mechanism
+        from .washout import ClassicalWashout
+
+        self.mech = mech = as_mechanism(robot)
+        self.washout = wo = ClassicalWashout(params, dt)
+        self.dt = dt = wo.dt
+        self._wm = wo.kernel_model()
+        self._clamp = cl = _Clamp(mech, dt, steps, accel_limits, wo.Ad.shape[0])
+        self._cfg, self._lim, self._fl, self._sc, self.state = cl.cfg, cl.lim, cl.force, cl.sc, cl.state
+        self.n = cl.n
+        self.q_home = cl.q_home
+        self.force_check = cl.force_check
+        self._q = np.empty(self.n)
+        self._qd = np.empty(self.n)
         # the compiled entry points of this stream's argument types: a per-sample call from Python then skips
         # the dispatcher's type resolution of ~60 arrays (≈ 20 µs -> ≈ 6 µs a call; benchmarks/server.py)
         from numba import typeof
 
         v3, m3 = typeof(np.empty(3)), typeof(np.empty((3, 3)))
-        head = tuple(typeof(x) for x in (self._cfg, self._lim, self.state, self._sc))
+        head = tuple(typeof(x) for x in (self._cfg, self._lim, self._fl, self.state, self._sc))
         tail = (typeof(self._q), typeof(self._qd))
         self._cue_call = cue_step.compile((typeof(self._wm),) + head + (v3, v3) + tail)
         self._pose_call = pose_step.compile(head + (v3, m3) + tail)
 
     def reset(self, *, to_home: bool = True) -> None:
         """Washout at rest; with ``to_home`` the pose and set-point at home, at rest."""
-        st = self.state
-        st.x[:] = 0.0
-        st.tilt[:] = 0.0
-        if to_home:
-            st.p[:] = self._cfg.p_home
-            st.R[:] = self._cfg.R_home
-            st.q[:] = self.q_home
-            st.q_prev[:] = self.q_home
-        st.frac[0] = 1.0
+        self._clamp.reset(to_home=to_home)
 
     def step_cue(self, f, w):
         """One cue sample: f (3,) m/s², ω (3,) rad/s in the vehicle frame → (q (n,), q̇ (n,), status)."""
@@ -517,7 +753,7 @@ class CueStream:
         w = np.ascontiguousarray(w, dtype=float)
         if f.shape != (3,) or w.shape != (3,):
             raise InvalidInputError(f"f and w must both have shape (3,); got {f.shape} and {w.shape}")
-        s = self._cue_call(self._wm, self._cfg, self._lim, self.state, self._sc, f, w, self._q, self._qd)
+        s = self._cue_call(self._wm, self._cfg, self._lim, self._fl, self.state, self._sc, f, w, self._q, self._qd)
         return self._q.copy(), self._qd.copy(), int(s)
 
     def step_pose(self, p, R):
@@ -526,14 +762,18 @@ class CueStream:
         R = np.ascontiguousarray(R, dtype=float)
         if p.shape != (3,) or R.shape != (3, 3):
             raise InvalidInputError(f"p and R must have shapes (3,) and (3, 3); got {p.shape} and {R.shape}")
-        s = self._pose_call(self._cfg, self._lim, self.state, self._sc, p, R, self._q, self._qd)
+        s = self._pose_call(self._cfg, self._lim, self._fl, self.state, self._sc, p, R, self._q, self._qd)
         return self._q.copy(), self._qd.copy(), int(s)
 
     def hold(self):
-        """Keep the last set-point (q̇ = 0): (q, q̇)."""
+        """Keep the last set-point (q̇ = 0, the platform stops there): (q, q̇).
+
+        The stop goes through the clamp as a request of the last pose (its segment has one pose), so its
+        efforts are computed and a stop beyond the force or acceleration limits is flagged in ``state.exceeded``.
+        """
         st = self.state
-        st.q_prev[:] = st.q
-        return st.q.copy(), np.zeros(self.n)
+        self._pose_call(self._cfg, self._lim, self._fl, st, self._sc, st.p.copy(), st.R.copy(), self._q, self._qd)
+        return self._q.copy(), self._qd.copy()
 
     def run(self, f, w) -> StreamResult:
         """`cue_step` over a whole telemetry f, ω (T, 3), from the current state (compiled loop)."""
@@ -542,13 +782,9 @@ class CueStream:
         if F.ndim != 2 or F.shape[1] != 3 or W.shape != F.shape:
             raise InvalidInputError(f"f and w must both have shape (T, 3); got {F.shape} and {W.shape}")
         T = F.shape[0]
-        out = StreamResult(np.empty((T, 3)), np.empty((T, 3, 3)), np.empty((T, self.n)), np.empty((T, self.n)),
-                           np.empty(T, dtype=np.int64))
-        run_stream(self._wm, self._cfg, self._lim, self.state, self._sc, F, W, out.q, out.qd, out.p, out.R,
-                   out.status)
-        return out
-
-
-@njit(cache=True)
-def _home_ok(lim, cfg, q):
-    return pose_feasible(lim, cfg.p_home, cfg.R_home, q)
+        n = self.n
+        out = StreamResult(np.empty((T, 3)), np.empty((T, 3, 3)), np.empty((T, n)), np.empty((T, n)),
+                           np.empty(T, dtype=np.int64), np.empty((T, n)), np.empty(T), np.empty(T))
+        run_stream(self._wm, self._cfg, self._lim, self._fl, self.state, self._sc, F, W, out.q, out.qd, out.p,
+                   out.R, out.tau, out.status, out.fraction, out.exceeded)
+        return StreamResult(out.p, out.R, out.q, out.qd, out.status, out.tau, out.fraction, out.exceeded > 0.0)
