@@ -5,9 +5,9 @@ Run: ``python benchmarks/cueing.py [--repeats N] [--samples T]``.  On the exampl
 per sample (µs) of
 
 * ``washout``: `ClassicalWashout.run` (the one compiled kernel over the whole array);
-* ``IK + clamp``: `clamp_poses` on the washout's request (batched family IK, the speed check a window at
-  a time, the segment search only where a request is infeasible), and the same on a clamp-heavy request
-  (aggressive gains);
+* ``IK + clamp``: `clamp_poses` on the washout's request (the compiled clamp of `cueing.stream`: family
+  IK and limits, speed limit, actuator forces by the compiled inverse dynamics, the segment search only
+  where a request is infeasible), and the same on a clamp-heavy request (aggressive gains);
 * ``total``: both, the cost of one offline ``cue`` sample without the perception metrics and files;
 
 and, measured in the same run, the baseline: the same washout written as a plain Python loop that
@@ -110,13 +110,13 @@ def main(argv=None):
     print(f"motion cueing, default hexapod, {T} samples at {1 / tel.dt:g} Hz ({cl.clamped.sum()} clamped); "
           f"load average {load:.2f}")
     print(f"  washout (compiled kernel)           {t_wo:9.3f} µs/sample")
-    print(f"  IK + clamp (batched IK, Python loop) {t_cl:8.3f} µs/sample")
+    print(f"  IK + clamp + forces (compiled clamp) {t_cl:8.3f} µs/sample")
     print(f"  total                               {t_wo + t_cl:9.3f} µs/sample   target ≤ {TARGET_US:g}: "
           f"{'met' if t_wo + t_cl <= TARGET_US else 'MISSED'}")
     print(f"  baseline: washout as a Python loop of lfilter per sample {t_base:9.2f} µs/sample "
           f"(max |Δ| vs kernel {err:.1e})")
     print(f"  clamp-heavy case (aggressive gains, {n_hard} of 2000 samples clamped): IK + clamp {t_hard:8.1f} "
-          "µs/sample (segment search: 5 batched IK calls of 16 poses per clamped sample)")
+          "µs/sample (segment search: up to 5 levels of 16 poses per clamped sample, then the force phase)")
     print(f"  ratio baseline / compiled washout: {t_base / t_wo:8.0f}×;  "
           f"baseline / total: {t_base / (t_wo + t_cl):6.1f}×")
 

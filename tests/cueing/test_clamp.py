@@ -115,6 +115,12 @@ def test_clamp_keeps_feasible_requests_and_moves_along_the_segment():
     off = cl.p - p0
     assert np.allclose(off[:, 1:], 0.0) and np.all(off[:, 0] <= d[:, 0] + 1e-15)
     assert np.max(np.abs(_legs(cl.p, cl.R) - np.clip(cl.q, ROBOT.l_min, ROBOT.l_max))) < 1e-12
+    # the forces stay inside ±6000 N (at most 1.12 kN, the stop at the end of the stroke): without force
+    # limits the check is skipped and says so, and the clamp emits the same poses
+    free = dataclasses.replace(ROBOT, actuators=dataclasses.replace(ROBOT.actuators, force=(-np.inf, np.inf)))
+    cf = clamp_poses(free, d, np.zeros((n, 3)), 0.05)
+    assert cl.force_check.startswith("checked") and np.all(np.abs(cl.tau) < 1200.0) and not cl.exceeded.any()
+    assert cf.force_check.startswith("skipped") and np.all(np.isnan(cf.tau)) and np.array_equal(cf.p, cl.p)
 
 
 @pytest.mark.parametrize(("file", "dropped"), [("spherical_3rus.toml", ("x", "y", "z")),

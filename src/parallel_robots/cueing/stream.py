@@ -16,7 +16,7 @@ and, in **one compiled call per sample** (`cue_step`),
    * the **dynamic limits**: the optional acceleration limit |q_k − 2 q_{k−1} + q_{k−2}| ≤ q̈_max dt², and
      the **actuator force limits** τ_min ≤ τ ≤ τ_max, with τ the efforts that make the platform follow the
      emitted motion: J_xᵀ J_q⁻ᵀ τ = M(X) Ẍ + h(X, Ẋ) (Taghirad §5, the protocol's task-space dynamics
-     M V̇ + h = J_xᵀ J_q⁻ᵀ τ + F with F = 0; τ = J_qᵀ J_x⁻ᵀ (M Ẍ + h), `mechanism._loop.inverse_dynamics_to_joint`,
+     M V̇ + h = J_xᵀ J_q⁻ᵀ τ + F with F = 0; τ = J_qᵀ J_x⁻ᵀ (M Ẍ + h), `mechanism._loop.inverse_dynamics_into`,
      the compiled dynamics of the closed loops), where Ẋ, Ẍ are the backward differences of the emitted
      poses at the sample period: Ẋ_k = Sᵀ[(p_k − p_{k−1})/dt; log(R_k R_{k−1}ᵀ)^∨/dt] (ω in {A}) and
      Ẍ_k = (Ẋ_k − Ẋ_{k−1})/dt (the platform starts at rest at home);
@@ -62,7 +62,7 @@ from ..architectures._delta_kernels import delta_cone_cosines, delta_ik
 from ..architectures._kernels import rpr_ik_batch, rus_ik_batch
 from ..exceptions import InvalidInputError
 from ..kinematics._kernels import feasibility_batch
-from ..mechanism._loop import inverse_dynamics_to_joint
+from ..mechanism._loop import inverse_dynamics_into
 from ..spatial._kernels import so3_exp_into, so3_log_into
 from ._kernel import N_OUT, WashoutModel, washout_update
 
@@ -103,8 +103,10 @@ PlanarLimits = namedtuple("PlanarLimits", ["base", "plat", "lo", "hi", "X1", "rh
 DeltaLimits = namedtuple("DeltaLimits", ["desc", "cone_axis", "th_home", "lo", "hi", "cmin", "cc1", "cp1"])
 #: Actuator force limits: the family's compiled description (`Mechanism.kernel_description`), idx (m,) int64 the
 #: pose space's twist components in [v; ω], tau_min, tau_max (n,) N or N·m (±inf: none), scale (n,) the largest
-#: finite |limit| of each actuator (the normaliser of the excess).
-ForceLimits = namedtuple("ForceLimits", ["desc", "idx", "tau_min", "tau_max", "scale"])
+#: finite |limit| of each actuator (the normaliser of the excess); then the work arrays of
+#: `mechanism._loop.inverse_dynamics_into`: q (n,), Jx (n, m), Jq (n, n), M (m, m), h (m,), F (m,), JT (m, n), y (m,).
+ForceLimits = namedtuple("ForceLimits", ["desc", "idx", "tau_min", "tau_max", "scale", "q", "Jx", "Jq", "M", "h",
+                                         "F", "JT", "y"])
 
 
 # ----------------------------------------------------------------------------- per-family feasibility
@@ -225,7 +227,8 @@ def _force_excess(fl, cfg, st, sc, p, R):
     for j in range(m):
         sc.Vs[j] = sc.v6[fl.idx[j]]
         sc.As[j] = (sc.Vs[j] - st.V[j]) / dt
-    if inverse_dynamics_to_joint(fl.desc, p, R, sc.Vs, sc.As, sc.taus) == 0.0:
+    if inverse_dynamics_into(fl.desc, p, R, sc.Vs, sc.As, sc.taus, fl.q, fl.Jx, fl.Jq, fl.M, fl.h, fl.F, fl.JT,
+                             fl.y) == 0.0:
         return math.inf
     e = -math.inf
     for i in range(n):
@@ -236,8 +239,7 @@ def _force_excess(fl, cfg, st, sc, p, R):
     return e
 
 
-@njit(cache=True, inline="always")
-def _no_force_excess(fl, cfg, st, sc, p, R):
+def _no_force_excess(fl, cfg, st, sc, p, R):  # the overload's implementation for ``fl`` None (compiled inline)
     for i in range(sc.taus.shape[0]):
         sc.taus[i] = math.nan
     for j in range(sc.Vs.shape[0]):
@@ -584,8 +586,10 @@ def stream_forces(mech):
     fin = np.where(np.isfinite(lim), np.abs(lim), 0.0).max(axis=1)
     scale = np.where(fin > 0, fin, 1.0)
     unit = "N" if mech.actuator_kind == "prismatic" else "N·m"
+    n, m = mech.n_actuators, mech.m
     return (ForceLimits(mech.kernel_description(), np.array(mech.pose_space.indices, dtype=np.int64),
-                        _c(lim[:, 0]), _c(lim[:, 1]), _c(scale)),
+                        _c(lim[:, 0]), _c(lim[:, 1]), _c(scale), np.empty(n), np.empty((n, m)), np.empty((n, n)),
+                        np.empty((m, m)), np.empty(m), np.empty(m), np.empty((m, n)), np.empty(m)),
             f"checked: τ = J_qᵀ J_x⁻ᵀ (M Ẍ + h) within the effort limits ({unit})")
 
 

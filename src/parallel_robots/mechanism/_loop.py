@@ -122,11 +122,18 @@ def wrench_to_joint(Jx, Jq, F, tau):
     """τ = J_qᵀ J_x⁻ᵀ F with the Jacobians given; returns the pivot ratio of J_x (0: singular)."""
     n = tau.shape[0]
     m = F.shape[0]
-    JT = np.empty((m, n))
+    return wrench_to_joint_into(Jx, Jq, F, tau, np.empty((m, n)), np.empty(m))
+
+
+@njit(cache=True)
+def wrench_to_joint_into(Jx, Jq, F, tau, JT, y):
+    """`wrench_to_joint` with its work arrays given: JT (m, n), y (m,) (overwritten; F is left unchanged)."""
+    n = tau.shape[0]
+    m = F.shape[0]
     for i in range(m):
+        y[i] = F[i]
         for j in range(n):
             JT[i, j] = Jx[j, i]
-    y = F.copy()
     piv = _solve_inplace(JT, y, m)
     for i in range(n):
         s = 0.0
@@ -142,20 +149,24 @@ def inverse_dynamics_to_joint(desc, p, R, V, A, tau):
     efforts that give V̇ = A; returns the pivot ratio of J_x (0: a limb cannot close or J_x singular)."""
     n = tau.shape[0]
     m = V.shape[0]
-    q = np.empty(n)
-    Jx = np.empty((n, m))
-    Jq = np.empty((n, n))
-    M = np.empty((m, m))
-    h = np.empty(m)
+    return inverse_dynamics_into(desc, p, R, V, A, tau, np.empty(n), np.empty((n, m)), np.empty((n, n)),
+                                 np.empty((m, m)), np.empty(m), np.empty(m), np.empty((m, n)), np.empty(m))
+
+
+@njit(cache=True)
+def inverse_dynamics_into(desc, p, R, V, A, tau, q, Jx, Jq, M, h, F, JT, y):
+    """`inverse_dynamics_to_joint` with its work arrays given (no allocation, for per-sample real-time use):
+    q (n,), J_x (n, m), J_q (n, n), M (m, m), h (m,) hold the family's state at (p, R, V) on return, F (m,) the
+    wrench M A + h; JT (m, n), y (m,) solver work."""
+    m = V.shape[0]
     if not mech_state(desc, p, R, V, q, Jx, Jq, M, h):
         return 0.0
-    F = np.empty(m)
     for i in range(m):
         s = h[i]
         for j in range(m):
             s += M[i, j] * A[j]
         F[i] = s
-    return wrench_to_joint(Jx, Jq, F, tau)
+    return wrench_to_joint_into(Jx, Jq, F, tau, JT, y)
 
 
 @njit(cache=True)
