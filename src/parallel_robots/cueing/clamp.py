@@ -101,7 +101,7 @@ class ClampResult:
     p : (T, 3) O_B in {A} (m); R : (T, 3, 3) ᴬR_B — embedded poses (on the family's subgroup)
     pose : the native poses (`PoseSpace.from_embedded`)
     q : (T, n) actuated joints (m or rad); qd : (T, n) their rates (q_k − q_{k−1})/dt (q_{−1} = q at home)
-    clamped : (T,) bool, the request was infeasible and moved towards the last emitted pose
+    clamped : (T,) bool, the request was infeasible and the emitted pose is short of it on its segment
     fraction : (T,) how far along the segment the emitted pose is (1 = the request)
     kept, dropped : names of the cue components the pose space keeps / drops
     tau : (T, n) actuator efforts τ = J_qᵀ J_x⁻ᵀ (M Ẍ + h) of the emitted motion (N or N·m; NaN when not checked)

@@ -70,7 +70,8 @@ __all__ = ["CueStream", "StreamResult", "WashoutModel", "StreamConfig", "StreamS
            "RUSLimits", "PlanarLimits", "DeltaLimits", "ForceLimits", "stream_limits", "stream_forces", "cue_step",
            "pose_step", "run_stream", "run_poses", "pose_feasible", "PASSED", "CLAMPED", "HELD"]
 
-#: statuses of one step: the request passed as it was / was clamped along the segment / the input was not finite
+#: statuses of one step: the request was emitted as it was / the emitted pose is short of it on its segment / the
+#: input was not finite (whether the emitted pose meets the dynamic limits is `StreamState.exceeded`)
 PASSED, CLAMPED, HELD = 0, 1, 2
 
 #: keep (6,) 1.0 for the cue components (x, y, z, roll, pitch, yaw) the pose space keeps, else 0.0; p_home (3,) m,
@@ -356,7 +357,7 @@ def _on_segment(st, sc, p1, s):
 @njit(cache=True)
 def _clamp(cfg, lim, fl, st, sc, p1, R1, q_out, qd_out):
     """Emit (p1, R1) if admissible, else the pose of the segment to it chosen as in the module docstring (step 4);
-    updates ``st``; returns `PASSED` or `CLAMPED`."""
+    updates ``st``; returns `PASSED` (the request itself was emitted) or `CLAMPED` (a pose short of it)."""
     n = st.q.shape[0]
     status = PASSED
     frac = 1.0
@@ -460,6 +461,8 @@ def _clamp(cfg, lim, fl, st, sc, p1, R1, q_out, qd_out):
             st.R[r, c] = sc.R_best[r, c]
     st.frac[0] = frac
     st.exceeded[0] = excess
+    if frac >= 1.0:  # the request itself was emitted (no pose of its segment met the dynamic limits better)
+        status = PASSED
     return status
 
 
