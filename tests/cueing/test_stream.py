@@ -54,11 +54,14 @@ def test_stream_gives_the_offline_pipelines_poses(robot, telemetry, params):
     assert np.array_equal(on.exceeded, off.clamp.exceeded)
     if params is AGGRESSIVE:
         assert off.clamp.clamped.mean() > 0.3  # the search is exercised, not only the pass-through
-    if robot is DELTA:  # the Delta's own (Python-level) IK accepts every emitted position
-        mech = as_mechanism(robot)
+    if robot is DELTA:  # the Delta's own (Python-level) IK accepts every emitted position, and the torques
+        mech = as_mechanism(robot)  # are those of the emitted motion (R³: the twist is v) within ±50 N·m
         ik = robot.inverse_kinematics(on.p)
         assert np.all(ik.within_limits) and np.allclose(ik.q, on.q, atol=1e-12)
         assert np.all(np.abs(on.qd) <= mech.rate_limits * (1 + 1e-9))
+        tau = _efforts(robot, on.p, on.R, tel.dt)
+        assert np.allclose(on.tau, tau, rtol=1e-7, atol=1e-6)
+        assert np.all(np.abs(tau[~on.exceeded]) <= 50.0 + 1e-6)
     # round-off: the cue rotation and the segment's R0 exp(s w) are summed in another order than numpy's matmul
     assert np.max(np.abs(on.p - off.clamp.p)) < 1e-12
     assert np.max(np.abs(on.R - off.clamp.R)) < 1e-12

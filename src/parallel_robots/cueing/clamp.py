@@ -15,11 +15,12 @@ at rest, which must be feasible and within the force limits (gravity).  A non-fi
 last pose.
 
 This is the compiled clamp of the real-time stream (`cueing.stream._clamp`, module docstring there), one
-implementation for both, so the offline set-points equal the streamed ones.  What is checked per family:
-the Stewart–Gough stroke, both joint cones and leg collision (`kinematics.feasibility`); the 6-RUS and
-spherical 3-RUS the crank range and the rod-joint cones; the 3-RPR the stroke; the Delta the crank range and
-both ball-joint cones.  The force limits are checked when the model has inertia data and a finite effort
-limit (`ClampResult.force_check` says whether, and why not).
+implementation for both (called here one request at a time through the stream's `pose_step`), so the
+offline set-points equal the streamed ones.  What is checked per family: the Stewart–Gough stroke, both
+joint cones and leg collision (`kinematics.feasibility`); the 6-RUS and spherical 3-RUS the crank range and
+the rod-joint cones; the 3-RPR the stroke; the Delta the crank range and both ball-joint cones.  The force
+limits are checked when the model has inertia data and a finite effort limit (`ClampResult.force_check`
+says whether, and why not).
 
 The cue pose has six components (translation d in {A}, m; roll, pitch, yaw, rad: ᴬR_B =
 R_z(ψ) R_y(θ) R_x(φ) ᴬR_B,home).  A family keeps those of its pose space (`cue_pose_components`):
@@ -160,7 +161,7 @@ def clamp_poses(mech, translation, attitude, dt: float, *, steps: int = 20) -> C
         is infeasible or needs efforts outside the limits at rest.
     """
     from ..mechanism import as_mechanism
-    from .stream import _Clamp, run_poses
+    from .stream import _Clamp
 
     mech = as_mechanism(mech)
     translation = np.asarray(translation, dtype=float)
@@ -177,7 +178,10 @@ def clamp_poses(mech, translation, attitude, dt: float, *, steps: int = 20) -> C
     cl = _Clamp(mech, float(dt), steps, None, 0)
     p_out, R_out, q_out, qd = np.empty((T, 3)), np.empty((T, 3, 3)), np.empty((T, n)), np.empty((T, n))
     tau, status, frac, exc = np.empty((T, n)), np.empty(T, dtype=np.int64), np.empty(T), np.empty(T)
-    run_poses(cl.cfg, cl.lim, cl.force, cl.state, cl.sc, np.ascontiguousarray(pr), np.ascontiguousarray(Rr), q_out,
-              qd, p_out, R_out, tau, status, frac, exc)
+    pr, Rr = np.ascontiguousarray(pr), np.ascontiguousarray(Rr)
+    st, call, args = cl.state, cl.pose_call, (cl.cfg, cl.lim, cl.force, cl.state, cl.sc)
+    for k in range(T):  # the stream's compiled step, one request at a time (its entry point: no new compile)
+        status[k] = call(*args, pr[k], Rr[k], q_out[k], qd[k])
+        p_out[k], R_out[k], tau[k], frac[k], exc[k] = st.p, st.R, st.tau, st.frac[0], st.exceeded[0]
     return ClampResult(p_out, R_out, _native(mech, p_out, R_out), q_out, qd, status != 0, frac, kept, dropped, tau,
                        exc > 0.0, cl.force_check)

@@ -68,7 +68,7 @@ from ._kernel import N_OUT, WashoutModel, washout_update
 
 __all__ = ["CueStream", "StreamResult", "WashoutModel", "StreamConfig", "StreamState", "StreamScratch", "SGLimits",
            "RUSLimits", "PlanarLimits", "DeltaLimits", "ForceLimits", "stream_limits", "stream_forces", "cue_step",
-           "pose_step", "run_stream", "run_poses", "pose_feasible", "PASSED", "CLAMPED", "HELD"]
+           "pose_step", "run_stream", "pose_feasible", "PASSED", "CLAMPED", "HELD"]
 
 #: statuses of one step: the request was emitted as it was / the emitted pose is short of it on its segment / the
 #: input was not finite (whether the emitted pose meets the dynamic limits is `StreamState.exceeded`)
@@ -517,15 +517,6 @@ def run_stream(wm, cfg, lim, fl, st, sc, F, W, Q, QD, P, RR, TAU, status, frac, 
         _record(st, k, P, RR, TAU, frac, exceeded)
 
 
-@njit(cache=True)
-def run_poses(cfg, lim, fl, st, sc, P_req, R_req, Q, QD, P, RR, TAU, status, frac, exceeded):
-    """`pose_step` over T requested poses P_req (T, 3), R_req (T, 3, 3) (the offline `cueing.clamp.clamp_poses`);
-    outputs as `run_stream`."""
-    for k in range(P_req.shape[0]):
-        status[k] = _clamp(cfg, lim, fl, st, sc, P_req[k], R_req[k], Q[k], QD[k])
-        _record(st, k, P, RR, TAU, frac, exceeded)
-
-
 # ----------------------------------------------------------------------------- Python side
 def _c(x, dtype=float):
     return np.array(x, dtype=dtype, order="C")
@@ -597,8 +588,9 @@ def stream_forces(mech):
 
 
 class _Clamp:
-    """The compiled clamp's arguments for one robot at sample period dt (shared by `CueStream` and
-    `cueing.clamp.clamp_poses`); raises if the home pose at rest is infeasible or needs forces beyond the limits."""
+    """The compiled clamp's arguments and `pose_step` entry point for one robot at sample period dt (shared by
+    `CueStream` and `cueing.clamp.clamp_poses`); raises if the home pose at rest is infeasible or needs forces
+    beyond the limits."""
 
     def __init__(self, mech, dt, steps, accel_limits, N):
         if not (isinstance(steps, int) and not isinstance(steps, bool) and 1 <= steps <= 60):
@@ -632,13 +624,26 @@ class _Clamp:
                                 np.empty((3, 3)), np.empty(3), np.empty(6))
         self.state = StreamState(np.zeros(N), np.zeros(2), _c(ph), _c(Rh), np.zeros(n), np.zeros(n), np.ones(1),
                                  np.zeros(m), np.full(n, np.nan), np.full(1, -np.inf))
-        q = np.empty(n)
-        tau = np.full(n, np.nan)
-        ok, exc = _home_check(self.cfg, self.lim, self.force, self.state, self.sc, q, tau)
-        if not ok:
-            raise InvalidInputError(f"robot: the home pose of the {mech.architecture} is not feasible: nothing can be "
-                                    "cued")
-        if exc > 0.0:
+        # the home pose: the family's Python IK, then one compiled step from home at rest to home (the compiled
+        # limits, and the efforts that hold the platform there against gravity)
+        from numba import typeof
+
+        q0 = np.asarray(mech.inverse_kinematics(mech.home_pose).q, dtype=float).reshape(n)
+        infeasible = f"robot: the home pose of the {mech.architecture} is not feasible: nothing can be cued"
+        st = self.state
+        st.q[:] = q0  # NaN where a limb cannot close: the step below then fails
+        st.q_prev[:] = q0
+        q, qd = np.empty(n), np.empty(n)
+        v3, m3 = typeof(np.empty(3)), typeof(np.empty((3, 3)))
+        self.head = tuple(typeof(x) for x in (self.cfg, self.lim, self.force, self.state, self.sc))
+        #: the compiled entry point of `pose_step` for these argument types (a per-sample call from Python
+        #: then skips the dispatcher's type resolution of ~80 arrays; benchmarks/server.py)
+        self.pose_call = pose_step.compile(self.head + (v3, m3, typeof(q), typeof(qd)))
+        status = self.pose_call(self.cfg, self.lim, self.force, st, self.sc, _c(ph), _c(Rh), q, qd)
+        if status != PASSED or not np.all(np.isfinite(q)):
+            raise InvalidInputError(infeasible)
+        tau = st.tau.copy()
+        if st.exceeded[0] > 0.0:
             lim = mech.effort_limits
             i = int(np.argmax(np.maximum(tau - lim[:, 1], lim[:, 0] - tau) / self.force.scale))
             raise InvalidInputError(f"robot: at the home pose at rest (gravity) actuator {i + 1} of the "
@@ -662,17 +667,6 @@ class _Clamp:
             st.tau[:] = self.tau_home
         st.frac[0] = 1.0
         st.exceeded[0] = -np.inf
-
-
-@njit(cache=True)
-def _home_check(cfg, lim, fl, st, sc, q, tau):
-    """(feasible, force excess) of the home pose at rest (st at home with V = 0); τ into ``tau``."""
-    if not pose_feasible(lim, cfg.p_home, cfg.R_home, q):
-        return False, 0.0
-    e = force_excess(fl, cfg, st, sc, cfg.p_home, cfg.R_home)
-    for i in range(tau.shape[0]):
-        tau[i] = sc.taus[i]
-    return True, e
 
 
 @dataclass(frozen=True)
@@ -741,14 +735,13 @@ class CueStream:
         self._q = np.empty(self.n)
         self._qd = np.empty(self.n)
         # the compiled entry points of this stream's argument types: a per-sample call from Python then skips
-        # the dispatcher's type resolution of ~60 arrays (≈ 20 µs -> ≈ 6 µs a call; benchmarks/server.py)
+        # the dispatcher's type resolution of ~80 arrays (≈ 20 µs -> ≈ 6 µs a call; benchmarks/server.py)
         from numba import typeof
 
-        v3, m3 = typeof(np.empty(3)), typeof(np.empty((3, 3)))
-        head = tuple(typeof(x) for x in (self._cfg, self._lim, self._fl, self.state, self._sc))
+        v3 = typeof(np.empty(3))
         tail = (typeof(self._q), typeof(self._qd))
-        self._cue_call = cue_step.compile((typeof(self._wm),) + head + (v3, v3) + tail)
-        self._pose_call = pose_step.compile(head + (v3, m3) + tail)
+        self._cue_call = cue_step.compile((typeof(self._wm),) + cl.head + (v3, v3) + tail)
+        self._pose_call = cl.pose_call
 
     def reset(self, *, to_home: bool = True) -> None:
         """Washout at rest; with ``to_home`` the pose and set-point at home, at rest."""
