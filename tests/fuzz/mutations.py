@@ -65,7 +65,7 @@ def mutate_doc(doc: dict, rnd, n: int | None = None) -> tuple[dict, list[str]]:
             t = rnd.choice(_tables(doc))
             node = _parent(doc, t + ("_",))
             key = rnd.choice(["colour", "kp", "Kp", "duration", "seed", "robust", "x", "environment"])
-            node[key] = rnd.choice(REPLACEMENTS)
+            node[key] = copy.deepcopy(rnd.choice(REPLACEMENTS))  # a copy: later mutations must not edit the list
             done.append(f"insert {'.'.join(map(str, t + (key,)))} = {node[key]!r}")
             continue
         path = rnd.choice(paths)
