@@ -157,7 +157,9 @@ def test_sigterm_parks_then_exits_0():
     # numba's disk cache instead of compiling them a second time (~10 s of CPU on a cold cache)
     from parallel_robots.cueing.stream import CueStream
 
-    CueStream(pr.default_hexapod()).step_cue(np.array([0.0, 0.0, G]), np.zeros(3))
+    s = CueStream(pr.default_hexapod())
+    s.step_cue(np.array([0.0, 0.0, G]), np.zeros(3))
+    s.step_pose(*s.mech.home_embedded)  # the park ramp's entry point (and the hold's)
     client = CueClient(("127.0.0.1", 9))
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src") + os.pathsep + os.environ.get("PYTHONPATH", "")}
     proc = subprocess.Popen([sys.executable, "-m", "parallel_robots.cli", "serve", "--listen", "127.0.0.1:0",
