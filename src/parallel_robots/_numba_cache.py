@@ -42,8 +42,7 @@ def install() -> None:
         from numba.core import caching
 
         cls = caching.IndexDataCacheFile
-        needed = ("_load_index", "_save_index", "_save_data", "_data_name", "_index_path")
-        if not all(hasattr(cls, n) for n in needed[:-1]):
+        if not all(hasattr(cls, n) for n in ("save", "_load_index", "_save_index", "_save_data", "_data_name")):
             return
     except Exception:  # pragma: no cover - no fcntl (Windows) or another numba layout
         return

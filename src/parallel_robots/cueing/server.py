@@ -293,7 +293,7 @@ class SetpointServer:
                  allow_remote: bool = False, accel_limits=None, park_speed=None, park_accel=None,
                  park_min_time: float = 0.5, fk_period: float = 0.02, log=None):
         from ..mechanism import as_mechanism
-        from .stream import CueStream
+        from .stream import HELD, CueStream
 
         if robot is None:
             from ..model import default_hexapod
@@ -335,12 +335,16 @@ class SetpointServer:
         self.fk_period = float(fk_period)
         self.log = log
         self.stream = CueStream(mech, washout, self.period, accel_limits=accel_limits)
+        self._held = HELD
         self.algorithm = algorithm
         self.mpc = None
         if algorithm == "mpc":
+            from ._qp import QP_STATUS
+            from .clamp import requested_poses
             from .mpc import MPCWashout
 
             self.mpc = MPCWashout(mech, mpc, self.period)
+            self._qp_status, self._requested_poses = QP_STATUS, requested_poses
         n = self.n = mech.n_actuators
         rl = np.asarray(mech.rate_limits, dtype=float)
         fallback = 0.05 if mech.actuator_kind == "prismatic" else 0.25
@@ -376,9 +380,7 @@ class SetpointServer:
                          "clamped": 0, "ignored_parking": 0, "measured": 0, "status_requests": 0, "missed_ticks": 0,
                          "watchdog_trips": 0, "internal_errors": 0, "loops": 0}
         if getattr(self, "mpc", None) is not None:
-            from ._qp import QP_STATUS
-
-            self.counters["qp"] = dict.fromkeys(QP_STATUS, 0)
+            self.counters["qp"] = dict.fromkeys(self._qp_status, 0)
         self.state = "parked"  # at home, at rest, until the first valid input
         self._seq_out = 0
         self._in_seq = 0
@@ -548,17 +550,12 @@ class SetpointServer:
         """One MPC update of the cue v = (f, ω) (6,), its cue pose through the stream's clamp → (q, q̇, status).
 
         A non-finite cue holds the last set-point (status `stream.HELD`), as the classical stream does."""
-        from .clamp import requested_poses
-        from .stream import HELD
-
         if not np.all(np.isfinite(v)):
             q, qd = self.stream.hold()
-            return q, qd, HELD
+            return q, qd, self._held
         X, _, _, qs, _ = self.mpc.step(v[:3], v[3:])
-        from ._qp import QP_STATUS
-
-        self.counters["qp"][QP_STATUS[qs]] += 1
-        p, R = requested_poses(self.mech, X[None, :3], X[None, 3:])
+        self.counters["qp"][self._qp_status[qs]] += 1
+        p, R = self._requested_poses(self.mech, X[None, :3], X[None, 3:])
         return self.stream.step_pose(p[0], R[0])
 
     def _embedded(self, v):
