@@ -287,3 +287,33 @@ def test_the_mpc_server_emits_the_offline_mpc_through_the_clamp():
     got = np.array([answers[k + 1].q for k in range(T)])
     assert np.max(np.abs(got - cl.q)) < 1e-9
     assert np.max(np.abs(cl.q - pr.leg_lengths(SG, *srv.mech.home_embedded))) > 1e-4  # the platform did move
+
+
+def test_the_server_counts_the_set_points_whose_efforts_exceed_the_limits():
+    """A pose request that makes the platform move fast, then a stop: with ±900 N actuators some stop cannot be
+    made within the efforts on any pose of its segment; the server counts those set-points (``exceeded``), as
+    many as the stream flags on the same requests."""
+    import dataclasses
+
+    from parallel_robots.cueing.stream import CueStream
+
+    weak = dataclasses.replace(SG, actuators=dataclasses.replace(SG.actuators, force=(-900.0, 900.0)))
+    client = CueClient(("127.0.0.1", 9), fmt="binary")
+    srv = SetpointServer(weak, listen="127.0.0.1:0", send=client.address, input="pose", watchdog=30.0,
+                         max_age=30.0)
+    srv.open()
+    p0, _ = srv.mech.home_embedded
+    ref = CueStream(weak, None, srv.period)
+    flagged = 0
+    t = time.time()
+    for k in range(60):  # up at the speed limit for 30 samples, then asked to stay (a stop at speed)
+        z = p0[2] + SG.max_speed[0] * srv.period * min(k + 1, 30)
+        x = np.array([p0[0], p0[1], z, 0.0, 0.0, 0.0])
+        srv._accept(encode_input("pose", k + 1, t + 1e-4 * k, x), time.perf_counter())
+        ref.step_pose(x[:3], np.eye(3))
+        flagged += bool(ref.state.exceeded[0] > 0.0)
+    c = srv.status()["counters"]
+    srv.close()
+    client.close()
+    assert c["accepted"] == 60 and flagged >= 1
+    assert c["exceeded"] == flagged

@@ -377,7 +377,8 @@ class SetpointServer:
 
     def _reset_counters(self):
         self.counters = {"received": 0, "accepted": 0, "dropped": dict.fromkeys(DROP_REASONS, 0), "sent": 0,
-                         "clamped": 0, "ignored_parking": 0, "measured": 0, "status_requests": 0, "missed_ticks": 0,
+                         "clamped": 0, "exceeded": 0, "ignored_parking": 0, "measured": 0, "status_requests": 0,
+                         "missed_ticks": 0,
                          "watchdog_trips": 0, "internal_errors": 0, "loops": 0}
         if getattr(self, "mpc", None) is not None:
             self.counters["qp"] = dict.fromkeys(self._qp_status, 0)
@@ -540,6 +541,7 @@ class SetpointServer:
         else:
             q, qd, st = self.stream.step_pose(p, R)
         c["clamped"] += st == 1
+        c["exceeded"] += bool(self.stream.state.exceeded[0] > 0.0)  # no pose of the segment met the efforts
         self._in_seq = seq
         self.state = "running"
         self._emit(q, qd)
