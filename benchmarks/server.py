@@ -104,9 +104,31 @@ def _readline(stream, timeout):
     return read_line(stream, timeout)
 
 
+def _client_loop(sock, seconds: float, send, receive) -> None:
+    """The 1 kHz client of both measurements: ``send(t)`` every millisecond for ``seconds``, and between sends
+    a ``select`` wait (no busy loop: the server needs the core) handing each arriving datagram to
+    ``receive(data, arrival perf_counter time)``."""
+    import select
+
+    sock.setblocking(False)
+    t0 = time.perf_counter()
+    nxt = t0
+    while (now := time.perf_counter()) - t0 < seconds:
+        if now >= nxt:
+            nxt += 1e-3
+            send(now - t0)
+        if select.select([sock], [], [], max(0.0, nxt - time.perf_counter()))[0]:
+            while True:
+                try:
+                    data = sock.recv(1 << 16)
+                except BlockingIOError:
+                    break
+                receive(data, time.perf_counter())
+    sock.setblocking(True)
+
+
 def server_run(seconds: float) -> dict:
     """Latency, losses and the output period of ``parallel-robots serve`` on loopback with a 1 kHz client."""
-    import select
 
     from parallel_robots.cueing.client import CueClient, query_status
     from parallel_robots.cueing.server import decode_setpoint
@@ -137,30 +159,18 @@ def server_run(seconds: float) -> dict:
         sent_at = {}
         got = []
         lat = []
-        t0 = time.perf_counter()
-        nxt = t0
-        sock = client.sock
-        sock.setblocking(False)
-        while (now := time.perf_counter()) - t0 < seconds:
-            if now >= nxt:
-                nxt += 1e-3
-                tt = now - t0
-                seq = client.seq + 1
-                sent_at[seq] = time.perf_counter()
-                client.send_cue([2.0 * np.sin(3.0 * tt), np.sin(2.0 * tt), G], [0.0, 0.0, 0.3 * np.sin(tt)])
-            # sleep in select until the next send or a set-point (no busy loop: the server needs the core)
-            if select.select([sock], [], [], max(0.0, nxt - time.perf_counter()))[0]:
-                while True:
-                    try:
-                        data = sock.recv(1 << 16)
-                    except BlockingIOError:
-                        break
-                    t_arr = time.perf_counter()
-                    sp = decode_setpoint(data)
-                    got.append(sp)
-                    if sp.in_seq in sent_at and sp.state == "running":
-                        lat.append(t_arr - sent_at.pop(sp.in_seq))
-        sock.setblocking(True)
+        def send(tt):
+            seq = client.seq + 1
+            sent_at[seq] = time.perf_counter()
+            client.send_cue([2.0 * np.sin(3.0 * tt), np.sin(2.0 * tt), G], [0.0, 0.0, 0.3 * np.sin(tt)])
+
+        def receive(data, t_arr):
+            sp = decode_setpoint(data)
+            got.append(sp)
+            if sp.in_seq in sent_at and sp.state == "running":
+                lat.append(t_arr - sent_at.pop(sp.in_seq))
+
+        _client_loop(client.sock, seconds, send, receive)
         time.sleep(0.2)
         for sp in client.drain():
             got.append(sp)
@@ -205,7 +215,6 @@ def echo_run(seconds: float) -> dict:
     """The floor of the loopback latency on this machine, measured the way `server_run` measures the server:
     a bare UDP echo (a Python process: ``recv`` then ``sendto``, no work) answering the same 1 kHz client loop
     (the same ``select`` wait).  The server's latency over this is what the server itself costs."""
-    import select
     import socket
     import struct
 
@@ -216,26 +225,18 @@ def echo_run(seconds: float) -> dict:
     try:
         dest = ("127.0.0.1", int(proc.stdout.readline()))
         sent_at, lat = {}, []
-        sock.setblocking(False)
-        seq = 0
-        t0 = time.perf_counter()
-        nxt = t0
-        while (now := time.perf_counter()) - t0 < seconds:
-            if now >= nxt:
-                nxt += 1e-3
-                seq += 1
-                sent_at[seq] = time.perf_counter()
-                sock.sendto(struct.pack("<q", seq) + bytes(56), dest)  # a cue datagram's size
-            if select.select([sock], [], [], max(0.0, nxt - time.perf_counter()))[0]:
-                while True:
-                    try:
-                        data = sock.recv(1 << 16)
-                    except BlockingIOError:
-                        break
-                    t_arr = time.perf_counter()
-                    k = struct.unpack("<q", data[:8])[0]
-                    if k in sent_at:
-                        lat.append(t_arr - sent_at.pop(k))
+
+        def send(tt):
+            seq = len(sent_at) + len(lat) + 1
+            sent_at[seq] = time.perf_counter()
+            sock.sendto(struct.pack("<q", seq) + bytes(56), dest)  # a cue datagram's size
+
+        def receive(data, t_arr):
+            k = struct.unpack("<q", data[:8])[0]
+            if k in sent_at:
+                lat.append(t_arr - sent_at.pop(k))
+
+        _client_loop(sock, seconds, send, receive)
         sock.sendto(b"stop", dest)
         proc.wait(timeout=30)
     finally:

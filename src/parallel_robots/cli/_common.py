@@ -139,6 +139,32 @@ def add_pose(p: argparse.ArgumentParser, what: str) -> None:
     g.add_argument("--degrees", action="store_true", help="angles of --rotvec/--euler in degrees")
 
 
+def add_cueing_options(p: argparse.ArgumentParser, algorithm_help: str) -> None:
+    """``--washout``, ``--algorithm classical|mpc`` and ``--mpc`` of the motion-cueing commands (`cue`, `serve`)."""
+    p.add_argument("--washout", metavar="WASHOUT.toml",
+                   help="classical washout parameters: a [washout] table (see parallel_robots.cueing.washout)")
+    p.add_argument("--algorithm", choices=("classical", "mpc"), default="classical", help=algorithm_help)
+    p.add_argument("--mpc", metavar="MPC.toml",
+                   help="MPC washout parameters (--algorithm mpc): an [mpc] table (see parallel_robots.cueing.mpc)")
+
+
+def cueing_params(args):
+    """(algorithm, parameters) of `add_cueing_options`: the `WashoutParams` of ``--washout`` or the `MPCParams` of
+    ``--mpc`` (defaults without a file); the other algorithm's file is a usage error (it would be ignored)."""
+    algo = getattr(args, "algorithm", "classical")
+    if algo == "classical" and getattr(args, "mpc", None):
+        raise CLIError("--mpc is the MPC washout's parameter file; it needs --algorithm mpc")
+    if algo == "mpc" and args.washout:
+        raise CLIError("--washout is the classical washout's parameter file; with --algorithm mpc use --mpc")
+    if algo == "mpc":
+        from ..cueing.mpc import load_mpc, mpc_from_dict
+
+        return algo, load_mpc(args.mpc) if args.mpc else mpc_from_dict({})
+    from ..cueing.washout import load_washout, washout_from_dict
+
+    return algo, load_washout(args.washout) if args.washout else washout_from_dict({})
+
+
 def _controllers():
     from ..control.force import FORCE_CONTROLLERS
     from ..control.motion import CONTROLLERS

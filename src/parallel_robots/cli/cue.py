@@ -9,7 +9,7 @@ algorithm's file is a usage error (it would be ignored).
 
 from __future__ import annotations
 
-from ._common import CLIError, Result, output_folder, robot_of, table
+from ._common import Result, add_cueing_options, cueing_params, output_folder, robot_of, table
 
 __all__ = ["register", "run", "render_text"]
 
@@ -23,13 +23,8 @@ def register(sub) -> None:
                         "pitch, yaw (rad) in a z-up world frame (see parallel_robots.cueing.telemetry)")
     p.add_argument("robot", nargs="?", metavar="ROBOT.toml",
                    help="robot file of any architecture (default: the embedded hexapod)")
-    p.add_argument("--algorithm", choices=("classical", "mpc"), default="classical",
-                   help="cueing algorithm: the classical washout (Reid & Nahon) or the MPC washout on the robot's "
-                        "linearised actuator limits (default: classical)")
-    p.add_argument("--washout", metavar="WASHOUT.toml",
-                   help="classical washout parameters: a [washout] table (see parallel_robots.cueing.washout)")
-    p.add_argument("--mpc", metavar="MPC.toml",
-                   help="MPC washout parameters (--algorithm mpc): an [mpc] table (see parallel_robots.cueing.mpc)")
+    add_cueing_options(p, "cueing algorithm: the classical washout (Reid & Nahon) or the MPC washout on the robot's "
+                          "linearised actuator limits (default: classical)")
     p.add_argument("-o", "--output", required=True, metavar="OUTDIR",
                    help="folder for platform.csv, setpoints.csv, perception.png, report.html and summary.json")
     p.add_argument("--overwrite", action="store_true", help="replace output files in OUTDIR")
@@ -40,24 +35,17 @@ def run(args) -> Result:
     """Read the telemetry, the algorithm's parameters and the robot (bad input: exit 2 before anything is
     written), run the washout (classical or MPC), the feasibility clamp and the vestibular metrics, and write the
     output folder."""
-    from ..cueing.mpc import MPCWashout, load_mpc, mpc_from_dict
+    from ..cueing.mpc import MPCWashout
     from ..cueing.pipeline import CUE_FILES, run_cue, write_cue
     from ..cueing.telemetry import load_telemetry
-    from ..cueing.washout import ClassicalWashout, load_washout, washout_from_dict
+    from ..cueing.washout import ClassicalWashout
 
-    algo = getattr(args, "algorithm", "classical")
-    mpc_file = getattr(args, "mpc", None)
-    if algo == "classical" and mpc_file:
-        raise CLIError("--mpc is the MPC washout's parameter file; it needs --algorithm mpc")
-    if algo == "mpc" and args.washout:
-        raise CLIError("--washout is the classical washout's parameter file; with --algorithm mpc use --mpc")
+    algo, params = cueing_params(args)
     tel = load_telemetry(args.telemetry)
     robot = robot_of(args.robot)
     if algo == "mpc":
-        params = load_mpc(mpc_file) if mpc_file else mpc_from_dict({})
         MPCWashout(robot, params, tel.dt)  # the home pose and the model, before anything is written
     else:
-        params = load_washout(args.washout) if args.washout else washout_from_dict({})
         ClassicalWashout(params, tel.dt)  # the break frequencies against the telemetry's Nyquist frequency
     of = output_folder(args.output, names=CUE_FILES, overwrite=args.overwrite, marker="summary.json")
     with of:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import sys
 
-from ._common import CLIError, Result, robot_of
+from ._common import CLIError, Result, add_cueing_options, cueing_params, robot_of
 
 __all__ = ["register", "run", "render_text"]
 
@@ -24,13 +24,8 @@ def register(sub) -> None:
                    help="where the set-points go (default 127.0.0.1:9871)")
     p.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
                    help="output rate and washout sample rate, Hz (default 1000)")
-    p.add_argument("--washout", metavar="WASHOUT.toml",
-                   help="classical washout parameters: a [washout] table (see parallel_robots.cueing.washout)")
-    p.add_argument("--algorithm", choices=("classical", "mpc"), default="classical",
-                   help="cueing of cue datagrams: the classical washout (default) or the MPC washout, whose pose goes "
-                        "through the same feasibility clamp (cue input only)")
-    p.add_argument("--mpc", metavar="MPC.toml",
-                   help="MPC washout parameters (--algorithm mpc): an [mpc] table (see parallel_robots.cueing.mpc)")
+    add_cueing_options(p, "cueing of cue datagrams: the classical washout (default) or the MPC washout, whose pose "
+                          "goes through the same feasibility clamp (cue input only)")
     p.add_argument("--input", choices=("cue", "pose"), default="cue",
                    help="input datagrams: cue (specific force and angular velocity, vehicle frame; default) or pose "
                         "(the family's native pose coordinates)")
@@ -65,21 +60,12 @@ def run(args) -> Result:
     import signal
 
     from ..cueing.server import ServerError, SetpointServer
-    from ..cueing.washout import load_washout, washout_from_dict
 
     _check(args)
-    if args.mpc and args.algorithm != "mpc":
-        raise CLIError("--mpc: the [mpc] table is for --algorithm mpc (it would be ignored)")
-    if args.washout and args.algorithm == "mpc":
-        raise CLIError("--washout: the [washout] table is for --algorithm classical (it would be ignored)")
-    if args.algorithm == "mpc" and args.input != "cue":
+    algo, params = cueing_params(args)
+    if algo == "mpc" and args.input != "cue":
         raise CLIError("--algorithm mpc: the MPC washout cues cue datagrams; --input pose has no washout")
-    params = load_washout(args.washout) if args.washout else washout_from_dict({})
-    mpc = None
-    if args.algorithm == "mpc":
-        from ..cueing.mpc import load_mpc, mpc_from_dict
-
-        mpc = load_mpc(args.mpc) if args.mpc else mpc_from_dict({})
+    washout, mpc = (None, params) if algo == "mpc" else (params, None)
     robot = robot_of(args.robot)
 
     def log(msg):
@@ -87,7 +73,7 @@ def run(args) -> Result:
             print(f"serve: {msg}", file=sys.stderr, flush=True)
 
     try:
-        srv = SetpointServer(robot, listen=args.listen, send=args.send, rate=args.rate, washout=params,
+        srv = SetpointServer(robot, listen=args.listen, send=args.send, rate=args.rate, washout=washout,
                              input=args.input, algorithm=args.algorithm, mpc=mpc, watchdog=args.watchdog,
                              status=args.status, max_age=args.max_age, allow_remote=args.allow_remote, log=log)
         srv.open()
