@@ -20,7 +20,12 @@ Run: ``python benchmarks/server.py [--seconds S] [--repeats N] [--samples T]``. 
   seconds (the issue's check: none).  Issue targets: p50 ≤ 100 µs, p99 ≤ 500 µs at 1 kHz.  Baseline, before
   and after the server run: a bare UDP echo process answering the same client loop (`echo_run`), the floor
   of two loopback hops and two process wake-ups on this machine; the ratio server / echo is what the server
-  adds.
+  adds;
+* **the server with a native client**: the same 1 kHz cues sent and timed by a small C client
+  (benchmarks/_udp_client.c, compiled here with ``cc``; skipped by name without a compiler), because a
+  Python client's own ``select``/``recv``/``sendto`` is about half the latency above and hardware hosts run
+  native code.  Baselines in the same run: the same client against a native echo (the loopback floor, before
+  and after) and against the Python echo.
 
 Targets are reported, not asserted.  Run on an otherwise idle machine (the load average is printed).
 """
@@ -28,9 +33,11 @@ Targets are reported, not asserted.  Run on an otherwise idle machine (the load 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -127,6 +134,91 @@ def _client_loop(sock, seconds: float, send, receive) -> None:
     sock.setblocking(True)
 
 
+def _start_server(send_port: int, seconds: float):
+    """``parallel-robots serve`` in a subprocess sending to 127.0.0.1:send_port → (process, input port, status
+    port), once it says it is listening."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src") + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    proc = subprocess.Popen([sys.executable, "-m", "parallel_robots.cli", "serve", "--listen", "127.0.0.1:0",
+                             "--send", f"127.0.0.1:{send_port}", "--status", "0", "--watchdog", "60",
+                             "--max-age", "30", "--duration", str(seconds + 120)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env=env)
+    line = ""
+    while "listening on" not in line and proc.poll() is None:
+        line = _readline(proc.stderr, 300.0)
+    if "listening on" not in line:
+        proc.kill()
+        raise SystemExit(f"serve did not start: {proc.communicate()[1][-2000:]}")
+    port = int(line.split("listening on ")[1].split()[0].rsplit(":", 1)[1])
+    sport = int(line.split("status on ")[1].split()[0].rsplit(":", 1)[1])
+    return proc, port, sport
+
+
+def _stop(proc) -> None:
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.communicate(timeout=120)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def native_client(workdir: Path):
+    """Compile benchmarks/_udp_client.c with the C compiler ($CC, else cc) into ``workdir`` → its path, or
+    (None, why) when there is no compiler or it fails (the native measurements are then skipped, by name)."""
+    import shutil
+
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if not cc:
+        return None, "no C compiler (cc or $CC) on PATH"
+    exe = workdir / "udp_client"
+    r = subprocess.run([cc, "-O2", "-o", str(exe), str(ROOT / "benchmarks" / "_udp_client.c"), "-lm"],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        return None, f"{cc} failed: {r.stderr.strip()[-300:]}"
+    return exe, ""
+
+
+def native_run(exe: Path, mode: str, seconds: float) -> dict:
+    """The native 1 kHz client (`_udp_client.c`) against ``mode``: "server" (``parallel-robots serve``),
+    "python-echo" (the `ECHO` process: Python ``recv`` then ``sendto``) or "native-echo" (the same binary's
+    ``reflect`` mode: the loopback floor of two hops and two wake-ups).  Latency p50/p99 (µs) of the answers it
+    matched, and how many it sent."""
+    import socket
+
+    cl = subprocess.Popen([str(exe), "server" if mode == "server" else "echo", str(seconds)], stdin=subprocess.PIPE,
+                          stdout=subprocess.PIPE, text=True)
+    other = None
+    try:
+        cport = int(cl.stdout.readline())
+        if mode == "server":
+            other, port, _ = _start_server(cport, seconds)
+        elif mode == "python-echo":
+            other = subprocess.Popen([sys.executable, "-c", ECHO, str(cport)], stdout=subprocess.PIPE, text=True)
+            port = int(other.stdout.readline())
+        else:
+            other = subprocess.Popen([str(exe), "reflect"], stdout=subprocess.PIPE, text=True)
+            port = int(other.stdout.readline())
+        cl.stdin.write(f"{port}\n")
+        cl.stdin.flush()
+        out = cl.stdout.readline().split()
+        cl.wait(timeout=seconds + 60)
+        if mode != "server":
+            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            s.sendto(b"stop", ("127.0.0.1", port))
+            s.close()
+            other.wait(timeout=30)
+    finally:
+        if other is not None:
+            _stop(other)
+        if cl.poll() is None:
+            cl.kill()
+            cl.wait()
+    lat = np.array(out[1:], dtype=float)
+    return {"sent": int(out[0]), "n": int(lat.size), "p50": float(np.percentile(lat, 50)) if lat.size else math.nan,
+            "p99": float(np.percentile(lat, 99)) if lat.size else math.nan}
+
+
 def server_run(seconds: float) -> dict:
     """Latency, losses and the output period of ``parallel-robots serve`` on loopback with a 1 kHz client."""
 
@@ -134,17 +226,8 @@ def server_run(seconds: float) -> dict:
     from parallel_robots.cueing.server import decode_setpoint
 
     client = CueClient(("127.0.0.1", 9))
-    env = {**os.environ, "PYTHONPATH": str(ROOT / "src") + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    proc = subprocess.Popen([sys.executable, "-m", "parallel_robots.cli", "serve", "--listen", "127.0.0.1:0",
-                             "--send", f"127.0.0.1:{client.address[1]}", "--status", "0", "--watchdog", "60",
-                             "--max-age", "30", "--duration", str(seconds + 120)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, env=env)
+    proc, port, sport = _start_server(client.address[1], seconds)
     try:
-        line = ""
-        while "listening on" not in line and proc.poll() is None:
-            line = _readline(proc.stderr, 300.0)
-        port = int(line.split("listening on ")[1].split()[0].rsplit(":", 1)[1])
-        sport = int(line.split("status on ")[1].split()[0].rsplit(":", 1)[1])
         client.server = ("127.0.0.1", port)
         # 1. the output on the server's own clock (parked, no input): inter-arrival times at the client
         arr = []
@@ -284,6 +367,26 @@ def main(argv=None):
           f"{r['cpu_per_input']:7.1f} µs")
     print(f"  output period at the client (server's clock, 1 kHz):  p50 {r['period_p50']:7.1f} µs, jitter p99 - p50 "
           f"{r['period_p99'] - r['period_p50']:7.1f} µs")
+    with tempfile.TemporaryDirectory() as tmp:
+        exe, why = native_client(Path(tmp))
+        if exe is None:
+            print(f"native client: skipped ({why})")
+            return
+        floor0 = native_run(exe, "native-echo", min(a.seconds, 5.0))
+        pecho = native_run(exe, "python-echo", min(a.seconds, 5.0))
+        nat = native_run(exe, "server", a.seconds)
+        floor1 = native_run(exe, "native-echo", min(a.seconds, 5.0))
+    ok = nat["p50"] <= 100 and nat["p99"] <= 500
+    print("native client (benchmarks/_udp_client.c, the same 1 kHz cues; a hardware host's client is native code):")
+    print(f"  latency datagram in -> set-point out (native client): p50 {nat['p50']:7.1f} µs, p99 {nat['p99']:7.1f} µs"
+          f"   targets 100 / 500: {'met' if ok else 'MISSED'}  ({nat['n']} of {nat['sent']} cues answered)")
+    f50 = 0.5 * (floor0["p50"] + floor1["p50"])
+    f99 = 0.5 * (floor0["p99"] + floor1["p99"])
+    print(f"  baseline: native echo (the loopback floor):           p50 {f50:7.1f} µs, p99 {f99:7.1f} µs "
+          f"(before {floor0['p50']:.1f} / after {floor1['p50']:.1f} µs p50); ratio server / floor p50 "
+          f"{nat['p50'] / f50:5.2f}×")
+    print(f"  baseline: Python echo (recv + sendto in Python):      p50 {pecho['p50']:7.1f} µs, p99 "
+          f"{pecho['p99']:7.1f} µs; ratio server / Python echo p50 {nat['p50'] / pecho['p50']:5.2f}×")
 
 
 if __name__ == "__main__":
