@@ -109,6 +109,8 @@ def export_mjcf(
     stroke_limits=True,
     visual=True,
     overwrite=False,
+    flexibility=None,
+    lump_series=False,
 ) -> str:
     """Export a robot as a MuJoCo MJCF model (Taghirad §5.3; errata C-14, 5.26).
 
@@ -147,6 +149,20 @@ def export_mjcf(
         Add non-colliding geoms (capsules for the legs, a disc for the platform and the base).
     overwrite : bool
         Allow replacing an existing ``path``.
+    flexibility : vibration.StrutFlexibility, optional
+        Flexible struts (issue 17; the ``[flexibility]`` table of a robot file, `vibration.load_flexibility`):
+        each slide joint gets the spring k (``stiffness``, N/m), the damper c (added to ``damping``, N·s/m)
+        and ``springref`` = lᵢ + f₀ᵢ/k, so that at the export pose the springs carry the preload
+        f₀ = J⁻ᵀG of the static pose (`dynamics.inverse_dynamics` at rest, §4.7 eq. 35) and the platform is
+        in equilibrium there, as `vibration.linearize` assumes.  One value or one per leg.  Default: the
+        rigid struts (no spring).  See "Flexible struts" in the Notes for the solver settings.
+    lump_series : bool
+        A finite series (force-sensor) stiffness k_s has no exact MuJoCo counterpart (the node between the
+        active part and the sensor is massless).  False (default): refuse it (`InvalidInputError`).  True:
+        export the strut's low-frequency equivalent, a spring k k_s/(k + k_s), a damper c (k_s/(k + k_s))²
+        and an actuator gear k_s/(k + k_s) (the impedance Z(s) = (k + c s) k_s/(k + k_s + c s) and the gain
+        of τ to first order in s; the relative error at a mode ω is of order (ω c/(k + k_s))²).  The model
+        then has no sensor state; its comment names the lumped values.
 
     Returns
     -------
@@ -156,7 +172,10 @@ def export_mjcf(
     Raises
     ------
     InvalidInputError
-        The robot has no platform inertia, its limb type is not prismatic, or an argument is invalid.
+        The robot has no platform inertia, its limb type is not prismatic, an argument is invalid, the
+        flexibility has the wrong number of values, or a finite series stiffness without ``lump_series``.
+    SingularityError
+        With ``flexibility``: J is singular at the pose (no preload holds the platform).
     FileExistsError
         ``path`` exists and ``overwrite`` is False.
 
@@ -170,6 +189,34 @@ def export_mjcf(
     disabled (all geoms are visual).  The first hinge axis of each universal joint is horizontal and
     perpendicular to the leg at the export pose, the second perpendicular to the first and to the leg;
     the joint is singular only when the leg turns 90° about the second axis.
+
+    **Flexible struts.**  The platform's six suspension modes of the exported model, read from MuJoCo's
+    finite-difference linearisation (``mujoco.mjd_transitionFD``, centred, s = log λ / timestep), agree with
+    `vibration.modal_analysis` when the step resolves the modes and the loop constraints are stiff;
+    ``mjd_transitionFD`` does not support RK4, so use ``integrator="implicit"`` (or Euler).  Measured on
+    examples/isolation_hexapod.toml (modes 9.0-23.9 Hz, ζ 0.006-0.015), largest relative error over the six
+    modes, implicit integrator, default solref (2·timestep, 1) and solimp (dmax 0.9999):
+
+    =========  ====================  =================
+    timestep   natural frequency     damping ratio
+    =========  ====================  =================
+    1e-3 s     (not separable)       (not separable)
+    5e-4 s     6.7e-4                1.8e-2
+    2e-4 s     1.3e-4                5.8e-4
+    1e-4 s     9.6e-5                1.3e-4
+    5e-5 s     5.4e-5                5.7e-5
+    =========  ====================  =================
+
+    At 1e-3 s (the default step) the constraints' time constant 2·timestep is not fast enough against the
+    modes (ω_max = 150 rad/s): their poles mix with the platform's (seven eigenvalues with a platform
+    kinetic-energy share above one half).  Softer constraints at 1e-4 s (frequency / damping error):
+    solref time constant 5e-4 s, 6.0e-5 / 4.2e-4 with dmax 0.9999 and 1.1e-3 / 7.4e-3 with dmax 0.99;
+    1e-3 s, 6.7e-5 / 3.1e-3 and 4.2e-3 / 7.1e-2; the default time constant with dmax 0.9, 1.7e-3 / 2.1e-3.
+    So keep the default solref and solimp and a step of 5e-3/f_max or less (2e-4 s here, where both
+    errors stay below 1e-3).  A series stiffness lumped (``lump_series``, k_s = 5e7 N/m of the example)
+    against `vibration.modal_analysis` with k_s in series: the same errors to two digits.  Joint
+    ``damping`` is c plus the actuator's ``viscous_friction`` (`vibration.linearize` has no viscous
+    friction: they agree when it is zero).
 
     References
     ----------
@@ -196,6 +243,7 @@ def export_mjcf(
     mfloor = positive(min_mass, "min_mass")
 
     p, R = _pose(robot, pose)
+    springs = None if flexibility is None else _strut_springs(robot, flexibility, bool(lump_series), p, R)
     a = np.asarray(robot.a_A, dtype=float)
     bA = np.asarray(robot.b_B, dtype=float) @ R.T
     d = p + bA - a
@@ -211,6 +259,8 @@ def export_mjcf(
     out = []
     w = out.append
     header(out, robot.name, "parallel_robots.mujoco_io.export_mjcf", dt, integ, robot.gravity)
+    if springs is not None:
+        out.insert(2, f"  <!-- {springs.comment} -->")
     if visual:
         rb = float(np.max(np.linalg.norm(a - a.mean(axis=0), axis=1)))
         w(f'    <geom name="base" type="cylinder" pos="{fmt_vec(np.round(a.mean(axis=0) - [0, 0, 0.01], 9))}" '
@@ -235,8 +285,13 @@ def export_mjcf(
               f'size="{fmt(rad)}" rgba="0.2 0.4 0.8 1"/>')
         w(f'      <body name="leg{k}_piston" pos="0 0 {fmt(l0)}">')
         rng = f' range="{fmt(robot.l_min[i])} {fmt(robot.l_max[i])}"' if stroke_limits else ""
+        if springs is None:
+            spring = f'damping="{fmt(li.viscous_friction[i])}"'
+        else:
+            spring = (f'damping="{fmt(li.viscous_friction[i] + springs.c[i])}" stiffness="{fmt(springs.k[i])}" '
+                      f'springref="{fmt(l0 + springs.f0[i] / springs.k[i])}"')
         w(f'        <joint name="leg{k}_slide" type="slide" pos="0 0 0" axis="0 0 1" ref="{fmt(l0)}"{rng} '
-          f'damping="{fmt(li.viscous_friction[i])}"/>')
+          f'{spring}/>')
         w(f'        <inertial pos="0 0 {fmt(-c2)}" mass="{fmt(m2)}" diaginertia="{fmt(I2)} {fmt(I2)} {fmt(eps_ax)}"/>')
         if visual:
             w(f'        <geom name="leg{k}_piston_geom" type="capsule" fromto="0 0 {fmt(-0.55 * l0)} 0 0 0" '
@@ -268,13 +323,55 @@ def export_mjcf(
     for i in range(n):
         k = i + 1
         cr = ctrlrange(robot.force_min[i], robot.force_max[i])
-        w(f'    <motor name="leg{k}_force" joint="leg{k}_slide" gear="1"{cr}/>')
+        gear = "1" if springs is None else fmt(springs.gear[i])
+        w(f'    <motor name="leg{k}_force" joint="leg{k}_slide" gear="{gear}"{cr}/>')
     w("  </actuator>")
     w("</mujoco>")
     xml = "\n".join(out) + "\n"
     if path is not None:
         _write_atomic(os.fspath(path), xml, overwrite=bool(overwrite))
     return xml
+
+
+@dataclass(frozen=True)
+class _Springs:
+    k: np.ndarray  # (n,) N/m, the slide joints' stiffness
+    c: np.ndarray  # (n,) N·s/m, the strut dampers (added to the viscous friction)
+    gear: np.ndarray  # (n,) actuator gear (1, or k_s/(k + k_s) when the series stiffness is lumped)
+    f0: np.ndarray  # (n,) N, the preload at the export pose (> 0 pushes the platform)
+    comment: str
+
+
+def _strut_springs(robot, flexibility, lump_series: bool, p, R) -> _Springs:
+    """The slide joints' springs, dampers, gears and preload of `export_mjcf`'s ``flexibility`` (its docstring)."""
+    from .dynamics import inverse_dynamics
+    from .vibration.flexibility import StrutFlexibility
+
+    if not isinstance(flexibility, StrutFlexibility):
+        raise InvalidInputError(f"flexibility must be a vibration.StrutFlexibility; got {type(flexibility).__name__}")
+    f = flexibility.for_actuators(robot.n_legs, "export_mjcf flexibility")
+    finite = np.isfinite(f.k_s)
+    if np.any(finite) and not lump_series:
+        i = int(np.argmax(finite))
+        raise InvalidInputError(
+            f"flexibility: leg {i + 1} has a finite series_stiffness k_s = {f.k_s[i]:g} N/m; MuJoCo has no massless "
+            "series element: pass lump_series=True to export the strut's low-frequency equivalent (spring "
+            "k k_s/(k + k_s), damper c (k_s/(k + k_s))², actuator gear k_s/(k + k_s)), or give k_s = inf")
+    r = np.where(finite, f.k_s / (f.k + np.where(finite, f.k_s, 1.0)), 1.0)  # k_s/(k + k_s); 1 for a rigid sensor
+    k = f.static_stiffness
+    c = f.c * r**2
+    zero = np.zeros(6)
+    f0 = np.asarray(inverse_dynamics(robot, p, R, zero, zero), dtype=float).reshape(robot.n_legs)
+    if not np.all(np.isfinite(f0)):
+        from .exceptions import SingularityError
+
+        raise SingularityError("export_mjcf: J is singular at the export pose; no strut preload holds the platform")
+    what = ("flexible struts (issue 17): slide stiffness k, damping c + viscous friction, springref l + f0/k with the "
+            f"static preload f0 = J^-T G = {fmt_vec(np.round(f0, 9))} N")
+    if np.any(finite):
+        what += (f"; series stiffness lumped: k = k k_s/(k + k_s), c = c (k_s/(k + k_s))^2, gear k_s/(k + k_s) "
+                 f"(k_s = {fmt_vec(f.k_s)} N/m)")
+    return _Springs(k, c, r, f0, what)
 
 
 def _write_atomic(path: str, text: str, *, overwrite: bool) -> None:
