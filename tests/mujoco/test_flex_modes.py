@@ -27,6 +27,7 @@ from parallel_robots.dynamics import inverse_dynamics  # noqa: E402
 from parallel_robots.exceptions import InvalidInputError  # noqa: E402
 from parallel_robots.kinematics import inverse_kinematics  # noqa: E402
 from parallel_robots.model import load_robot  # noqa: E402
+from parallel_robots.spatial import rot_x, rot_y  # noqa: E402
 from parallel_robots.vibration import StrutFlexibility, load_flexibility, modal_analysis  # noqa: E402
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "isolation_hexapod.toml"
@@ -49,8 +50,9 @@ def _model(robot, flexibility, **kw):
     return m, mujoco.MjData(m)
 
 
-def _suspension_modes(m, d):
-    """(s, share, gap) of every eigenvalue of the FD transition matrix at qpos0 (module docstring)."""
+def _suspension_modes(m, d, R):
+    """(s, share, gap, x) of every eigenvalue of the FD transition matrix at qpos0 (module docstring); x (6, 48)
+    the platform's part of each eigenvector as a pose deviation [δp; δθ in {A}] (ᴬR_B = R at qpos0)."""
     mujoco.mj_resetData(m, d)
     mujoco.mj_forward(m, d)
     A = np.zeros((2 * m.nv, 2 * m.nv))
@@ -68,7 +70,8 @@ def _suspension_modes(m, d):
     Jc = mio._connect_jacobians(m, d)  # rows: J(leg tip) − J(platform point), 3 per loop
     Jb = np.vstack([_site_jac(m, d, f"platform_b{i + 1}") for i in range(6)])
     gap = np.linalg.norm(Jc @ wq, axis=0) / np.linalg.norm(Jb @ wq, axis=0)
-    return s, share, gap
+    x = np.vstack([wq[fv:fv + 3], R @ wq[fv + 3:fv + 6]])  # MuJoCo's free-joint rotation tangent is in {B}
+    return s, share, gap, x
 
 
 def _site_jac(m, d, name):
@@ -77,24 +80,34 @@ def _site_jac(m, d, name):
     return J
 
 
-@pytest.mark.parametrize("series", ["lumped", "rigid sensor"])
-def test_modes_against_modal_analysis(robot, flex, series):
-    """Frequencies within 0.5 % (measured 9.6e-5), damping ratios within 0.2 % (measured 1.3e-4)."""
-    f = flex if series == "lumped" else StrutFlexibility(flex.k, flex.c)  # k_s = 5e7 N/m, or inf (exact)
-    m, d = _model(robot, f, lump_series=series == "lumped")
-    s, share, gap = _suspension_modes(m, d)
+@pytest.mark.parametrize("case", ["file, home", "rigid sensor, tilted"])
+def test_modes_against_modal_analysis(robot, flex, case):
+    """Frequencies within 0.5 % (measured 9.6e-5), damping ratios within 0.2 % (measured 1.3e-4); at the tilted
+    pose (distinct frequencies) the platform's mode shapes too."""
+    if case == "file, home":  # the robot file's struts (k_s = 5e7 N/m, lumped) at the home pose
+        f, pose = flex, (robot.home_position, robot.home_rotation)
+    else:  # k_s = inf (exact) off the home pose: no repeated frequency
+        f, pose = StrutFlexibility(flex.k, flex.c), (robot.home_position + [0.01, -0.005, 0.008],
+                                                     rot_x(0.05) @ rot_y(-0.03))
+    m, d = _model(robot, f, lump_series=case == "file, home", pose=pose)
+    s, share, gap, x = _suspension_modes(m, d, pose[1])
     shaped = share >= 0.5
     platform = shaped & (s.imag > 0)
     assert platform.sum() == 6 and shaped.sum() == 12  # six suspension modes (pole pairs), and only six
     assert share[shaped].min() > 0.9 and share[~shaped].max() < 0.2  # well separated (0.97 against 0.08)
     assert gap[shaped].max() < 1e-3 and gap[~shaped].min() > 1.0  # the platform's modes keep the loops closed
     assert np.all(s[~shaped].real < -1e3)  # the rest: the loops' stabilisation poles, fast and decaying
-    sp = s[platform][np.argsort(np.abs(s[platform]))]
-    ma = modal_analysis(robot, f)  # k_s = 5e7 N/m in series (the file's struts), or inf
+    order = np.argsort(np.abs(s[platform]))
+    sp = s[platform][order]
+    ma = modal_analysis(robot, f, pose=pose)  # k_s = 5e7 N/m in series (the file's struts), or inf
     np.testing.assert_allclose(np.abs(sp) / (2 * np.pi), ma.frequencies, rtol=5e-3)
     np.testing.assert_allclose(np.abs(sp) / (2 * np.pi), ma.frequencies, rtol=3e-4)  # what is measured: 9.6e-5
     assert ma.damping_ratios.min() > 5e-3  # c > 0 damps every mode ...
     np.testing.assert_allclose(-sp.real / np.abs(sp), ma.damping_ratios, rtol=2e-3)  # ... as MuJoCo's
+    if case != "file, home":  # MAC of each MuJoCo mode with the linear model's shapes: the identity (to 1e-6)
+        xp, M = x[:, platform][:, order], ma.linear.M
+        mac = np.abs(ma.shapes.T @ M @ xp) ** 2 / np.einsum("ai,ab,bi->i", xp.conj(), M, xp).real
+        np.testing.assert_allclose(mac, np.eye(6), atol=1e-4)
 
 
 def test_springs_hold_the_static_pose(robot, flex):
