@@ -22,6 +22,11 @@ MJCF structure (names are stable API)::
     equality  connect leg{i}_loop (site1 = leg{i}_tip, site2 = platform_b{i})
     actuator  motor leg{i}_force on leg{i}_slide, gear 1 (τᵢ > 0 extends the leg, errata C-7)
 
+With ``flexibility`` (a `vibration.StrutFlexibility`, issue 17) the slide joints are the flexible struts:
+``stiffness`` k, ``damping`` c, ``springref`` holding the static preload at the export pose (a finite series
+stiffness is lumped or refused, ``lump_series``); `export_mjcf`'s notes give the solver settings under which
+MuJoCo's ``mjd_transitionFD`` reproduces `vibration.modal_analysis`.
+
 Mechanics compared with the library's model (errata C-14): the library ignores the spin of a leg about
 ŝᵢ.  In the MJCF model the piston cannot spin relative to the cylinder (prismatic joint) and the
 cylinder's spin is fixed by the universal joint, so neither model has a free spin DOF; but in MuJoCo
@@ -720,7 +725,9 @@ def mujoco_inverse_leg_forces(model, data, *, qacc=None):
     -----
     The free-joint qvel/qacc angular parts are in the platform frame (MuJoCo's convention); `mujoco_state`
     and `mujoco_acceleration` take care of it.  Joint damping is included (as in ``qfrc_passive``), so for
-    an exported model τ includes the viscous-friction compensation c l̇, like ``dynamics.inverse_dynamics``.
+    an exported model τ includes the viscous-friction compensation c l̇, like ``dynamics.inverse_dynamics``;
+    for a flexible export (``flexibility``) the strut springs and dampers are passive forces too, so τ is the
+    actuator's part only (0 at the export pose at rest: the springs hold the preload).
     ``model.opt.disableflags`` is changed during the call and restored: do not share ``model`` with
     another thread meanwhile.
 

@@ -147,3 +147,8 @@ def test_series_stiffness_refused_without_lumping(robot, flex, tmp_path, capsys)
     assert mujoco.MjModel.from_xml_path(str(out)).joint("leg1_slide").stiffness[0] > 0
     assert main(["export", "mjcf", str(EXAMPLE), "--rigid"]) == 0
     assert 'stiffness="' not in capsys.readouterr().out
+    family = tmp_path / "rpr.toml"  # a family whose MJCF writer has no flexible joints
+    family.write_text((EXAMPLE.parent / "planar_3rpr.toml").read_text() + "\n[flexibility]\nstiffness = 1.0e5\n")
+    assert main(["export", "mjcf", str(family)]) == 2
+    assert "--rigid" in capsys.readouterr().err
+    assert main(["export", "mjcf", str(family), "--rigid"]) == 0
