@@ -166,8 +166,10 @@ def export_mjcf(
         active part and the sensor is massless).  False (default): refuse it (`InvalidInputError`).  True:
         export the strut's low-frequency equivalent, a spring k k_s/(k + k_s), a damper c (k_s/(k + k_s))²
         and an actuator gear k_s/(k + k_s) (the impedance Z(s) = (k + c s) k_s/(k + k_s + c s) and the gain
-        of τ to first order in s; the relative error at a mode ω is of order (ω c/(k + k_s))²).  The model
-        then has no sensor state; its comment names the lumped values.
+        of τ to first order in s).  The undamped frequencies are exact (the static stiffness is); the damping
+        ratios' relative error is of order (ω c/(k + k_s))² k_s/k at a mode ω: 9e-7 on the example's
+        k = 1e5 N/m, c = 20 N·s/m, k_s = 5e7 N/m, 4e-3 with c = 2000 N·s/m (`vibration.modal_analysis` of the
+        two strut models).  The model then has no sensor state; its comment names the lumped values.
 
     Returns
     -------
@@ -374,8 +376,8 @@ def _strut_springs(robot, flexibility, lump_series: bool, p, R) -> _Springs:
     what = ("flexible struts (issue 17): slide stiffness k, damping c + viscous friction, springref l + f0/k with the "
             f"static preload f0 = J^-T G = {fmt_vec(np.round(f0, 9))} N")
     if np.any(finite):
-        what += (f"; series stiffness lumped: k = k k_s/(k + k_s), c = c (k_s/(k + k_s))^2, gear k_s/(k + k_s) "
-                 f"(k_s = {fmt_vec(f.k_s)} N/m)")
+        what += (f"; series stiffness k_s = {fmt_vec(f.k_s)} N/m lumped: the slide stiffness is k k_s/(k + k_s), "
+                 "the damping c (k_s/(k + k_s))^2 and the actuator gear k_s/(k + k_s)")
     return _Springs(k, c, r, f0, what)
 
 

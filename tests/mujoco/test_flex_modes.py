@@ -129,6 +129,10 @@ def test_springs_hold_the_static_pose(robot, flex):
     m.qpos_spring[m.jnt_qposadr[m.joint("leg1_slide").id]] = ik.l[0]  # leg 1 without its preload
     unheld = mio.mujoco_inverse_leg_forces(m, d, qacc=np.zeros(m.nv))
     np.testing.assert_allclose(unheld.tau, np.eye(6)[0] * f0[0] / r, rtol=1e-9, atol=1e-9)
+    # the lumped strut against the series one, in the linear model: same frequencies, ζ to (ωc/(k+k_s))² k_s/k
+    series, lumped = modal_analysis(robot, flex), modal_analysis(robot, StrutFlexibility(1e5 * r, 20.0 * r**2))
+    np.testing.assert_allclose(lumped.frequencies, series.frequencies, rtol=1e-12)
+    np.testing.assert_allclose(lumped.damping_ratios, series.damping_ratios, rtol=3e-6)  # measured 9.0e-7
 
 
 def test_series_stiffness_refused_without_lumping(robot, flex, tmp_path, capsys):
