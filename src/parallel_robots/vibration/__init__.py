@@ -8,6 +8,12 @@
 * `modal_analysis` → `ModalAnalysis` — natural frequencies, damping ratios, mass-normalised mode shapes;
 * `frf`, `compliance`, `strut_plant` → `FRF` — frequency responses by python-control, `write_frf_csv`, `bode_png`;
 * `active_damping`, `stability_margins`, `root_locus`, `root_locus_png` — decentralised IFF and DVF;
+  `iff_optimal_gain` → `IFFOptimum` — the IFF gain of maximum damping of the suspension modes;
+* `decoupling_frame` → `DecouplingFrame`, `decoupled_plant` → `DecoupledPlant` — decoupling by the Jacobian at
+  the centre of mass, the centre of stiffness or a point (`centre_of_mass`, `centre_of_stiffness`), and the
+  coupling across frequency (`coupling_ratio`, `coupling_comparison`, `coupling_png`);
+* `hac_lac` → `HACLAC`, `hac_controller`, `hac_root_locus` (+ `hac_bode_png`, `hac_sensitivity_png`,
+  `hac_root_locus_png`) — a decoupled lead + integrator position loop over the IFF-damped struts;
 * `modal_map` → `ModalMap` — the modes (lowest frequency, its damping) at every pose of a grid or batch, one
   compiled kernel per chunk on the protocol's descriptions, chunked on an executor; `write_map_csv`, `map_png`.
 
@@ -22,7 +28,33 @@ from typing import TYPE_CHECKING
 from .._lazy import attach
 
 if TYPE_CHECKING:  # imported on first use (issue 15: `_lazy`)
-    from .damping import ActiveDamping, active_damping, root_locus, root_locus_png, stability_margins
+    from .damping import (
+        HACLAC,
+        ActiveDamping,
+        IFFOptimum,
+        active_damping,
+        hac_bode_png,
+        hac_controller,
+        hac_lac,
+        hac_root_locus,
+        hac_root_locus_png,
+        hac_sensitivity_png,
+        iff_optimal_gain,
+        root_locus,
+        root_locus_png,
+        stability_margins,
+    )
+    from .decoupling import (
+        DecoupledPlant,
+        DecouplingFrame,
+        centre_of_mass,
+        centre_of_stiffness,
+        coupling_comparison,
+        coupling_png,
+        coupling_ratio,
+        decoupled_plant,
+        decoupling_frame,
+    )
     from .flexibility import StrutFlexibility, load_flexibility
     from .linear import LinearModel, linearize
     from .map import ModalMap, map_png, modal_map, write_map_csv
@@ -31,7 +63,11 @@ if TYPE_CHECKING:  # imported on first use (issue 15: `_lazy`)
 
 __all__ = ["StrutFlexibility", "load_flexibility", "LinearModel", "linearize", "ModalAnalysis", "modal_analysis",
            "FRF", "frf", "compliance", "strut_plant", "write_frf_csv", "bode_png", "ActiveDamping", "active_damping",
-           "stability_margins", "root_locus", "root_locus_png", "ModalMap", "modal_map", "write_map_csv", "map_png"]
+           "stability_margins", "root_locus", "root_locus_png", "ModalMap", "modal_map", "write_map_csv", "map_png",
+           "IFFOptimum", "iff_optimal_gain", "HACLAC", "hac_lac", "hac_controller", "hac_root_locus", "hac_bode_png",
+           "hac_sensitivity_png", "hac_root_locus_png", "DecouplingFrame", "DecoupledPlant", "decoupling_frame",
+           "decoupled_plant", "centre_of_mass", "centre_of_stiffness", "coupling_ratio", "coupling_comparison",
+           "coupling_png"]
 
 _LAZY = {
     "StrutFlexibility": ".flexibility", "load_flexibility": ".flexibility",
@@ -41,6 +77,12 @@ _LAZY = {
     "write_frf_csv": ".response", "bode_png": ".response",
     "ActiveDamping": ".damping", "active_damping": ".damping", "stability_margins": ".damping",
     "root_locus": ".damping", "root_locus_png": ".damping",
+    "IFFOptimum": ".damping", "iff_optimal_gain": ".damping", "HACLAC": ".damping", "hac_lac": ".damping",
+    "hac_controller": ".damping", "hac_root_locus": ".damping", "hac_bode_png": ".damping",
+    "hac_sensitivity_png": ".damping", "hac_root_locus_png": ".damping",
+    "DecouplingFrame": ".decoupling", "DecoupledPlant": ".decoupling", "decoupling_frame": ".decoupling",
+    "decoupled_plant": ".decoupling", "centre_of_mass": ".decoupling", "centre_of_stiffness": ".decoupling",
+    "coupling_ratio": ".decoupling", "coupling_comparison": ".decoupling", "coupling_png": ".decoupling",
     "ModalMap": ".map", "modal_map": ".map", "write_map_csv": ".map", "map_png": ".map",
 }
 __getattr__, __dir__ = attach(__name__, _LAZY, ())
