@@ -1,4 +1,4 @@
-"""Decentralised active damping of the struts: IFF and DVF, closed with python-control (issue 17).
+"""Decentralised active damping of the struts (IFF, DVF) and HAC-LAC, closed with python-control (issue 17).
 
 * **IFF** (integral force feedback): each strut feeds back its own force sensor through an integrator,
   τᵢ = −(g/s) fsᵢ.  The sensor and the actuator of a strut are collocated, so the open loop gᵢᵢ(s)/s has
@@ -21,11 +21,21 @@ is the locus of the closed-loop poles for the same gain g on every strut (the de
 ``control.root_locus_map`` draws SISO loci only, so the poles are those of ``control.feedback``-closed loops
 over a gain grid, plotted with matplotlib.
 
+**The IFF gain of maximum damping** (`iff_optimal_gain`): the equal gain that maximises the least damping ratio
+of the suspension modes on that locus, subject to a stable closed loop.
+
+**HAC-LAC** (`hac_lac`; Preumont's high-authority/low-authority control): the IFF loop is the LAC; over it, a
+decentralised lead + integrator per Cartesian direction (`hac_controller`, designed from a crossover frequency)
+acts on the damped plant decoupled by the Jacobian (`decoupling.decoupled_plant`: τ = J_D⁻ᵀ F_D,
+X_D = J_D⁻¹ δq).  Its margins are those of the loop broken at one direction with the others closed
+(``control.stability_margins``), its robustness the peaks of S and T; `hac_root_locus` scales the controller.
+
 References
 ----------
 A. Preumont, *Vibration Control of Active Structures* (IFF and DVF with collocated actuator/sensor pairs, their
-root loci); T. Dehaeze, PhD thesis on the nano-hexapod (TDH: decentralised IFF and DVF on a Stewart platform);
-Taghirad §4.3 (J), §5 (M) for the plant.
+root loci; decentralised IFF with identical struts; HAC-LAC); T. Dehaeze, PhD thesis on the nano-hexapod (TDH:
+decentralised IFF and DVF on a Stewart platform, IFF with a high-pass filter, HAC-LAC); Taghirad §4.3 (J), §5 (M)
+for the plant.
 """
 
 from __future__ import annotations
@@ -656,7 +666,7 @@ def hac_lac(lin: LinearModel, crossover_hz: float, *, at="stiffness", iff_gain=N
     lead, integrator : float
         `hac_controller`.
     frequencies : array_like, Hz, optional
-        Of the margins and the sensitivity peaks; default 1500 log-spaced from 10⁻³ of the crossover (or of the
+        Of the margins and the sensitivity peaks; default 600 log-spaced from 10⁻³ of the crossover (or of the
         lowest mode) to 10² times the highest mode (or the crossover).
 
     Returns
@@ -674,7 +684,7 @@ def hac_lac(lin: LinearModel, crossover_hz: float, *, at="stiffness", iff_gain=N
     if frequencies is None:
         lo = min(float(crossover_hz), float(fm.min())) * 1e-3
         hi = max(float(crossover_hz), float(fm.max())) * 1e2
-        frequencies = np.logspace(np.log10(lo), np.log10(hi), 1500)
+        frequencies = np.logspace(np.log10(lo), np.log10(hi), 600)
     f = np.asarray(frequencies, dtype=float).ravel()
     if f.size < 2 or not np.all(np.isfinite(f)) or np.any(f <= 0):
         raise InvalidInputError("frequencies must be at least 2 positive finite numbers (Hz)")
