@@ -113,3 +113,16 @@ def test_the_example_runs(tmp_path, optimum):
         assert (tmp_path / name).stat().st_size > 1000, name
     assert json.loads((tmp_path / "margins.json").read_text()) == d
     assert d["hac_lac"]["meets"] and not d["hac_alone"]["meets"]
+
+
+def test_modes_iff_optimal_closes_the_gain_of_maximum_damping(capsys, optimum):
+    from parallel_robots.cli import main
+
+    assert main(["modes", str(ISOLATION), "--iff-optimal", "--cutoff", str(CUTOFF), "--json"]) == 0
+    a = json.loads(capsys.readouterr().out)["active_damping"]
+    assert a["optimum"]["limited_by"] == "maximum"
+    assert np.allclose(a["gain"], optimum.gain, rtol=1e-9)
+    assert np.isclose(min(m["closed_damping_ratio"] for m in a["modes"]), optimum.damping_ratio, rtol=1e-6)
+    # the pure integrators (no cut-off) have no asymptotically stable gain: a named error, exit 2
+    assert main(["modes", str(ISOLATION), "--iff-optimal"]) == 2
+    assert "--iff-optimal needs --cutoff" in capsys.readouterr().err

@@ -1,7 +1,8 @@
 """``parallel-robots modes``: natural frequencies, damping ratios and mode shapes of the platform on its flexible
-struts at a pose (any architecture with dynamics; `parallel_robots.vibration`); with ``--map AXIS=LO:HI:N`` (once
-or twice) the modal map, the lowest frequency and its damping at every pose of a grid about the pose
-(`vibration.modal_map`), written to ``-o OUTDIR`` as map.csv, map.png and summary.json."""
+struts at a pose (any architecture with dynamics; `parallel_robots.vibration`), closed-loop with ``--iff``/``--dvf``
+GAIN or ``--iff-optimal`` (the IFF gain of maximum damping, `vibration.iff_optimal_gain`); with
+``--map AXIS=LO:HI:N`` (once or twice) the modal map, the lowest frequency and its damping at every pose of a grid
+about the pose (`vibration.modal_map`), written to ``-o OUTDIR`` as map.csv, map.png and summary.json."""
 
 from __future__ import annotations
 
@@ -38,6 +39,9 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="machine-readable JSON output")
     add_pose(p, "pose")
     add_damping(p)
+    p.add_argument("--iff-optimal", action="store_true",
+                   help="close IFF with the gain of maximum least damping of the suspension modes "
+                        "(vibration.iff_optimal_gain; needs --cutoff HZ > 0, not with --iff or --dvf)")
     g = p.add_argument_group("modal map (the modes at every pose of a grid about the pose)")
     g.add_argument("--map", action="append", metavar="AXIS=LO:HI:N",
                    help="a grid axis: N values from LO to HI (both included) of a pose-space coordinate, x, y, z in m "
@@ -125,7 +129,13 @@ def linear_model(args):
             raise CLIError(f"--{opt} must be a finite gain ≥ 0; got {v}")
     if not (math.isfinite(args.cutoff) and args.cutoff >= 0):
         raise CLIError(f"--cutoff must be finite and ≥ 0 (Hz); got {args.cutoff}")
-    if args.cutoff and args.iff is None:
+    optimal = getattr(args, "iff_optimal", False)  # a `modes` option (not of `frf`)
+    if optimal and (args.iff is not None or args.dvf is not None):
+        raise CLIError("--iff-optimal chooses the IFF gain itself: give it without --iff or --dvf")
+    if optimal and not args.cutoff:
+        raise CLIError("--iff-optimal needs --cutoff HZ > 0: with pure integrators the IFF loop keeps poles at the "
+                       "origin (no gain is asymptotically stable)")
+    if args.cutoff and args.iff is None and not optimal:
         raise CLIError("--cutoff applies to --iff (it is not used otherwise)")
     return robot, linearize(mech, flex, native), pj
 
@@ -156,6 +166,12 @@ def run(args) -> Result:
     robot, lin, pj = linear_model(args)
     ma = modal_analysis(lin)
     mech = lin.mech
+    optimum = None
+    if args.iff_optimal:  # the gain of maximum damping, then the --iff path with it
+        from ..vibration import iff_optimal_gain
+
+        optimum = iff_optimal_gain(lin, args.cutoff)
+        args.iff = optimum.gain
     d = {"robot": getattr(robot, "name", ""), "architecture": mech.architecture, "pose_space": mech.pose_space.label,
          "pose": pj, "flexibility": lin.flexibility.to_dict(), "units": _units(mech),
          "preload": lin.f0.tolist(), "stiffness_source": lin.stiffness_source, **ma.to_dict()}
@@ -163,6 +179,8 @@ def run(args) -> Result:
     if ad is not None:
         law, res, margins = ad
         d["active_damping"] = {**res.to_dict(), "cutoff_hz": args.cutoff, "margins": margins}
+        if optimum is not None:
+            d["active_damping"]["optimum"] = optimum.to_dict()
     return Result(clean(d), view={"ma": ma})
 
 
@@ -175,6 +193,9 @@ def _run_map(args) -> Result:
     from ..vibration.map import STATUS_NAMES, map_png, modal_map, write_map_csv
     from ._common import Bar, CLIAborted, dask_lost, failed, new_dir, output_folder, progress_wanted, quiet_dask_logs
 
+    if args.iff_optimal:
+        raise CLIError("--iff-optimal is not available with --map (the map gives the open-loop modes; run `modes "
+                       "--iff-optimal --cutoff HZ` at a pose of it)")
     for opt in ("iff", "dvf"):
         if getattr(args, opt, None) is not None:
             raise CLIError(f"--{opt} is not available with --map (the map gives the open-loop modes; run `modes "
@@ -278,6 +299,8 @@ def render_text(r: Result) -> str:
         txt += ["", f"{a['law'].upper()}: {a['description']}, gain {_rng(a['gain'])}"
                 + (f", cut-off {a['cutoff_hz']:g} Hz" if a["law"] == "iff" else "")
                 + f"; closed loop {'stable' if a['stable'] else 'UNSTABLE'}",
+                *([f"the gain of maximum least damping ({a['optimum']['limited_by']}, vibration.iff_optimal_gain): "
+                   f"least ζ {a['optimum']['least_damping_ratio']:.4g}"] if "optimum" in a else []),
                 table(rows, ["mode", "f [Hz]", "ζ open", "ζ closed", "f closed [Hz]"]),
                 f"margins (loop broken at one strut, the others closed): gain ≥ {gm:.3g}, phase ≥ {pm:.3g}°"]
     return "\n".join(txt)
