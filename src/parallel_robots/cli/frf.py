@@ -23,9 +23,12 @@ def register(sub) -> None:
     p = sub.add_parser("frf", help="frequency response on flexible struts: Bode PNG and CSV (compliance, strut plant)")
     p.add_argument("robot", metavar="ROBOT.toml", help="robot file with a [flexibility] table (any architecture)")
     p.add_argument("--input", required=True, metavar="SIGNALS",
-                   help="inputs: tau (strut forces), F (wrench on the platform) or channels like tau[0],F[2]")
+                   help="inputs: tau (strut forces), F (wrench on the platform), xb (base displacement, with its "
+                        "acceleration: the transmissibility), ab (base acceleration alone) or channels like "
+                        "tau[0],xb[2]")
     p.add_argument("--output", required=True, metavar="SIGNALS",
-                   help="outputs: x (pose), dq (strut elongations), fs (force sensors), dqdot, or channels like x[2]")
+                   help="outputs: x (pose in the base frame), xw (pose in the world frame), dq (strut elongations), "
+                        "fs (force sensors), dqdot, or channels like x[2]")
     p.add_argument("-o", dest="outdir", metavar="OUTDIR", help="output folder (default: frf-NAME, a new folder)")
     p.add_argument("--fmin", type=float, metavar="HZ", help="lowest frequency (default: a tenth of the first mode)")
     p.add_argument("--fmax", type=float, metavar="HZ", help="highest frequency (default: ten times the last mode)")
@@ -75,6 +78,26 @@ def _coupling_png(r, path, title):
     plt.close(fig)
 
 
+_BASE_GROUPS = ("xb", "ab", "xw")
+
+
+def _base_signals(spec: str) -> bool:
+    return any(s.strip().split("[")[0] in _BASE_GROUPS for s in spec.split(","))
+
+
+def _with_base(args, lin):
+    """The linear model with the moving base's signals (``linearize(..., base=True)``, Stewart-Gough)."""
+    from ..vibration import linearize
+
+    if args.iff is not None or args.dvf is not None:
+        raise CLIError("--iff/--dvf with the base signals (xb, ab, xw) are not available yet: the closed loop of "
+                       "the active damping carries the tau and F inputs only")
+    if lin.mech.architecture != "stewart-gough":
+        raise CLIError(f"the base signals (xb, ab, xw) are written for the Stewart-Gough platform; this robot is "
+                       f"a {lin.mech.architecture}")
+    return linearize(lin.mech, lin.flexibility, (lin.p, lin.R), base=True)
+
+
 def run(args) -> Result:
     """The FRF outputs ← inputs of the linear model (open loop, or closed with ``--iff``/``--dvf``): frf.csv,
     bode.png (``control.bode_plot``), coupling.png for a square strut plant, root_locus.png with a law,
@@ -82,6 +105,8 @@ def run(args) -> Result:
     from ..vibration.response import SIGNAL_GROUPS, bode_png, frf, signal_names, write_frf_csv
 
     robot, lin, pj = linear_model(args)
+    if _base_signals(args.input) or _base_signals(args.output):
+        lin = _with_base(args, lin)
     try:
         ins = signal_names(lin, args.input, "input")
         outs = signal_names(lin, args.output, "output")

@@ -6,7 +6,8 @@
   and its `control.StateSpace` with named signals (``tau[i]``, ``F[j]`` → ``x[j]``, ``dq[i]``, ``fs[i]``,
   ``dqdot[i]``);
 * `modal_analysis` → `ModalAnalysis` — natural frequencies, damping ratios, mass-normalised mode shapes;
-* `frf`, `compliance`, `strut_plant` → `FRF` — frequency responses by python-control, `write_frf_csv`, `bode_png`;
+* `frf`, `compliance`, `strut_plant`, `transmissibility` → `FRF` — frequency responses by python-control,
+  `write_frf_csv`, `bode_png`;
 * `active_damping`, `stability_margins`, `root_locus`, `root_locus_png` — decentralised IFF and DVF;
 * `modal_map` → `ModalMap` — the modes (lowest frequency, its damping) at every pose of a grid or batch, one
   compiled kernel per chunk on the protocol's descriptions, chunked on an executor; `write_map_csv`, `map_png`.
@@ -27,10 +28,11 @@ if TYPE_CHECKING:  # imported on first use (issue 15: `_lazy`)
     from .linear import LinearModel, linearize
     from .map import ModalMap, map_png, modal_map, write_map_csv
     from .modal import ModalAnalysis, modal_analysis
-    from .response import FRF, bode_png, compliance, frf, strut_plant, write_frf_csv
+    from .response import FRF, bode_png, compliance, frf, strut_plant, transmissibility, write_frf_csv
 
 __all__ = ["StrutFlexibility", "load_flexibility", "LinearModel", "linearize", "ModalAnalysis", "modal_analysis",
-           "FRF", "frf", "compliance", "strut_plant", "write_frf_csv", "bode_png", "ActiveDamping", "active_damping",
+           "FRF", "frf", "compliance", "strut_plant", "transmissibility",
+           "write_frf_csv", "bode_png", "ActiveDamping", "active_damping",
            "stability_margins", "root_locus", "root_locus_png", "ModalMap", "modal_map", "write_map_csv", "map_png"]
 
 _LAZY = {
@@ -38,7 +40,7 @@ _LAZY = {
     "LinearModel": ".linear", "linearize": ".linear",
     "ModalAnalysis": ".modal", "modal_analysis": ".modal",
     "FRF": ".response", "frf": ".response", "compliance": ".response", "strut_plant": ".response",
-    "write_frf_csv": ".response", "bode_png": ".response",
+    "transmissibility": ".response", "write_frf_csv": ".response", "bode_png": ".response",
     "ActiveDamping": ".damping", "active_damping": ".damping", "stability_margins": ".damping",
     "root_locus": ".damping", "root_locus_png": ".damping",
     "ModalMap": ".map", "modal_map": ".map", "write_map_csv": ".map", "map_png": ".map",

@@ -31,6 +31,27 @@ two routes agree to ~5e-11 of max |K_g|).  K_g is symmetric at a static equilibr
 potential); the small finite-difference asymmetry is reported (`LinearModel.asymmetry`) and K_g is
 symmetrised.
 
+**A moving base** (``linearize(..., base=True)``, the Stewart-Gough platform; `dynamics.moving_base`).  At rest
+the base frame {A} is the world {W}; the base then makes a small rigid motion, described *at the platform's static
+origin* p₀ (so that a platform carried rigidly has the world pose deviation x_w = x_b):
+
+    x_b = [δp; δθ] (m, rad, in {W}): δθ the base's rotation vector, δp the displacement of its point at p₀
+    (O_A moves by δp − δθ × p₀);          a_b = ẍ_b = [ä at p₀; α] (m/s², rad/s²).
+
+The relative motion x (the pose of {B} in {A}) obeys, to first order (the base velocity enters only through
+quadratic Coriolis and centrifugal terms, and a uniform base velocity not at all),
+
+    M₀ ẍ + K_g x = Jᵀ δf + F − H_a a_b − H_θ x_b,
+
+with H_a = ∂h/∂a_b (the inertia the base's acceleration drags: the moving-base h is affine in the base's
+acceleration, so its columns are exact differences of `dynamics.moving_base`'s kernel; H_a = M₀ for massless legs)
+and H_θ = ∂h/∂x_b = −(∂h/∂a₀) [g]× on δθ (gravity turning in {A}: g_A = exp(−[δθ]×) g, and h depends on g_A − a₀).
+The state stays [x; ẋ; u]; the inputs ``xb[j]`` and ``ab[j]`` enter the velocity rows and the world-frame outputs
+``xw[j]`` = x + x_b (D = I from x_b).  A physical base motion drives both inputs, ab = d²xb/dt²: that is a proper
+state space with the base's displacement *and* acceleration as inputs (the choice of this module: no state of the
+base, exact, and the acceleration is what the dynamics feel).  `response.frf` ties them (H_xb − ω² H_ab) whenever
+``xb`` is asked without ``ab``: the transmissibility x_w ← x_b of `response.transmissibility`.
+
 References
 ----------
 Taghirad §4.3 (eq. 25), §4.7 (eq. 35), §4.8 (eqs. 40-45, errata 4.8), §5 (the task-space dynamics); Preumont,
@@ -47,7 +68,7 @@ from ..exceptions import InvalidInputError, SingularityError
 from ..mechanism.registry import as_mechanism
 from .flexibility import StrutFlexibility
 
-__all__ = ["LinearModel", "linearize", "require_control", "CONTROL_HINT"]
+__all__ = ["LinearModel", "linearize", "base_terms", "require_control", "CONTROL_HINT"]
 
 CONTROL_HINT = "pip install 'parallel-robots[control]'"
 
@@ -136,12 +157,14 @@ class LinearModel:
         The static stiffness K_struts + K_geometric: a static wrench F gives x = K⁻¹ F.
     asymmetry : float
         ‖K_g − K_gᵀ‖ / ‖K‖ before symmetrisation (finite-difference noise; ~1e-9).
+    H_base_acc, H_base_tilt : ndarray (m, 6) or None
+        With ``base=True``: H_a = ∂h/∂a_b and H_θ = ∂h/∂x_b of the moving base (module docstring), else None.
     stiffness_source : str
         How K_g was obtained: ``"closed form (stiffness_matrix) + finite-difference gravity"`` or
         ``"finite differences of the static balance"``.
     """
 
-    def __init__(self, mech, p, R, flexibility, M, J, f0, K_geometric, asymmetry, stiffness_source):
+    def __init__(self, mech, p, R, flexibility, M, J, f0, K_geometric, asymmetry, stiffness_source, base=None):
         self.mech = mech
         self.p = p
         self.R = R
@@ -154,6 +177,12 @@ class LinearModel:
         self.K = self.K_struts + K_geometric
         self.asymmetry = asymmetry
         self.stiffness_source = stiffness_source
+        self.H_base_acc, self.H_base_tilt = (None, None) if base is None else base
+
+    @property
+    def has_base(self) -> bool:
+        """Whether the model has the base-motion inputs ``xb``, ``ab`` and the world-frame outputs ``xw``."""
+        return self.H_base_acc is not None
 
     @property
     def m(self) -> int:
@@ -231,21 +260,35 @@ class LinearModel:
         C[m + n:m + 2 * n, 2 * m:] = Fu
         D[m + n:m + 2 * n, :n] = Ft
         C[m + 2 * n:, m:2 * m] = J
+        if self.has_base:  # inputs xb, ab (6 each) into the velocity rows; outputs xw = x + xb
+            B = np.hstack([B, np.zeros((ns, 12))])
+            B[m:2 * m, n + m:n + m + 6] = -Minv @ self.H_base_tilt
+            B[m:2 * m, n + m + 6:] = -Minv @ self.H_base_acc
+            D = np.hstack([D, np.zeros((D.shape[0], 12))])
+            Cw = np.zeros((m, ns))
+            Cw[:, :m] = np.eye(m)
+            Dw = np.zeros((m, n + m + 12))
+            Dw[:, n + m:n + m + 6] = np.eye(m)
+            C = np.vstack([C, Cw])
+            D = np.vstack([D, Dw])
         return A, B, C, D
 
     @property
     def input_names(self) -> list:
         """``tau[i]`` (strut actuator forces, N or N·m) then ``F[j]`` (external wrench on the platform, pose-space
-        components: N, N·m)."""
-        return [f"tau[{i}]" for i in range(self.n)] + [f"F[{j}]" for j in range(self.m)]
+        components: N, N·m); with the base, ``xb[j]`` (base displacement at p₀, m, rad) and ``ab[j]`` (its
+        acceleration, m/s², rad/s²), in {W}."""
+        base = [f"xb[{j}]" for j in range(6)] + [f"ab[{j}]" for j in range(6)] if self.has_base else []
+        return [f"tau[{i}]" for i in range(self.n)] + [f"F[{j}]" for j in range(self.m)] + base
 
     @property
     def output_names(self) -> list:
-        """``x[j]`` (pose deviation, m or rad), ``dq[i]`` (strut elongation), ``fs[i]`` (force sensor) and
-        ``dqdot[i]`` (strut relative velocity)."""
+        """``x[j]`` (pose deviation in the base frame {A}, m or rad), ``dq[i]`` (strut elongation), ``fs[i]``
+        (force sensor) and ``dqdot[i]`` (strut relative velocity); with the base, ``xw[j]`` (the platform's pose
+        deviation in the world frame {W}, x + x_b)."""
         n, m = self.n, self.m
         return ([f"x[{j}]" for j in range(m)] + [f"dq[{i}]" for i in range(n)] + [f"fs[{i}]" for i in range(n)]
-                + [f"dqdot[{i}]" for i in range(n)])
+                + [f"dqdot[{i}]" for i in range(n)] + ([f"xw[{j}]" for j in range(m)] if self.has_base else []))
 
     @property
     def state_names(self) -> list:
@@ -278,8 +321,42 @@ def _preload(J, G):
                                "cannot hold the platform") from None
 
 
+def base_terms(mech, p0, R0) -> tuple:
+    """(H_a, H_θ) (6, 6) of a moving base at the static pose (module docstring), from `dynamics.moving_base`.
+
+    h of the moving base is affine in the base's acceleration [a₀; α] (at V = 0 and Ω = 0), so the columns of
+    ∂h/∂[a₀; α] are exact differences of the compiled kernel; a₀ = ä − α × p₀ moves the linear acceleration to
+    p₀ (a_b's point), and H_θ = −(∂h/∂a₀) [g]× is the gravity that turns with the base.
+    """
+    from ..dynamics._moving_base_kernels import sg_moving_base_dynamics
+    from ..spatial import so3
+
+    if mech.architecture != "stewart-gough":
+        raise InvalidInputError(f"base=True (the moving base) is written for the Stewart-Gough platform (issue 17 "
+                                f"starts there); got the {mech.architecture}")
+    desc = mech.kernel_description()
+    I3, z6 = np.eye(3), np.zeros(6)
+    p0 = np.ascontiguousarray(p0, dtype=float)
+    R0 = np.ascontiguousarray(R0, dtype=float)
+    M = np.empty((6, 6))
+
+    def h_of(acc):
+        h = np.empty(6)
+        sg_moving_base_dynamics(desc, I3, z6, np.ascontiguousarray(acc, dtype=float), p0, R0, z6, M, h)
+        return h
+
+    h0 = h_of(z6)
+    Hp = np.column_stack([h_of(e) - h0 for e in np.eye(6)])  # ∂h/∂[a₀; α]
+    S = np.eye(6)
+    S[:3, 3:] = so3.hat(p0)  # a₀ = ä(p₀) − α × p₀ = ä(p₀) + [p₀]× α
+    Ha = Hp @ S
+    Ht = np.zeros((6, 6))
+    Ht[:, 3:] = -Hp[:, :3] @ so3.hat(np.asarray(mech.model.gravity, dtype=float))
+    return Ha, Ht
+
+
 def linearize(robot, flexibility=None, pose=None, *, stiffness=None, damping=0.0, series_stiffness=np.inf,
-              geometric="auto") -> LinearModel:
+              geometric="auto", base=False) -> LinearModel:
     """Linearise the platform on its flexible struts about a static pose (module docstring).
 
     Parameters
@@ -294,6 +371,9 @@ def linearize(robot, flexibility=None, pose=None, *, stiffness=None, damping=0.0
     geometric : {"auto", "fd"}
         How K_g is computed: ``"auto"`` uses the Stewart-Gough closed-form loaded term where it exists,
         ``"fd"`` finite differences of the static balance for every family.
+    base : bool, keyword-only
+        Add the moving base's inputs ``xb[j]``, ``ab[j]`` and the world-frame outputs ``xw[j]`` (module
+        docstring; the Stewart-Gough platform).
 
     Returns
     -------
@@ -321,6 +401,11 @@ def linearize(robot, flexibility=None, pose=None, *, stiffness=None, damping=0.0
     elif not isinstance(flexibility, StrutFlexibility):
         raise InvalidInputError(f"flexibility must be a StrutFlexibility; got {type(flexibility).__name__}")
     flexibility = flexibility.for_actuators(mech.n_actuators)
+    if not isinstance(base, bool):
+        raise InvalidInputError(f"base must be True or False; got {base!r}")
+    if base and mech.architecture != "stewart-gough":
+        raise InvalidInputError(f"base=True (the moving base) is written for the Stewart-Gough platform (issue 17 "
+                                f"starts there); got the {mech.architecture}")
     if geometric not in ("auto", "fd"):
         raise InvalidInputError(f"geometric must be 'auto' or 'fd'; got {geometric!r}")
     if pose is None:
@@ -346,4 +431,5 @@ def linearize(robot, flexibility=None, pose=None, *, stiffness=None, damping=0.0
     Kt = J.T @ (flexibility.static_stiffness[:, None] * J) + Kg
     asym = float(np.linalg.norm(Kg - Kg.T) / max(np.linalg.norm(Kt), 1e-300))
     Kg = 0.5 * (Kg + Kg.T)
-    return LinearModel(mech, p0, R0, flexibility, 0.5 * (M + M.T), J, f0, Kg, asym, source)
+    terms = base_terms(mech, p0, R0) if base else None
+    return LinearModel(mech, p0, R0, flexibility, 0.5 * (M + M.T), J, f0, Kg, asym, source, base=terms)

@@ -5,6 +5,11 @@
 * `strut_plant(lin, ...)` — the plant from the strut actuators τ to the strut sensors (force ``fs`` by default,
   or ``dq``, ``dqdot``), with its coupling: at each frequency the largest off-diagonal magnitude against the
   smallest diagonal one (a decoupled plant has 0; Dehaeze's TDH shows the same ratio for the Stewart platform);
+* `transmissibility(lin, ...)` — base motion → platform motion in the world, x_w ← x_b (a model of
+  ``linearize(..., base=True)``): with the base's acceleration tied to its displacement, ab = −ω² xb at each
+  frequency, the static value is the rigid carry I (less the sag under the tilted gravity, ~m g/k) and above the
+  suspension modes it rolls off at −40 dB/decade (c = 0, massless legs) down to the floor I − M⁻¹H_a that the
+  legs' inertia sets;
 * `write_frf_csv`, `bode_png` — the data as CSV and the Bode plot (``control.bode_plot``, matplotlib Agg) as PNG.
 
 References
@@ -24,13 +29,17 @@ import numpy as np
 from ..exceptions import InvalidInputError
 from .linear import LinearModel, require_control
 
-__all__ = ["FRF", "frf", "compliance", "strut_plant", "signal_names", "default_frequencies", "write_frf_csv",
-           "bode_png", "SIGNAL_GROUPS"]
+__all__ = ["FRF", "frf", "compliance", "strut_plant", "transmissibility", "signal_names", "default_frequencies",
+           "write_frf_csv", "bode_png", "SIGNAL_GROUPS"]
 
 #: Signal groups of `LinearModel.sys` and what they are.
 SIGNAL_GROUPS = {"tau": "input: strut actuator force (N or N·m)", "F": "input: external wrench on the platform",
                  "x": "output: pose deviation (m, rad)", "dq": "output: strut elongation (m or rad)",
-                 "fs": "output: strut force sensor (N or N·m)", "dqdot": "output: strut relative velocity"}
+                 "fs": "output: strut force sensor (N or N·m)", "dqdot": "output: strut relative velocity",
+                 "xb": "input: base displacement at the platform's static origin, in {W} (m, rad; with base=True; "
+                       "in an FRF without ab it drives ab = d²xb/dt² too)",
+                 "ab": "input: base acceleration at the platform's static origin, in {W} (m/s², rad/s²)",
+                 "xw": "output: platform pose deviation in the world frame {W} (m, rad; x is in the base frame)"}
 
 
 @dataclass(frozen=True)
@@ -87,18 +96,22 @@ def signal_names(lin: LinearModel, spec, kind: str) -> list:
     """Expand a signal spec of ``kind`` ("input" or "output") into names of `LinearModel.sys`.
 
     ``spec`` is a list or a comma-separated string of names: a group (``tau``, ``F``, ``x``, ``dq``, ``fs``,
-    ``dqdot``: all its channels) or one channel (``fs[2]``, 0-based).
+    ``dqdot``, and with the base ``xb``, ``ab``, ``xw``: all its channels) or one channel (``fs[2]``, 0-based).
     """
     if isinstance(spec, str):
         spec = [s.strip() for s in spec.split(",") if s.strip()]
     names = lin.input_names if kind == "input" else lin.output_names
-    groups = [g for g, what in SIGNAL_GROUPS.items() if what.startswith(kind)]
+    base = ("xb", "ab", "xw")
+    groups = [g for g, what in SIGNAL_GROUPS.items() if what.startswith(kind) and (lin.has_base or g not in base)]
     out = []
     for s in spec:
         if s in groups:
             out += [x for x in names if x.startswith(s + "[")]
         elif s in names:
             out.append(s)
+        elif s.split("[")[0] in base:
+            raise InvalidInputError(f"{kind} {s!r} is a moving-base signal: linearize the model with base=True "
+                                    "(the Stewart-Gough platform; `parallel-robots frf` does it for these signals)")
         else:
             mt = re.fullmatch(r"(\w+)\[(\d+)\]", s)
             size = sum(x.startswith(mt.group(1) + "[") for x in names) if mt else 0
@@ -133,9 +146,24 @@ def frf(lin: LinearModel, inputs, outputs, frequencies=None, *, system=None) -> 
     f = default_frequencies(lin) if frequencies is None else np.asarray(frequencies, dtype=float).ravel()
     if f.size == 0 or not np.all(np.isfinite(f)) or np.any(f <= 0):
         raise InvalidInputError("frequencies must be positive finite numbers (Hz)")
-    sub = (lin.sys if system is None else system)[outs, ins]
-    resp = control.frequency_response(sub, 2 * np.pi * f, squeeze=False)
-    H = np.asarray(resp.complex).reshape(len(outs), len(ins), f.size)
+    sysm = lin.sys if system is None else system
+    w = 2 * np.pi * f
+    tie = not any(u.startswith("ab[") for u in ins) and any(u.startswith("xb[") for u in ins)
+    if not tie:
+        resp = control.frequency_response(sysm[outs, ins], w, squeeze=False)
+        H = np.asarray(resp.complex).reshape(len(outs), len(ins), f.size)
+        return FRF(f, H, ins, outs, resp)
+    # a physical base motion: ab = d²xb/dt², so the xb column is H_xb − ω² H_ab (exact; the module docstring)
+    acc = ["ab" + u[2:] for u in ins if u.startswith("xb[")]
+    both = control.frequency_response(sysm[outs, ins + acc], w, squeeze=False)
+    Hb = np.asarray(both.complex).reshape(len(outs), len(ins) + len(acc), f.size)
+    H = Hb[:, :len(ins)].copy()
+    k = len(ins)
+    for j, u in enumerate(ins):
+        if u.startswith("xb["):
+            H[:, j] -= w**2 * Hb[:, k]
+            k += 1
+    resp = control.frd(H, w, inputs=ins, outputs=outs)
     return FRF(f, H, ins, outs, resp)
 
 
@@ -150,6 +178,39 @@ def strut_plant(lin: LinearModel, sensor: str = "fs", frequencies=None) -> FRF:
     if sensor not in ("fs", "dq", "dqdot"):
         raise InvalidInputError(f"sensor must be 'fs', 'dq' or 'dqdot'; got {sensor!r}")
     return frf(lin, "tau", sensor, frequencies)
+
+
+def transmissibility(lin: LinearModel, frequencies=None, *, system=None) -> FRF:
+    """The transmissibility FRF x_w ← x_b: the platform's world pose per base displacement (module docstring).
+
+    Parameters
+    ----------
+    lin : LinearModel
+        From ``linearize(..., base=True)`` (the Stewart-Gough platform).
+    frequencies : array_like, Hz, optional
+        Positive; default `default_frequencies`.
+    system : control.StateSpace, optional, keyword-only
+        A system with ``lin.sys``'s signal names (a closed loop), default ``lin.sys``.
+
+    Returns
+    -------
+    FRF
+        H (6, 6, n_f): ``xw[i]`` ← ``xb[j]``, the base displacement (at the platform's static origin, in {W})
+        with its acceleration ab = −ω² xb; H → I at low frequency (rigid following).
+
+    Raises
+    ------
+    InvalidInputError
+        ``lin`` has no base inputs.
+
+    References
+    ----------
+    Preumont, *Vibration Control of Active Structures* (transmissibility of an isolator); Taghirad §5.3
+    (the dynamics, here on a moving base).
+    """
+    if not lin.has_base:
+        raise InvalidInputError("transmissibility needs the base-motion inputs: linearize(..., base=True)")
+    return frf(lin, "xb", "xw", frequencies, system=system)
 
 
 def write_frf_csv(r: FRF, path) -> None:
