@@ -162,6 +162,9 @@ def test_base_motion_twist_and_acceleration_are_the_pose_derivatives(tmp_path):
     for tt in (1.23, 2.47):
         _fd_check(sampled, tt)
     np.testing.assert_allclose(sampled.at(t[7]).R, s.R[7], atol=1e-12)  # it passes through the samples
+    tab = sampled.kernel_table(0.2, 0.01, 3)  # the RKMK4 stage times t₀ + k dt/2 of a loop
+    s5 = sampled.at(0.2 + 0.005 * 5)
+    assert tab.R.shape == (7, 3, 3) and np.array_equal(tab.R[5], s5.R) and np.array_equal(tab.A[5], s5.A)
     # the platform's world twist is the derivative of its world pose
     p, R = np.array([0.1, 0.0, 1.0]), so3.exp([0.1, 0.0, -0.2])
     h = 1e-5

@@ -100,6 +100,48 @@ def test_transmissibility_follows_rigidly_then_rolls_off(iso, pose, lin):
     np.testing.assert_allclose(slope, -40.0, atol=0.05)
 
 
+def test_transmissibility_is_the_nonlinear_response_to_a_small_heave(iso):
+    # the nonlinear moving-base dynamics (struts f = f₀ − k (l − l₀) − c l̇) under a 30 Hz base heave of 10 µm,
+    # RKMK4 at 0.4 ms; after the transients (ζ ≥ 0.09, 0.75 s) the platform's world heave is T(30 Hz) · x_b
+    from parallel_robots.dynamics.moving_base import BaseMotion
+    from parallel_robots.mechanism.registry import as_mechanism
+
+    k, c, fr, amp = K, 300.0, 30.0, 1e-5
+    lin = linearize(iso, stiffness=k, damping=c, base=True)
+    mech = as_mechanism(iso)
+    p0, R0, f0 = lin.p, lin.R, lin.f0
+    l0 = mech.joints_at(p0, R0)[0].copy()
+    dt, n = 4e-4, 3000
+    heave = BaseMotion.multisine([0, 0, amp, 0, 0, 0], np.full(6, fr))
+    t = 0.5 * dt * np.arange(2 * n + 1)
+    bs = heave.at(t)
+
+    def accel(j, p, R, V):
+        M, h = moving_base_dynamics(iso, BaseState(t[j], bs.p[j], bs.R[j], bs.V[j], bs.A[j]), p, R, V)
+        Jx = mech.jacobians_at(p, R)[0]
+        return np.linalg.solve(M, Jx.T @ (f0 - k * (mech.joints_at(p, R)[0] - l0) - c * Jx @ V) - h)
+
+    p, R, V = p0.copy(), R0.copy(), np.zeros(6)
+    z = np.empty(n + 1)
+    z[0] = 0.0
+    for i in range(n):
+        kv, kx = [], []
+        for j, (a, prev) in enumerate(((0.0, None), (0.5, 0), (0.5, 1), (1.0, 2))):
+            Vs = V if prev is None else V + a * dt * kv[prev]
+            xs = np.zeros(6) if prev is None else a * dt * kx[prev]
+            kv.append(accel(2 * i + (0, 1, 1, 2)[j], p + xs[:3], so3.exp(xs[3:]) @ R, Vs))
+            kx.append(Vs)
+        dx = dt / 6 * (kx[0] + 2 * kx[1] + 2 * kx[2] + kx[3])
+        p, R, V = p + dx[:3], so3.exp(dx[3:]) @ R, V + dt / 6 * (kv[0] + 2 * kv[1] + 2 * kv[2] + kv[3])
+        z[i + 1] = bs.p[2 * i + 2, 2] + (bs.R[2 * i + 2] @ p)[2] - p0[2]  # world heave of O_B
+    tt, keep = t[::2], t[::2] > 0.75
+    w = 2 * np.pi * fr
+    fit = np.linalg.lstsq(np.column_stack([np.sin(w * tt[keep]), np.cos(w * tt[keep])]), z[keep], rcond=None)[0]
+    linear = transmissibility(lin, [fr]).H[2, 2, 0] * amp
+    assert abs(linear) > 1.2 * amp  # above the heave mode (11.9 Hz) but still amplified: dynamics matter
+    assert abs(complex(fit[0], fit[1]) - linear) <= 1e-5 * abs(linear)  # achieved 1.3e-6 (4e-8 at 0.2 ms over 1.5 s)
+
+
 def test_the_acceleration_input_alone_and_bad_input(iso, lin):
     # asked explicitly, ab is its own input (not tied to xb): x ← ab is −(K − ω² M)⁻¹ H_a, −K⁻¹ H_a at low frequency
     r = frf(lin, "ab", "x", [1e-4])
