@@ -382,6 +382,18 @@ def moving_base_inverse_dynamics(robot, base, p, R, V, V_dot, F=None):
     References
     ----------
     Taghirad §5.3b, eq. (101) (corrected); errata C-10.
+
+    Examples
+    --------
+    Holding the default hexapod at home on a base that accelerates upwards at g: the legs carry twice the
+    weight they carry on a fixed base (274.15 N each, `newton_euler_inverse_dynamics`):
+
+    >>> import numpy as np
+    >>> from parallel_robots import default_hexapod
+    >>> r = default_hexapod()
+    >>> up = BaseState(0.0, np.zeros(3), np.eye(3), np.zeros(6), np.array([0.0, 0.0, 9.81, 0.0, 0.0, 0.0]))
+    >>> moving_base_inverse_dynamics(r, up, r.home_position, r.home_rotation, np.zeros(6), np.zeros(6)).round(1)
+    array([548.3, 548.3, 548.3, 548.3, 548.3, 548.3])
     """
     M, h = moving_base_dynamics(robot, base, p, R, V)
     Vd = as_vectors(V_dot, "V_dot", 6)
