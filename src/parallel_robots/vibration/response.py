@@ -109,7 +109,7 @@ def signal_names(lin: LinearModel, spec, kind: str) -> list:
             out += [x for x in names if x.startswith(s + "[")]
         elif s in names:
             out.append(s)
-        elif s.split("[")[0] in base:
+        elif s.split("[")[0] in base and not lin.has_base:
             raise InvalidInputError(f"{kind} {s!r} is a moving-base signal: linearize the model with base=True "
                                     "(the Stewart-Gough platform; `parallel-robots frf` does it for these signals)")
         else:
