@@ -16,6 +16,7 @@ from parallel_robots.dynamics.moving_base import (
     moving_base_dynamics,
     moving_base_inverse_dynamics,
     platform_in_world,
+    relative_motion,
 )
 from parallel_robots.exceptions import InvalidInputError
 from parallel_robots.mechanism.registry import as_mechanism
@@ -165,14 +166,24 @@ def test_base_motion_twist_and_acceleration_are_the_pose_derivatives(tmp_path):
     tab = sampled.kernel_table(0.2, 0.01, 3)  # the RKMK4 stage times t₀ + k dt/2 of a loop
     s5 = sampled.at(0.2 + 0.005 * 5)
     assert tab.R.shape == (7, 3, 3) and np.array_equal(tab.R[5], s5.R) and np.array_equal(tab.A[5], s5.A)
-    # the platform's world twist is the derivative of its world pose
-    p, R = np.array([0.1, 0.0, 1.0]), so3.exp([0.1, 0.0, -0.2])
+    # the platform's world twist and acceleration are the derivatives of its world pose and twist (a relative
+    # motion of the platform, itself a consistent multi-sine), and relative_motion inverts platform_in_world
+    rel = BaseMotion.multisine([0.02, -0.03, 0.01, 0.1, 0.2, -0.1], [1.1, 0.4, 0.9, 0.7, 1.3, 0.5],
+                               [0.2, 0.1, 0.0, -0.3, 0.4, 0.8], center_p=[0.0, 0.0, 1.0])
+
+    def world(tt):
+        r = rel.at(tt)
+        return platform_in_world(ms.at(tt), r.p, r.R, r.V, r.A)
+
     h = 1e-5
-    pW, RW, VW = platform_in_world(ms.at(0.9), p, R, V_REL)
-    pp, Rp = platform_in_world(ms.at(0.9 + h), p + h * V_REL[:3], so3.exp(h * V_REL[3:]) @ R)
-    pm, Rm = platform_in_world(ms.at(0.9 - h), p - h * V_REL[:3], so3.exp(-h * V_REL[3:]) @ R)
+    pW, RW, VW, AW = world(0.9)
+    (pp, Rp, Vp, _), (pm, Rm, Vm, _) = world(0.9 + h), world(0.9 - h)
     np.testing.assert_allclose((pp - pm) / (2 * h), VW[:3], atol=1e-8)
     np.testing.assert_allclose(so3.log(Rp @ Rm.T) / (2 * h), VW[3:], atol=1e-8)
+    np.testing.assert_allclose((Vp - Vm) / (2 * h), AW, atol=1e-7 * np.abs(AW).max())
+    back, r = relative_motion(ms.at(0.9), pW, RW, VW, AW), rel.at(0.9)
+    for x, y in zip(back, (r.p, r.R, r.V, r.A), strict=True):
+        np.testing.assert_allclose(x, y, rtol=0, atol=1e-13)
 
 
 def test_bad_input_is_named(hexapod, state, tmp_path):

@@ -38,7 +38,9 @@ moving_base_dynamics
 moving_base_inverse_dynamics
     The actuator forces τ = J⁻ᵀ (M V̇ + h − F).
 platform_in_world
-    The platform's pose and twist in {W} from the base's and the relative ones.
+    The platform's pose, twist and twist derivative in {W} from the base's and the relative ones.
+relative_motion
+    The inverse: the relative reference of a platform kept still (or moving) in {W}.
 
 Compiled use (the closed loop): `_moving_base_kernels.sg_moving_base_dynamics(desc, R_A, V_A, A_A, p, R, V,
 M_out, h_out)` has the protocol's ``dynamics`` signature plus the base state; `BaseMotion.kernel_table`
@@ -63,7 +65,7 @@ from ..exceptions import DimensionError, InvalidInputError
 from ..spatial import so3
 
 __all__ = ["BaseMotion", "BaseState", "BaseTable", "moving_base_dynamics", "moving_base_inverse_dynamics",
-           "platform_in_world"]
+           "platform_in_world", "relative_motion"]
 
 #: Base states at the stage times t₀ + k·half_step of a fixed-step RKMK4 loop (`BaseMotion.kernel_table`):
 #: R (N, 3, 3) = ᵂR_A, V (N, 6) = [ṗ_A; ω_A] and A (N, 6) = [p̈_A; ω̇_A] in {W}.
@@ -404,32 +406,108 @@ def moving_base_inverse_dynamics(robot, base, p, R, V, V_dot, F=None):
     return np.linalg.solve(Jx.T, M @ Vd + h - Fe)
 
 
-def platform_in_world(base, p, R, V=None):
-    """The platform's pose (and twist) in {W}: p_W = p_A + R_A p, R_W = R_A R, V_W = [ṗ_W; ω_W].
+def _vec(x, name, n):
+    v = as_vectors(x, name, n)
+    if v.shape != (n,):
+        raise DimensionError(f"{name} must have shape ({n},); got shape {v.shape}")
+    return v
+
+
+def platform_in_world(base, p, R, V=None, V_dot=None):
+    """The platform's pose, twist and twist derivative in {W} from the relative ones (Coriolis' theorem).
 
     Parameters
     ----------
     base : BaseState
         One base state.
     p, R : array_like (3,), (3, 3)
-        The relative pose of {B} in {A}.
+        The relative pose of {B} in {A}: O_B in {A} (m) and ᴬR_B.
     V : array_like (6,), optional
-        The relative twist in {A}.
+        The relative twist [v; ω] in {A}.
+    V_dot : array_like (6,), optional
+        Its derivative (of the {A} coordinates); needs V.
 
     Returns
     -------
     p_W : ndarray (3,)
+        p_A + R_A p.
     R_W : ndarray (3, 3)
+        R_A R.
     V_W : ndarray (6,)
-        Only if V is given: ṗ_W = ṗ_A + ω_A × R_A p + R_A v and ω_W = ω_A + R_A ω (ω_W spatial, in {W}).
+        Only if V is given: ṗ_W = ṗ_A + ω_A × r + R_A v (r = R_A p) and ω_W = ω_A + R_A ω (spatial, in {W}).
+    A_W : ndarray (6,)
+        Only if V_dot is given: p̈_W = p̈_A + ω̇_A × r + ω_A × (ω_A × r) + 2 ω_A × R_A v + R_A a and
+        ω̇_W = ω̇_A + ω_A × R_A ω + R_A ω̇.
+
+    References
+    ----------
+    Taghirad §4.2 (angular velocity), §5.2a (acceleration of a point of a moving body); errata C-5.
     """
-    RA, VA, _ = _base_arrays(base)
-    pA = as_vectors(base.p, "base.p", 3)
-    pr = as_vectors(p, "p", 3)
+    RA, VA, AA = _base_arrays(base)
+    pA = _vec(base.p, "base.p", 3)
+    pr = _vec(p, "p", 3)
     Rr = as_rotations(R, "R")
-    pW, RW = pA + RA @ pr, RA @ Rr
+    r = RA @ pr
+    pW, RW = pA + r, RA @ Rr
     if V is None:
+        if V_dot is not None:
+            raise InvalidInputError("V_dot needs V (the relative twist)")
         return pW, RW
-    Vr = as_vectors(V, "V", 6)
-    vW = VA[:3] + np.cross(VA[3:], RA @ pr) + RA @ Vr[:3]
-    return pW, RW, np.concatenate([vW, VA[3:] + RA @ Vr[3:]])
+    Vr = _vec(V, "V", 6)
+    wA, vr, wr = VA[3:], RA @ Vr[:3], RA @ Vr[3:]
+    VW = np.concatenate([VA[:3] + np.cross(wA, r) + vr, wA + wr])
+    if V_dot is None:
+        return pW, RW, VW
+    Ar = _vec(V_dot, "V_dot", 6)
+    aW = AA[:3] + np.cross(AA[3:], r) + np.cross(wA, np.cross(wA, r)) + 2 * np.cross(wA, vr) + RA @ Ar[:3]
+    return pW, RW, VW, np.concatenate([aW, AA[3:] + np.cross(wA, wr) + RA @ Ar[3:]])
+
+
+def relative_motion(base, p_W, R_W, V_W=None, A_W=None):
+    """The platform's motion relative to the base from its motion in {W} (the inverse of `platform_in_world`).
+
+    The reference of a platform kept still in the world while the base moves (ship-motion compensation): its
+    relative pose, twist and twist derivative, the inputs of the relative dynamics and of the motion laws.
+
+    Parameters
+    ----------
+    base : BaseState
+        One base state.
+    p_W, R_W : array_like (3,), (3, 3)
+        O_B in {W} (m) and ᵂR_B.
+    V_W : array_like (6,), optional
+        The world twist [ṗ_W; ω_W] (ω_W spatial).
+    A_W : array_like (6,), optional
+        Its derivative; needs V_W.
+
+    Returns
+    -------
+    p, R : ndarray (3,), (3, 3)
+        R_Aᵀ (p_W − p_A), R_Aᵀ R_W.
+    V : ndarray (6,)
+        Only with V_W: v = R_Aᵀ (ṗ_W − ṗ_A − ω_A × r), ω = R_Aᵀ (ω_W − ω_A), r = p_W − p_A.
+    V_dot : ndarray (6,)
+        Only with A_W: a = R_Aᵀ (p̈_W − p̈_A − ω̇_A × r − ω_A × (ω_A × r) − 2 ω_A × R_A v),
+        ω̇ = R_Aᵀ (ω̇_W − ω̇_A − ω_A × R_A ω).
+
+    References
+    ----------
+    Taghirad §4.2, §5.2a; errata C-5.
+    """
+    RA, VA, AA = _base_arrays(base)
+    r = _vec(p_W, "p_W", 3) - _vec(base.p, "base.p", 3)
+    RW = as_rotations(R_W, "R_W")
+    p, R = RA.T @ r, RA.T @ RW
+    if V_W is None:
+        if A_W is not None:
+            raise InvalidInputError("A_W needs V_W (the world twist)")
+        return p, R
+    VW = _vec(V_W, "V_W", 6)
+    wA = VA[3:]
+    vr, wr = VW[:3] - VA[:3] - np.cross(wA, r), VW[3:] - wA  # relative velocities, {W} coordinates
+    V = np.concatenate([RA.T @ vr, RA.T @ wr])
+    if A_W is None:
+        return p, R, V
+    AWv = _vec(A_W, "A_W", 6)
+    a = AWv[:3] - AA[:3] - np.cross(AA[3:], r) - np.cross(wA, np.cross(wA, r)) - 2 * np.cross(wA, vr)
+    return p, R, V, np.concatenate([RA.T @ a, RA.T @ (AWv[3:] - AA[3:] - np.cross(wA, wr))])
