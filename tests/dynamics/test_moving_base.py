@@ -206,3 +206,43 @@ def test_bad_input_is_named(hexapod, state, tmp_path):
         BaseMotion.from_csv(bad)
     with pytest.raises(InvalidInputError, match="written for the Stewart-Gough platform"):
         moving_base_dynamics(pr.architectures.delta.delta_robot(), BaseState.at_rest(), p, R, V_REL)
+
+
+def test_idc_with_the_moving_base_model_keeps_the_platform_still_in_the_world(hexapod):
+    # ship motion (heave 0.1 m at 0.2 Hz, roll 3° at 0.1 Hz, pitch 2° at 0.15 Hz); the set-point is fixed in {W},
+    # its relative reference comes from relative_motion; the plant is the moving-base model, RKMK4 at 2 ms, the
+    # law continuous (IDC, §6.3c: F = M a + h, a = V̇_d + K_d ė + K_p e).  With the base terms in the law the error
+    # dynamics are ë + K_d ė + K_p e = 0 from e = 0; without them (a fixed-base model) the base's motion shows.
+    ship = BaseMotion.multisine([0, 0, 0.1, np.radians(3), np.radians(2), 0], [0, 0, 0.2, 0.1, 0.15, 0],
+                                [0, 0, 0.3, 0.0, 1.0, 0])
+    pW_d, RW_d, still = hexapod.home_position, np.eye(3), np.zeros(6)
+    Kp, Kd, dt, n = 400.0, 40.0, 2e-3, 750
+
+    def run(law_base):
+        def accel(t, p, R, V):
+            b = ship.at(t)
+            pd, Rd, Vd, Ad = relative_motion(b, pW_d, RW_d, still, still)
+            a = Ad + Kd * (Vd - V) + Kp * np.concatenate([pd - p, so3.log(Rd @ R.T)])
+            M, h = moving_base_dynamics(hexapod, b if law_base else BaseState.at_rest(), p, R, V)
+            Mp, hp = moving_base_dynamics(hexapod, b, p, R, V)
+            return np.linalg.solve(Mp, M @ a + h - hp)
+
+        p, R, V = relative_motion(ship.at(0.0), pW_d, RW_d, still, still)[:3]
+        worst = 0.0
+        for i in range(n):
+            t = i * dt
+            k1 = accel(t, p, R, V)
+            V2 = V + dt / 2 * k1
+            k2 = accel(t + dt / 2, p + dt / 2 * V[:3], so3.exp(dt / 2 * V[3:]) @ R, V2)
+            V3 = V + dt / 2 * k2
+            k3 = accel(t + dt / 2, p + dt / 2 * V2[:3], so3.exp(dt / 2 * V2[3:]) @ R, V3)
+            V4 = V + dt * k3
+            k4 = accel(t + dt, p + dt * V3[:3], so3.exp(dt * V3[3:]) @ R, V4)
+            dx = dt / 6 * (V + 2 * V2 + 2 * V3 + V4)
+            p, R, V = p + dx[:3], so3.exp(dx[3:]) @ R, V + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            pW, RW = platform_in_world(ship.at(t + dt), p, R)
+            worst = max(worst, np.linalg.norm(pW - pW_d), np.linalg.norm(so3.log(RW @ RW_d.T)))
+        return worst
+
+    assert run(True) < 1e-8  # m and rad; achieved 3.2e-11 (7.9e-12 over 10 s at 1 ms)
+    assert run(False) > 1e-4  # the fixed-base model with the shifted set-point only: 1.4 mm
