@@ -6,7 +6,8 @@
   and its `control.StateSpace` with named signals (``tau[i]``, ``F[j]`` → ``x[j]``, ``dq[i]``, ``fs[i]``,
   ``dqdot[i]``);
 * `modal_analysis` → `ModalAnalysis` — natural frequencies, damping ratios, mass-normalised mode shapes;
-* `frf`, `compliance`, `strut_plant` → `FRF` — frequency responses by python-control, `write_frf_csv`, `bode_png`;
+* `frf`, `compliance`, `strut_plant`, `transmissibility` → `FRF` — frequency responses by python-control,
+  `write_frf_csv`, `bode_png`;
 * `active_damping`, `stability_margins`, `root_locus`, `root_locus_png` — decentralised IFF and DVF;
   `iff_optimal_gain` → `IFFOptimum` — the IFF gain of maximum damping of the suspension modes;
 * `decoupling_frame` → `DecouplingFrame`, `decoupled_plant` → `DecoupledPlant` — decoupling by the Jacobian at
@@ -59,10 +60,11 @@ if TYPE_CHECKING:  # imported on first use (issue 15: `_lazy`)
     from .linear import LinearModel, linearize
     from .map import ModalMap, map_png, modal_map, write_map_csv
     from .modal import ModalAnalysis, modal_analysis
-    from .response import FRF, bode_png, compliance, frf, strut_plant, write_frf_csv
+    from .response import FRF, bode_png, compliance, frf, strut_plant, transmissibility, write_frf_csv
 
 __all__ = ["StrutFlexibility", "load_flexibility", "LinearModel", "linearize", "ModalAnalysis", "modal_analysis",
-           "FRF", "frf", "compliance", "strut_plant", "write_frf_csv", "bode_png", "ActiveDamping", "active_damping",
+           "FRF", "frf", "compliance", "strut_plant", "transmissibility", "write_frf_csv", "bode_png",
+           "ActiveDamping", "active_damping",
            "stability_margins", "root_locus", "root_locus_png", "ModalMap", "modal_map", "write_map_csv", "map_png",
            "IFFOptimum", "iff_optimal_gain", "HACLAC", "hac_lac", "hac_controller", "hac_root_locus", "hac_bode_png",
            "hac_sensitivity_png", "hac_root_locus_png", "DecouplingFrame", "DecoupledPlant", "decoupling_frame",
@@ -74,7 +76,7 @@ _LAZY = {
     "LinearModel": ".linear", "linearize": ".linear",
     "ModalAnalysis": ".modal", "modal_analysis": ".modal",
     "FRF": ".response", "frf": ".response", "compliance": ".response", "strut_plant": ".response",
-    "write_frf_csv": ".response", "bode_png": ".response",
+    "transmissibility": ".response", "write_frf_csv": ".response", "bode_png": ".response",
     "ActiveDamping": ".damping", "active_damping": ".damping", "stability_margins": ".damping",
     "root_locus": ".damping", "root_locus_png": ".damping",
     "IFFOptimum": ".damping", "iff_optimal_gain": ".damping", "HACLAC": ".damping", "hac_lac": ".damping",
