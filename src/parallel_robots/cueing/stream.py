@@ -2,7 +2,8 @@
 
 The real-time server (`cueing.server`) cannot run the offline pipeline (`cueing.pipeline.run_cue`: the
 whole telemetry at once).  `CueStream` carries the classical washout's filter state from sample to sample
-and, in **one compiled call per sample** (`cue_step`),
+and, per sample, in compiled code (`cue_step`, looped by `run_stream`; from Python, `CueStream.step_cue` makes
+its two compiled calls: the family-independent `washout_request`, then the family's `pose_step`),
 
 1. updates the washout (`cueing._kernel.washout_update`: the one implementation, which the offline
    `washout_kernel` loops over; parameters and conventions: `cueing.washout`);
@@ -68,7 +69,7 @@ from ._kernel import N_OUT, WashoutModel, washout_update
 
 __all__ = ["CueStream", "StreamResult", "WashoutModel", "StreamConfig", "StreamState", "StreamScratch", "SGLimits",
            "RUSLimits", "PlanarLimits", "DeltaLimits", "ForceLimits", "stream_limits", "stream_forces", "cue_step",
-           "pose_step", "run_stream", "pose_feasible", "PASSED", "CLAMPED", "HELD"]
+           "washout_request", "pose_step", "run_stream", "pose_feasible", "PASSED", "CLAMPED", "HELD"]
 
 #: statuses of one step: the request was emitted as it was / the emitted pose is short of it on its segment / the
 #: input was not finite (whether the emitted pose meets the dynamic limits is `StreamState.exceeded`)
@@ -466,20 +467,19 @@ def _clamp(cfg, lim, fl, st, sc, p1, R1, q_out, qd_out):
     return status
 
 
-@njit(cache=True, inline="always")
-def cue_step(wm, cfg, lim, fl, st, sc, f, w, q_out, qd_out):
-    """One sample: washout of the vehicle's f (3,) m/s² and ω (3,) rad/s → cue pose → clamp → q, q̇ (n,).
-
-    Returns `PASSED`, `CLAMPED` or `HELD` (f or ω not finite: filter and pose unchanged, q̇ = 0).
-    """
+@njit(cache=True)
+def washout_request(wm, cfg, st, sc, f, w):
+    """The washout update of the vehicle's f (3,) m/s² and ω (3,) rad/s and its cue pose into (sc.p_req,
+    sc.R_req) (steps 1-2 of the module docstring); returns False, leaving the filter state unchanged and the
+    last emitted pose as the request, if f or ω is not finite.  Family-independent: one compiled version
+    serves every robot (the clamp, `pose_step`, is the family's)."""
     for i in range(3):
         if not (math.isfinite(f[i]) and math.isfinite(w[i])):
             for r in range(3):
                 sc.p_req[r] = st.p[r]
                 for c in range(3):
                     sc.R_req[r, c] = st.R[r, c]
-            _clamp(cfg, lim, fl, st, sc, sc.p_req, sc.R_req, q_out, qd_out)
-            return HELD
+            return False
     u = sc.u
     for i in range(3):
         u[i] = f[i] * wm.force_scale[i]
@@ -487,6 +487,19 @@ def cue_step(wm, cfg, lim, fl, st, sc, f, w, q_out, qd_out):
     u[2] = (f[2] - wm.g) * wm.force_scale[2]
     washout_update(wm, st.x, st.tilt, u, sc.xn, sc.y, sc.wo)
     _request(cfg, sc, sc.wo[0:3], sc.wo[9:12])
+    return True
+
+
+@njit(cache=True, inline="always")
+def cue_step(wm, cfg, lim, fl, st, sc, f, w, q_out, qd_out):
+    """One sample: washout of the vehicle's f (3,) m/s² and ω (3,) rad/s → cue pose → clamp → q, q̇ (n,).
+
+    Returns `PASSED`, `CLAMPED` or `HELD` (f or ω not finite: filter and pose unchanged, q̇ = 0).
+    `CueStream.step_cue` makes the same two calls (`washout_request`, then `pose_step`) from Python.
+    """
+    if not washout_request(wm, cfg, st, sc, f, w):
+        _clamp(cfg, lim, fl, st, sc, sc.p_req, sc.R_req, q_out, qd_out)
+        return HELD
     return _clamp(cfg, lim, fl, st, sc, sc.p_req, sc.R_req, q_out, qd_out)
 
 
@@ -738,9 +751,12 @@ class CueStream:
         # the dispatcher's type resolution of ~80 arrays (≈ 20 µs -> ≈ 6 µs a call; benchmarks/server.py)
         from numba import typeof
 
+        # The per-sample cue call is two compiled calls: the family-independent washout (compiled once for every
+        # robot) and the family's clamp; one entry point per family instead of two halves the first-run
+        # compilation (each entry point re-optimises the whole clamp below it; benchmarks/cold_start.py).
         v3 = typeof(np.empty(3))
-        tail = (typeof(self._q), typeof(self._qd))
-        self._cue_call = cue_step.compile((typeof(self._wm),) + cl.head + (v3, v3) + tail)
+        self._wash_call = washout_request.compile((typeof(self._wm), typeof(cl.cfg), typeof(cl.state),
+                                                   typeof(cl.sc), v3, v3))
         self._pose_call = cl.pose_call
 
     def reset(self, *, to_home: bool = True) -> None:
@@ -753,8 +769,10 @@ class CueStream:
         w = np.ascontiguousarray(w, dtype=float)
         if f.shape != (3,) or w.shape != (3,):
             raise InvalidInputError(f"f and w must both have shape (3,); got {f.shape} and {w.shape}")
-        s = self._cue_call(self._wm, self._cfg, self._lim, self._fl, self.state, self._sc, f, w, self._q, self._qd)
-        return self._q.copy(), self._qd.copy(), int(s)
+        ok = self._wash_call(self._wm, self._cfg, self.state, self._sc, f, w)
+        s = self._pose_call(self._cfg, self._lim, self._fl, self.state, self._sc, self._sc.p_req, self._sc.R_req,
+                            self._q, self._qd)
+        return self._q.copy(), self._qd.copy(), int(s) if ok else HELD
 
     def step_pose(self, p, R):
         """One pose request, embedded p (3,) m in {A} and ᴬR_B (3, 3), through the clamp → (q, q̇, status)."""
