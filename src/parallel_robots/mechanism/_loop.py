@@ -8,7 +8,8 @@
 * `simulate_kernel`: forward dynamics under a sampled τ (zero-order hold).
 * `closed_loop_kernel`: sampled-data control with zero-order hold at ``substeps·dt`` and a
   plant integrated by `rkmk4_step` at ``dt``; the law is chosen by the type of its gains
-  (`mechanism._compiled.mech_law`) and carries its own state vector ``z`` from sample to sample.
+  (`mechanism._compiled.mech_law`) and carries its own state vector ``z`` from sample to sample;
+  the plant may have an environment (a registered wrench evaluated at every stage, None for none).
 
 Each stage evaluates the family's fused `mech_state` (q, J_x, J_q, M, h in one pass) and solves
 J_q⁻ᵀ τ by the family's declared J_q structure (`mech_jq_solve`).  The state that `_after_step`
@@ -373,11 +374,14 @@ def simulate_kernel(desc, cfg, p0, R0, V0, tau_seq, F_seq, P_out, R_out, V_out, 
 
 
 @njit(cache=True)
-def closed_loop_kernel(plant, model, gains, cfg, ref, p0, R0, V0, z, out):
+def closed_loop_kernel(plant, model, gains, env, cfg, ref, p0, R0, V0, z, out):
     """Sampled-data closed loop (ZOH at ``cfg.substeps·cfg.dt``; plant by `rkmk4_step`).
 
-    Per control sample k: (1) the pose and twist are sampled (with the noise of ``ref``);
-    (2) the law of ``gains`` computes τ_k from them and the desired motion at t_k, using the
+    ``plant``, ``model`` and ``gains`` are the plant's and the controller's descriptions and the law's gains;
+    ``env`` is the plant's environment, a description registered by `_compiled.register_environment` whose
+    wrench `rkmk4_step` adds at every stage (None: none; the flexible struts of `vibration.nonlinear`), the
+    same argument as the force loop's.  Per control sample k: (1) the pose and twist are sampled (with the
+    noise of ``ref``); (2) the law of ``gains`` computes τ_k from them and the desired motion at t_k, using the
     controller's ``model``, and advances its state ``z`` (nz,) in place (recorded in ``out.Z[k]``);
     (3) τ is saturated to [τ_min, τ_max]; (4) the plant integrates ``substeps`` steps with τ_k
     held (τ_{k−1} with ``cfg.delay``).  Returns (status, samples done); ``z`` ends as the state
@@ -438,7 +442,7 @@ def closed_loop_kernel(plant, model, gains, cfg, ref, p0, R0, V0, z, out):
             out.tau[k, i] = applied
             tau_prev[i] = tau[i]
         # ---- plant (s holds the state at (p, R, V): the first stage of the first substep)
-        st = plant_sample(plant, None, cfg, p, R, V, out.tau[k], ref.F[k], s, det0, ps, Rs, Vs, out, k)
+        st = plant_sample(plant, env, cfg, p, R, V, out.tau[k], ref.F[k], s, det0, ps, Rs, Vs, out, k)
         if st != ST_OK:
             return st, k
     return ST_OK, K

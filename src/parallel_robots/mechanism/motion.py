@@ -24,6 +24,7 @@ from .._validation import as_positive_scalar
 from ..dynamics.simulate import SimulationResult, SimulationStatus
 from ..exceptions import InvalidInputError
 from . import _loop
+from ._compiled import _ENVIRONMENTS
 from .laws import LAWS, prepare
 from .registry import as_mechanism
 
@@ -518,7 +519,7 @@ def loop_inputs(mech, model, reference, controller, laws):
 
 def run_closed_loop(mech, reference: MotionReference, *, controller="task_idc", Kp=None, Kd=None, options=None,
                     model=None, dt=None, delay=False, saturate=True, noise=None, F=None, check_limits=True, pose0=None,
-                    V0=None, seed=0):
+                    V0=None, seed=0, environment=None):
     """Simulate a registered control law on any family in a compiled closed loop (Taghirad §6.3-6.5).
 
     Parameters
@@ -549,6 +550,10 @@ def run_closed_loop(mech, reference: MotionReference, *, controller="task_idc", 
         External wrench on the platform (pose-space components).
     pose0, V0 : optional
         Initial plant state (default: the reference's first sample).
+    environment : named tuple, optional
+        The plant's environment: a description registered by `mechanism._compiled.register_environment`,
+        whose wrench on the platform is added at every RKMK4 stage (continuous, not sampled), e.g. the
+        flexible struts of `vibration.nonlinear.simulate_flexible`.  Default None: no environment.
 
     Returns
     -------
@@ -559,6 +564,9 @@ def run_closed_loop(mech, reference: MotionReference, *, controller="task_idc", 
     Taghirad §6.2-6.5, eqs. (106)-(113); errata 6.2-6.15, C-10, C-11.
     """
     mech, ctl, K = loop_inputs(mech, model, reference, controller, LAWS)
+    if environment is not None and type(environment) not in _ENVIRONMENTS:
+        raise InvalidInputError(f"environment must be None or a description registered by "
+                                f"mechanism._compiled.register_environment; got {type(environment).__name__}")
     period = reference.period
     dt = period if dt is None else as_positive_scalar(dt, "dt")
     sub = int(round(period / dt))
@@ -589,7 +597,8 @@ def run_closed_loop(mech, reference: MotionReference, *, controller="task_idc", 
                            np.full((K + 1, n), np.nan), np.full((K, n), np.nan), np.full((K, m), np.nan),
                            np.zeros(K), np.full((K, z.size), np.nan))
     cfg = _config(mech, dt, sub, delay, saturate, check_limits)
-    st, done = _loop.closed_loop_kernel(mech._desc, ctl._desc, gains, cfg, ref, p0, R0, V0, z, out)
+    st, done = _loop.closed_loop_kernel(mech._desc, ctl._desc, gains, environment, cfg, ref, p0, R0, V0, z,
+                                        out)
     status = _STATUS[int(st)]
     k = int(done)
     res_t = reference.t[:k]
