@@ -9,7 +9,9 @@
 * `frf`, `compliance`, `strut_plant` → `FRF` — frequency responses by python-control, `write_frf_csv`, `bode_png`;
 * `active_damping`, `stability_margins`, `root_locus`, `root_locus_png` — decentralised IFF and DVF;
 * `modal_map` → `ModalMap` — the modes (lowest frequency, its damping) at every pose of a grid or batch, one
-  compiled kernel per chunk on the protocol's descriptions, chunked on an executor; `write_map_csv`, `map_png`.
+  compiled kernel per chunk on the protocol's descriptions, chunked on an executor; `write_map_csv`, `map_png`;
+* `simulate_flexible` → `FlexibleSimulation` — the nonlinear model on its struts in the compiled closed loop
+  (the struts an environment of the integrator, IFF and DVF the registered laws ``strut_iff``, ``strut_dvf``).
 
 python-control is imported on first use (the ``control`` extra: ``pip install 'parallel-robots[control]'``);
 `import parallel_robots.vibration` imports neither it nor the kernels.
@@ -27,11 +29,13 @@ if TYPE_CHECKING:  # imported on first use (issue 15: `_lazy`)
     from .linear import LinearModel, linearize
     from .map import ModalMap, map_png, modal_map, write_map_csv
     from .modal import ModalAnalysis, modal_analysis
+    from .nonlinear import FlexibleSimulation, simulate_flexible
     from .response import FRF, bode_png, compliance, frf, strut_plant, write_frf_csv
 
 __all__ = ["StrutFlexibility", "load_flexibility", "LinearModel", "linearize", "ModalAnalysis", "modal_analysis",
            "FRF", "frf", "compliance", "strut_plant", "write_frf_csv", "bode_png", "ActiveDamping", "active_damping",
-           "stability_margins", "root_locus", "root_locus_png", "ModalMap", "modal_map", "write_map_csv", "map_png"]
+           "stability_margins", "root_locus", "root_locus_png", "ModalMap", "modal_map", "write_map_csv", "map_png",
+           "FlexibleSimulation", "simulate_flexible"]
 
 _LAZY = {
     "StrutFlexibility": ".flexibility", "load_flexibility": ".flexibility",
@@ -42,5 +46,6 @@ _LAZY = {
     "ActiveDamping": ".damping", "active_damping": ".damping", "stability_margins": ".damping",
     "root_locus": ".damping", "root_locus_png": ".damping",
     "ModalMap": ".map", "modal_map": ".map", "write_map_csv": ".map", "map_png": ".map",
+    "FlexibleSimulation": ".nonlinear", "simulate_flexible": ".nonlinear",
 }
 __getattr__, __dir__ = attach(__name__, _LAZY, ())
