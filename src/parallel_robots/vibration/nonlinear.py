@@ -65,8 +65,8 @@ _MAX_SAMPLES = 10_000_000
 
 
 # ----------------------------------------------------------------------------- the laws' setups
-def _vector(options, key, n, *, default, positive=False, what):
-    """options[key] as (n,) finite floats ≥ 0 (> 0 if ``positive``), a number broadcast; named error otherwise."""
+def _vector(options, key, n, *, default, what):
+    """options[key] as (n,) finite floats (a number broadcast; ``default`` if absent), or a named error."""
     if key not in options:
         return np.array(np.broadcast_to(np.asarray(default, dtype=float), (n,)))
     x = options[key]
@@ -76,7 +76,7 @@ def _vector(options, key, n, *, default, positive=False, what):
         a = None
     if a is not None and a.ndim == 0:
         a = np.full(n, float(a))
-    if a is None or a.shape != (n,) or not np.all(np.isfinite(a)) or (np.any(a <= 0) if positive else False):
+    if a is None or a.shape != (n,) or not np.all(np.isfinite(a)):
         raise InvalidInputError(f"options['{key}'] must be a number or {n} finite numbers{what}; got {x!r}")
     return a
 
