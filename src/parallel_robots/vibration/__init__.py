@@ -16,7 +16,9 @@
 * `hac_lac` → `HACLAC`, `hac_controller`, `hac_root_locus` (+ `hac_bode_png`, `hac_sensitivity_png`,
   `hac_root_locus_png`) — a decoupled lead + integrator position loop over the IFF-damped struts;
 * `modal_map` → `ModalMap` — the modes (lowest frequency, its damping) at every pose of a grid or batch, one
-  compiled kernel per chunk on the protocol's descriptions, chunked on an executor; `write_map_csv`, `map_png`.
+  compiled kernel per chunk on the protocol's descriptions, chunked on an executor; `write_map_csv`, `map_png`;
+* `simulate_flexible` → `FlexibleSimulation` — the nonlinear model on its struts in the compiled closed loop
+  (the struts an environment of the integrator, IFF and DVF the registered laws ``strut_iff``, ``strut_dvf``).
 
 python-control is imported on first use (the ``control`` extra: ``pip install 'parallel-robots[control]'``);
 `import parallel_robots.vibration` imports neither it nor the kernels.
@@ -60,6 +62,7 @@ if TYPE_CHECKING:  # imported on first use (issue 15: `_lazy`)
     from .linear import LinearModel, linearize
     from .map import ModalMap, map_png, modal_map, write_map_csv
     from .modal import ModalAnalysis, modal_analysis
+    from .nonlinear import FlexibleSimulation, simulate_flexible
     from .response import FRF, bode_png, compliance, frf, strut_plant, transmissibility, write_frf_csv
 
 __all__ = ["StrutFlexibility", "load_flexibility", "LinearModel", "linearize", "ModalAnalysis", "modal_analysis",
@@ -69,7 +72,7 @@ __all__ = ["StrutFlexibility", "load_flexibility", "LinearModel", "linearize", "
            "IFFOptimum", "iff_optimal_gain", "HACLAC", "hac_lac", "hac_controller", "hac_root_locus", "hac_bode_png",
            "hac_sensitivity_png", "hac_root_locus_png", "DecouplingFrame", "DecoupledPlant", "decoupling_frame",
            "decoupled_plant", "centre_of_mass", "centre_of_stiffness", "coupling_ratio", "coupling_comparison",
-           "coupling_png"]
+           "coupling_png", "FlexibleSimulation", "simulate_flexible"]
 
 _LAZY = {
     "StrutFlexibility": ".flexibility", "load_flexibility": ".flexibility",
@@ -86,5 +89,6 @@ _LAZY = {
     "decoupled_plant": ".decoupling", "centre_of_mass": ".decoupling", "centre_of_stiffness": ".decoupling",
     "coupling_ratio": ".decoupling", "coupling_comparison": ".decoupling", "coupling_png": ".decoupling",
     "ModalMap": ".map", "modal_map": ".map", "write_map_csv": ".map", "map_png": ".map",
+    "FlexibleSimulation": ".nonlinear", "simulate_flexible": ".nonlinear",
 }
 __getattr__, __dir__ = attach(__name__, _LAZY, ())
