@@ -20,16 +20,19 @@ K_STRUT = 1.0e5  # N/m, the example's struts (its piezo sensor k_s = 5e7 N/m is 
 
 @pytest.fixture(scope="module")
 def nonlinear():
-    """`vibration.nonlinear`, imported here (not at collection): importing it registers the strut laws in
-    `mechanism.laws.LAWS`, which the `compare` tests of other files enumerate; they are removed after this file."""
+    """`vibration.nonlinear` (importing it registers the strut laws in `mechanism.laws.LAWS`, as non-motion laws)."""
     from parallel_robots.vibration import nonlinear as NL
 
-    NL.register_strut_laws()
-    yield NL
+    return NL
+
+
+def test_the_strut_laws_are_registered_but_not_motion_controllers(nonlinear):
+    """`compare` runs `motion_laws()`: the strut dampers hold no pose, so they are registered but not listed."""
     from parallel_robots.mechanism import laws
 
-    for name in NL.STRUT_LAWS.values():
-        laws.LAWS.pop(name, None)
+    names = set(nonlinear.STRUT_LAWS.values())
+    assert names <= set(laws.LAWS) and not names & set(laws.motion_laws())
+    assert {"task_idc", "joint_pd"} <= set(laws.motion_laws())
 
 
 @pytest.fixture(scope="module")

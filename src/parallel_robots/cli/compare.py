@@ -70,24 +70,26 @@ def run(args) -> Result:
 
 
 def _run_family_scenario(scn, robot) -> Result:
-    """`compare SCENARIO.toml` whose robot is a family model: every law of `mechanism.LAWS` on its motion."""
+    """`compare SCENARIO.toml` whose robot is a family model: every motion law of `mechanism.LAWS` on its motion."""
     from ..control.scenario import run_scenario
-    from ..mechanism import LAWS, as_mechanism
+    from ..mechanism import as_mechanism
+    from ..mechanism.laws import motion_laws
 
     mech = as_mechanism(robot)
     bar = Bar(f"comparing on {scn.name}", progress_wanted())
-    rows, d = _each(sorted(LAWS), lambda name: run_scenario(scn, controller=name)[0], bar)
+    rows, d = _each(motion_laws(), lambda name: run_scenario(scn, controller=name)[0], bar)
     return _result(d, rows, "robot", {"title": f"scenario: {scn.name} ({scn.source}); robot: {mech.model.name} "
                                                f"({mech.architecture})", "mech": mech, "family_scenario": True})
 
 
 def _run_robot_file(args) -> Result:
-    """`compare ROBOT.toml`: every registered law on the robot's default scenario (mechanism protocol)."""
-    from ..mechanism import LAWS, as_mechanism, periodic_motion, run_closed_loop
+    """`compare ROBOT.toml`: every registered motion law on the robot's default scenario (mechanism protocol)."""
+    from ..mechanism import as_mechanism, periodic_motion, run_closed_loop
+    from ..mechanism.laws import motion_laws
 
     mech = as_mechanism(robot_of(args.scenario))
     ref, _chk = periodic_motion(mech)
-    rows, d = _each(sorted(LAWS), lambda name: run_closed_loop(mech, ref, controller=name))
+    rows, d = _each(motion_laws(), lambda name: run_closed_loop(mech, ref, controller=name))
     return _result(d, rows, "robot", {"title": f"robot: {mech.model.name} ({mech.architecture})", "mech": mech})
 
 

@@ -122,12 +122,13 @@ def run(args) -> Result:
 
 def _run_robot_file(args) -> Result:
     """`simulate ROBOT.toml`: the robot's default scenario on any family (mechanism protocol, issue 14)."""
-    from ..mechanism import LAWS, as_mechanism
+    from ..mechanism import as_mechanism
+    from ..mechanism.laws import motion_laws
     from ..mechanism.run import OUTPUT_NAMES, run_default, write_run
 
     controller = args.controller or "task_idc"
-    if controller not in LAWS:
-        raise CLIError(f"--controller {controller}: a robot file runs one of {sorted(LAWS)} "
+    if controller not in motion_laws():
+        raise CLIError(f"--controller {controller}: a robot file runs one of {motion_laws()} "
                        "(the other controllers need a scenario file)")
     mech = as_mechanism(robot_of(args.scenario))
     name = str(getattr(mech.model, "name", "robot")).replace(" ", "_")

@@ -63,9 +63,9 @@ from ._compiled import mech_dynamics, mech_ik, register_law
 from ._loop import inverse_dynamics_to_joint, joint_state, pose_error, task_to_joint
 from .registry import as_mechanism
 
-__all__ = ["LawSpec", "LAWS", "register", "prepare", "evaluate", "gain_matrix", "error_dynamics_lyapunov",
-           "TaskPD", "TaskPDFF", "TaskIDC", "TaskPDG", "TaskRobust", "TaskAdaptive", "JointPD", "JointPDFF",
-           "JointIDC"]
+__all__ = ["LawSpec", "LAWS", "motion_laws", "register", "prepare", "evaluate", "gain_matrix",
+           "error_dynamics_lyapunov", "TaskPD", "TaskPDFF", "TaskIDC", "TaskPDG", "TaskRobust", "TaskAdaptive",
+           "JointPD", "JointPDFF", "JointIDC"]
 
 TaskPD = namedtuple("TaskPD", ["Kp", "Kd"])
 TaskPDFF = namedtuple("TaskPDFF", ["Kp", "Kd"])
@@ -110,6 +110,10 @@ class LawSpec:
     setup : callable
         ``setup(mech, Kp, Kd, options, period) -> (gains, z0)``: the gains tuple and the initial
         law state from validated (s, s) gain matrices and the option dict (checked names).
+    motion : bool
+        A motion controller (it tracks the reference pose): `motion_laws` lists it, so ``compare`` runs it
+        and ``simulate --controller`` accepts it.  False for laws that hold no pose of their own, e.g. the
+        strut dampers of `vibration.nonlinear` (run by their own API).
     """
 
     name: str
@@ -120,12 +124,19 @@ class LawSpec:
     reference: str
     options: tuple = ()
     setup: object = None
+    motion: bool = True
 
 
 LAWS: dict = {}
 
 
-def register(name, gains_class, law, *, space, idc_like, reference, options=(), setup=None) -> LawSpec:
+def motion_laws() -> list:
+    """The names of the registered motion controllers (`LawSpec.motion`), sorted: what ``compare`` runs."""
+    return sorted(name for name, spec in LAWS.items() if spec.motion)
+
+
+def register(name, gains_class, law, *, space, idc_like, reference, options=(), setup=None,
+             motion=True) -> LawSpec:
     """Register a compiled law under ``name`` (see the module docstring).
 
     Parameters
@@ -141,6 +152,8 @@ def register(name, gains_class, law, *, space, idc_like, reference, options=(), 
     setup : callable, optional
         ``setup(mech, Kp, Kd, options, period) -> (gains, z0)``; default ``gains_class(Kp, Kd)``
         and an empty state.
+    motion : bool, optional
+        False for a law that is not a motion controller (`LawSpec.motion`).
 
     Returns
     -------
@@ -150,7 +163,7 @@ def register(name, gains_class, law, *, space, idc_like, reference, options=(), 
         raise ValueError("space must be 'task' or 'joint'")
     register_law(gains_class, law)
     spec = LawSpec(name, gains_class, law, space, bool(idc_like), reference, tuple(options),
-                   setup or _plain_setup(gains_class))
+                   setup or _plain_setup(gains_class), bool(motion))
     LAWS[name] = spec
     return spec
 

@@ -157,7 +157,7 @@ def register_strut_laws() -> None:
     for name, opts, setup in (("strut_iff", _IFF_OPTIONS, _iff_setup), ("strut_dvf", _DVF_OPTIONS, _dvf_setup)):
         if name not in laws.LAWS:
             laws.register(name, FK.StrutFeedback, FK.strut_feedback, space="joint", idc_like=False, options=opts,
-                          setup=setup, reference=_REFERENCES[name])
+                          setup=setup, reference=_REFERENCES[name], motion=False)
 
 
 register_strut_laws()
