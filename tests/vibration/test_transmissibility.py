@@ -168,5 +168,23 @@ def test_cli_frf_writes_the_transmissibility(tmp_path, capsys):
     low = {(x["output"], x["input"]): x["magnitude_at_fmin"] for x in d["pairs"]}
     assert all(abs(low[(f"xw[{j}]", f"xb[{j}]")] - 1.0) < 1e-2 for j in range(6))  # rigid following
     assert (out / "bode.png").stat().st_size > 0 and (out / "frf.csv").read_text().startswith("f_hz,")
-    assert main(["frf", ROBOT, "--input", "xb", "--output", "xw", "--iff", "100", "-o", str(tmp_path / "x")]) == 2
-    assert "--iff/--dvf" in capsys.readouterr().err
+    # the transmissibility with IFF closed on the struts (the base inputs pass through `damping.close_loop`)
+    assert main(["frf", ROBOT, "--input", "xb[2]", "--output", "xw[2]", "--iff", "100", "--cutoff", "1", "-o",
+                 str(tmp_path / "x"), "--points", "40"]) == 0
+
+
+def test_iff_flattens_the_transmissibility_peaks(lin):
+    """IFF (100 s⁻¹, 1 Hz leak) damps the suspension modes: the undamped (c = 0) peaks of x_w ← x_b drop from
+    resonant (|T| > 100) to order one, and the closed loop still carries the platform along in heave and yaw far
+    below the modes."""
+    from parallel_robots.vibration import active_damping
+
+    f = np.logspace(0, 2, 400)
+    T0 = np.abs(np.diagonal(transmissibility(lin, f).H))
+    closed = active_damping(lin, "iff", 100.0, cutoff_hz=1.0).closed
+    T1 = np.abs(np.diagonal(transmissibility(lin, f, system=closed).H))
+    assert T0.max() > 100 and T1.max() < 3
+    # heave and yaw (no gravity-tilt sag: IFF's leak softens the struts statically, by 1 + g/ω_c, which deepens
+    # the tilt directions' sag, so those are not 1 there)
+    low = np.abs(np.diagonal(transmissibility(lin, [1e-3], system=closed).H))
+    np.testing.assert_allclose(low[0, [2, 5]], 1.0, atol=2e-2)

@@ -89,9 +89,6 @@ def _with_base(args, lin):
     """The linear model with the moving base's signals (``linearize(..., base=True)``, Stewart-Gough)."""
     from ..vibration import linearize
 
-    if args.iff is not None or args.dvf is not None:
-        raise CLIError("--iff/--dvf with the base signals (xb, ab, xw) are not available yet: the closed loop of "
-                       "the active damping carries the tau and F inputs only")
     if lin.mech.architecture != "stewart-gough":
         raise CLIError(f"the base signals (xb, ab, xw) are written for the Stewart-Gough platform; this robot is "
                        f"a {lin.mech.architecture}")

@@ -114,8 +114,9 @@ def close_loop(lin: LinearModel, ctrl):
     """The plant with ``ctrl`` closed around it (``control.interconnect``, signals connected by name).
 
     The closed loop's inputs are those of the plant, ``tau[i]`` (now the actuator command added to the
-    controller's output: the input of an outer loop, or a disturbance) and ``F[j]``; its outputs are the
-    plant's (`LinearModel.output_names`).
+    controller's output: the input of an outer loop, or a disturbance), ``F[j]`` and, on a model with the
+    moving base (``linearize(..., base=True)``), ``xb[j]`` and ``ab[j]``; its outputs are the plant's
+    (`LinearModel.output_names`).
     """
     control = require_control()
     n = lin.n
@@ -131,8 +132,8 @@ def close_loop(lin: LinearModel, ctrl):
             conns.append([f"plant.tau[{i}]", f"sum.t[{k}]"])
             conns.append([f"sum.c[{k}]", f"{ctrl.name}.tau[{i}]"])
     inplist = [f"sum.d[{slot[i]}]" if i in slot else f"plant.tau[{i}]" for i in range(n)]
-    inplist += [f"plant.F[{j}]" for j in range(lin.m)]
-    inputs = lin.input_names  # the plant's order: tau[i], then F[j]
+    inputs = lin.input_names  # the plant's order: tau[i], then F[j] (then the base's xb[j], ab[j], if any)
+    inplist += [f"plant.{u}" for u in inputs[n:]]
     return control.interconnect(syslist, connections=conns, inplist=inplist, inputs=inputs,
                                 outlist=[f"plant.{o}" for o in lin.output_names], outputs=lin.output_names,
                                 name=f"{ctrl.name}_closed")
