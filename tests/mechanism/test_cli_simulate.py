@@ -92,13 +92,11 @@ def test_family_trajectory_file_errors_name_file_line_and_column(tmp_path, capsy
 
 
 def test_compare_robot_file_runs_every_law(capsys):
-    """On the Stewart-Gough file: its closed loops of every law are those test_control.py compiles and checks
-    against the Stewart-Gough loop (another family here would compile nine more loops for the same check)."""
-    from parallel_robots.mechanism.laws import motion_laws
+    from parallel_robots.mechanism import LAWS
 
-    assert main(["compare", str(EXAMPLES / "default_hexapod.toml"), "--json"]) == 0
+    assert main(["compare", str(EXAMPLES / "planar_3rpr.toml"), "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
-    assert set(d) == set(motion_laws())
+    assert set(d) == set(LAWS)
     assert all(v["status"] == "COMPLETED" for v in d.values())
     # the book's ranking on a tracking task: IDC and PD+FF track far better than plain PD
     assert d["task_idc"]["metrics"]["max_position"] < 0.05 * d["task_pd"]["metrics"]["max_position"]
