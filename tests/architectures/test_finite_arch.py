@@ -22,7 +22,17 @@ import parallel_robots.architectures as A
 from parallel_robots.exceptions import ConvergenceWarning, InvalidInputError, SingularityError, SingularityWarning
 
 EX = Path(__file__).resolve().parents[2] / "examples"
-ROBOTS = {n: pr.load_robot(str(EX / f"{n}.toml")) for n in ("rus_hexapod", "spherical_3rus", "planar_3rpr", "delta")}
+NAMES = ("rus_hexapod", "spherical_3rus", "planar_3rpr", "delta")
+_ROBOTS = {}
+
+
+def _robot(name):
+    """The example robot, loaded on first use (at collection, loading compiles kernels in every test worker)."""
+    if name not in _ROBOTS:
+        _ROBOTS[name] = pr.load_robot(str(EX / f"{name}.toml"))
+    return _ROBOTS[name]
+
+
 PROP = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 _mag = st.one_of(st.floats(-2.0, 2.0),
                  st.sampled_from([1e3, 9.99e8, 1.0000001e9, 1e12, 1e154, 1e160, 1e200, 1e300, 1.7e308])
@@ -65,11 +75,11 @@ def _finite(*xs):
         assert np.all(np.isfinite(np.asarray(x, dtype=float))), x
 
 
-@pytest.mark.parametrize("name", sorted(ROBOTS))
+@pytest.mark.parametrize("name", sorted(NAMES))
 @PROP
 @given(d=st.tuples(_mag, _mag, _mag).map(np.array), v=st.lists(_mag, min_size=6, max_size=6).map(np.array))
 def test_every_result_finite_or_named(name, d, v):
-    r = ROBOTS[name]
+    r = _robot(name)
     pose = _moved(r, d)
     ik = _call(A.inverse_kinematics, r, pose)
     if ik is not None:

@@ -83,8 +83,18 @@ def _cues(kind, amp, t0, width, axis, bad_at, bad):
     return f, w
 
 
-STREAMS = {(id(r), acc): CueStream(r, AGGRESSIVE, DT, accel_limits=acc)
-           for r in (SG, RUS, WEAK) for acc in (None, 40.0)}
+_STREAMS = {}
+
+
+def _stream(model, acc=None):
+    """One `CueStream` per (robot, acceleration limit), built on first use: at collection it would compile the
+    stream kernels in every test worker (48 s of each worker's start on a cold cache)."""
+    key = (id(model), acc)
+    if key not in _STREAMS:
+        _STREAMS[key] = CueStream(model, AGGRESSIVE, DT, accel_limits=acc)
+    return _STREAMS[key]
+
+
 ROBOTS = {"sg": SG, "rus": RUS, "weak": WEAK}
 
 
@@ -128,7 +138,7 @@ def test_every_streamed_set_point_is_feasible(robot, accel, kind, amp, t0, width
     ``exceeded`` (no pose of its segment met them: the platform was moving too fast to stop)."""
     model = ROBOTS[robot]
     mech = as_mechanism(model)
-    s = STREAMS[(id(model), accel)]
+    s = _stream(model, accel)
     s.reset()
     f, w = _cues(kind, amp, t0, width, axis, bad_at, bad)
     out = s.run(f, w)
@@ -158,7 +168,7 @@ def test_every_streamed_set_point_is_feasible(robot, accel, kind, amp, t0, width
 
 
 def test_pose_requests_are_clamped_on_the_segment_and_bad_robots_are_refused():
-    s = STREAMS[(id(SG), None)]
+    s = _stream(SG)
     s.reset()
     p0, R0 = as_mechanism(SG).home_embedded
     q, _, status = s.step_pose(p0 + [0.001, 0.0, 0.0], R0)  # 0.1 m/s from rest in one sample: 10 m/s²
@@ -168,7 +178,7 @@ def test_pose_requests_are_clamped_on_the_segment_and_bad_robots_are_refused():
     assert feasible_poses(as_mechanism(SG), s.state.p[None], s.state.R[None])[1][0]
     # a step of 1 cm from rest (1 m/s in one sample, 100 m/s² of the platform) passes the stroke and the speed
     # limit but not ±900 N: it stops short on the segment, at the force limit
-    w = STREAMS[(id(WEAK), None)]
+    w = _stream(WEAK)
     w.reset()
     _, _, status = w.step_pose(p0 + [0.01, 0.0, 0.0], R0)
     assert status == CLAMPED and 0.0 < w.state.p[0] - p0[0] < 0.01 and not w.state.exceeded[0] > 0
@@ -179,4 +189,4 @@ def test_pose_requests_are_clamped_on_the_segment_and_bad_robots_are_refused():
     with pytest.raises(InvalidInputError, match=r"rest \(gravity\) actuator \d of the stewart-gough needs 274\.\d"):
         CueStream(dataclasses.replace(SG, actuators=dataclasses.replace(SG.actuators, force=(-200.0, 200.0))))
     assert stream_forces(as_mechanism(dataclasses.replace(SG, platform_inertia=None)))[1].startswith("skipped")
-    assert STREAMS[(id(SG), None)].force_check.startswith("checked")
+    assert _stream(SG).force_check.startswith("checked")
