@@ -213,7 +213,7 @@ def _ov_feasible(lim, p, R, q_out):
 
 
 # ----------------------------------------------------------------------------- actuator forces
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _force_excess(fl, cfg, st, sc, p, R):
     """Normalised excess of the force limits (≤ 0: within) of the motion that ends at (p, R); sc.Vs, sc.taus."""
     n = sc.taus.shape[0]
