@@ -97,10 +97,24 @@ def _pose_error(p, R, pd, Rd, e):
     e[5] = w[2]
 
 
-# one explicit signature (issue 15): called with a literal or run-time ``kind`` and read-only or writable
-# model arrays, it used to compile twice (~5 s each); inputs read-only, ``tau`` writable, all C-contiguous
-@njit([(nt.int64, _RO2, _RO2, _RO1, _RO1, _RO2, _RO1, _RO1, _RO1, _RO1, _RO2, _RO1, _RO1, _RO2, _RO2, _RO1, _RO2,
-        nt.boolean, _W1)], cache=True)
+#: The one signature of `control_law` (issue 15): called with a literal or run-time ``kind`` and read-only or
+#: writable model arrays, it used to compile twice (~5 s each); inputs read-only, ``tau`` writable, all
+#: C-contiguous; returns the pivot ratio.
+CONTROL_LAW_SIG = nt.float64(nt.int64, _RO2, _RO2, _RO1, _RO1, _RO2, _RO1, _RO1, _RO1, _RO1, _RO2, _RO1, _RO1, _RO2,
+                             _RO2, _RO1, _RO2, nt.boolean, _W1)
+
+
+def ready_control_law():
+    """`control_law` compiled for `CONTROL_LAW_SIG` only (or loaded from numba's cache), as ``njit([sig])`` would,
+    but at its first use rather than at import (`_lazy.compile_once`): call it before the first call of a kernel
+    that calls `control_law` (`closed_loop`, `_force_kernels.force_loop`) or of `control_law` itself, so they
+    compile against this one version.  Returns the dispatcher."""
+    from .._lazy import compile_once
+
+    return compile_once(control_law, CONTROL_LAW_SIG)
+
+
+@njit(cache=True)
 def control_law(kind, a, b, par, p, R, V, q, qdot, pd, Rd, Vd, Vdd, Kp, Kd, rob, Plow, friction_comp, tau):
     """Actuator forces τ (n,) of controller ``kind`` from the measured and desired states.
 

@@ -349,6 +349,7 @@ def run_force_control(robot, traj, *, controller="direct_force", environment=Non
                                 c(Fdist[seg]), c(Fpres[seg]))
         out = FK.ForceOutput(P[s0:s1 + 1], RR[s0:s1 + 1], V[s0:s1 + 1], tau[seg], tact[seg], Fe[seg], Fft[seg],
                              Fh[seg], stat[seg])
+        MK.ready_control_law()
         st, kc = FK.force_loop(plant, ctl, fk, law, cfg, lim, sens, fsens, env, ref,
                                c(P[s0] if s0 else p0, dtype=float), c(RR[s0] if s0 else R0, dtype=float),
                                c(V[s0] if s0 else V0, dtype=float), carry, out)

@@ -455,6 +455,7 @@ def run_motion_control(robot, traj, *, controller="task_idc", Kp=None, Kd=None, 
         ref = K.Reference(c(traj.p[seg]), c(traj.R[seg]), c(traj.V[seg]), c(traj.V_dot[seg]), c(Fd[seg]))
         out = K.MotionOutput(P[s0:s1 + 1], RR[s0:s1 + 1], V[s0:s1 + 1], tau[seg], pe[seg], Re[seg], stat[seg],
                              theta_out[seg])
+        K.ready_control_law()
         st, kc = K.closed_loop(plant, ctl, fk, law, cfg, lim, sens, ref, c(P[s0] if s0 else p0, dtype=float),
                                c(RR[s0] if s0 else R0, dtype=float), c(V[s0] if s0 else V0, dtype=float), adapt,
                                carry, out)

@@ -340,7 +340,7 @@ def motion_control_law(model, controller="task_idc", *, Kp=None, Kd=None, satura
     def law(u):
         c = np.ascontiguousarray
         tau = np.zeros(a.shape[0])
-        K.control_law(kind, a, b, par, c(u["p"], dtype=float), c(u["R"], dtype=float), c(u["V"], dtype=float),
+        K.ready_control_law()(kind, a, b, par, c(u["p"], dtype=float), c(u["R"], dtype=float), c(u["V"], dtype=float),
                       c(u["l"], dtype=float), c(u["l_dot"], dtype=float), c(u["p_d"], dtype=float),
                       c(u["R_d"], dtype=float), c(u["V_d"], dtype=float), c(u["V_dot_d"], dtype=float), Kp, Kd,
                       rob, Plow, fc, tau)

@@ -254,7 +254,7 @@ class TaskSpaceController(Block):
         KK.jacobian_rows(self._a, self._b, p, R, J, l)
         ld = J @ V
         tau = np.empty(6)
-        CK.control_law(self.kind, self._a, self._b, self._par, p, R, V, l, ld, c(u["p_d"], dtype=float),
+        CK.ready_control_law()(self.kind, self._a, self._b, self._par, p, R, V, l, ld, c(u["p_d"], dtype=float),
                        c(u["R_d"], dtype=float), c(u["V_d"], dtype=float), c(u["V_dot_d"], dtype=float), self._Kp,
                        self._Kd, np.zeros(4), np.zeros((6, 12)), self._fr, tau)
         return tau if self._out == "tau" else J.T @ tau  # F = Jᵀ τ is the controller's wrench
