@@ -2,28 +2,13 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-import parallel_robots as pr
 from parallel_robots.exceptions import InvalidInputError
 from parallel_robots.spatial import so3
-from parallel_robots.vibration import linearize, load_flexibility, modal_analysis
+from parallel_robots.vibration import linearize, modal_analysis
 from parallel_robots.vibration.decoupling import coupling_comparison, decoupled_plant, decoupling_frame
-
-ISOLATION = Path(__file__).resolve().parents[2] / "examples" / "isolation_hexapod.toml"
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return pr.load_robot(ISOLATION)
-
-
-@pytest.fixture(scope="module")
-def isolation(robot):
-    return linearize(robot, load_flexibility(ISOLATION, 6))
 
 
 def _ik_jacobian_fd(lin, point_B, h=1e-6):

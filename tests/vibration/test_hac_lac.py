@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import json
 import runpy
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-import parallel_robots as pr
 from parallel_robots.exceptions import InvalidInputError
 from parallel_robots.vibration import (
     active_damping,
@@ -17,23 +15,12 @@ from parallel_robots.vibration import (
     hac_root_locus,
     iff_optimal_gain,
     linearize,
-    load_flexibility,
     modal_analysis,
 )
 
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
-ISOLATION = EXAMPLES / "isolation_hexapod.toml"
+from .conftest import EXAMPLES, ISOLATION
+
 CUTOFF = 2.0  # Hz: the example's IFF cut-off
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return pr.load_robot(ISOLATION)
-
-
-@pytest.fixture(scope="module")
-def isolation(robot):
-    return linearize(robot, load_flexibility(ISOLATION, 6))
 
 
 @pytest.fixture(scope="module")

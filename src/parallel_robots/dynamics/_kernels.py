@@ -41,6 +41,21 @@ _W2 = nt.float64[:, ::1]
 _TERMS_SIG = (_RO2, _RO2, _RO1, _RO1, _RO2, _RO1, _W2, _W1, _W2, _W1, nt.boolean, nt.boolean, _W1, _W2, _W1, _W1)
 
 
+@njit(cache=True, inline="always")
+def platform_com_inertia(par, R, rc, Ic):
+    """The platform's CoM offset r_c = R ᴮr_c (3,) and its central inertia I_c = R ᴮI_c Rᵀ (3, 3), both in {A},
+    from the packed parameters ``par`` (`pack_parameters`) and ᴬR_B (§C5)."""
+    for r in range(3):
+        rc[r] = R[r, 0] * par[P_COM] + R[r, 1] * par[P_COM + 1] + R[r, 2] * par[P_COM + 2]
+    for r in range(3):
+        for c in range(3):
+            s = 0.0
+            for k in range(3):
+                for q in range(3):
+                    s += R[r, k] * par[P_INERTIA + 3 * k + q] * R[c, q]
+            Ic[r, c] = s
+
+
 @njit([_TERMS_SIG], cache=True)
 def _terms(a, b, par, p, R, V, M, Cv, C, G, want_C, want_M, tau_fric, J, l, ldot):
     """Fill M (6,6), C V (6,) [and C (6,6)], G (6,), J (n,6), l, l̇ and the friction forces c l̇.
@@ -61,16 +76,8 @@ def _terms(a, b, par, p, R, V, M, Cv, C, G, want_C, want_M, tau_fric, J, l, ldot
                 C[i, j] = 0.0
     # ---------------- platform (§C5): r_c = R com, I_O = I_c − m [r_c]×²
     rc = np.empty(3)
-    for r in range(3):
-        rc[r] = R[r, 0] * par[P_COM] + R[r, 1] * par[P_COM + 1] + R[r, 2] * par[P_COM + 2]
     Ic = np.empty((3, 3))
-    for r in range(3):
-        for c in range(3):
-            s = 0.0
-            for k in range(3):
-                for q in range(3):
-                    s += R[r, k] * par[P_INERTIA + 3 * k + q] * R[c, q]
-            Ic[r, c] = s
+    platform_com_inertia(par, R, rc, Ic)
     rr = rc[0] * rc[0] + rc[1] * rc[1] + rc[2] * rc[2]
     IO = np.empty((3, 3))
     for r in range(3):

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._kernels import LEG_STRIDE, P_COM, P_GRAV, P_INERTIA, P_LEGS, P_MASS
+from ._kernels import LEG_STRIDE, P_GRAV, P_LEGS, P_MASS, platform_com_inertia
 from ._kernels import terms as _terms
 
 
@@ -59,16 +59,8 @@ def sg_moving_base_dynamics(desc, R_A, V_A, A_A, p, R, V, M_out, h_out):
     # ---------------- platform: CoM r = p + r_c; relative v_c = v + ω × r_c, a_c = ω × (ω × r_c) at V̇ = 0
     m = par[P_MASS]
     rc = np.empty(3)
-    for r in range(3):
-        rc[r] = R[r, 0] * par[P_COM] + R[r, 1] * par[P_COM + 1] + R[r, 2] * par[P_COM + 2]
     Ic = np.empty((3, 3))
-    for r in range(3):
-        for c in range(3):
-            s = 0.0
-            for k in range(3):
-                for q in range(3):
-                    s += R[r, k] * par[P_INERTIA + 3 * k + q] * R[c, q]
-            Ic[r, c] = s
+    platform_com_inertia(par, R, rc, Ic)
     wr0, wr1, wr2 = _cross(wx, wy, wz, rc[0], rc[1], rc[2])
     vc0, vc1, vc2 = vx + wr0, vy + wr1, vz + wr2
     ac0, ac1, ac2 = _cross(wx, wy, wz, wr0, wr1, wr2)

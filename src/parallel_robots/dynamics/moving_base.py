@@ -161,14 +161,9 @@ class BaseMotion:
         -------
         BaseMotion
         """
-        A = as_vectors(amplitudes, "amplitudes", 6)
-        f = as_vectors(frequencies, "frequencies", 6)
-        ph = np.zeros(6) if phases is None else as_vectors(phases, "phases", 6)
-        for arr, nm in ((A, "amplitudes"), (f, "frequencies"), (ph, "phases")):
-            if arr.shape != (6,):
-                raise DimensionError(f"{nm} must have shape (6,); got shape {arr.shape}")
-        if np.any(f < 0):
-            raise InvalidInputError(f"frequencies must be ≥ 0 Hz; got {f.tolist()}")
+        from .trajectory import multisine_parameters
+
+        A, f, ph = multisine_parameters(amplitudes, frequencies, phases)
         pc = as_vectors(center_p, "center_p", 3)
         if pc.shape != (3,):
             raise DimensionError(f"center_p must have shape (3,); got shape {pc.shape}")

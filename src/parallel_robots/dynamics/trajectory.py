@@ -897,6 +897,27 @@ def _envelope(t, duration, ramp):
     return s_in * s_out, sd_in * s_out - s_in * sd_out, sdd_in * s_out - 2.0 * sd_in * sd_out + s_in * sdd_out
 
 
+
+def multisine_parameters(amplitudes, frequencies, phases=None):
+    """(A, f, φ), each (6,), of a six-axis multi-sine x_j(t) = A_j sin(2π f_j t + φ_j) (Taghirad §5.3b, Figure
+    14: `periodic`; and `dynamics.moving_base.BaseMotion.multisine`), checked: finite, shape (6,), f ≥ 0 Hz;
+    φ defaults to 0 rad.
+
+    Raises
+    ------
+    InvalidInputError, DimensionError
+        Naming the argument.
+    """
+    A = as_vectors(amplitudes, "amplitudes", 6)
+    f = as_vectors(frequencies, "frequencies", 6)
+    ph = np.zeros(6) if phases is None else as_vectors(phases, "phases", 6)
+    for arr, nm in ((A, "amplitudes"), (f, "frequencies"), (ph, "phases")):
+        if arr.shape != (6,):
+            raise DimensionError(f"{nm} must have shape (6,); got shape {arr.shape}")
+    if np.any(f < 0):
+        raise InvalidInputError(f"frequencies must be ≥ 0 Hz; got {f.tolist()}")
+    return A, f, ph
+
 def periodic(center_p, center_R, amplitudes, frequencies, phases=None, *, duration, dt=1e-3, ramp=0.0,
              sample_times=None) -> Trajectory:
     """Multi-sine excitation about a pose in all six DOF.
@@ -956,14 +977,7 @@ def periodic(center_p, center_R, amplitudes, frequencies, phases=None, *, durati
     """
     pc = _as_point(center_p, "center_p")
     Rc = _as_rotation(center_R, "center_R")
-    A = as_vectors(amplitudes, "amplitudes", 6)
-    f = as_vectors(frequencies, "frequencies", 6)
-    ph = np.zeros(6) if phases is None else as_vectors(phases, "phases", 6)
-    for arr, nm in ((A, "amplitudes"), (f, "frequencies"), (ph, "phases")):
-        if arr.shape != (6,):
-            raise DimensionError(f"{nm} must have shape (6,); got shape {arr.shape}")
-    if np.any(f < 0):
-        raise InvalidInputError(f"frequencies must be ≥ 0 Hz; got {f.tolist()}")
+    A, f, ph = multisine_parameters(amplitudes, frequencies, phases)
     duration = as_positive_scalar(duration, "duration")
     ramp = as_positive_scalar(ramp, "ramp", allow_zero=True)
     if 2.0 * ramp > duration * (1.0 + 1e-12):
