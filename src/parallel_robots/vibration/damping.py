@@ -272,6 +272,22 @@ def root_locus(lin: LinearModel, law: str = "iff", gains=None, *, cutoff_hz: flo
     return gains, np.array(rows)
 
 
+
+def _save_locus(fig, ax, sc, path, xlim, ylim, title, gain_label):
+    """The root-locus figure's axes (rad/s), title, gain colour bar and legend, written to ``path`` (PNG)."""
+    import matplotlib.pyplot as plt
+
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_xlabel("Re λ [rad/s]")
+    ax.set_ylabel("Im λ [rad/s]")
+    ax.set_title(title)
+    fig.colorbar(sc, ax=ax, label=gain_label)
+    ax.legend(loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
 def root_locus_png(lin: LinearModel, path, law: str = "iff", gains=None, title: str = "", *,
                    cutoff_hz: float = 0.0) -> None:
     """The equal-gain root locus (`root_locus`) as a PNG: open-loop poles ×, the loci coloured by gain."""
@@ -288,16 +304,9 @@ def root_locus_png(lin: LinearModel, path, law: str = "iff", gains=None, title: 
     ax.plot(P[0].real, P[0].imag, "x", color="k", label="open loop (g = 0)")
     ax.axvline(0, color="0.5", lw=0.8)
     wmax = 1.5 * 2 * np.pi * float(np.max(np.sqrt(np.abs(_undamped(lin.M, lin.K)[0])) / (2 * np.pi)))
-    ax.set_xlim(-wmax, 0.1 * wmax)  # the suspension modes (the fast relaxation poles of series sensors are off it)
-    ax.set_ylim(0, 1.1 * wmax)
-    ax.set_xlabel("Re λ [rad/s]")
-    ax.set_ylabel("Im λ [rad/s]")
-    ax.set_title(title or f"{law.upper()} root locus, the same gain on every strut")
-    fig.colorbar(sc, ax=ax, label="log10 gain")
-    ax.legend(loc="upper left")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    # the suspension modes (the fast relaxation poles of series sensors are off it)
+    _save_locus(fig, ax, sc, path, (-wmax, 0.1 * wmax), (0, 1.1 * wmax),
+                title or f"{law.upper()} root locus, the same gain on every strut", "log10 gain")
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -737,16 +746,8 @@ def hac_root_locus_png(res: HACLAC, path, gains=None, title: str = "") -> None:
     ax.plot(design.real, design.imag, "o", mfc="none", color="r", label="designed loop (κ = 1)")
     ax.axvline(0, color="0.5", lw=0.8)
     wmax = 2 * 2 * np.pi * max(res.crossover_hz, float(np.max(res.modes_hz)))  # the modes and the crossover
-    ax.set_xlim(-wmax, 0.2 * wmax)
-    ax.set_ylim(0, wmax)
-    ax.set_xlabel("Re λ [rad/s]")
-    ax.set_ylabel("Im λ [rad/s]")
-    ax.set_title(title or f"HAC root locus (controller × κ), crossover {res.crossover_hz:g} Hz")
-    fig.colorbar(sc, ax=ax, label="log10 κ")
-    ax.legend(loc="upper left")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save_locus(fig, ax, sc, path, (-wmax, 0.2 * wmax), (0, wmax),
+                title or f"HAC root locus (controller × κ), crossover {res.crossover_hz:g} Hz", "log10 κ")
 
 
 def hac_bode_png(res: HACLAC, path, title: str = "") -> None:
