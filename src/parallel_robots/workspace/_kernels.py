@@ -75,11 +75,23 @@ _RO2 = nt.Array(nt.float64, 2, "C", readonly=True)
 _STRIDE = 2147483647  # prime (2^31 - 1), larger than any block count
 
 
-@njit([(_RO2, _RO2, nt.int64,
-        nt.int64, nt.float64[:, ::1], nt.int64[::1], nt.Array(nt.float64, 3, "C", readonly=True),
-        _RO1, _RO1, _RO2, _RO2, _RO1, _RO1, nt.Array(nt.int64, 2, "C", readonly=True), nt.float64, nt.float64,
-        nt.int64, nt.float64, _RO1, _RO1, _RO1, nt.int64[::1], nt.int64[::1], nt.int64[::1], nt.float64[::1])],
-      cache=True, nogil=True)
+#: The one signature of `_classify_block` (issue 15), compiled at first use by `ready_classify`.
+CLASSIFY_BLOCK_SIG = nt.none(
+    _RO2, _RO2, nt.int64, nt.int64, nt.float64[:, ::1], nt.int64[::1], nt.Array(nt.float64, 3, "C", readonly=True),
+    _RO1, _RO1, _RO2, _RO2, _RO1, _RO1, nt.Array(nt.int64, 2, "C", readonly=True), nt.float64, nt.float64,
+    nt.int64, nt.float64, _RO1, _RO1, _RO1, nt.int64[::1], nt.int64[::1], nt.int64[::1], nt.float64[::1])
+
+
+def ready_classify():
+    """`_classify_block` compiled for `CLASSIFY_BLOCK_SIG` only (or loaded from numba's cache), as
+    ``njit([sig])`` would, but at first use rather than at import (`_lazy.compile_once`): call it before the
+    first call of `classify_range` or `classify_range_parallel`, so that they compile against this one version."""
+    from .._lazy import compile_once
+
+    compile_once(_classify_block, CLASSIFY_BLOCK_SIG)
+
+
+@njit(cache=True, nogil=True)
 def _classify_block(a, b, mode, nb, pos, ks, Rs, l_min, l_max, ax_b, ax_p, cos_b_max, cos_p_max, pairs, diameter,
                     dex_min, measure, L_c, load, f_min, f_max, v_codes, v_indices, v_orients, v_margins):
     """The per-pose classification of `_classify_impl` for ``nb`` poses: positions ``pos[t]``, pose numbers ``ks[t]``.

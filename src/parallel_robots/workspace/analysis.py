@@ -157,6 +157,7 @@ def _classify(args, pf, Rf):
     index = np.empty(N, dtype=_small_int(max(rest[6].shape[0], a.shape[0])))
     orient = np.empty(N, dtype=np.int8)  # −1 in MODE_LIST
     margin = np.empty(N)
+    K.ready_classify()
     K.classify_range(a, b, K.MODE_LIST, _read_only(pf), _NO_AXIS, _NO_AXIS, _NO_AXIS, _read_only(Rf), 0, N, 1, 1,
                      *rest, codes, index, orient, margin)
     return codes, index.astype(np.int64), margin

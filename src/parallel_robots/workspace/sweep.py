@@ -170,6 +170,7 @@ def _run_chunk(task: GridTask, parallel: bool, part: tuple[int, int, int, int], 
     codes = np.empty(n, dtype=np.int8)
     index = np.empty(n, dtype=ti)
     orient = np.empty(n, dtype=to)
+    K.ready_classify()
     kern = K.classify_range_parallel if parallel else K.classify_range
     x, y, z = task.axes
     kern(a, b, task.mode, _NO_P, x, y, z, read_only_array(task.orientations), start, n, group, step, *rest, codes,
