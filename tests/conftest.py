@@ -38,6 +38,35 @@ _hyp_settings.register_profile("parallel-robots", deadline=None)
 _hyp_settings.load_profile("parallel-robots")
 
 
+# Longest files first (pytest-xdist hands out whole files, in collection order with --no-loadscope-reorder,
+# pyproject's addopts): a long file left for the end keeps one worker busy after the other has finished (68 s
+# apart in a cold CI run of 2026-12-25, the busy-machine test starting last).  Seconds per file measured in that
+# run (fresh clone, empty numba cache, 2 workers); a scheduling hint only: a wrong or missing entry costs balance,
+# never a result.  The other files keep their order.
+_FILE_SECONDS = {
+    "tests/cli/test_exit_status.py": 83, "tests/cli/test_busy_machine.py": 74, "tests/report/test_browser.py": 60,
+    "tests/mechanism/test_control.py": 59, "tests/cueing/test_server.py": 51, "tests/meta/test_docstrings.py": 48,
+    "tests/mujoco/test_arch_mjcf.py": 47, "tests/mechanism/test_laws.py": 46,
+    "tests/control/test_force_scenario.py": 45, "tests/cueing/test_mpc.py": 44, "tests/test_examples.py": 43,
+    "tests/control/test_force_control.py": 37,
+    "tests/mechanism/test_cli_simulate.py": 34, "tests/design/test_design.py": 29, "tests/cueing/test_stream.py": 26,
+    "tests/cli/test_kill.py": 26, "tests/workspace/test_sweep.py": 20,
+}
+
+
+def pytest_collection_modifyitems(config, items):
+    """Order the collected tests by file, longest files first (`_FILE_SECONDS`); stable otherwise."""
+    root = config.rootpath
+
+    def seconds(item):
+        try:
+            return _FILE_SECONDS.get(item.path.relative_to(root).as_posix(), 0)
+        except ValueError:
+            return 0
+
+    items.sort(key=lambda item: -seconds(item))
+
+
 @pytest.fixture
 def rng():
     """Seeded generator: every random test is reproducible."""
