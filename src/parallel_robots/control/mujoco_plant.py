@@ -336,11 +336,12 @@ def motion_control_law(model, controller="task_idc", *, Kp=None, Kd=None, satura
     fmin = np.array(model.force_min, dtype=float)
     fmax = np.array(model.force_max, dtype=float)
     fc, sat = bool(friction_compensation), bool(saturate)
+    control_law = K.ready_control_law()  # compiled once here, not checked at every call of the law
 
     def law(u):
         c = np.ascontiguousarray
         tau = np.zeros(a.shape[0])
-        K.ready_control_law()(kind, a, b, par, c(u["p"], dtype=float), c(u["R"], dtype=float), c(u["V"], dtype=float),
+        control_law(kind, a, b, par, c(u["p"], dtype=float), c(u["R"], dtype=float), c(u["V"], dtype=float),
                       c(u["l"], dtype=float), c(u["l_dot"], dtype=float), c(u["p_d"], dtype=float),
                       c(u["R_d"], dtype=float), c(u["V_d"], dtype=float), c(u["V_dot_d"], dtype=float), Kp, Kd,
                       rob, Plow, fc, tau)

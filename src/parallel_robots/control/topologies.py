@@ -241,7 +241,8 @@ class TaskSpaceController(Block):
         ins = dict(_X_PORTS) | dict(_D_PORTS)
         outs = {"tau": PortSpec((6,), "N")} if output == "tau" else {"F": PortSpec((6,), "N, N·m", "{A}")}
         self._declare(inputs=ins, outputs=outs, period=period, discrete_state_size=6, kind=CONTROLLERS[controller],
-                      model=model, _a=a, _b=b, _par=par, _Kp=Kp, _Kd=Kd, _fr=fr and output == "tau", _out=output)
+                      model=model, _a=a, _b=b, _par=par, _Kp=Kp, _Kd=Kd, _fr=fr and output == "tau", _out=output,
+                      _law=CK.ready_control_law())
 
     def output(self, t, x, xd, u):
         return {("tau" if self._out == "tau" else "F"): np.array(xd)}
@@ -254,7 +255,7 @@ class TaskSpaceController(Block):
         KK.jacobian_rows(self._a, self._b, p, R, J, l)
         ld = J @ V
         tau = np.empty(6)
-        CK.ready_control_law()(self.kind, self._a, self._b, self._par, p, R, V, l, ld, c(u["p_d"], dtype=float),
+        self._law(self.kind, self._a, self._b, self._par, p, R, V, l, ld, c(u["p_d"], dtype=float),
                        c(u["R_d"], dtype=float), c(u["V_d"], dtype=float), c(u["V_dot_d"], dtype=float), self._Kp,
                        self._Kd, np.zeros(4), np.zeros((6, 12)), self._fr, tau)
         return tau if self._out == "tau" else J.T @ tau  # F = Jᵀ τ is the controller's wrench
