@@ -1,7 +1,7 @@
 """The one compiled implementation of the classical washout (see `cueing.washout` for the model and conventions).
 
 `washout_update` is the per-sample update (linear step, tilt coordination with its rate limit, output
-limits); the offline kernel `washout_kernel` loops over it, and the streaming step (`cueing.stream.cue_step`)
+limits); the offline kernel `washout_kernel` loops over it, and the streaming step (`cueing.stream.washout_request`)
 calls it once per sample with the filter state it carries.
 """
 

@@ -1,7 +1,7 @@
 """The real-time set-point server of a motion simulator (``parallel-robots serve``; issue 19).
 
 `SetpointServer` receives cue or pose datagrams over UDP, runs the streaming washout + IK + feasibility
-clamp (`cueing.stream.CueStream`: one compiled call per sample) and sends actuator set-points (lengths or
+clamp (`cueing.stream.CueStream`: compiled, per sample) and sends actuator set-points (lengths or
 crank angles and their rates) to a configured address at a fixed rate.  The datagram formats are in
 docs/cueing.md ("The real-time server"); `encode_input`, `encode_input_json`, `decode_input`,
 `encode_setpoint` and `decode_setpoint` are their one implementation.

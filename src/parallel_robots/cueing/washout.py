@@ -23,7 +23,7 @@ state-space system discretised by the bilinear (Tustin) transform at the telemet
 gain and its gain at the Nyquist frequency equal the continuous ones at s = 0 and s = ∞ exactly.
 The per-sample update (linear step, tilt nonlinearity, rate limit, output limits) is one compiled
 function (`cueing._kernel.washout_update`): the offline run loops over it (`washout_kernel`) and the
-streaming step of the real-time server calls it once per sample (`cueing.stream.cue_step`).
+streaming step of the real-time server calls it once per sample (`cueing.stream.washout_request`).
 
 Conventions
 -----------
