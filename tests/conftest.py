@@ -42,9 +42,11 @@ _hyp_settings.load_profile("parallel-robots")
 # pyproject's addopts): a long file left for the end keeps one worker busy after the other has finished (68 s
 # apart in a cold CI run of 2026-12-25, the busy-machine test starting last).  Seconds per file measured in that
 # run (fresh clone, empty numba cache, 2 workers); a scheduling hint only: a wrong or missing entry costs balance,
-# never a result.  The other files keep their order.
+# never a result.  The other files keep their order.  The busy-machine test is left out on purpose: run first,
+# its CPU hogs slowed the other worker's cold compiles and its own sub-tests compiled under them (104 s against
+# 74 s, the whole run 613 s against 584 s); in collection order it runs after the heavy files, on a warm cache.
 _FILE_SECONDS = {
-    "tests/cli/test_exit_status.py": 83, "tests/cli/test_busy_machine.py": 74, "tests/report/test_browser.py": 60,
+    "tests/cli/test_exit_status.py": 83, "tests/report/test_browser.py": 60,
     "tests/mechanism/test_control.py": 59, "tests/cueing/test_server.py": 51, "tests/meta/test_docstrings.py": 48,
     "tests/mujoco/test_arch_mjcf.py": 47, "tests/mechanism/test_laws.py": 46,
     "tests/control/test_force_scenario.py": 45, "tests/cueing/test_mpc.py": 44, "tests/test_examples.py": 43,
